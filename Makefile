@@ -1,0 +1,158 @@
+# teleop firmware: one non-recursive Makefile.
+#
+# Conventions (nothing below needs editing when a file is added):
+#   library module  every directory under rt/ drivers/ control/ ipc/ tests/support/ that holds .cpp
+#                   files and no main.cpp; its .cpp files become build/<variant>/lib/<module>.a
+#   program         every directory under rt/ tools/ that holds main.cpp; all .cpp files in it become
+#                   build/bin/<dirname> (sanitizer variants: build/<variant>/bin/<dirname>)
+#   test suite      tests/**/test_*.cpp, one CMocka binary each: build/tests/<name>
+#                   suites named test_*_mt.cpp are concurrency suites and also run under TSan
+#   link deps       a program or suite links the modules named in deps.<its dir> (table below),
+#                   default: every library module. Order matters (static archives): users first.
+#
+# Variants: default (-O2), asan (ASan+UBSan), tsan (TSan). `make test` runs all three.
+
+.DEFAULT_GOAL := all
+SHELL := /bin/bash
+
+CXX      ?= g++
+CXXSTD   := -std=c++20
+WARN     := -Wall -Wextra -Werror -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align \
+            -Wunused -Woverloaded-virtual -Wnull-dereference -Wformat=2
+CPPFLAGS := -I. -isystem /usr/include/eigen3 -MMD -MP
+LDLIBS   := -lcmocka -lusb-1.0 -lsodium -lpthread -lrt -ldl
+
+FLAGS.default := -O2 -g
+FLAGS.asan    := -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all
+FLAGS.tsan    := -O1 -g -fno-omit-frame-pointer -fsanitize=thread
+VARIANTS      := default asan tsan
+
+# ---- link dependencies (module paths, users before what they use) ----------------------------
+deps.rt                  :=
+deps.ipc                 := rt
+deps.control             :=
+deps.drivers/can         := rt
+deps.drivers/barrett     := drivers/can rt
+deps.drivers/hand_emu    := drivers/barrett drivers/can rt
+deps.drivers/usb         := rt
+deps.drivers/falcon      := drivers/usb rt
+deps.drivers/falcon_emu  := drivers/falcon drivers/usb rt
+deps.tests/support       :=
+# suites: a test directory links its own module and that module's deps, plus tests/support
+deps.tests/rt            := tests/support rt
+deps.tests/ipc           := tests/support ipc rt
+deps.tests/control       := tests/support control
+deps.tests/drivers/can   := tests/support drivers/can rt
+deps.tests/drivers/barrett := tests/support drivers/hand_emu drivers/barrett drivers/can rt
+deps.tests/drivers/falcon  := tests/support drivers/falcon_emu drivers/falcon drivers/usb rt
+
+# ---- discovery --------------------------------------------------------------------------------
+SRC_ROOTS   := rt drivers control ipc tools tests
+ALL_CPP     := $(shell find $(SRC_ROOTS) -name '*.cpp' 2>/dev/null | sort)
+MAIN_CPP    := $(filter %/main.cpp,$(ALL_CPP))
+PROG_DIRS   := $(patsubst %/,%,$(dir $(MAIN_CPP)))
+TEST_CPP    := $(shell find tests -name 'test_*.cpp' 2>/dev/null | sort)
+LIB_CPP     := $(filter-out $(TEST_CPP) tools/% $(addsuffix /%,$(PROG_DIRS)),$(ALL_CPP))
+LIB_MODULES := $(sort $(patsubst %/,%,$(dir $(LIB_CPP))))
+PROGS       := $(notdir $(PROG_DIRS))
+SUITES      := $(basename $(notdir $(TEST_CPP)))
+MT_SUITES   := $(filter %_mt,$(SUITES))
+
+# deps of a directory: its table entry, else every module; only modules that exist are linked
+link_mods = $(filter $(LIB_MODULES),$(if $(filter undefined,$(origin deps.$(1))),$(LIB_MODULES),$(deps.$(1))))
+suite_dir = $(patsubst %/,%,$(dir $(filter %/$(1).cpp,$(TEST_CPP))))
+
+# ---- per-variant rules ------------------------------------------------------------------------
+# $(1) variant, $(2) output root
+define variant_rules
+$(2)/obj/%.o: %.cpp
+	@mkdir -p $$(@D)
+	@echo "  CXX [$(1)] $$<"
+	@$$(CXX) $$(CXXSTD) $$(WARN) $$(FLAGS.$(1)) $$(CPPFLAGS) -c $$< -o $$@
+
+$(2)/lib/%.a:
+	@mkdir -p $$(@D)
+	@rm -f $$@
+	@ar crs $$@ $$^
+endef
+
+# a module's own sources are the .cpp directly inside it (not in subdirectories)
+own_cpp = $(foreach f,$(LIB_CPP),$(if $(filter $(1),$(patsubst %/,%,$(dir $(f)))),$(f)))
+
+# $(1) variant, $(2) output root, $(3) bin dir, $(4) program dir
+define prog_rule
+$(3)/$(notdir $(4)): $(patsubst %.cpp,$(2)/obj/%.o,$(filter $(4)/%,$(ALL_CPP))) \
+                     $(foreach m,$(call link_mods,$(4)),$(2)/lib/$(m).a)
+	@mkdir -p $$(@D)
+	@echo "  LD  [$(1)] $$@"
+	@$$(CXX) $$(FLAGS.$(1)) -o $$@ $$(filter %.o,$$^) $$(filter %.a,$$^) $$(LDLIBS)
+endef
+
+# $(1) variant, $(2) output root, $(3) suite name
+define suite_rule
+$(2)/tests/$(3): $(2)/obj/$(call suite_dir,$(3))/$(3).o \
+                 $(foreach m,$(call link_mods,$(call suite_dir,$(3))),$(2)/lib/$(m).a)
+	@mkdir -p $$(@D)
+	@echo "  LD  [$(1)] $$@"
+	@$$(CXX) $$(FLAGS.$(1)) -o $$@ $$(filter %.o,$$^) $$(filter %.a,$$^) $$(LDLIBS)
+endef
+
+root.default := build
+root.asan    := build/asan
+root.tsan    := build/tsan
+bin.default  := build/bin
+bin.asan     := build/asan/bin
+bin.tsan     := build/tsan/bin
+
+$(foreach v,$(VARIANTS),$(eval $(call variant_rules,$(v),$(root.$(v)))))
+$(foreach v,$(VARIANTS),$(foreach m,$(LIB_MODULES),\
+  $(eval $(root.$(v))/lib/$(m).a: $(patsubst %.cpp,$(root.$(v))/obj/%.o,$(call own_cpp,$(m))))))
+$(foreach v,$(VARIANTS),$(foreach p,$(PROG_DIRS),$(eval $(call prog_rule,$(v),$(root.$(v)),$(bin.$(v)),$(p)))))
+$(foreach v,$(VARIANTS),$(foreach s,$(SUITES),$(eval $(call suite_rule,$(v),$(root.$(v)),$(s)))))
+
+BINS        := $(addprefix build/bin/,$(PROGS))
+TESTS       := $(addprefix build/tests/,$(SUITES))
+ASAN_TESTS  := $(addprefix build/asan/tests/,$(SUITES))
+TSAN_TESTS  := $(addprefix build/tsan/tests/,$(MT_SUITES))
+
+-include $(shell find build -name '*.d' 2>/dev/null)
+
+# ---- goals ------------------------------------------------------------------------------------
+.PHONY: all deps test test-default test-asan test-tsan bench latency demo clean install list
+
+all: $(BINS) $(TESTS)
+
+deps:
+	@tools/deps.sh
+
+# Suites are run by one script that prints each suite's CMocka result and a final tally line.
+test: deps
+	@$(MAKE) --no-print-directory all
+	@$(MAKE) --no-print-directory $(ASAN_TESTS) $(TSAN_TESTS)
+	@tests/run-suites.sh build/tests:default build/asan/tests:asan build/tsan/tests:tsan
+
+test-default: $(TESTS)
+	@tests/run-suites.sh build/tests:default
+
+test-asan: $(ASAN_TESTS)
+	@tests/run-suites.sh build/asan/tests:asan
+
+test-tsan: $(TSAN_TESTS)
+	@tests/run-suites.sh build/tsan/tests:tsan
+
+# one suite in every variant it has: make suite S=test_spsc_ring_mt
+suite: build/tests/$(S) build/asan/tests/$(S) $(if $(filter %_mt,$(S)),build/tsan/tests/$(S))
+	@for b in $^; do echo "== $$b"; $$b || exit 1; done
+
+BENCHES := $(filter build/bin/bench-%,$(BINS))
+bench: deps $(BENCHES)
+	@for b in $(BENCHES); do echo "== $$b"; $$b || exit 1; done
+
+latency: deps build/bin/teleop-latency
+	build/bin/teleop-latency -D 10 -m -q
+
+list:
+	@echo "modules: $(LIB_MODULES)"; echo "programs: $(PROGS)"; echo "suites: $(SUITES)"
+
+clean:
+	rm -rf build

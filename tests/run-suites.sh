@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Runs every CMocka suite binary in the given directories (DIR:LABEL ...), prints each suite's
+# output, then one tally line "N passed, N failed" over all suites. Exit status 1 if any failed.
+set -uo pipefail
+passed=0; failed=0; failures=()
+for spec in "$@"; do
+  dir=${spec%%:*}; label=${spec#*:}
+  [ -d "$dir" ] || continue
+  for t in "$dir"/test_*; do
+    [ -x "$t" ] || continue
+    echo "== [$label] $(basename "$t")"
+    if "$t"; then passed=$((passed+1)); else failed=$((failed+1)); failures+=("[$label] $(basename "$t")"); fi
+  done
+done
+for f in "${failures[@]}"; do echo "FAILED suite: $f"; done
+echo "suites: $passed passed, $failed failed"
+[ "$failed" -eq 0 ]

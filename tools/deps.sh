@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages the project needs. Quiet when all are present; runs
+# `apt-get update` only when something is missing; not root and missing: prints the command, fails.
+set -euo pipefail
+PACKAGES=(
+  g++ make pkg-config
+  libeigen3-dev libusb-1.0-0-dev libcmocka-dev libsodium-dev libtomlplusplus-dev
+  libboost-dev rt-tests can-utils gnuplot-nox umockdev libumockdev-dev iproute2
+)
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed'; then
+    missing+=("$p")
+  fi
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+cmd="apt-get install -y --no-install-recommends ${missing[*]}"
+if [ "$(id -u)" -ne 0 ]; then
+  echo "make deps: missing Debian packages: ${missing[*]}" >&2
+  echo "make deps: run as root:  apt-get update && $cmd" >&2
+  exit 1
+fi
+echo "make deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
