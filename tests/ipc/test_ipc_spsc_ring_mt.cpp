@@ -1,0 +1,74 @@
+// SpscRing two-thread stress: one producer, one consumer, every item checked for order and loss.
+// The default and ASan builds move 10 million items (the floor). Under TSan every atomic
+// access goes through the race detector (about 20x slower here), so the TSan
+// build moves 2 million: enough to wrap a 64-slot ring ~30,000 times with the detector watching.
+// Measured on the 2-core dev box, idle: 10 M + 1 M items take 1.0 s default, 20.5 s under TSan
+// (over the ~20 s budget before any load from other builds); 2 M + 0.2 M take 2.9 s under TSan.
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <thread>
+
+#include "ipc/spsc_ring.hpp"
+// cmocka.h defines fail() and friends as macros: include it after every standard header.
+#include "tests/support/cmocka.hpp"
+
+using teleop::ipc::SpscRing;
+
+#if defined(__SANITIZE_THREAD__)
+constexpr std::uint64_t kItems = 2'000'000;
+#else
+constexpr std::uint64_t kItems = 10'000'000;
+#endif
+
+struct Item {
+    std::uint64_t seq;
+    std::uint64_t check;  // derived from seq: a torn or stale slot shows up as a mismatch
+};
+constexpr std::uint64_t check_of(std::uint64_t seq) { return seq * 0x9E3779B97F4A7C15ull ^ 0xA5A5A5A5u; }
+
+template <std::size_t N>
+static void stress(std::uint64_t items) {
+    auto ring = std::make_unique<SpscRing<Item, N>>();
+    std::atomic<bool> go{false};
+    std::thread producer([&] {
+        while (!go.load(std::memory_order_acquire)) {
+        }
+        for (std::uint64_t i = 0; i < items; ++i) {
+            const Item it{i, check_of(i)};
+            while (!ring->try_push(it)) {
+            }
+        }
+    });
+    std::uint64_t expected = 0, bad_order = 0, bad_check = 0, max_size = 0;
+    go.store(true, std::memory_order_release);
+    while (expected < items) {
+        Item it{};
+        if (!ring->try_pop(it)) continue;
+        if (it.seq != expected) ++bad_order;
+        if (it.check != check_of(it.seq)) ++bad_check;
+        ++expected;
+        const std::uint64_t sz = ring->size();
+        if (sz > max_size) max_size = sz;
+    }
+    producer.join();
+    assert_int_equal(bad_order, 0);
+    assert_int_equal(bad_check, 0);
+    assert_int_equal(expected, items);
+    assert_true(max_size <= N);
+    assert_true(ring->empty());
+    Item extra{};
+    assert_false(ring->try_pop(extra));  // nothing left over, nothing duplicated
+}
+
+static void small_ring_order_and_no_loss(void**) { stress<64>(kItems); }
+// A ring of 2 keeps both sides on the full/empty edge: every push and pop re-reads the peer index.
+static void tiny_ring_edge_of_full(void**) { stress<2>(kItems / 10); }
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(small_ring_order_and_no_loss),
+        cmocka_unit_test(tiny_ring_edge_of_full),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
