@@ -1,0 +1,103 @@
+#include "ipc/link/udp.hpp"
+
+#include <arpa/inet.h>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <netinet/in.h>
+#include <netinet/ip.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+namespace teleop::link {
+namespace {
+
+sockaddr_in to_sockaddr(const PeerAddr& a) {
+    sockaddr_in s{};
+    s.sin_family = AF_INET;
+    s.sin_addr.s_addr = htonl(a.ip);
+    s.sin_port = htons(a.port);
+    return s;
+}
+
+}  // namespace
+
+std::string to_string(const PeerAddr& a) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%u.%u.%u.%u:%u", (a.ip >> 24) & 255, (a.ip >> 16) & 255,
+                  (a.ip >> 8) & 255, a.ip & 255, a.port);
+    return buf;
+}
+
+bool parse_ipv4(const std::string& text, std::uint16_t port, PeerAddr* out, std::string* error) {
+    in_addr a{};
+    if (::inet_pton(AF_INET, text.c_str(), &a) != 1) {
+        *error = "'" + text + "' is not an IPv4 address (dotted quad, e.g. 10.0.0.2)";
+        return false;
+    }
+    out->ip = ntohl(a.s_addr);
+    out->port = port;
+    return true;
+}
+
+UdpDatagram::~UdpDatagram() {
+    if (fd_ >= 0) ::close(fd_);
+}
+
+bool UdpDatagram::open(const PeerAddr& local, const PeerAddr& peer, std::string* error) {
+    fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+    if (fd_ < 0) {
+        *error = std::string("udp: socket() failed: ") + std::strerror(errno);
+        return false;
+    }
+    // Control traffic first in the host's queues; failure is harmless (needs no privilege for <= 6).
+    int prio = 6;
+    (void)::setsockopt(fd_, SOL_SOCKET, SO_PRIORITY, &prio, sizeof prio);
+    int tos = IPTOS_LOWDELAY;
+    (void)::setsockopt(fd_, IPPROTO_IP, IP_TOS, &tos, sizeof tos);
+    sockaddr_in s = to_sockaddr(local);
+    if (::bind(fd_, reinterpret_cast<sockaddr*>(&s), sizeof s) != 0) {
+        *error = "udp: cannot bind " + to_string(local) + ": " + std::strerror(errno) +
+                 (errno == EADDRINUSE ? " (another teleopd running? check link.bind_port)"
+                  : errno == EADDRNOTAVAIL ? " (no interface has that address; check link.bind)"
+                                           : "");
+        ::close(fd_);
+        fd_ = -1;
+        return false;
+    }
+    socklen_t sl = sizeof s;
+    ::getsockname(fd_, reinterpret_cast<sockaddr*>(&s), &sl);
+    local_ = PeerAddr{ntohl(s.sin_addr.s_addr), ntohs(s.sin_port)};
+    peer_ = peer;
+    return true;
+}
+
+IoStatus UdpDatagram::send(const std::uint8_t* data, std::size_t len) noexcept {
+    const sockaddr_in s = to_sockaddr(peer_);
+    const ssize_t n = ::sendto(fd_, data, len, MSG_DONTWAIT | MSG_NOSIGNAL,
+                               reinterpret_cast<const sockaddr*>(&s), sizeof s);
+    if (n == static_cast<ssize_t>(len)) return IoStatus::kOk;
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) return IoStatus::kEmpty;
+    return IoStatus::kError;  // includes ECONNREFUSED from an earlier ICMP: the peer is not up yet
+}
+
+IoStatus UdpDatagram::recv(std::uint8_t* buf, std::size_t cap, std::size_t* len,
+                           PeerAddr* from) noexcept {
+    for (;;) {
+        sockaddr_in s{};
+        socklen_t sl = sizeof s;
+        const ssize_t n = ::recvfrom(fd_, buf, cap, MSG_DONTWAIT | MSG_TRUNC,
+                                     reinterpret_cast<sockaddr*>(&s), &sl);
+        if (n >= 0) {
+            *len = static_cast<std::size_t>(n);
+            *from = PeerAddr{ntohl(s.sin_addr.s_addr), ntohs(s.sin_port)};
+            return IoStatus::kOk;
+        }
+        if (errno == EINTR) continue;
+        if (errno == EAGAIN || errno == EWOULDBLOCK) return IoStatus::kEmpty;
+        if (errno == ECONNREFUSED) continue;  // ICMP from an earlier send; not a datagram
+        return IoStatus::kError;
+    }
+}
+
+}  // namespace teleop::link
