@@ -1,0 +1,71 @@
+// CAN log in candump's -l format, "(sec.usec) can0 ID#DATA", one frame a line: 3 hex digits for
+// an 11-bit id, 8 for a 29-bit or error-flagged id, "#R" for remote frames. The writer formats into
+// a preallocated single-producer/single-consumer byte ring (no allocation or syscall in append, so
+// the 1 kHz loop may log); flush() writes to the file from outside the loop. parse_line reads the
+// same format, including logs from candump on the rig.
+#pragma once
+
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "drivers/can/bus.hpp"
+#include "drivers/can/frame.hpp"
+#include "rt/time.hpp"
+
+namespace teleop::can {
+
+// Formats one line with '\n'; returns its length, or 0 if `cap` is too small (64 is enough).
+std::size_t format_line(const Frame& f, rt::Nanos t, const char* ifname, char* out, std::size_t cap) noexcept;
+
+struct LogEntry {
+    rt::Nanos t = 0;
+    char ifname[17] = {};
+    Frame f;
+};
+enum class ParseStatus : std::uint8_t { kOk, kBlank, kBadTimestamp, kBadInterface, kBadId, kBadData, kCanFd };
+const char* to_string(ParseStatus s) noexcept;
+ParseStatus parse_line(const char* line, std::size_t len, LogEntry& out) noexcept;
+
+class LogWriter {
+public:
+    // Start-up: creates or truncates `path`; nullptr with a message in *err on failure.
+    static std::unique_ptr<LogWriter> open(const std::string& path, const std::string& ifname,
+                                           std::string* err, std::size_t capacity = 1 << 20);
+    LogWriter(int fd, const std::string& ifname, std::size_t capacity);
+    ~LogWriter();
+    LogWriter(const LogWriter&) = delete;
+    LogWriter& operator=(const LogWriter&) = delete;
+
+    void append(const Frame& f, rt::Nanos t) noexcept;  // producer
+    bool flush() noexcept;                              // consumer; false on a write error
+    std::uint64_t dropped() const noexcept { return dropped_.load(std::memory_order_relaxed); }
+    std::uint64_t lines() const noexcept { return lines_.load(std::memory_order_relaxed); }
+
+private:
+    int fd_;
+    char ifname_[17] = {};
+    std::unique_ptr<char[]> buf_;
+    std::size_t cap_;
+    std::atomic<std::size_t> head_{0}, tail_{0};  // head: producer writes, tail: consumer
+    std::atomic<std::uint64_t> dropped_{0}, lines_{0};
+};
+
+// A Bus that logs every frame it sends and receives, stamped with the inner bus's now().
+class LoggedBus final : public Bus {
+public:
+    LoggedBus(Bus& inner, LogWriter& log) : inner_(inner), log_(log) {}
+    TxStatus send(const Frame& f) noexcept override;
+    RxStatus receive(Frame& f, rt::Nanos timeout) noexcept override;
+    BusState state() const noexcept override { return inner_.state(); }
+    rt::Nanos now() const noexcept override { return inner_.now(); }
+    const BusCounters& counters() const noexcept override { return inner_.counters(); }
+
+private:
+    Bus& inner_;
+    LogWriter& log_;
+};
+
+}  // namespace teleop::can
