@@ -1,0 +1,145 @@
+// The 1 kHz loop on the emulated bus: trajectory tracking, the bus budget measured by the bus's own
+// bit accounting, freshness, set-point rate, strain-gauge torque against the emulator's truth.
+#include <cmath>
+#include <string>
+
+#include "drivers/barrett/puck.hpp"
+#include "tests/drivers/barrett/bh_fixture.hpp"
+#include "tests/support/cmocka.hpp"
+
+using namespace teleop;
+using namespace teleop::barrett;
+using bh_test::Rig;
+
+namespace {
+// Counts the host's SET P frames per puck on the wire.
+struct SetpointCounter final : can::EmuNode {
+    long setp[4] = {};
+    void on_frame(const can::Frame& f, rt::Nanos) noexcept override {
+        const IdFields id = split_id(f.id);
+        if (!id.group && id.from == kHostId && id.to >= 11 && id.to <= 14 && f.dlc == 6 && f.data[0] == 0xB0)
+            ++setp[id.to - 11];
+    }
+};
+}  // namespace
+
+static void tracks_a_trajectory(void**) {
+    Rig r;
+    assert_string_equal(r.driver.start().c_str(), "");
+    rt::Nanos t = r.bus.now();
+    double worst[4] = {};
+    for (int i = 0; i < 3000; ++i) {
+        t += rt::kMillisecond;
+        const double s = 1e-3 * i;
+        // slow closing sweeps: 0.3 rad ± 0.25 rad at 0.5 Hz on the fingers, 1.0 ± 0.5 on the spread
+        for (int d = 0; d < 3; ++d) r.driver.set_target(d, 0.4 + 0.25 * std::sin(2 * kPi * 0.5 * s + d));
+        r.driver.set_target(3, 1.0 + 0.5 * std::sin(2 * kPi * 0.25 * s));
+        r.tick(t);
+        if (i > 500)
+            for (int d = 0; d < 4; ++d) {
+                const double e = std::abs(r.hand.truth(d).angle - r.driver.digit(d).target);
+                if (e > worst[d]) worst[d] = e;
+                // the driver's reading agrees with the true angle (encoder resolution, <= 2 ms old)
+                assert_true(std::abs(r.driver.digit(d).angle - r.hand.truth(d).angle) < 0.01);
+            }
+    }
+    for (int d = 0; d < 4; ++d) {
+        print_message("%s worst tracking error %.4f rad\n", digit_name(d), worst[d]);
+        assert_true(worst[d] < 0.015);  // servo lag + 2 ms transport at ~0.8 rad/s
+    }
+    assert_int_equal(r.driver.state(), HandState::kStreaming);
+    assert_int_equal(r.driver.counters().rx_unexpected, 0);
+    assert_int_equal(r.driver.counters().missed[0], 0);
+}
+
+static void bus_budget_freshness_and_rate(void**) {
+    Rig r;
+    SetpointCounter counter;
+    r.bus.attach(counter);
+    assert_string_equal(r.driver.start().c_str(), "");
+    rt::Nanos t = r.bus.now();
+    // Align to a tick boundary and run a second, measuring each 1 ms window's wire time.
+    rt::Nanos busy_prev = r.bus.busy_until(t);
+    rt::Nanos worst_ns = 0;
+    long setp0[4];
+    for (int d = 0; d < 4; ++d) setp0[d] = counter.setp[d];
+    for (int i = 0; i < 1000; ++i) {
+        for (int d = 0; d < 4; ++d) r.driver.set_target(d, 0.5 + 0.001 * (i % 7));  // changing set-points
+        r.driver.step(t);
+        r.bus.advance_to(t + rt::kMillisecond);
+        const rt::Nanos busy = r.bus.busy_until(t + rt::kMillisecond);
+        if (busy - busy_prev > worst_ns) worst_ns = busy - busy_prev;
+        busy_prev = busy;
+        t += rt::kMillisecond;
+        if (i > 2)
+            for (int d = 0; d < 4; ++d) {
+                assert_true(r.driver.digit(d).position_age <= 2 * rt::kMillisecond);
+                if (d < 3) assert_true(r.driver.digit(d).strain_age <= 2 * rt::kMillisecond);
+            }
+    }
+    const double load = 100.0 * static_cast<double>(worst_ns) / static_cast<double>(rt::kMillisecond);
+    print_message("worst 1 ms window: %.1f %% of 1 Mbit/s (worst-case stuffing)\n", load);
+    assert_true(load <= 70.0);
+    assert_true(load > 60.0);  // the schedule really is on the wire
+    for (int d = 0; d < 4; ++d) assert_true(counter.setp[d] - setp0[d] >= 500);
+    assert_int_equal(r.driver.counters().rx_unexpected, 0);
+    for (int d = 0; d < 4; ++d) assert_int_equal(r.driver.counters().missed[d], 0);
+}
+
+static void spread_sg_reply_when_no_finger_group(void**) {
+    // finger_group = 0: SG goes to the hand group, the spread answers too (ignored, costs bus time)
+    HandConfig dc;
+    dc.finger_group = 0;
+    Rig r({}, dc);
+    assert_string_equal(r.driver.start().c_str(), "");
+    rt::Nanos t = r.bus.now();
+    for (int i = 0; i < 100; ++i) r.tick(t += rt::kMillisecond);
+    assert_true(r.driver.counters().rx_unexpected >= 49);
+    assert_int_equal(r.driver.counters().missed[0], 0);
+    assert_int_equal(r.driver.state(), HandState::kStreaming);
+}
+
+static void strain_gauge_against_truth(void**) {
+    hand_emu::HandEmuConfig hc;
+    hc.object = hand_emu::ObjectId::kTennisBall;
+    Rig r(hc);
+    assert_string_equal(r.driver.start().c_str(), "");
+    rt::Nanos t = r.bus.now();
+    // close onto the ball, past contact (0.80 rad), then hold and average
+    for (int i = 0; i < 1500; ++i) {
+        for (int d = 0; d < 3; ++d) r.driver.set_target(d, std::min(1.05, 0.2 + 1e-3 * i));
+        r.tick(t += rt::kMillisecond);
+    }
+    double sum[3] = {}, truth[3] = {}, worst = 0;
+    int n = 0;
+    for (int i = 0; i < 400; ++i) {
+        r.tick(t += rt::kMillisecond);
+        if (i % 2 == 0) continue;  // SG replies are collected on even ticks after odd requests
+        ++n;
+        for (int d = 0; d < 3; ++d) {
+            const hand_emu::PuckEmu* p = r.hand.puck(d);
+            const double e = r.driver.digit(d).torque - p->last_sg_true_torque();
+            if (std::abs(e) > worst) worst = std::abs(e);
+            sum[d] += r.driver.digit(d).torque;
+            truth[d] += r.hand.truth(d).torque;
+        }
+    }
+    for (int d = 0; d < 3; ++d) {
+        const double mean = sum[d] / n, tr = truth[d] / n;
+        print_message("%s torque %.4f N·m, true %.4f N·m\n", digit_name(d), mean, tr);
+        assert_true(r.hand.truth(d).in_contact);
+        assert_true(tr > 0.1 && tr < 1.0);
+        assert_true(std::abs(mean - tr) < 0.006);  // σ = 0.02 over 200 samples + quantisation
+    }
+    assert_true(worst < 0.1);  // 5σ
+}
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(tracks_a_trajectory),
+        cmocka_unit_test(bus_budget_freshness_and_rate),
+        cmocka_unit_test(spread_sg_reply_when_no_finger_group),
+        cmocka_unit_test(strain_gauge_against_truth),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
