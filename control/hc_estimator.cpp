@@ -1,0 +1,216 @@
+#include "control/hc_estimator.hpp"
+
+#include <cmath>
+#include <limits>
+
+namespace teleop::control {
+
+HcEstimator::HcEstimator(const EstimatorConfig& cfg) noexcept
+    : cfg_(cfg), m_(control::bank_size(cfg)), velocity_(cfg.velocity_window, cfg.tick_rate_hz) {
+    if (m_ < 1) m_ = 1;
+    if (m_ > kMaxBank) m_ = kMaxBank;
+    for (int j = 0; j < m_; ++j)
+        n_[static_cast<std::size_t>(j)] =
+            cfg_.exponent_mode == ExponentMode::fixed ? cfg_.assumed_n : cfg_.n_min + j * cfg_.n_step;
+    reset();
+}
+
+void HcEstimator::reset() noexcept {
+    const Eigen::Vector2d theta0(cfg_.k0, cfg_.lambda0);  // theta(0) = [1, 1] (§2.2)
+    for (int j = 0; j < m_; ++j) {
+        bank_[static_cast<std::size_t>(j)].reset(theta0, cfg_.p0);
+        mu_sum_[static_cast<std::size_t>(j)].setZero();
+    }
+    phi_sum_ = 0.0;
+    samples_ = 0;
+    step_ticks_ = 0;
+    velocity_.reset();
+    in_contact_ = false;
+    has_contact_angle_ = false;
+}
+
+void HcEstimator::begin_contact(double contact_angle) noexcept {
+    if (!std::isfinite(contact_angle)) {
+        ++counters_.bad_input;
+        return;
+    }
+    // One contact angle per object: a re-touch after a contact-detector chatter or a second
+    // squeeze of the same object keeps the first origin of x.
+    if (!has_contact_angle_) {
+        contact_angle_ = contact_angle;
+        has_contact_angle_ = true;
+    }
+    in_contact_ = true;
+    step_ticks_ = 0;
+    samples_ = 0;
+    phi_sum_ = 0.0;
+    for (int j = 0; j < m_; ++j) mu_sum_[static_cast<std::size_t>(j)].setZero();
+    ++counters_.contacts;
+}
+
+void HcEstimator::end_contact() noexcept { in_contact_ = false; }
+
+void HcEstimator::feed(double x, double x_dot, double torque) noexcept {
+    // x^n for every n of the grid from two pow calls: n_j = n_0 + j*step.
+    double xn = std::pow(x, n_[0]);
+    const double ratio = m_ > 1 ? std::pow(x, cfg_.n_step) : 1.0;
+    for (int j = 0; j < m_; ++j) {
+        mu_sum_[static_cast<std::size_t>(j)] += Eigen::Vector2d(xn, xn * x_dot);  // mu of Eq. (5)
+        xn *= ratio;
+    }
+    phi_sum_ += torque;  // phi = F
+    ++samples_;
+}
+
+bool HcEstimator::run_step() noexcept {
+    // The model is linear in theta, so the mean of a step's (mu, phi) pairs obeys it exactly:
+    // averaging within the 10 ms step is an unbiased pre-filter that divides the noise variance by
+    // the number of samples (docs/estimator.md).
+    const double inv = 1.0 / samples_;
+    const double phi = phi_sum_ * inv;
+    bool ok = true, windup = false;
+    for (int j = 0; j < m_; ++j) {
+        const auto u = static_cast<std::size_t>(j);
+        const Rls2::Result r = bank_[u].update(mu_sum_[u] * inv, phi, cfg_.forgetting, cfg_.p_trace_max);
+        if (r == Rls2::Result::rejected_non_finite) ok = false;
+        if (r == Rls2::Result::updated_windup_limited) windup = true;
+        mu_sum_[u].setZero();
+    }
+    phi_sum_ = 0.0;
+    samples_ = 0;
+    if (windup) ++counters_.windup_limited;
+    if (!ok) ++counters_.numeric_rejects;
+    else ++counters_.updates;
+    return ok;
+}
+
+TickStatus HcEstimator::tick(double joint_angle, double joint_torque) noexcept {
+    if (!std::isfinite(joint_angle) || !std::isfinite(joint_torque)) {
+        ++counters_.bad_input;
+        return TickStatus::bad_input;
+    }
+    velocity_.push(joint_angle);
+    if (!in_contact_) return TickStatus::idle;
+    const double x_dot = velocity_.slope();
+    const double x = joint_angle - contact_angle_;
+    const bool boundary = ++step_ticks_ >= cfg_.update_period_ticks;
+    TickStatus st = TickStatus::accumulating;
+    if (x < cfg_.x_min) {
+        ++counters_.skipped_small_x;
+        st = TickStatus::skipped_small_x;
+    } else if (x_dot < -cfg_.unload_velocity) {
+        ++counters_.skipped_unloading;
+        st = TickStatus::skipped_unloading;
+    } else if (cfg_.average_within_step || boundary) {
+        feed(x, x_dot, joint_torque);
+    }
+    if (boundary) {
+        step_ticks_ = 0;
+        if (samples_ > 0) st = run_step() ? TickStatus::updated : TickStatus::rejected;
+    }
+    return st;
+}
+
+namespace {
+
+// ln of a stiffness value and the variance of that ln at fixed n, from one bank member.
+struct LnValue {
+    double ln = 0.0;
+    double var = 0.0;
+    bool ok = false;
+};
+
+LnValue ln_k(const Rls2& b, double sigma2) {
+    LnValue v;
+    const double k = b.theta()(0);
+    if (!(k > 0.0)) return v;
+    v.ln = std::log(k);
+    v.var = sigma2 * b.covariance()(0, 0) / (k * k);
+    v.ok = true;
+    return v;
+}
+
+// k_eq = tau_ref / x*, x* = (tau_ref/k)^(1/n)  =>  ln k_eq = (1 - 1/n) ln tau_ref + (1/n) ln k
+LnValue ln_secant(const Rls2& b, double n, double tau_ref, double sigma2) {
+    LnValue v = ln_k(b, sigma2);
+    if (!v.ok) return v;
+    v.ln = (1.0 - 1.0 / n) * std::log(tau_ref) + v.ln / n;
+    v.var /= n * n;
+    return v;
+}
+
+// Quadratic interpolation of ln values at offset d (grid steps) from the middle member, with the
+// n-uncertainty propagated along the cost valley: var = var_fixed + (d ln/dn)^2 * var_n.
+LnValue interpolate(const LnValue& m, const LnValue& z, const LnValue& p, double d, double step,
+                    double var_n) {
+    LnValue v;
+    if (!(m.ok && z.ok && p.ok)) return z;
+    const double slope = 0.5 * (p.ln - m.ln), second = p.ln - 2.0 * z.ln + m.ln;
+    v.ln = z.ln + d * slope + 0.5 * d * d * second;
+    const double dln_dn = (slope + d * second) / step;
+    v.var = z.var + dln_dn * dln_dn * var_n;
+    v.ok = true;
+    return v;
+}
+
+}  // namespace
+
+HcEstimate HcEstimator::estimate() const noexcept {
+    HcEstimate out;
+    const bool fixed = m_ < 3;
+    int best = 0;
+    for (int j = 1; j < m_; ++j)
+        if (bank_[static_cast<std::size_t>(j)].cost() < bank_[static_cast<std::size_t>(best)].cost()) best = j;
+    const auto u = static_cast<std::size_t>(best);
+    const Rls2& b = bank_[u];
+    out.updates = b.updates();
+    out.n = n_[u];
+    out.k = b.theta()(0);
+    out.lambda = b.theta()(1);
+    const int params = fixed ? 2 : 3;
+    const double dof = b.weight() - params;
+    if (out.updates == 0 || dof <= 0.0) return out;
+    const double sigma2 = b.cost() > 0.0 ? b.cost() / dof : 0.0;  // residual variance per update
+    out.residual_rms = std::sqrt(sigma2);
+    const double tau = cfg_.secant_torque;
+    LnValue lk = ln_k(b, sigma2), ls = ln_secant(b, out.n, tau, sigma2);
+    if (!fixed) {
+        if (best == 0 || best == m_ - 1) {
+            out.n_at_bound = true;
+        } else {
+            const double jm = bank_[u - 1].cost(), j0 = b.cost(), jp = bank_[u + 1].cost();
+            const double curv = jm - 2.0 * j0 + jp;  // > 0 at an interior minimum
+            if (curv > 0.0) {
+                const double d = 0.5 * (jm - jp) / curv;  // vertex offset in grid steps, |d| <= 0.5
+                const double h = cfg_.n_step;
+                // cost(n) ~ cost_min + (n - n_hat)^2 * J''/2: one sigma where it rises by sigma^2
+                const double var_n = 2.0 * sigma2 * h * h / curv;
+                out.n_std = std::sqrt(var_n);
+                out.n += d * h;
+                lk = interpolate(ln_k(bank_[u - 1], sigma2), lk, ln_k(bank_[u + 1], sigma2), d, h, var_n);
+                ls = interpolate(ln_secant(bank_[u - 1], n_[u - 1], tau, sigma2), ls,
+                                 ln_secant(bank_[u + 1], n_[u + 1], tau, sigma2), d, h, var_n);
+                const double lam_m = bank_[u - 1].theta()(1), lam_p = bank_[u + 1].theta()(1);
+                out.lambda += d * 0.5 * (lam_p - lam_m) + 0.5 * d * d * (lam_p - 2.0 * out.lambda + lam_m);
+            }
+        }
+    }
+    if (lk.ok) {
+        out.k = std::exp(lk.ln);
+        out.k_rel_std = std::sqrt(lk.var);
+    }
+    if (ls.ok) {
+        out.k_secant = std::exp(ls.ln);
+        out.k_secant_rel_std = std::sqrt(ls.var);
+    }
+    const bool secant = cfg_.measure == StiffnessMeasure::secant_at_torque;
+    out.stiffness = secant ? out.k_secant : out.k;
+    out.stiffness_rel_std = secant ? out.k_secant_rel_std : out.k_rel_std;
+    const double ratio = out.stiffness_rel_std / cfg_.converged_rel_std;
+    out.confidence = 1.0 / (1.0 + ratio * ratio);
+    out.converged = out.updates >= cfg_.min_updates && out.stiffness > 0.0 && !out.n_at_bound &&
+                    out.stiffness_rel_std <= cfg_.converged_rel_std;
+    return out;
+}
+
+}  // namespace teleop::control

@@ -1,0 +1,97 @@
+// Per-finger online Hunt-Crossley estimator: F = k*x^n + lambda*x^n*x_dot (Eq. 4), x the joint
+// angle past the contact angle [rad], F the joint torque [N*m] (§4.2.2), theta = [k, lambda]
+// by the RLS of Eq. (5) on a 10 ms step fed from the 1 kHz loop.
+//
+// Beyond the paper: the exponent n is estimated by profile least squares over a bank of Eq. (5)
+// filters, one per n on a grid; the n whose filter has the least residual cost wins, refined
+// between grid points by a parabola through the costs. The result carries a relative standard
+// deviation of k from the covariance and the residual, a confidence and a converged flag.
+// docs/estimator.md has the reasoning and the figures.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "control/config.hpp"
+#include "control/rls.hpp"
+#include "control/velocity.hpp"
+
+namespace teleop::control {
+
+struct HcEstimate {
+    double k = 0.0;            // N*m/rad^n
+    double lambda = 0.0;       // N*m*s/rad^(n+1)
+    double n = 0.0;
+    double k_rel_std = 1e9;    // 1-sigma relative standard deviation of k (covariance + residual)
+    double k_secant = 0.0;     // N*m/rad: secant stiffness tau_ref/x* at the configured tau_ref
+    double k_secant_rel_std = 1e9;
+    double stiffness = 0.0;    // the configured measure (k or k_secant): the finger's value for Eq. (6)
+    double stiffness_rel_std = 1e9;
+    double n_std = 0.0;        // 1-sigma of n (0 when n is fixed)
+    double residual_rms = 0.0; // N*m, RMS a-posteriori residual per update
+    int updates = 0;
+    bool n_at_bound = false;   // the cost minimum sits on the edge of the n grid
+    bool converged = false;
+    double confidence = 0.0;   // 1 / (1 + (stiffness_rel_std / converged_rel_std)^2), 0.5 at the threshold
+};
+
+enum class TickStatus : std::uint8_t {
+    idle,               // not in contact
+    bad_input,          // non-finite angle or torque: dropped, counted
+    skipped_small_x,    // x below x_min (x ~ 0 guard)
+    skipped_unloading,  // x_dot below -unload_velocity
+    accumulating,       // sample taken, step not complete
+    updated,            // Eq. (5) ran this tick
+    rejected,           // the update would have produced a non-finite state: dropped, counted
+};
+
+struct EstimatorCounters {
+    std::uint64_t updates = 0;
+    std::uint64_t bad_input = 0;
+    std::uint64_t skipped_small_x = 0;
+    std::uint64_t skipped_unloading = 0;
+    std::uint64_t windup_limited = 0;
+    std::uint64_t numeric_rejects = 0;
+    std::uint64_t contacts = 0;
+};
+
+class HcEstimator {
+public:
+    // cfg must pass validate(); the constructor takes what it needs and never allocates after.
+    explicit HcEstimator(const EstimatorConfig& cfg) noexcept;
+
+    // New object: theta(0), R(0), costs and counters' per-object state back to the start.
+    void reset() noexcept;
+    // The finger touched; x is measured from contact_angle [rad] from now on. Only the first call
+    // after reset() sets the origin (same object, same contact angle).
+    void begin_contact(double contact_angle) noexcept;
+    void end_contact() noexcept;
+    bool in_contact() const noexcept { return in_contact_; }
+
+    // Every 1 kHz tick: joint angle [rad] and joint torque [N*m] of this finger.
+    TickStatus tick(double joint_angle, double joint_torque) noexcept;
+
+    HcEstimate estimate() const noexcept;
+    const EstimatorCounters& counters() const noexcept { return counters_; }
+    int bank_size() const noexcept { return m_; }
+
+private:
+    void feed(double x, double x_dot, double torque) noexcept;
+    bool run_step() noexcept;
+
+    EstimatorConfig cfg_;
+    int m_;
+    std::array<Rls2, kMaxBank> bank_{};
+    std::array<double, kMaxBank> n_{};
+    std::array<Eigen::Vector2d, kMaxBank> mu_sum_{};
+    double phi_sum_ = 0.0;
+    int samples_ = 0;       // samples in the current step
+    int step_ticks_ = 0;    // in-contact ticks in the current step
+    WindowSlope velocity_;
+    double contact_angle_ = 0.0;
+    bool in_contact_ = false;
+    bool has_contact_angle_ = false;
+    EstimatorCounters counters_{};
+};
+
+}  // namespace teleop::control

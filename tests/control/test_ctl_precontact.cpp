@@ -1,0 +1,231 @@
+// Every transition and every abort of the pre-contact machine, and one whole pre-contact from
+// generated strain-gauge data through estimator, Eq. (6) and Eq. (14) to k_p.
+#include <cmath>
+#include <algorithm>
+#include <cstdio>
+#include <string>
+
+#include "control/contact.hpp"
+#include "control/hc_estimator.hpp"
+#include "control/kp.hpp"
+#include "control/precontact.hpp"
+#include "tests/control/hc_data.hpp"
+#include "tests/support/cmocka.hpp"
+
+using namespace teleop::control;
+using S = PreContactState;
+using A = PreContactAbort;
+
+namespace {
+
+PreContact machine() { return PreContact{PreContactConfig{}, ForceConfig{}, MappingConfig{}}; }
+
+PreContactInput in(std::array<bool, kFingers> contact = {}, std::array<double, kFingers> force = {},
+                   bool valid = false, double ks_paper = 0.0) {
+    PreContactInput i;
+    i.selected = {true, true, true};
+    i.in_contact = contact;
+    i.finger_force_n = force;
+    i.stiffness.valid = valid;
+    i.stiffness.ks_paper = ks_paper;
+    return i;
+}
+
+void expect(const PreContactOutput& o, S s, A a = A::none) {
+    if (o.state != s || o.abort != a)
+        fail_msg("state %s (%s), expected %s (%s)", to_string(o.state), to_string(o.abort), to_string(s),
+                 to_string(a));
+}
+
+// Drive to `release` with one finger touching.
+PreContactOutput to_release(PreContact& m) {
+    m.start();
+    expect(m.tick(in()), S::approach);
+    PreContactOutput o = m.tick(in({true, false, false}, {1.0, 0, 0}));
+    expect(o, S::contact);
+    for (int i = 1; i < 1000; ++i) o = m.tick(in({true, false, false}, {1.8, 0, 0}));
+    expect(o, S::release);
+    return o;
+}
+
+void happy_path(void**) {
+    PreContact m = machine();
+    PreContactOutput o = m.tick(in());
+    expect(o, S::idle);
+    assert_true(o.force_cap_n == 7.0 && !o.estimating && !o.kp_changed);
+    m.start();
+    o = m.tick(in());
+    expect(o, S::approach);
+    assert_true(o.force_cap_n == 2.0 && !o.estimating);
+    o = m.tick(in({false, true, false}, {0.5, 0.5, 0}));
+    expect(o, S::contact);
+    assert_true(o.estimating && o.force_cap_n == 2.0);
+    for (int i = 1; i < 999; ++i) expect(m.tick(in({true, true, true}, {1.9, 1.9, 1.9})), S::contact);
+    o = m.tick(in({true, true, true}, {2.0, 2.0, 2.0}));  // hold of 1 s complete
+    expect(o, S::release);
+    assert_true(o.estimating);
+    for (int i = 0; i < 50; ++i) expect(m.tick(in()), S::release);  // within the grace
+    o = m.tick(in());
+    expect(o, S::estimate_ready);
+    assert_false(o.estimating);
+    o = m.tick(in({}, {}, true, 700.0));
+    expect(o, S::kp_set);
+    assert_true(o.kp_changed && std::fabs(o.kp_target - 850.0 * kRadPerDeg) < 1e-12);
+    assert_true(o.ks_paper == 700.0 && o.force_cap_n == 7.0);
+    o = m.tick(in());
+    expect(o, S::kp_set);
+    assert_false(o.kp_changed);  // the decision is announced once
+}
+
+void abort_no_contact(void**) {
+    PreContact m = machine();
+    m.start();
+    for (int i = 1; i < 10000; ++i) expect(m.tick(in()), S::approach);
+    const PreContactOutput o = m.tick(in());
+    expect(o, S::aborted, A::no_contact_timeout);
+    assert_true(o.kp_changed && std::fabs(o.kp_target - 400.0 * kRadPerDeg) < 1e-12);
+    assert_true(o.force_cap_n == 7.0);
+}
+
+void abort_force_over_cap_in_each_phase(void**) {
+    {
+        PreContact m = machine();
+        m.start();
+        expect(m.tick(in({}, {0, 3.1, 0})), S::aborted, A::force_over_cap);  // approach
+    }
+    {
+        PreContact m = machine();
+        m.start();
+        m.tick(in({true, false, false}, {1, 0, 0}));
+        expect(m.tick(in({true, false, false}, {1, 0, 0})), S::contact);
+        expect(m.tick(in({true, false, false}, {3.5, 0, 0})), S::aborted, A::force_over_cap);  // contact
+    }
+    {
+        PreContact m = machine();
+        to_release(m);
+        const PreContactOutput o = m.tick(in({true, false, false}, {NAN, 0, 0}));  // unknown = over
+        expect(o, S::aborted, A::force_over_cap);
+        assert_true(std::fabs(o.kp_target - 400.0 * kRadPerDeg) < 1e-12);
+    }
+    {
+        // an unselected finger's force is not the pre-contact's business
+        PreContact m = machine();
+        m.start();
+        PreContactInput i = in({}, {0, 0, 5.0});
+        i.selected = {true, true, false};
+        expect(m.tick(i), S::approach);
+    }
+}
+
+void abort_contact_lost(void**) {
+    PreContact m = machine();
+    m.start();
+    m.tick(in({true, false, false}, {1, 0, 0}));
+    for (int i = 0; i < 300; ++i) m.tick(in({true, false, false}, {1, 0, 0}));
+    for (int i = 0; i < 30; ++i) expect(m.tick(in()), S::contact);  // a 30 ms drop-out is forgiven
+    m.tick(in({true, false, false}, {1, 0, 0}));
+    for (int i = 0; i < 50; ++i) expect(m.tick(in()), S::contact);
+    expect(m.tick(in()), S::aborted, A::contact_lost);
+}
+
+void abort_not_converged(void**) {
+    PreContact m = machine();
+    to_release(m);
+    for (int i = 0; i <= 50; ++i) m.tick(in());
+    const PreContactOutput o = m.tick(in({}, {}, false, 0.0));
+    expect(o, S::aborted, A::not_converged);
+    assert_true(o.kp_changed && std::fabs(o.kp_target - 400.0 * kRadPerDeg) < 1e-12);
+}
+
+void abort_release_timeout(void**) {
+    PreContact m = machine();
+    to_release(m);
+    for (int i = 1; i < 4999; ++i) expect(m.tick(in({true, false, false}, {1, 0, 0})), S::release);
+    expect(m.tick(in({true, false, false}, {1, 0, 0})), S::aborted, A::release_timeout);
+}
+
+void cancel_and_restart(void**) {
+    PreContact m = machine();
+    m.cancel();  // nothing to cancel
+    expect(m.tick(in()), S::idle);
+    m.start();
+    m.tick(in());
+    m.cancel();
+    const PreContactOutput o = m.tick(in());
+    expect(o, S::aborted, A::cancelled);
+    assert_true(std::string(to_string(o.abort)).size() > 3);
+    m.start();  // a fresh pre-contact after an abort
+    expect(m.tick(in()), S::approach);
+    expect(m.tick(in({true, true, true}, {1, 1, 1})), S::contact);
+}
+
+// One whole pre-contact: three fingers on the tennis ball, the 2 N squeeze of ~1 s generated with
+// the strain-gauge noise, contact detection, estimators (x from the true contact angle, see
+// docs/estimator.md), Eq. (6), Eq. (14), ramped k_p.
+void whole_precontact(void**) {
+    using namespace teleop::control::testdata;
+    const ControlConfig cfg;
+    PreContact m{cfg.precontact, cfg.force, cfg.mapping};
+    KpScheduler kp{cfg.mapping, 1000.0};
+    std::array<HcEstimator, kFingers> est{HcEstimator{cfg.estimator}, HcEstimator{cfg.estimator},
+                                          HcEstimator{cfg.estimator}};
+    std::array<ContactDetector, kFingers> det{ContactDetector{cfg.contact}, ContactDetector{cfg.contact},
+                                              ContactDetector{cfg.contact}};
+    std::array<PreContactRun, kFingers> runs{PreContactRun{kTennisBall, 1}, PreContactRun{kTennisBall, 2},
+                                             PreContactRun{kTennisBall, 3}};
+    for (auto& e : est) e.reset();
+    m.start();
+    std::array<bool, kFingers> touched{};
+    PreContactOutput o;
+    const int total = std::max({runs[0].ticks(), runs[1].ticks(), runs[2].ticks()}) + 200;
+    for (int t = 0; t < total; ++t) {
+        PreContactInput pi;
+        pi.selected = {true, true, true};
+        std::array<HcEstimate, kFingers> e;
+        for (std::size_t f = 0; f < 3; ++f) {
+            const int i = std::min(t, runs[f].ticks() - 1);
+            auto s = runs[f].sample(i);
+            if (t >= runs[f].ticks()) s.torque = 0.0;
+            const auto edge = det[f].update(s.torque, s.angle);
+            if (edge == ContactDetector::Edge::touched) {
+                est[f].begin_contact(runs[f].contact_angle());
+                touched[f] = true;
+            }
+            if (edge == ContactDetector::Edge::released) est[f].end_contact();
+            if (o.estimating || m.state() == S::approach) est[f].tick(s.angle, s.torque);
+            pi.in_contact[f] = det[f].in_contact();
+            pi.finger_force_n[f] = det[f].filtered_torque() / kLeverM;
+            e[f] = est[f].estimate();
+        }
+        pi.stiffness = aggregate_stiffness(e, touched, cfg.mapping);
+        o = m.tick(pi);
+        if (o.kp_changed) kp.request(o.kp_target);
+        kp.tick(pi.in_contact[0] || pi.in_contact[1] || pi.in_contact[2]);
+        if (o.state == S::kp_set || o.state == S::aborted) break;
+    }
+    expect(o, S::kp_set);
+    const double ks_true = 0.08 / std::pow(0.08 / kTennisBall.k, 1.0 / kTennisBall.n);
+    const double ks_paper_true = cfg.mapping.ks_to_paper(ks_true);
+    std::printf("precontact: tennis ball K_s paper-scale %.1f (truth %.1f), k_p target %.1f deg/m\n",
+                o.ks_paper, ks_paper_true, o.kp_target / kRadPerDeg);
+    assert_true(std::fabs(o.ks_paper - ks_paper_true) < 0.05 * ks_paper_true);
+    assert_true(std::fabs(ks_paper_true - 470.0) < 0.5);  // the stand-in's design value
+    for (int i = 0; i < 600; ++i) kp.tick(false);
+    assert_true(std::fabs(kp.current() - o.kp_target) < 1e-12);
+}
+
+}  // namespace
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(happy_path),
+        cmocka_unit_test(abort_no_contact),
+        cmocka_unit_test(abort_force_over_cap_in_each_phase),
+        cmocka_unit_test(abort_contact_lost),
+        cmocka_unit_test(abort_not_converged),
+        cmocka_unit_test(abort_release_timeout),
+        cmocka_unit_test(cancel_and_restart),
+        cmocka_unit_test(whole_precontact),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
