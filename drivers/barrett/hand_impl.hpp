@@ -60,7 +60,7 @@ struct Hand::Impl {
     bool has_strain[kDigits] = {};
     bool has_secondary[kDigits] = {};
     int sg_group = kGroupHand;
-    char reason[160] = {};
+    char reason[256] = {};
     HandCounters counters;
     StartupReport report;
 };
