@@ -1,0 +1,87 @@
+// teleopd's configuration: one TOML file per box (docs/config.md documents every key with its unit
+// and default). Parsing is start-up code: it allocates and reports every problem it finds, each as
+// "FILE:LINE: key 'a.b': what is wrong, got X". Unknown keys are errors, so a typo never silently
+// leaves a default in place.
+//
+// Control parameters land in control::ControlConfig unchanged, in the units its fields are named
+// for (k_p in deg/m, K_s in the paper's scale); control/config.hpp's accessors are the one place
+// where paper units become SI. Everything else here is SI or named with its unit.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+
+#include "control/config.hpp"
+
+namespace teleop::config {
+
+enum class Role : std::uint8_t { kMaster, kSlave };
+enum class RtPolicy : std::uint8_t {
+    kEnforce,     // refuse to run without SCHED_FIFO, locked memory and the requested CPUs
+    kBestEffort,  // try, warn, carry on (development machines, CI)
+};
+enum class Mapping : std::uint8_t { kVariable, kConstant };
+
+struct HandDevice {
+    bool emulated = true;
+    std::string can_interface;  // "socketcan:IFNAME" -> IFNAME
+};
+
+struct FalconDevice {
+    bool emulated = true;
+    int usb_index = 0;  // "usb" = 0, "usb:N" = N-th Falcon found
+};
+
+struct LoopRt {
+    int priority = 0;  // SCHED_FIFO 1..99; 0 = SCHED_OTHER
+    int cpu = -1;      // CPU to pin to; -1 = not pinned
+};
+
+struct RtSettings {
+    RtPolicy policy = RtPolicy::kEnforce;
+    bool lock_memory = true;
+    LoopRt io{90, 2};         // Falcon USB / CAN I/O loop
+    LoopRt link{80, 3};
+    LoopRt estimator{70, 3};
+    LoopRt telemetry{0, -1};
+};
+
+struct LinkSettings {
+    std::string peer;                 // IPv4 address of the other box
+    std::uint16_t peer_port = 47800;
+    std::string bind = "0.0.0.0";
+    std::uint16_t bind_port = 47800;
+    std::string key_file;
+    std::uint32_t lost_after = 20;    // cycles (libfranka: 20)
+    std::uint32_t replay_window = 64; // sequence numbers
+    std::uint32_t hello_every = 10;   // cycles between handshake attempts
+    double force_ramp_s = 0.1;        // master: force feedback to zero over this after a loss
+};
+
+struct TeleopConfig {
+    std::string source;  // file the config came from
+    Role role = Role::kMaster;
+    HandDevice hand;
+    FalconDevice falcon;
+    LinkSettings link;
+    RtSettings rt;
+    std::string telemetry_name;  // shared-memory segment name; default "teleop-<role>"
+    std::string can_log_file;    // "" = no CAN log
+    Mapping mapping = Mapping::kVariable;
+    control::ControlConfig control;
+};
+
+// Reads and validates FILE. On failure *error holds one line per problem.
+bool load_config(const std::string& path, TeleopConfig* out, std::string* error);
+// The same on text already in memory; `source_name` is what the messages call the file.
+bool parse_config(std::string_view text, const std::string& source_name, TeleopConfig* out,
+                  std::string* error);
+
+const char* to_string(Role r);
+const char* to_string(RtPolicy p);
+
+// Every key the parser accepts, dotted ("link.lost_after"), for the docs check.
+std::string all_keys();
+
+}  // namespace teleop::config
