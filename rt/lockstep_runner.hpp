@@ -1,0 +1,60 @@
+// The lockstep runner: the same Steps as the real-time runner, in virtual time, as fast as the CPU
+// allows. Each loop is released at phase + k * period exactly (integer ns, no accumulated error),
+// and the releases of all loops are merged in time order. Loops due at the same instant run in
+// priority order (higher first, as SCHED_FIFO on one CPU would run them); loops of equal priority
+// due together run in an order drawn from the seed, so a test can explore interleavings and still
+// replay any one of them exactly. Same seed, same steps: the same sequence of step calls.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "rt/clocks.hpp"
+#include "rt/loop_counters.hpp"
+#include "rt/step.hpp"
+
+namespace teleop::rt {
+
+class LockstepRunner {
+public:
+    explicit LockstepRunner(std::uint64_t seed, Nanos start = 0);
+
+    // Start-up only; returns the loop's index. period must be positive.
+    std::size_t add(Step& step, Nanos period, Nanos phase = 0, int priority = 0, std::string name = "loop");
+
+    // Runs every release strictly before t_end, then leaves the clock at t_end. Allocation-free.
+    void run_until(Nanos t_end) noexcept;
+    void run_for(Nanos duration) noexcept { run_until(clock_.now() + duration); }
+
+    VirtualClock& clock() { return clock_; }
+    const VirtualClock& clock() const { return clock_; }
+    std::uint64_t seed() const { return seed_; }
+    std::size_t size() const { return loops_.size(); }
+    const LoopCounters& counters(std::size_t i) const { return loops_.at(i)->counters; }
+    const std::string& name(std::size_t i) const { return loops_.at(i)->name; }
+
+private:
+    struct Loop {
+        Step* step;
+        Nanos period;
+        Nanos phase;
+        int priority;
+        std::string name;
+        std::uint64_t k = 0;  // releases done
+        LoopCounters counters;
+        Nanos next() const { return phase + static_cast<Nanos>(k) * period; }
+    };
+    std::uint64_t next_random() noexcept;
+
+    std::uint64_t seed_;
+    std::uint64_t rng_state_;
+    Nanos start_;
+    VirtualClock clock_;
+    std::vector<std::unique_ptr<Loop>> loops_;
+    std::vector<Loop*> due_;  // scratch, sized in add()
+};
+
+}  // namespace teleop::rt

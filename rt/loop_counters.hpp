@@ -1,0 +1,49 @@
+// Live counters of one periodic loop. Exactly one thread writes them (the loop's own thread, or
+// the lockstep runner); any thread may read them (supervisor, status display, telemetry). Each
+// field is a relaxed atomic: readers need the values, not an ordering with other data, and a
+// single writer can update with load+store instead of a locked read-modify-write.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+
+#include "rt/time.hpp"
+
+namespace teleop::rt {
+
+struct LoopCounters {
+    std::atomic<std::uint64_t> ticks{0};
+    // A tick overran when its step finished after the next release; the runner then skips the
+    // releases already passed (see periodic_runner.hpp) and counts them here.
+    std::atomic<std::uint64_t> overruns{0};
+    std::atomic<std::uint64_t> missed_releases{0};
+    std::atomic<std::uint32_t> miss_streak{0};          // consecutive overrun ticks, now
+    std::atomic<std::uint32_t> longest_miss_streak{0};  // the longest such run so far
+    // Wake-up latency of the last tick and its extremes, for live displays (ns).
+    std::atomic<Nanos> last_latency{0};
+    std::atomic<Nanos> min_latency{0};
+    std::atomic<Nanos> max_latency{0};
+    std::atomic<Nanos> latency_sum{0};
+
+    // Writer side: one tick's outcome.
+    void on_tick(Nanos latency, bool overran, std::uint64_t skipped) noexcept {
+        constexpr auto r = std::memory_order_relaxed;
+        const std::uint64_t n = ticks.load(r);
+        if (n == 0 || latency < min_latency.load(r)) min_latency.store(latency, r);
+        if (n == 0 || latency > max_latency.load(r)) max_latency.store(latency, r);
+        last_latency.store(latency, r);
+        latency_sum.store(latency_sum.load(r) + latency, r);
+        if (overran) {
+            overruns.store(overruns.load(r) + 1, r);
+            missed_releases.store(missed_releases.load(r) + skipped, r);
+            const std::uint32_t streak = miss_streak.load(r) + 1;
+            miss_streak.store(streak, r);
+            if (streak > longest_miss_streak.load(r)) longest_miss_streak.store(streak, r);
+        } else if (miss_streak.load(r) != 0) {
+            miss_streak.store(0, r);
+        }
+        ticks.store(n + 1, std::memory_order_release);
+    }
+};
+
+}  // namespace teleop::rt

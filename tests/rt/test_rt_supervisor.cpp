@@ -1,0 +1,144 @@
+// The rate supervisor in virtual time: the 997..1003 band at 1 kHz, rate faults, the latched trip
+// after N consecutive deadline misses (and not after N-1), and the stall trip.
+#include <cstdint>
+
+#include "rt/lockstep_runner.hpp"
+#include "rt/rate_supervisor.hpp"
+
+#include "tests/support/cmocka.hpp"  // last: cmocka.h defines macros such as fail()
+
+using namespace teleop::rt;
+
+namespace {
+
+struct Recorder final : TripHandler {
+    void on_trip(const Trip& t) noexcept override {
+        ++calls;
+        last = t;
+    }
+    int calls = 0;
+    Trip last{};
+};
+
+// A fake loop: the test decides per window how many ticks happen and whether they overran.
+struct FakeLoop {
+    LoopCounters counters;
+    void ticks(int n, bool overran = false) {
+        for (int i = 0; i < n; ++i) counters.on_tick(1000, overran, overran ? 1 : 0);
+    }
+};
+
+// A real step in the lockstep runner whose ticks the supervisor counts.
+struct Nop final : Step {
+    void step(Nanos) noexcept override {}
+};
+
+}  // namespace
+
+static void healthy_1khz_loop_passes_every_window(void**) {
+    LockstepRunner r(1);
+    Nop loop;
+    const std::size_t i = r.add(loop, kMillisecond, 0, 90, "io");
+    Recorder rec;
+    RateSupervisor sup(SupervisorConfig{}, rec);
+    sup.watch("io", r.counters(i), kMillisecond);
+    r.add(sup, 10 * kMillisecond, 0, 10, "supervisor");  // 100 Hz, after the io loop at ties
+    r.run_for(5 * kSecond + kMillisecond);
+    const LoopHealth& h = sup.health(0);
+    assert_int_equal(h.expected_per_window, 1000);
+    assert_int_equal(h.min_per_window, 997);
+    assert_int_equal(h.max_per_window, 1003);
+    assert_int_equal(h.windows, 5);
+    assert_int_equal(h.last_window_ticks, 1000);
+    assert_int_equal(h.rate_faults, 0);
+    assert_true(h.rate_ok);
+    assert_false(sup.tripped());
+    assert_int_equal(rec.calls, 0);
+}
+
+static void rate_band_edges(void**) {
+    const int counts[] = {996, 997, 1003, 1004};
+    const bool ok[] = {false, true, true, false};
+    for (int k = 0; k < 4; ++k) {
+        FakeLoop loop;
+        Recorder rec;
+        RateSupervisor sup(SupervisorConfig{}, rec);
+        sup.watch("io", loop.counters, kMillisecond);
+        sup.step(0);
+        loop.ticks(counts[k]);
+        sup.step(kSecond);
+        assert_int_equal(sup.health(0).windows, 1);
+        assert_int_equal(sup.health(0).last_window_ticks, counts[k]);
+        assert_int_equal(sup.health(0).rate_ok, ok[k]);
+        assert_int_equal(sup.health(0).rate_faults, ok[k] ? 0 : 1);
+        assert_false(sup.tripped());  // a rate fault alone is counted, not tripped
+    }
+}
+
+static void trips_after_n_consecutive_misses_once(void**) {
+    FakeLoop loop;
+    Recorder rec;
+    SupervisorConfig cfg;
+    cfg.trip_after_misses = 20;
+    RateSupervisor sup(cfg, rec);
+    sup.watch("link", loop.counters, kMillisecond);
+    sup.step(0);
+    // 19 misses, a good tick, 19 misses: repeated but never 20 in a row
+    loop.ticks(19, true);
+    loop.ticks(1);
+    loop.ticks(19, true);
+    sup.step(100 * kMillisecond);
+    assert_false(sup.tripped());
+    assert_int_equal(loop.counters.overruns.load(), 38);
+    loop.ticks(1, true);  // 20th consecutive
+    sup.step(200 * kMillisecond);
+    assert_true(sup.tripped());
+    assert_int_equal(rec.calls, 1);
+    assert_int_equal(static_cast<int>(rec.last.reason), static_cast<int>(TripReason::kDeadlineMisses));
+    assert_string_equal(rec.last.loop_name, "link");
+    assert_int_equal(rec.last.value, 20);
+    assert_int_equal(rec.last.at, 200 * kMillisecond);
+    // latched: more misses and more checks do not call the handler again
+    loop.ticks(50, true);
+    sup.step(300 * kMillisecond);
+    sup.step(400 * kMillisecond);
+    assert_int_equal(rec.calls, 1);
+}
+
+static void trips_when_a_loop_stops_ticking(void**) {
+    FakeLoop healthy, stuck;
+    Recorder rec;
+    RateSupervisor sup(SupervisorConfig{}, rec);
+    sup.watch("io", healthy.counters, kMillisecond);
+    sup.watch("estimator", stuck.counters, 10 * kMillisecond);
+    sup.step(0);
+    for (int k = 1; k <= 20; ++k) {  // 2 s in 100 ms steps; the estimator ticks only at first
+        healthy.ticks(100);
+        if (k <= 3) stuck.ticks(10);
+        sup.step(k * 100 * kMillisecond);
+        if (k < 20) assert_false(sup.tripped());
+    }
+    assert_false(sup.tripped());  // 1.7 s without a tick: not yet
+    healthy.ticks(100);
+    sup.step(21 * 100 * kMillisecond);
+    healthy.ticks(100);
+    sup.step(22 * 100 * kMillisecond);
+    healthy.ticks(100);
+    sup.step(23 * 100 * kMillisecond);
+    assert_true(sup.tripped());
+    assert_int_equal(static_cast<int>(rec.last.reason), static_cast<int>(TripReason::kStall));
+    assert_int_equal(rec.last.loop, 1);
+    assert_int_equal(rec.last.value, 2 * kSecond);
+    assert_int_equal(sup.health(1).rate_faults, 2);  // both complete windows were short
+    assert_int_equal(sup.health(0).rate_faults, 0);
+}
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(healthy_1khz_loop_passes_every_window),
+        cmocka_unit_test(rate_band_edges),
+        cmocka_unit_test(trips_after_n_consecutive_misses_once),
+        cmocka_unit_test(trips_when_a_loop_stops_ticking),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
