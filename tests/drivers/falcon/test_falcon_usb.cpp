@@ -6,6 +6,9 @@
 #include "drivers/falcon/ftdi.hpp"
 #include "drivers/falcon_emu/falcon_emulator.hpp"
 #include "drivers/usb/emulated_device.hpp"
+#include "drivers/usb/libusb_device.hpp"
+#include <libusb-1.0/libusb.h>
+#include <set>
 // cmocka.h defines macros that clash with Eigen: include it last.
 #include "tests/support/cmocka.hpp"
 
@@ -112,12 +115,54 @@ static void boot_mode_registers(void**) {
     assert_int_equal(emu.ftdi().counters().purges_tx, 1);
 }
 
+static void libusb_errors_all_mapped(void**) {
+    const int codes[] = {LIBUSB_ERROR_IO,        LIBUSB_ERROR_INVALID_PARAM, LIBUSB_ERROR_ACCESS,
+                         LIBUSB_ERROR_NO_DEVICE, LIBUSB_ERROR_NOT_FOUND,     LIBUSB_ERROR_BUSY,
+                         LIBUSB_ERROR_TIMEOUT,   LIBUSB_ERROR_OVERFLOW,      LIBUSB_ERROR_PIPE,
+                         LIBUSB_ERROR_INTERRUPTED, LIBUSB_ERROR_NO_MEM,      LIBUSB_ERROR_NOT_SUPPORTED,
+                         LIBUSB_ERROR_OTHER};
+    std::set<std::string> seen;
+    for (int c : codes) {
+        const std::string m = usb::libusb_error_message(c);
+        assert_non_null(std::strstr(m.c_str(), libusb_error_name(c)));
+        assert_true(m.size() > std::strlen(libusb_error_name(c)) + 10);  // says more than the name
+        assert_true(seen.insert(m).second);
+    }
+    assert_non_null(std::strstr(usb::libusb_error_message(LIBUSB_ERROR_ACCESS).c_str(), "udev"));
+    assert_non_null(std::strstr(usb::libusb_error_message(-999).c_str(), "-999"));
+    assert_int_equal(static_cast<int>(usb::status_from_libusb_error(LIBUSB_ERROR_NO_DEVICE)), static_cast<int>(usb::Status::disconnected));
+    assert_int_equal(static_cast<int>(usb::status_from_libusb_error(LIBUSB_ERROR_TIMEOUT)), static_cast<int>(usb::Status::timeout));
+    assert_int_equal(static_cast<int>(usb::status_from_libusb_error(LIBUSB_ERROR_PIPE)), static_cast<int>(usb::Status::stall));
+    assert_int_equal(static_cast<int>(usb::status_from_libusb_error(LIBUSB_ERROR_OVERFLOW)), static_cast<int>(usb::Status::overflow));
+    assert_int_equal(static_cast<int>(usb::status_from_libusb_error(LIBUSB_ERROR_IO)), static_cast<int>(usb::Status::io_error));
+    const int ts[] = {LIBUSB_TRANSFER_COMPLETED, LIBUSB_TRANSFER_ERROR, LIBUSB_TRANSFER_TIMED_OUT, LIBUSB_TRANSFER_CANCELLED,
+                      LIBUSB_TRANSFER_STALL, LIBUSB_TRANSFER_NO_DEVICE, LIBUSB_TRANSFER_OVERFLOW};
+    std::set<std::string> tseen;
+    for (int t : ts) assert_true(tseen.insert(usb::libusb_transfer_status_message(t)).second);
+    assert_int_equal(static_cast<int>(usb::status_from_transfer_status(LIBUSB_TRANSFER_NO_DEVICE)), static_cast<int>(usb::Status::disconnected));
+}
+
+static void libusb_open_without_device_is_specific(void**) {
+    // No Falcon on this machine's bus (or no bus at all): either way a message naming the device.
+    usb::LibusbSelector sel;
+    sel.vendor_id = 0x0403;
+    sel.product_id = 0xCB48;
+    sel.index = 3;
+    std::string err;
+    auto d = usb::LibusbDevice::open(sel, err);
+    if (d) return;  // a real Falcon at index 3: nothing to assert about its absence
+    std::fprintf(stderr, "# %s\n", err.c_str());
+    assert_true(std::strstr(err.c_str(), "0403:cb48") != nullptr || std::strstr(err.c_str(), "libusb_init") != nullptr);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(baud_divisors),
         cmocka_unit_test(emulated_device_rules),
         cmocka_unit_test(status_bytes_stripped_and_status_only_normal),
         cmocka_unit_test(boot_mode_registers),
+        cmocka_unit_test(libusb_errors_all_mapped),
+        cmocka_unit_test(libusb_open_without_device_is_specific),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
