@@ -127,6 +127,32 @@ bool verify(const std::uint8_t* packet, const Key& key) noexcept {
     return crypto_auth_verify(packet + kSignedSize, packet, kSignedSize, key.data()) == 0;
 }
 
+Mac::Mac() noexcept : Mac(Key{}) {}
+
+Mac::Mac(const Key& key) noexcept {
+    crypto_auth_hmacsha512256_init(&keyed_, key.data(), kKeySize);
+}
+
+Mac::~Mac() { wipe(); }
+
+void Mac::wipe() noexcept { sodium_memzero(&keyed_, sizeof keyed_); }
+
+void Mac::sign(Bytes& packet) const noexcept {
+    crypto_auth_hmacsha512256_state s = keyed_;
+    crypto_auth_hmacsha512256_update(&s, packet.data(), kSignedSize);
+    crypto_auth_hmacsha512256_final(&s, packet.data() + kSignedSize);
+    sodium_memzero(&s, sizeof s);
+}
+
+bool Mac::verify(const std::uint8_t* packet) const noexcept {
+    crypto_auth_hmacsha512256_state s = keyed_;
+    std::uint8_t tag[kTagSize];
+    crypto_auth_hmacsha512256_update(&s, packet, kSignedSize);
+    crypto_auth_hmacsha512256_final(&s, tag);
+    sodium_memzero(&s, sizeof s);
+    return crypto_verify_32(tag, packet + kSignedSize) == 0;  // constant time
+}
+
 NonceSource::NonceSource() {
     std::string ignored;
     crypto_ready(&ignored);

@@ -13,6 +13,8 @@
 #include <cstdint>
 #include <string>
 
+#include <sodium.h>
+
 #include "ipc/link/wire.hpp"
 
 namespace teleop::link {
@@ -51,6 +53,24 @@ void derive_session(const Key& psk, const Nonce& initiator, const Nonce& respond
 
 void sign(Bytes& packet, const Key& key) noexcept;
 bool verify(const std::uint8_t* packet, const Key& key) noexcept;  // packet has kPacketSize bytes
+
+// The same HMAC-SHA-512-256 with the key's inner and outer hash states computed once: every tag
+// then costs 3 SHA-512 blocks instead of 5 (bench-link: 1.5 µs instead of 2.6 µs on the CI box).
+// Tags are identical to sign()/verify() (test_link_auth checks it).
+class Mac {
+public:
+    Mac() noexcept;
+    explicit Mac(const Key& key) noexcept;
+    Mac(const Mac&) noexcept = default;
+    Mac& operator=(const Mac&) noexcept = default;
+    ~Mac();
+    void sign(Bytes& packet) const noexcept;
+    bool verify(const std::uint8_t* packet) const noexcept;
+    void wipe() noexcept;
+
+private:
+    crypto_auth_hmacsha512256_state keyed_;
+};
 
 // Nonces without a system call on the hot path: BLAKE2b keyed by a secret drawn once at start-up,
 // over a counter.

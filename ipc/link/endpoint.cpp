@@ -31,7 +31,7 @@ const char* to_string(DropReason r) noexcept {
 Endpoint::Endpoint(const EndpointConfig& config, const Key& psk, Datagram& io, NonceSource nonces)
     : config_(config),
       psk_(psk),
-      handshake_key_(derive_handshake_key(psk)),
+      handshake_mac_(derive_handshake_key(psk)),
       io_(io),
       nonces_(nonces),
       replay_(config.replay_window),
@@ -81,7 +81,7 @@ void Endpoint::handle(const std::uint8_t* p, std::size_t len, const PeerAddr& fr
     const Kind kind = peek_kind(p);
     if (kind == Kind::kData) {
         if (session_id_ == 0 || peek_session(p) != session_id_) return drop(DropReason::kNoSession, from);
-        if (!verify(p, session_key_)) return drop(DropReason::kUnauthenticated, from);
+        if (!session_mac_.verify(p)) return drop(DropReason::kUnauthenticated, from);
         const ReplayVerdict v = replay_.check(peek_seq(p));
         if (v == ReplayVerdict::kReplayed) return drop(DropReason::kReplayed, from);
         if (v == ReplayVerdict::kStale) return drop(DropReason::kStale, from);
@@ -91,7 +91,7 @@ void Endpoint::handle(const std::uint8_t* p, std::size_t len, const PeerAddr& fr
     // Handshakes go one way each: hello master -> slave, ack slave -> master.
     const bool expected = (kind == Kind::kHello) == (config_.role == Role::kSlave);
     if (!expected) return drop(DropReason::kWrongRole, from);
-    if (!verify(p, handshake_key_)) return drop(DropReason::kUnauthenticated, from);
+    if (!handshake_mac_.verify(p)) return drop(DropReason::kUnauthenticated, from);
     if (decode(p, len, &in_) != DecodeStatus::kOk) return drop(DropReason::kMalformed, from);
     if (kind == Kind::kHello) handle_hello(in_, now);
     else handle_ack(in_, now);
@@ -165,7 +165,9 @@ void Endpoint::handle_ack(const Packet& pk, rt::Nanos now) noexcept {
 void Endpoint::start_session(const Nonce& initiator, const Nonce& responder) noexcept {
     initiator_ = initiator;
     responder_ = responder;
-    derive_session(psk_, initiator, responder, &session_key_, &session_id_);
+    Key session_key;
+    derive_session(psk_, initiator, responder, &session_key, &session_id_);
+    session_mac_ = Mac(session_key);
     confirmed_ = false;
     tx_seq_ = 0;
     echo_seq_ = 0;
@@ -175,7 +177,7 @@ void Endpoint::start_session(const Nonce& initiator, const Nonce& responder) noe
 }
 
 void Endpoint::end_session() noexcept {
-    sodium_memzero(session_key_.data(), kKeySize);
+    session_mac_.wipe();
     session_id_ = 0;
     confirmed_ = false;
     if (config_.role == Role::kMaster) {
@@ -195,7 +197,7 @@ void Endpoint::fill_header(Kind kind, std::uint64_t seq, rt::Nanos now) noexcept
 
 void Endpoint::transmit() noexcept {
     encode(out_, tx_);
-    sign(tx_, out_.header.kind == Kind::kData ? session_key_ : handshake_key_);
+    (out_.header.kind == Kind::kData ? session_mac_ : handshake_mac_).sign(tx_);
     if (io_.send(tx_.data(), tx_.size()) == IoStatus::kOk) bump(counters_.sent);
     else bump(counters_.send_failed);
 }

@@ -69,7 +69,8 @@ private:
     void fill_header(Kind kind, std::uint64_t seq, rt::Nanos now) noexcept;
 
     EndpointConfig config_;
-    Key psk_, handshake_key_, session_key_;
+    Key psk_;
+    Mac handshake_mac_, session_mac_;
     Datagram& io_;
     NonceSource nonces_;
 

@@ -107,6 +107,35 @@ static void tags_verify_and_reject(void**) {
     }
 }
 
+// The precomputed-state Mac gives the very tags of crypto_auth.
+static void mac_matches_crypto_auth(void**) {
+    std::array<std::uint8_t, kKeySize> raw{};
+    for (std::size_t i = 0; i < raw.size(); ++i) raw[i] = static_cast<std::uint8_t>(i * 13);
+    const Key key(raw);
+    const Mac mac(key);
+    for (int n = 0; n < 50; ++n) {
+        Packet p;
+        p.header.seq = static_cast<std::uint64_t>(n) + 1;
+        p.header.session = 5;
+        p.command.finger[1] = n * 0.1;
+        Bytes a, b;
+        encode(p, a);
+        b = a;
+        sign(a, key);
+        mac.sign(b);
+        assert_memory_equal(a.data(), b.data(), kPacketSize);
+        assert_true(mac.verify(a.data()));
+        a[kPacketSize - 1] ^= 1;
+        assert_false(mac.verify(a.data()));
+    }
+    Mac wiped(key);
+    wiped.wipe();
+    Bytes c;
+    encode(Packet{}, c);
+    mac.sign(c);
+    assert_false(wiped.verify(c.data()));
+}
+
 static void sessions_differ_by_nonce(void**) {
     std::array<std::uint8_t, kKeySize> raw{};
     const Key psk(raw);
@@ -174,7 +203,7 @@ static void replay_window_slides_cleanly(void**) {
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(keygen_then_load),        cmocka_unit_test(key_file_errors),
-        cmocka_unit_test(tags_verify_and_reject),  cmocka_unit_test(sessions_differ_by_nonce),
+        cmocka_unit_test(tags_verify_and_reject),  cmocka_unit_test(mac_matches_crypto_auth),  cmocka_unit_test(sessions_differ_by_nonce),
         cmocka_unit_test(nonces_are_distinct_and_seedable), cmocka_unit_test(replay_window_classifies),
         cmocka_unit_test(replay_window_slides_cleanly),
     };

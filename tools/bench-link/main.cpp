@@ -1,0 +1,182 @@
+// bench-link: our link's round trip on loopback against a bare UDP ping-pong of the same 168-byte
+// datagram, in the same run. Link = encode + HMAC sign + send, then receive + peer check + header
+// check + verify + replay window + decode, on both sides of every round trip. Both variants use
+// the same sockets and the same poll(2) wait, so the ratio is the protocol's cost, not the I/O's.
+// Prints `key: value` lines; figures are medians over runs of per-run medians.
+#include <poll.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <ctime>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "ipc/link/auth.hpp"
+#include "ipc/link/replay.hpp"
+#include "ipc/link/udp.hpp"
+#include "ipc/link/wire.hpp"
+
+using namespace teleop::link;
+
+namespace {
+
+std::int64_t now_ns() {
+    timespec t{};
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
+}
+
+bool wait_readable(int fd, int timeout_ms) {
+    pollfd p{fd, POLLIN, 0};
+    return ::poll(&p, 1, timeout_ms) == 1;
+}
+
+struct Side {
+    UdpDatagram udp;
+    Mac mac;
+    ReplayWindow replay{64};
+    Packet out, in;
+    Bytes tx{}, rx{};
+    std::uint64_t seq = 0;
+    std::uint64_t bad = 0;
+
+    void send(bool secure, Role role, std::int64_t t) {
+        if (secure) {
+            out.header.kind = Kind::kData;
+            out.header.role = role;
+            out.header.session = 1;
+            out.header.seq = ++seq;
+            out.header.send_time = t;
+            out.command.finger[0] = static_cast<double>(seq);
+            out.report.angle[0] = static_cast<double>(seq);
+            encode(out, tx);
+            mac.sign(tx);
+        } else {
+            tx[0] = static_cast<std::uint8_t>(++seq);
+        }
+        udp.send(tx.data(), tx.size());
+    }
+    // Returns false on timeout.
+    bool receive(bool secure, const PeerAddr& peer) {
+        if (!wait_readable(udp.fd(), 1000)) return false;
+        std::size_t len = 0;
+        PeerAddr from;
+        if (udp.recv(rx.data(), rx.size(), &len, &from) != IoStatus::kOk) return false;
+        if (!secure) return true;
+        if (!(from == peer) || check_header(rx.data(), len) != DecodeStatus::kOk || !mac.verify(rx.data()) ||
+            replay.check(peek_seq(rx.data())) != ReplayVerdict::kFresh ||
+            decode(rx.data(), len, &in) != DecodeStatus::kOk) {
+            ++bad;
+            return true;
+        }
+        replay.accept(in.header.seq);
+        return true;
+    }
+};
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0 : v[v.size() / 2];
+}
+
+double percentile(std::vector<double> v, double q) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0 : v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+}
+
+// One run of `n` round trips; returns the per-round-trip times in µs.
+std::vector<double> run(bool secure, int n, const Key& key, std::uint64_t* bad) {
+    Side client, server;
+    std::string err;
+    if (!client.udp.open({0x7F000001, 0}, {}, &err) || !server.udp.open({0x7F000001, 0}, {}, &err)) {
+        std::fprintf(stderr, "bench-link: %s\n", err.c_str());
+        std::exit(1);
+    }
+    client.udp.set_peer(server.udp.local());
+    server.udp.set_peer(client.udp.local());
+    client.mac = Mac(key);
+    server.mac = Mac(key);
+    std::atomic<bool> stop{false};
+    std::thread pong([&] {
+        while (!stop.load(std::memory_order_relaxed)) {
+            if (!wait_readable(server.udp.fd(), 20)) continue;
+            if (server.receive(secure, client.udp.local())) server.send(secure, Role::kSlave, now_ns());
+        }
+    });
+    std::vector<double> rtt;
+    rtt.reserve(static_cast<std::size_t>(n));
+    for (int i = 0; i < n + 200; ++i) {  // the first 200 warm caches and the scheduler
+        const std::int64_t t0 = now_ns();
+        client.send(secure, Role::kMaster, t0);
+        if (!client.receive(secure, server.udp.local())) {
+            std::fprintf(stderr, "bench-link: no reply within 1 s\n");
+            std::exit(1);
+        }
+        const std::int64_t t1 = now_ns();
+        if (i >= 200) rtt.push_back(static_cast<double>(t1 - t0) * 1e-3);
+    }
+    stop = true;
+    pong.join();
+    *bad += client.bad + server.bad;
+    return rtt;
+}
+
+// CPU cost of the protocol alone: one packet encoded, signed, verified and decoded.
+double codec_auth_us(const Key& key, int n) {
+    Packet p, q;
+    Bytes b{};
+    const Mac mac(key);
+    const std::int64_t t0 = now_ns();
+    std::uint64_t ok = 0;
+    for (int i = 0; i < n; ++i) {
+        p.header.seq = static_cast<std::uint64_t>(i) + 1;
+        p.header.session = 1;
+        encode(p, b);
+        mac.sign(b);
+        ok += mac.verify(b.data()) && decode(b.data(), b.size(), &q) == DecodeStatus::kOk;
+    }
+    const std::int64_t t1 = now_ns();
+    if (ok != static_cast<std::uint64_t>(n)) std::fprintf(stderr, "bench-link: codec self-check failed\n");
+    return static_cast<double>(t1 - t0) * 1e-3 / n;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    const int runs = argc > 1 ? std::atoi(argv[1]) : 7;
+    const int n = argc > 2 ? std::atoi(argv[2]) : 3000;
+    std::string err;
+    if (!crypto_ready(&err)) {
+        std::fprintf(stderr, "bench-link: %s\n", err.c_str());
+        return 1;
+    }
+    std::array<std::uint8_t, kKeySize> raw{};
+    for (std::size_t i = 0; i < raw.size(); ++i) raw[i] = static_cast<std::uint8_t>(i * 7 + 1);
+    const Key key(raw);
+    std::vector<double> raw_med, link_med, raw_p99, link_p99, codec;
+    std::uint64_t bad = 0;
+    for (int r = 0; r < runs; ++r) {  // interleaved, so drift in the machine's load hits both
+        const auto a = run(false, n, key, &bad);
+        const auto b = run(true, n, key, &bad);
+        raw_med.push_back(median(a));
+        link_med.push_back(median(b));
+        raw_p99.push_back(percentile(a, 0.99));
+        link_p99.push_back(percentile(b, 0.99));
+        codec.push_back(codec_auth_us(key, 20000));
+    }
+    const double raw_rtt = median(raw_med), link_rtt = median(link_med);
+    std::printf("packet_bytes: %zu\n", kPacketSize);
+    std::printf("runs: %d\n", runs);
+    std::printf("round_trips_per_run: %d\n", n);
+    std::printf("raw_udp_rtt_us: %.2f\n", raw_rtt);
+    std::printf("link_udp_rtt_us: %.2f\n", link_rtt);
+    std::printf("raw_udp_rtt_p99_us: %.2f\n", median(raw_p99));
+    std::printf("link_udp_rtt_p99_us: %.2f\n", median(link_p99));
+    std::printf("link_codec_auth_us_per_packet: %.3f\n", median(codec));
+    std::printf("link_rejected_packets: %llu\n", static_cast<unsigned long long>(bad));
+    std::printf("udp_rtt_ratio_vs_raw: %.3f\n", raw_rtt > 0 ? link_rtt / raw_rtt : 0.0);
+    return bad == 0 ? 0 : 1;
+}
