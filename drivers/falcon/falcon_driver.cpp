@@ -183,6 +183,7 @@ void FalconDriver::on_reply(const Reply& r, rt::Nanos now) noexcept {
                      encoder_to_theta(r.encoder[2]));
     Vec3 p;
     const FkResult fk = forward_kinematics(cfg_.geometry, theta, fk_guess_, p, cfg_.fk);
+    sample_.fk_iterations = fk.iterations;
     if (!fk.converged) {
         ++counters_.fk_failures;
         sample_.position_valid = false;  // the old position stays, flagged (libnifalcon hid this)
