@@ -40,6 +40,7 @@ deps.drivers/falcon_emu  := drivers/falcon drivers/usb rt
 deps.tests/support       :=
 deps.tools/teleop-latency := rt
 deps.tools/bench-latency := rt
+deps.tools/bench-can     := drivers/hand_emu drivers/barrett drivers/can rt
 build/tests/test_rt_latency_format build/asan/tests/test_rt_latency_format: | build/bin/teleop-latency
 # suites: a test directory links its own module and that module's deps, plus tests/support
 deps.tests/rt            := tests/support rt

@@ -1,0 +1,131 @@
+// bench-can: the hand's 1 kHz CAN schedule on the emulated bus.
+//   can_bus_load_pct       worst 1 ms window of wire time, worst-case bit stuffing (the budget's figure)
+//   can_bus_load_exact_pct mean wire time with each frame's exact stuffing (what a real bus would see)
+//   hand_tick_cpu_ns       median CPU time of one Hand::step (decode the replies, encode the requests)
+//   hand_tick_vs_raw_io_ratio  that, over a baseline tick sending the same frames pre-encoded
+// Each figure is the median over several runs; clock overhead is measured and subtracted.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <vector>
+
+#include "drivers/barrett/hand.hpp"
+#include "drivers/can/emu_bus.hpp"
+#include "drivers/can/emu_port.hpp"
+#include "drivers/hand_emu/hand_emu.hpp"
+
+using namespace teleop;
+
+namespace {
+
+// CLOCK_MONOTONIC (vDSO, ~20 ns) rather than CLOCK_THREAD_CPUTIME_ID (a syscall, ~1 µs here,
+// larger than the tick itself); the median over thousands of single-threaded ticks is the CPU
+// time of an unpreempted tick.
+rt::Nanos cpu_now() {
+    timespec ts{};
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return static_cast<rt::Nanos>(ts.tv_sec) * rt::kSecond + ts.tv_nsec;
+}
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v[v.size() / 2];
+}
+
+struct RunResult {
+    double worst_load_pct, mean_exact_pct, tick_ns, poll_ns;
+};
+
+RunResult run(bool exact, int ticks, double overhead_ns) {
+    can::EmuBus::Config bc;
+    bc.worst_case_stuffing = !exact;
+    can::EmuBus bus(bc);
+    can::EmuPort host(bus);
+    host.add_filter(0x000, 0x3E0, true);
+    hand_emu::HandEmuConfig hc;
+    hc.object = hand_emu::ObjectId::kTennisBall;
+    hand_emu::HandEmu hand(bus, hc);
+    barrett::Hand driver(host, barrett::HandConfig{});
+    if (const std::string err = driver.start(); !err.empty()) {
+        std::fprintf(stderr, "bench-can: %s\n", err.c_str());
+        std::exit(1);
+    }
+    rt::Nanos t = bus.now();
+    rt::Nanos busy_prev = bus.busy_until(t), worst = 0;
+    const rt::Nanos busy_start = busy_prev, t_start = t;
+    std::vector<double> tick_ns, poll_ns;
+    tick_ns.reserve(static_cast<std::size_t>(ticks));
+    poll_ns.reserve(static_cast<std::size_t>(ticks));
+    can::Frame f;
+    for (int i = 0; i < ticks; ++i) {
+        const double s = 1e-3 * i;
+        for (int d = 0; d < 3; ++d) driver.set_target(d, 0.7 + 0.3 * std::sin(2 * barrett::kPi * 0.5 * s));
+        driver.set_target(3, 1.0 + 0.2 * std::sin(2 * barrett::kPi * 0.2 * s));
+        const rt::Nanos c0 = cpu_now();
+        driver.step(t);
+        const rt::Nanos c1 = cpu_now();
+        tick_ns.push_back(static_cast<double>(c1 - c0) - overhead_ns);
+        bus.advance_to(t + rt::kMillisecond);
+        const rt::Nanos busy = bus.busy_until(t + rt::kMillisecond);
+        worst = std::max(worst, busy - busy_prev);
+        busy_prev = busy;
+        t += rt::kMillisecond;
+    }
+    // baseline: the same traffic with no protocol work -- pre-encoded frames sent raw (group GET P
+    // + one SET P, then group GET SG + three SET P, like the schedule) and the replies drained
+    can::Frame even[2], odd[4];
+    even[0].id = 0x405, even[0].dlc = 1, even[0].data[0] = 48;
+    odd[0].id = 0x405, odd[0].dlc = 1, odd[0].data[0] = 25;
+    for (int k = 0; k < 4; ++k) {
+        can::Frame& sp = k == 0 ? even[1] : odd[k];
+        sp.id = static_cast<std::uint32_t>(11 + k), sp.dlc = 6, sp.data[0] = 0xB0;
+    }
+    for (int i = 0; i < ticks; ++i) {
+        const rt::Nanos c0 = cpu_now();
+        while (host.receive(f, 0) == can::RxStatus::kFrame) {}
+        if (i % 2 == 0)
+            for (const can::Frame& x : even) host.send(x);
+        else
+            for (const can::Frame& x : odd) host.send(x);
+        const rt::Nanos c1 = cpu_now();
+        poll_ns.push_back(static_cast<double>(c1 - c0) - overhead_ns);
+        bus.advance_to(t + rt::kMillisecond);
+        t += rt::kMillisecond;
+    }
+    t -= static_cast<rt::Nanos>(ticks) * rt::kMillisecond;
+    const double mean = 100.0 * static_cast<double>(busy_prev - busy_start) / static_cast<double>(t - t_start);
+    return RunResult{100.0 * static_cast<double>(worst) / static_cast<double>(rt::kMillisecond), mean,
+                     median(tick_ns), median(poll_ns)};
+}
+
+}  // namespace
+
+int main() {
+    std::vector<double> ov;
+    for (int i = 0; i < 20000; ++i) {
+        const rt::Nanos a = cpu_now();
+        const rt::Nanos b = cpu_now();
+        ov.push_back(static_cast<double>(b - a));
+    }
+    const double overhead = median(ov);
+    constexpr int kRuns = 5, kTicks = 4000;
+    std::vector<double> load, exact, tick, poll;
+    for (int r = 0; r < kRuns; ++r) {
+        const RunResult w = run(false, kTicks, overhead);
+        const RunResult x = run(true, kTicks / 4, overhead);
+        load.push_back(w.worst_load_pct);
+        exact.push_back(x.mean_exact_pct);
+        tick.push_back(w.tick_ns);
+        poll.push_back(w.poll_ns);
+    }
+    const double tick_med = median(tick), poll_med = std::max(1.0, median(poll));
+    std::printf("can_bus_load_pct: %.1f\n", median(load));
+    std::printf("can_bus_load_exact_pct: %.1f\n", median(exact));
+    std::printf("hand_tick_cpu_ns: %.0f\n", tick_med);
+    std::printf("hand_raw_io_baseline_ns: %.0f\n", median(poll));
+    std::printf("hand_tick_vs_raw_io_ratio: %.2f\n", tick_med / poll_med);
+    std::printf("clock_overhead_ns: %.0f\n", overhead);
+    std::printf("runs: %d\n", kRuns);
+    return 0;
+}
