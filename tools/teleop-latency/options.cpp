@@ -1,6 +1,8 @@
 #include "tools/teleop-latency/options.hpp"
 
+#include <algorithm>
 #include <cstdlib>
+#include <iterator>
 #include <unistd.h>
 
 namespace teleop::tools {
@@ -95,6 +97,8 @@ std::string parse_latency_options(int argc, char** argv, LatencyOptions& o) {
         } else {
             return "unexpected argument '" + arg + "'";
         }
+        static const char* const known[] = {"p", "i", "d", "l", "D", "t", "a", "m", "q", "h", "json", "enforce", "help"};
+        if (std::find(std::begin(known), std::end(known), name) == std::end(known)) return "unknown option '" + arg + "'";
         const bool optional = name == "t" || name == "a";
         const bool flag = name == "m" || name == "q" || name == "enforce" || name == "help";
         if (!flag && !has_value && i + 1 < args.size() && (!optional || is_number_start(args[i + 1].c_str()))) {
