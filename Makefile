@@ -42,9 +42,11 @@ deps.tools/teleop-latency := rt
 deps.tools/bench-latency := rt
 deps.tools/bench-can     := drivers/hand_emu drivers/barrett drivers/can rt
 build/tests/test_rt_latency_format build/asan/tests/test_rt_latency_format: | build/bin/teleop-latency
+deps.tools/bench-ring    :=
+deps.tools/teleop-telemetry := ipc
 # suites: a test directory links its own module and that module's deps, plus tests/support
 deps.tests/rt            := tests/support rt
-deps.tests/ipc           := tests/support ipc rt
+deps.tests/ipc           := tests/support ipc
 deps.tests/control       := tests/support control
 deps.tests/drivers/can   := tests/support drivers/can rt
 deps.tests/drivers/barrett := tests/support drivers/hand_emu drivers/barrett drivers/can rt
