@@ -100,22 +100,22 @@ void PuckEmu::on_frame(const can::Frame& f, rt::Nanos at) noexcept {
         return;
     }
     ++counters_.requests;
+    // Packed torque: the only 8-byte SET, decoded by PIDX.
+    if (f.dlc == 8 && (f.data[0] & barrett::kSetBit) && table().find(f.data[0] & 0x7F) == Prop::T) {
+        std::int32_t t[4];
+        const int idx = vals_[static_cast<int>(Prop::PIDX)];
+        if (idx >= 1 && idx <= 4 && barrett::decode_packed_torque(f, t))
+            v(Prop::T) = t[idx - 1];
+        else
+            ++counters_.malformed;
+        return;
+    }
     barrett::Request r{};
     if (!barrett::parse_request(f, r)) {
         ++counters_.malformed;
         return;
     }
     const Prop p = table().find(r.prop);
-    // Packed torque: the only 8-byte SET, decoded by PIDX.
-    if (r.is_set && f.dlc == 8) {
-        std::int32_t t[4];
-        const int idx = vals_[static_cast<int>(Prop::PIDX)];
-        if (p == Prop::T && idx >= 1 && idx <= 4 && barrett::decode_packed_torque(f, t))
-            v(Prop::T) = t[idx - 1];
-        else
-            ++counters_.malformed;
-        return;
-    }
     if (p == Prop::kCount) {
         // What a real puck does here is UNCONFIRMED (fact sheet §2); this one stays silent.
         ++counters_.unknown_property;

@@ -134,12 +134,32 @@ static void strain_gauge_against_truth(void**) {
     assert_true(worst < 0.1);  // 5σ
 }
 
+static void breakaway_detected(void**) {
+    hand_emu::HandEmuConfig hc;
+    hc.object = hand_emu::ObjectId::kToyEgg;
+    Rig r(hc);
+    assert_string_equal(r.driver.start().c_str(), "");
+    rt::Nanos t = r.bus.now();
+    for (int i = 0; i < 2500; ++i) {
+        r.driver.set_target(0, std::min(2.3, 0.2 + 1e-3 * i));
+        r.tick(t += rt::kMillisecond);
+        if (!r.hand.truth(0).broken_away) assert_false(r.driver.digit(0).breakaway && r.hand.truth(0).torque < 1.0);
+    }
+    assert_true(r.hand.truth(0).broken_away);
+    assert_true(r.driver.digit(0).breakaway);
+    assert_false(r.driver.digit(1).breakaway);
+    // the secondary encoder keeps reading the inner link, which the clutch has stopped
+    assert_true(std::abs(r.driver.digit(0).angle - r.hand.truth(0).angle) < 0.01);
+    assert_true(counts_to_rad(r.driver.digit(0).motor_counts, kInnerCountsPerRad) > r.driver.digit(0).angle + 0.3);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(tracks_a_trajectory),
         cmocka_unit_test(bus_budget_freshness_and_rate),
         cmocka_unit_test(spread_sg_reply_when_no_finger_group),
         cmocka_unit_test(strain_gauge_against_truth),
+        cmocka_unit_test(breakaway_detected),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
