@@ -80,14 +80,15 @@ std::string format_histogram(const std::vector<ThreadLatency>& threads) {
     std::vector<std::uint64_t> v;
     auto column = [&](auto field) {
         v.clear();
-        for (const auto& t : threads) v.push_back(field(t));
+        for (const auto& t : threads) v.push_back(static_cast<std::uint64_t>(field(t)));
         return v;
     };
-    s += printf_string("# Total:", column([](const ThreadLatency& t) { return t.total; }), true) + "\n";
-    s += printf_string("# Min Latencies:", column([](const ThreadLatency& t) { return static_cast<std::uint64_t>(t.min_us); }), false) + "\n";
-    s += printf_string("# Avg Latencies:", column([](const ThreadLatency& t) { return static_cast<std::uint64_t>(t.avg_us); }), false) + "\n";
-    s += printf_string("# Max Latencies:", column([](const ThreadLatency& t) { return static_cast<std::uint64_t>(t.max_us); }), false) + "\n";
-    s += printf_string("# Histogram Overflows:", column([](const ThreadLatency& t) { return t.overflows; }), false) + "\n";
+    using T = const ThreadLatency&;
+    s += printf_string("# Total:", column([](T t) { return t.total; }), true) + "\n";
+    s += printf_string("# Min Latencies:", column([](T t) { return t.min_us; }), false) + "\n";
+    s += printf_string("# Avg Latencies:", column([](T t) { return t.avg_us; }), false) + "\n";
+    s += printf_string("# Max Latencies:", column([](T t) { return t.max_us; }), false) + "\n";
+    s += printf_string("# Histogram Overflows:", column([](T t) { return t.overflows; }), false) + "\n";
     s += "# Histogram Overflow at cycle number:\n";
     for (std::size_t j = 0; j < threads.size(); ++j) s += thread_overflow_line(j, threads[j]) + "\n";
     s += "\n";

@@ -86,7 +86,8 @@ RtPlan plan_realtime(const RtEnvironment& env, const RtRequest& req, RtPolicy po
                           "then reboot into it)");
     }
     const bool prio_valid = req.priority >= 1 && req.priority <= env.fifo_max_priority;
-    const bool fifo_allowed = env.cap_sys_nice || (env.rtprio_limit != 0 && env.rtprio_limit >= static_cast<std::uint64_t>(req.priority));
+    const bool fifo_allowed =
+        env.cap_sys_nice || (env.rtprio_limit != 0 && env.rtprio_limit >= static_cast<std::uint64_t>(req.priority));
     if (!other_requested && prio_valid && !fifo_allowed) {
         missing.push_back("SCHED_FIFO priority " + std::to_string(req.priority) +
                           " is not permitted (RLIMIT_RTPRIO is " + limit_text(env.rtprio_limit, "") +

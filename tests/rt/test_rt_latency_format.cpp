@@ -74,6 +74,8 @@ LatencyOutput parse_or_fail(const std::string& who, const std::string& args, con
     return out;
 }
 
+unsigned long long ull(std::uint64_t v) { return static_cast<unsigned long long>(v); }
+
 void check_histogram(const std::string& who, const LatencyOutput& out, std::size_t threads, std::size_t bins,
                      std::uint64_t loops) {
     if (!out.has_histogram || out.has_summary) fail_msg("%s: -q -h must print the histogram block only", who.c_str());
@@ -82,13 +84,15 @@ void check_histogram(const std::string& who, const LatencyOutput& out, std::size
     // has exactly `loops` samples, the others at most as many.
     std::uint64_t most = 0;
     for (const ThreadLatency& t : out.threads) most = std::max(most, t.total + t.overflows);
-    if (most != loops) fail_msg("%s: the longest thread has %llu samples, not %llu loops", who.c_str(), static_cast<unsigned long long>(most), static_cast<unsigned long long>(loops));
+    if (most != loops) fail_msg("%s: the longest thread has %llu samples, not %llu loops", who.c_str(), ull(most), ull(loops));
     for (const ThreadLatency& t : out.threads) {
         assert_int_equal(t.bins.size(), bins);
         std::uint64_t sum = 0;
         for (std::uint64_t c : t.bins) sum += c;
-        if (sum != t.total) fail_msg("%s: bins add up to %llu, Total says %llu", who.c_str(), static_cast<unsigned long long>(sum), static_cast<unsigned long long>(t.total));
-        if (t.total + t.overflows > loops) fail_msg("%s: Total %llu + Overflows %llu > %llu loops", who.c_str(), static_cast<unsigned long long>(t.total), static_cast<unsigned long long>(t.overflows), static_cast<unsigned long long>(loops));
+        if (sum != t.total) fail_msg("%s: bins add up to %llu, Total says %llu", who.c_str(), ull(sum), ull(t.total));
+        if (t.total + t.overflows > loops) {
+            fail_msg("%s: Total %llu + Overflows %llu > %llu loops", who.c_str(), ull(t.total), ull(t.overflows), ull(loops));
+        }
         assert_true(t.overflow_cycles.size() <= bins);
         assert_int_equal(t.overflow_cycles.size() + t.overflow_others, t.overflows);
         for (std::size_t k = 0; k < t.overflow_cycles.size(); ++k) {

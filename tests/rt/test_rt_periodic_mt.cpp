@@ -2,6 +2,9 @@
 // against the release times the step itself saw, execution-time statistics, several loops at
 // their own rates, stop(), and the supervisor tripping on a loop that always overruns.
 // No assertion depends on how fast this machine is: slow steps spin until a chosen point in time.
+#include <pthread.h>
+#include <sched.h>
+
 #include <atomic>
 #include <thread>
 #include <vector>
@@ -31,6 +34,13 @@ class SlowStep final : public Step {
 public:
     SlowStep(std::size_t capacity, Nanos slow_for) : slow_for_(slow_for) { nows.resize(capacity); }
     void step(Nanos now) noexcept override {
+        if (n == 0) {  // test probes of the thread the runner set up
+            sched_param sp{};
+            pthread_getschedparam(pthread_self(), &policy, &sp);
+            priority = sp.sched_priority;
+        }
+        if (sched_getcpu() != first_cpu && n > 0) cpu_changes++;
+        if (n == 0) first_cpu = sched_getcpu();
         if (n < nows.size()) nows[n] = now;
         if (slow_every != 0 && n % slow_every == slow_phase) spin_until(monotonic_now() + slow_for_);
         ++n;
@@ -38,6 +48,7 @@ public:
     std::vector<Nanos> nows;
     std::size_t n = 0;
     std::size_t slow_every = 0, slow_phase = 0;
+    int policy = -1, priority = -1, first_cpu = -1, cpu_changes = 0;
 
 private:
     Nanos slow_for_;
@@ -106,6 +117,14 @@ static void several_loops_at_their_own_rates(void**) {
     assert_int_equal(fast.nows[0], slow.nows[0]);  // one common start, phase 0
     for (std::size_t i = 1; i < 40; ++i) assert_int_equal((slow.nows[i] - slow.nows[0]) % (5 * kMillisecond), 0);
     assert_true(runner.tid(0) > 0 && runner.tid(1) > 0 && runner.tid(0) != runner.tid(1));
+    // each thread got its own policy and priority, and the pinned one stayed on CPU 0
+    const bool fifo = best_effort_plan().fifo;
+    assert_int_equal(fast.policy, fifo ? SCHED_FIFO : SCHED_OTHER);
+    assert_int_equal(fast.priority, fifo ? 80 : 0);
+    assert_int_equal(slow.priority, fifo ? 70 : 0);
+    assert_int_equal(runner.priority(1), fifo ? 70 : 0);
+    assert_int_equal(slow.first_cpu, 0);
+    assert_int_equal(slow.cpu_changes, 0);
 }
 
 static void stop_ends_an_endless_loop(void**) {
