@@ -48,6 +48,8 @@ std::string validate(const EstimatorConfig& c) {
             return bad("estimator.n_step", c.n_step,
                        "(n_max - n_min)/n_step + 1 must give 3..32 bank filters");
     }
+    if (c.replay_ticks < 0 || c.replay_ticks > kMaxReplay)
+        return bad("estimator.replay_ticks", c.replay_ticks, "must be 0..1024 ticks");
     if (c.velocity_window < 2 || c.velocity_window > 64)
         return bad("estimator.velocity_window", c.velocity_window, "must be 2..64 ticks");
     if (!(std::isfinite(c.x_min) && c.x_min >= 0.0 && c.x_min < 0.5))

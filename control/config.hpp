@@ -33,16 +33,20 @@ struct EstimatorConfig {
     double forgetting = 1.0;             // beta in Eq. (5) (§2.2)
     double k0 = 1.0;                     // theta(0) = [1, 1] (§2.2)
     double lambda0 = 1.0;
-    double p0 = 1.0e4;                   // R(0) = p0 * I: a weak prior on theta(0); it also keeps the
-                                         // poorly excited lambda from wandering (docs/estimator.md)
-    double p_trace_max = 1.0e6;          // wind-up guard: never let trace(R) exceed this
-    ExponentMode exponent_mode = ExponentMode::estimated;
-    double assumed_n = 1.5;              // used when fixed (Hertz contact)
-    StiffnessMeasure measure = StiffnessMeasure::secant_at_torque;
+    double p0 = 1.0e6;                   // R(0) = p0 * I: a weak prior on theta(0) (1e4 still pulled
+                                         // the stiff objects k by 1-2 %, docs/estimator.md)
+    double p_trace_max = 1.0e8;          // wind-up guard: never let trace(R) exceed this
+    ExponentMode exponent_mode = ExponentMode::fixed;  // the paper; `estimated` goes beyond it
+    double assumed_n = 1.5;              // used when fixed (Hertz; the emulator's objects)
+    StiffnessMeasure measure = StiffnessMeasure::hc_k;  // Eq. (6) on k; use secant_at_torque when
+                                                        // n is estimated (docs/estimator.md)
     double secant_torque = 0.08;         // N*m: tau_ref, inside every 2 N pre-contact (1.6 N at 5 cm)
     double n_min = 0.8;                  // bank grid when estimated
     double n_max = 2.6;
     double n_step = 0.1;
+    int replay_ticks = 500;              // on the first touch, also feed the last this-many ticks:
+                                         // the detector fires only once the torque is well above the
+                                         // noise, past much of the loading (0 = off, the paper)
     int velocity_window = 10;            // ticks in the least-squares slope that gives x_dot
     double x_min = 0.005;                // rad: no update closer to the contact angle (x ~ 0 guard)
     double unload_velocity = 0.02;       // rad/s: x_dot below -this is unloading, not estimated
@@ -65,10 +69,11 @@ struct MappingConfig {
     double kp_min_deg_per_m = 100.0;        // clamp of the variable mapping
     double kp_max_deg_per_m = 1200.0;
     double kp_ramp_s = 0.5;                 // a k_p change is ramped over this time, between grasps
-    double ks_paper_per_si = 800.0;         // THE K_s conversion: paper-scale units per SI unit of
-                                            // the estimator's measure (secant: N*m/rad), chosen so the
-                                            // median Exp. 2 object is 400 (Eq. 14); re-derive it when
-                                            // the measure or the object library changes
+    double ks_paper_per_si = 100.0;         // THE K_s conversion: paper-scale units per SI unit of
+                                            // the estimator's measure (hc_k: N*m/rad^1.5), chosen so
+                                            // the median Exp. 2 object is 400 (Eq. 14; the emulator's
+                                            // median k is 4.0); re-derive it when the measure or the
+                                            // object library changes (docs/mapping.md)
     double spread_kp_deg_per_m = 400.0;     // Falcon x -> spread (§3.2 gives no number; same as k_p)
     double close_sign = 1.0;                // +1: Falcon +z (pushed forward) closes the fingers
     double finger_max_deg = 140.0;          // finger base joint range (§3.1)
@@ -121,5 +126,6 @@ std::string validate(const ControlConfig& c);
 // Number of filters in the exponent bank (1 when the exponent is fixed).
 int bank_size(const EstimatorConfig& c);
 inline constexpr int kMaxBank = 32;
+inline constexpr int kMaxReplay = 1024;
 
 }  // namespace teleop::control

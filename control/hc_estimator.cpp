@@ -25,6 +25,7 @@ void HcEstimator::reset() noexcept {
     samples_ = 0;
     step_ticks_ = 0;
     velocity_.reset();
+    hist_head_ = hist_count_ = 0;
     in_contact_ = false;
     has_contact_angle_ = false;
 }
@@ -36,7 +37,8 @@ void HcEstimator::begin_contact(double contact_angle) noexcept {
     }
     // One contact angle per object: a re-touch after a contact-detector chatter or a second
     // squeeze of the same object keeps the first origin of x.
-    if (!has_contact_angle_) {
+    const bool first = !has_contact_angle_;
+    if (first) {
         contact_angle_ = contact_angle;
         has_contact_angle_ = true;
     }
@@ -46,6 +48,19 @@ void HcEstimator::begin_contact(double contact_angle) noexcept {
     phi_sum_ = 0.0;
     for (int j = 0; j < m_; ++j) mu_sum_[static_cast<std::size_t>(j)].setZero();
     ++counters_.contacts;
+    if (first) replay();
+}
+
+void HcEstimator::replay() noexcept {
+    // The samples between the true touch and the detector's edge are the low-force part of the
+    // loading, the part that pins n and the curvature; the guards drop those before the contact
+    // angle (x < x_min). Bounded work: at most replay_ticks samples, once per object.
+    const int n = hist_count_ < cfg_.replay_ticks ? hist_count_ : cfg_.replay_ticks;
+    for (int i = n; i >= 1; --i) {
+        const Past& p = history_[static_cast<std::size_t>((hist_head_ - i + kMaxReplay) % kMaxReplay)];
+        process(p.angle, p.x_dot, p.torque);
+        ++counters_.replayed;
+    }
 }
 
 void HcEstimator::end_contact() noexcept { in_contact_ = false; }
@@ -90,8 +105,19 @@ TickStatus HcEstimator::tick(double joint_angle, double joint_torque) noexcept {
         return TickStatus::bad_input;
     }
     velocity_.push(joint_angle);
-    if (!in_contact_) return TickStatus::idle;
     const double x_dot = velocity_.slope();
+    if (!in_contact_) {
+        if (cfg_.replay_ticks > 0) {
+            history_[static_cast<std::size_t>(hist_head_)] = Past{joint_angle, x_dot, joint_torque};
+            hist_head_ = (hist_head_ + 1) % kMaxReplay;
+            if (hist_count_ < kMaxReplay) ++hist_count_;
+        }
+        return TickStatus::idle;
+    }
+    return process(joint_angle, x_dot, joint_torque);
+}
+
+TickStatus HcEstimator::process(double joint_angle, double x_dot, double joint_torque) noexcept {
     const double x = joint_angle - contact_angle_;
     const bool boundary = ++step_ticks_ >= cfg_.update_period_ticks;
     TickStatus st = TickStatus::accumulating;
@@ -160,7 +186,8 @@ HcEstimate HcEstimator::estimate() const noexcept {
     const bool fixed = m_ < 3;
     int best = 0;
     for (int j = 1; j < m_; ++j)
-        if (bank_[static_cast<std::size_t>(j)].cost() < bank_[static_cast<std::size_t>(best)].cost()) best = j;
+        if (bank_[static_cast<std::size_t>(j)].data_cost() < bank_[static_cast<std::size_t>(best)].data_cost())
+            best = j;
     const auto u = static_cast<std::size_t>(best);
     const Rls2& b = bank_[u];
     out.updates = b.updates();
@@ -170,7 +197,7 @@ HcEstimate HcEstimator::estimate() const noexcept {
     const int params = fixed ? 2 : 3;
     const double dof = b.weight() - params;
     if (out.updates == 0 || dof <= 0.0) return out;
-    const double sigma2 = b.cost() > 0.0 ? b.cost() / dof : 0.0;  // residual variance per update
+    const double sigma2 = b.data_cost() / dof;  // residual variance per update
     out.residual_rms = std::sqrt(sigma2);
     const double tau = cfg_.secant_torque;
     LnValue lk = ln_k(b, sigma2), ls = ln_secant(b, out.n, tau, sigma2);
@@ -178,7 +205,7 @@ HcEstimate HcEstimator::estimate() const noexcept {
         if (best == 0 || best == m_ - 1) {
             out.n_at_bound = true;
         } else {
-            const double jm = bank_[u - 1].cost(), j0 = b.cost(), jp = bank_[u + 1].cost();
+            const double jm = bank_[u - 1].data_cost(), j0 = b.data_cost(), jp = bank_[u + 1].data_cost();
             const double curv = jm - 2.0 * j0 + jp;  // > 0 at an interior minimum
             if (curv > 0.0) {
                 const double d = 0.5 * (jm - jp) / curv;  // vertex offset in grid steps, |d| <= 0.5

@@ -53,6 +53,7 @@ struct EstimatorCounters {
     std::uint64_t windup_limited = 0;
     std::uint64_t numeric_rejects = 0;
     std::uint64_t contacts = 0;
+    std::uint64_t replayed = 0;        // history samples fed on a first touch
 };
 
 class HcEstimator {
@@ -78,6 +79,12 @@ public:
 private:
     void feed(double x, double x_dot, double torque) noexcept;
     bool run_step() noexcept;
+    TickStatus process(double joint_angle, double x_dot, double joint_torque) noexcept;
+    void replay() noexcept;
+
+    struct Past {
+        double angle, x_dot, torque;
+    };
 
     EstimatorConfig cfg_;
     int m_;
@@ -88,6 +95,8 @@ private:
     int samples_ = 0;       // samples in the current step
     int step_ticks_ = 0;    // in-contact ticks in the current step
     WindowSlope velocity_;
+    std::array<Past, kMaxReplay> history_{};
+    int hist_head_ = 0, hist_count_ = 0;
     double contact_angle_ = 0.0;
     bool in_contact_ = false;
     bool has_contact_angle_ = false;

@@ -10,6 +10,14 @@ void Rls2::reset(const Eigen::Vector2d& theta0, double p0) noexcept {
     cost_ = 0.0;
     weight_ = 0.0;
     updates_ = 0;
+    theta0_ = theta0;
+    p0_ = p0;
+    prior_weight_ = 1.0;
+}
+
+double Rls2::data_cost() const noexcept {
+    const double c = cost_ - prior_weight_ * (theta_ - theta0_).squaredNorm() / p0_;
+    return c > 0.0 ? c : 0.0;
 }
 
 Rls2::Result Rls2::update(const Eigen::Vector2d& mu, double phi, double beta, double trace_max) noexcept {
@@ -43,6 +51,7 @@ Rls2::Result Rls2::update(const Eigen::Vector2d& mu, double phi, double beta, do
     r_ = r_new;
     cost_ = beta * cost_ + e * eps;
     weight_ = beta * weight_ + 1.0;
+    prior_weight_ *= beta;
     ++updates_;
     return result;
 }

@@ -17,16 +17,24 @@ struct HcObject {
     double n;
 };
 
-// Stand-ins for the Exp. 2 objects until drivers/hand_emu's library exists (docs/estimator.md).
-// Chosen by their secant stiffness at tau_ref = 0.08 N*m (the default K_s measure): 0.3125,
-// 0.4125, 0.5875, 0.875 N*m/rad, i.e. 250, 330, 470, 700 in the paper's scale with
-// ks_paper_per_si = 800 (median 400, Eq. 14). At the 2 N pre-contact (0.1 N*m at a 5 cm lever)
-// the penetration runs from 0.11 rad (egg) to 0.29 rad (doll). Note the raw k does not order
-// them: k is in N*m/rad^n and n differs.
-inline constexpr HcObject kDoll{"plush doll", 1.2207, 0.12207, 2.0};
-inline constexpr HcObject kOceanBall{"ocean ball", 0.9367, 0.09367, 1.5};
-inline constexpr HcObject kTennisBall{"tennis ball", 1.0685, 0.10685, 1.3};
-inline constexpr HcObject kToyEgg{"plastic toy egg", 1.1115, 0.11115, 1.1};
+// The emulator's object library (drivers/hand_emu/objects.cpp, the ground truth of the emulated
+// world), mirrored here because the control suites link only control/. n = 1.5 for all; k median
+// 4.0 N*m/rad^1.5 = 400 in the paper's scale with ks_paper_per_si = 100. At the 2 N pre-contact
+// (0.1 N*m at a 5 cm lever) the penetration runs from 0.06 rad (egg) to 0.12 rad (doll).
+inline constexpr HcObject kDoll{"plush doll", 2.5, 0.75, 1.5};
+inline constexpr HcObject kOceanBall{"ocean ball", 3.2, 0.16, 1.5};
+inline constexpr HcObject kTennisBall{"tennis ball", 5.2, 0.42, 1.5};
+inline constexpr HcObject kToyEgg{"plastic toy egg", 6.8, 0.14, 1.5};
+inline constexpr HcObject kWaterBottle{"water bottle", 9.0, 1.35, 1.5};
+
+// Objects whose exponent is not 1.5, for the wrong-n and estimated-n cases (our choice, see
+// docs/estimator.md): secant stiffness at 0.08 N*m of 0.3125 .. 0.875 N*m/rad, penetration at
+// 0.1 N*m from 0.11 rad (n = 1.1) to 0.29 rad (n = 2.0). Their raw k do not order them: k is in
+// N*m/rad^n and n differs.
+inline constexpr HcObject kSoftN2{"soft n=2.0", 1.2207, 0.12207, 2.0};
+inline constexpr HcObject kSoftN17{"medium n=1.7", 1.0685 * 1.1, 0.11, 1.7};
+inline constexpr HcObject kHardN12{"hard n=1.2", 1.0685, 0.10685, 1.2};
+inline constexpr HcObject kHardN11{"hard n=1.1", 1.1115, 0.11115, 1.1};
 
 inline constexpr double kSigmaTorque = 0.02;            // N*m, 2-sigma = 0.04 N*m accuracy (§3.1)
 inline constexpr double kTorqueLsb = 2.0 / 4096.0;      // 12 bits over +-1 N*m
@@ -48,8 +56,9 @@ inline double hc_torque(const HcObject& o, double x, double x_dot) {
 // One pre-contact: ticks at 1 kHz, sample(i) gives angle, true torque and measured torque.
 class PreContactRun {
 public:
-    PreContactRun(const HcObject& obj, unsigned long seed, double peak_force_n = -1.0)
-        : obj_(obj), rng_(seed) {
+    PreContactRun(const HcObject& obj, unsigned long seed, double peak_force_n = -1.0,
+                  double sigma = kSigmaTorque)
+        : obj_(obj), rng_(seed), noise_(0.0, sigma) {
         std::uniform_real_distribution<double> u(0.0, 1.0);
         contact_angle_ = 0.6 + 0.4 * u(rng_);
         const double force = peak_force_n > 0.0 ? peak_force_n : 1.7 + 0.3 * u(rng_);
@@ -100,7 +109,7 @@ private:
     static constexpr double kPiD = 3.14159265358979323846;
     HcObject obj_;
     std::mt19937_64 rng_;
-    std::normal_distribution<double> noise_{0.0, kSigmaTorque};
+    std::normal_distribution<double> noise_;
     double contact_angle_, x_peak_, v_approach_;
     int approach_, load_, hold_, release_;
 };

@@ -24,13 +24,16 @@ void defaults_are_the_papers(void**) {
     assert_true(c.force.k_f == 0.7 && c.force.finger_force_clamp_n == 15.0);          // Eq. (12)
     assert_true(c.force.grasp_cap_n == 7.0 && c.force.precontact_cap_n == 2.0);
     assert_true(c.precontact.hold_s == 1.0);
-    assert_int_equal(bank_size(c.estimator), 19);
+    assert_int_equal(bank_size(c.estimator), 1);
+    EstimatorConfig e;
+    e.exponent_mode = ExponentMode::estimated;
+    assert_int_equal(bank_size(e), 19);
 }
 
 void conversions_in_one_place(void**) {
     MappingConfig m;
     assert_true(std::fabs(m.kp_constant() - 400.0 * 3.14159265358979 / 180.0) < 1e-9);  // rad/m
-    assert_true(std::fabs(m.ks_to_paper(0.5) - 400.0) < 1e-9);
+    assert_true(std::fabs(m.ks_to_paper(4.0) - 400.0) < 1e-9);
     assert_true(std::fabs(m.ks_from_paper(m.ks_to_paper(2.37)) - 2.37) < 1e-12);
 }
 
@@ -39,8 +42,9 @@ void bad_values_are_named(void**) {
     { EstimatorConfig c; c.forgetting = 1.2; names(validate(c), "estimator.forgetting"); }
     { EstimatorConfig c; c.p0 = -1; names(validate(c), "estimator.p0"); }
     { EstimatorConfig c; c.p_trace_max = c.p0; names(validate(c), "estimator.p_trace_max"); }
-    { EstimatorConfig c; c.n_step = 0.01; names(validate(c), "estimator.n_step"); }
-    { EstimatorConfig c; c.n_max = c.n_min; names(validate(c), "estimator.n_max"); }
+    { EstimatorConfig c; c.exponent_mode = ExponentMode::estimated; c.n_step = 0.01; names(validate(c), "estimator.n_step"); }
+    { EstimatorConfig c; c.exponent_mode = ExponentMode::estimated; c.n_max = c.n_min; names(validate(c), "estimator.n_max"); }
+    { EstimatorConfig c; c.replay_ticks = 5000; names(validate(c), "estimator.replay_ticks"); }
     { EstimatorConfig c; c.k0 = NAN; names(validate(c), "estimator.k0"); }
     { EstimatorConfig c; c.velocity_window = 1; names(validate(c), "estimator.velocity_window"); }
     { EstimatorConfig c; c.secant_torque = 0; names(validate(c), "estimator.secant_torque"); }

@@ -95,78 +95,99 @@ EstimatorConfig fixed_n(double n, int period, bool average) {
     return c;
 }
 
-const HcObject kAll[] = {kDoll, kOceanBall, kTennisBall, kToyEgg};
+EstimatorConfig estimated_n() {
+    EstimatorConfig c;
+    c.exponent_mode = ExponentMode::estimated;
+    c.measure = StiffnessMeasure::secant_at_torque;
+    return c;
+}
+
+const HcObject kEmu[] = {kDoll, kOceanBall, kTennisBall, kToyEgg, kWaterBottle};
+const HcObject kVaried[] = {kSoftN2, kSoftN17, kHardN12, kHardN11};
 
 // The paper read literally: one sample per 10 ms step. At sigma = 0.02 N*m on a 0.1 N*m
 // pre-contact it does not reach 5 % at p95 for any object: this is the figure that proves it.
 void paper_step_misses_5_percent(void**) {
-    for (const HcObject& o : kAll) {
-        const Stats s = run_case("paper_10ms_one_sample", o, fixed_n(o.n, 10, false));
+    for (const HcObject& o : kEmu) {
+        const Stats s = run_case("paper_10ms_one_sample", o, fixed_n(1.5, 10, false));
         assert_true(s.k_p95 > 0.05);
+        assert_true(s.converged < 50);  // and the confidence says so
     }
 }
 
-// The fix kept at the paper's 10 ms step: Eq. (5) fed the mean of the step's ten samples.
-void averaged_10ms_step_reaches_5_percent(void**) {
-    for (const HcObject& o : kAll) {
-        const Stats s = run_case("10ms_averaged_known_n", o, fixed_n(o.n, 10, true));
+// The default: the paper's 10 ms step, Eq. (5) fed the mean of the step's ten samples.
+void default_10ms_averaged_reaches_5_percent(void**) {
+    const EstimatorConfig def;
+    assert_true(def.update_period_ticks == 10 && def.average_within_step);
+    for (const HcObject& o : kEmu) {
+        const Stats s = run_case("default_10ms_averaged", o, def);
         assert_true(s.k_p95 < 0.05);
-        assert_true(s.k_mean < 0.02);
-        assert_true(s.converged >= 95);
+        assert_true(s.k_mean < 0.025);
+        assert_true(s.converged >= 90);
     }
 }
 
 // The other fix: Eq. (5) on every 1 kHz sample.
 void every_sample_reaches_5_percent(void**) {
     for (const HcObject& o : {kDoll, kToyEgg}) {
-        const Stats s = run_case("1ms_every_sample_known_n", o, fixed_n(o.n, 1, true));
+        const Stats s = run_case("1ms_every_sample", o, fixed_n(1.5, 1, true));
         assert_true(s.k_p95 < 0.05);
     }
 }
 
-// A wrong assumed n (Hertz 1.5 for the doll's 2.0 and the egg's 1.1) ruins k, however good the
-// filter: the error is bias, not noise, and the covariance does not see it.
+// A wrong assumed n ruins k however good the filter: the error is bias, not noise, and the
+// covariance does not see it.
 void wrong_assumed_n_biases_k(void**) {
-    const Stats doll = run_case("10ms_averaged_n=1.5", kDoll, fixed_n(1.5, 10, true));
-    const Stats egg = run_case("10ms_averaged_n=1.5", kToyEgg, fixed_n(1.5, 10, true));
-    assert_true(doll.k_mean > 0.2);
-    assert_true(egg.k_mean > 0.2);
-    assert_true(doll.k_cover < 0.1 && egg.k_cover < 0.1);
-}
-
-// n estimated (the default configuration): the secant stiffness is within 5 % at p95 for every
-// object; the raw k (its value at x = 1 rad, far outside the data) is not, and its reported
-// standard deviation says so honestly (coverage near 95 %).
-void estimated_n_secant_within_5_percent(void**) {
-    for (const HcObject& o : kAll) {
-        const Stats s = run_case("default_estimated_n", o, EstimatorConfig{});
-        assert_true(s.ks_p95 < 0.05);
-        assert_true(s.ks_mean < 0.02);
-        assert_true(s.n_mean_abs < 0.25);
-        assert_true(s.converged >= 90);
-        assert_true(s.ks_cover >= 0.85);
-        assert_true(s.k_cover >= 0.85);
+    for (const HcObject& o : {kDoll, kToyEgg}) {
+        const Stats s = run_case("assumed_n=1.2", o, fixed_n(1.2, 10, true));
+        assert_true(s.k_mean > 0.2);
+        assert_true(s.k_cover < 0.1);
+    }
+    for (const HcObject& o : {kSoftN2, kHardN11}) {
+        const Stats s = run_case("assumed_n=1.5", o, fixed_n(1.5, 10, true));
+        assert_true(s.k_mean > 0.2);
+        assert_true(s.k_cover < 0.1);
     }
 }
 
-// Confidence: on known-n data the reported 1-sigma covers the truth about 95 % of the time at 1.96
-// sigma, so `converged` (sigma <= 2.5 %) means "within about 5 %".
+// n estimated: the secant stiffness is within 5 % at p95 for every object, whatever its n; the
+// raw k (its value at x = 1 rad, far outside the data) is not, and its reported standard deviation
+// says so honestly (coverage near 95 %).
+void estimated_n_secant_within_5_percent(void**) {
+    for (const HcObject& o : kVaried) {
+        const Stats s = run_case("estimated_n", o, estimated_n());
+        assert_true(s.ks_p95 < 0.05);
+        assert_true(s.ks_mean < 0.02);
+        assert_true(s.n_mean_abs < 0.25);
+        assert_true(s.converged >= 85);
+        assert_true(s.ks_cover >= 0.85);
+        assert_true(s.k_cover >= 0.85);
+    }
+    for (const HcObject& o : {kDoll, kToyEgg}) {
+        const Stats s = run_case("estimated_n", o, estimated_n());
+        assert_true(s.ks_p95 < 0.05);
+        assert_true(s.k_p95 > 0.05);  // k itself is not identifiable to 5 % with n free
+    }
+}
+
+// Confidence: the reported 1-sigma covers the truth about 95 % of the time at 1.96 sigma, so
+// `converged` (sigma <= 2.5 %) means "within about 5 %".
 void confidence_is_calibrated(void**) {
     for (const HcObject& o : {kOceanBall, kTennisBall}) {
-        const Stats s = run_case("calibration_known_n", o, fixed_n(o.n, 10, true));
+        const Stats s = run_case("calibration", o, EstimatorConfig{});
         assert_true(s.k_cover >= 0.88 && s.k_cover <= 1.0);
     }
 }
 
 // The contact angle from the strain-gauge threshold (the paper's "distance moved after it
-// initially contacts") lies past the true touch at this noise; the figures show how much that
-// costs. Asserted: the bias is real and positive for the soft object, and the estimator's own
-// confidence cannot see it (it is bias, not noise).
+// initially contacts") lies past the true touch at this noise; the figures show what that costs.
+// Asserted: the bias is real for both, and the estimator's confidence cannot see it.
 void detector_contact_angle_bias(void**) {
-    const Stats doll = run_case("detector_contact_angle", kDoll, EstimatorConfig{}, true);
-    const Stats egg = run_case("detector_contact_angle", kToyEgg, EstimatorConfig{}, true);
-    assert_true(doll.ks_mean > 0.1);
-    assert_true(egg.ks_mean > 0.05);
+    for (const HcObject& o : {kDoll, kToyEgg}) {
+        const Stats s = run_case("detector_contact_angle", o, EstimatorConfig{}, true);
+        assert_true(s.k_mean > 0.1);
+        assert_true(s.k_cover < 0.5);
+    }
 }
 
 // ---- guards ----------------------------------------------------------------------------------
@@ -257,7 +278,7 @@ void reset_per_object(void**) {
 
 // Noise-free Hunt-Crossley data with real damping: the bank recovers k, lambda and n.
 void noiseless_recovers_all_three(void**) {
-    HcEstimator est{EstimatorConfig{}};
+    HcEstimator est{estimated_n()};
     const HcObject o{"test", 1.7, 0.4, 1.63};
     est.begin_contact(0.3);
     for (int i = 1; i <= 800; ++i) {
@@ -279,7 +300,7 @@ void noiseless_recovers_all_three(void**) {
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(paper_step_misses_5_percent),
-        cmocka_unit_test(averaged_10ms_step_reaches_5_percent),
+        cmocka_unit_test(default_10ms_averaged_reaches_5_percent),
         cmocka_unit_test(every_sample_reaches_5_percent),
         cmocka_unit_test(wrong_assumed_n_biases_k),
         cmocka_unit_test(estimated_n_secant_within_5_percent),

@@ -19,13 +19,14 @@ void eq14_worked_examples(void**) {
     const KpLaw law{MappingConfig{}};
     // k_p = 1.5 * (K_s - 400) + 400, deg/m, on paper-scale K_s
     assert_true(near(law.variable(400.0), 400.0 * kDeg));   // the median object keeps the default
-    assert_true(near(law.variable(250.0), 175.0 * kDeg));   // plush doll stand-in: softer
-    assert_true(near(law.variable(330.0), 295.0 * kDeg));   // ocean ball
-    assert_true(near(law.variable(470.0), 505.0 * kDeg));   // tennis ball
-    assert_true(near(law.variable(700.0), 850.0 * kDeg));   // toy egg: harder
+    // the emulator's objects (k = 2.5, 3.2, 5.2, 6.8 N*m/rad^1.5, x100 to the paper scale)
+    assert_true(near(law.variable(250.0), 175.0 * kDeg));   // plush doll: softer
+    assert_true(near(law.variable(320.0), 280.0 * kDeg));   // ocean ball
+    assert_true(near(law.variable(520.0), 580.0 * kDeg));   // tennis ball
+    assert_true(near(law.variable(680.0), 820.0 * kDeg));   // toy egg: harder
     assert_true(near(law.constant(), 400.0 * kDeg));
     // Eq. (14)'s purpose: neighbouring objects' feedback stiffness K_m ~ k_p*K_s differ by > 70 %
-    const double ks[] = {250.0, 330.0, 470.0, 700.0};
+    const double ks[] = {250.0, 320.0, 520.0, 680.0};
     for (int i = 0; i + 1 < 4; ++i) {
         const double a = law.variable(ks[i]) * ks[i], b = law.variable(ks[i + 1]) * ks[i + 1];
         assert_true((b - a) / a > 0.70);
@@ -80,17 +81,17 @@ void eq6_mean_of_contacting_fingers(void**) {
         x.converged = true;
         x.stiffness_rel_std = 0.01;
     }
-    e[0].stiffness = 0.4;
-    e[1].stiffness = 0.5;
-    e[2].stiffness = 0.6;
+    e[0].stiffness = 3.5;
+    e[1].stiffness = 4.0;
+    e[2].stiffness = 4.5;
     ObjectStiffness s = aggregate_stiffness(e, {true, true, true}, m);
     assert_true(s.valid && s.fingers == 3);
-    assert_true(near(s.ks_si, 0.5) && near(s.ks_paper, 400.0));
+    assert_true(near(s.ks_si, 4.0) && near(s.ks_paper, 400.0));
     s = aggregate_stiffness(e, {true, false, true}, m);  // F2 never touched
-    assert_true(s.fingers == 2 && near(s.ks_si, 0.5));
+    assert_true(s.fingers == 2 && near(s.ks_si, 4.0));
     e[2].converged = false;                              // F3 touched but did not converge
     s = aggregate_stiffness(e, {true, true, true}, m);
-    assert_true(s.fingers == 2 && near(s.ks_si, 0.45) && near(s.ks_paper, 360.0));
+    assert_true(s.fingers == 2 && near(s.ks_si, 3.75) && near(s.ks_paper, 375.0));
     e[0].stiffness = NAN;
     e[1].converged = false;
     s = aggregate_stiffness(e, {true, true, true}, m);

@@ -204,12 +204,11 @@ void whole_precontact(void**) {
         if (o.state == S::kp_set || o.state == S::aborted) break;
     }
     expect(o, S::kp_set);
-    const double ks_true = 0.08 / std::pow(0.08 / kTennisBall.k, 1.0 / kTennisBall.n);
-    const double ks_paper_true = cfg.mapping.ks_to_paper(ks_true);
+    const double ks_paper_true = cfg.mapping.ks_to_paper(kTennisBall.k);
     std::printf("precontact: tennis ball K_s paper-scale %.1f (truth %.1f), k_p target %.1f deg/m\n",
                 o.ks_paper, ks_paper_true, o.kp_target / kRadPerDeg);
     assert_true(std::fabs(o.ks_paper - ks_paper_true) < 0.05 * ks_paper_true);
-    assert_true(std::fabs(ks_paper_true - 470.0) < 0.5);  // the stand-in's design value
+    assert_true(std::fabs(ks_paper_true - 520.0) < 1e-9);  // the emulator's tennis ball
     for (int i = 0; i < 600; ++i) kp.tick(false);
     assert_true(std::fabs(kp.current() - o.kp_target) < 1e-12);
 }

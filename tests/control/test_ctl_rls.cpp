@@ -47,6 +47,7 @@ void matches_batch_least_squares(void**) {
     }
     const double prior = (batch - theta0).squaredNorm() / 100.0;
     assert_true(std::fabs(rls.cost() - (rss + prior)) < 1e-9 + 1e-6 * rss);
+    assert_true(std::fabs(rls.data_cost() - rss) < 1e-9 + 1e-6 * rss);
     assert_int_equal(rls.updates(), 200);
     (void)cost_direct_check;
 }
