@@ -6,7 +6,9 @@
 //             "# Total:" " %09llu"..., "# Min Latencies:" " %05lu"..., Avg, Max, Overflows the same,
 //             "# Histogram Overflow at cycle number:", "# Thread N:" " %05lu"... [" # %05lu others"],
 //             and a blank line.
-// All values are µs; latencies are truncated to whole µs as cyclictest does.
+// All values are µs; latencies are truncated to whole µs as cyclictest does. Our Avg is the mean
+// of the ns samples truncated to µs; cyclictest averages already-truncated µs samples, so the two
+// rules differ by less than 1 µs.
 #pragma once
 
 #include <cstdint>
