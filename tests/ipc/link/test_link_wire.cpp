@@ -123,6 +123,7 @@ static void command_bytes(void**) {
     expect_bytes(b, 56, "020b000000000000");                 // mode, select, kind, reserved
     expect_bytes(b, 64, "000000000000d03f");                 // F1 = 0.25
     expect_bytes(b, 72, "000000000000e0bf");                 // F2 = -0.5
+    expect_bytes(b, 80, "8dedb5a0f7c6b03e");                 // F3 = 1e-6
     expect_bytes(b, 88, "0000000000000040");                 // spread = 2.0
     expect_bytes(b, 96, "000000000000f03f");                 // k_p = 1.0
     for (std::size_t i = 104; i < 168; ++i) assert_int_equal(b[i], 0);  // zero padding, no tag yet
