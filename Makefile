@@ -19,8 +19,8 @@ CXX      ?= g++
 CXXSTD   := -std=c++20
 WARN     := -Wall -Wextra -Werror -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align \
             -Wunused -Woverloaded-virtual -Wnull-dereference -Wformat=2
-CPPFLAGS := -I. -isystem /usr/include/eigen3 -MMD -MP
-LDLIBS   := -lcmocka -lusb-1.0 -lsodium -lpthread -lrt -ldl
+CPPFLAGS := -I. -isystem /usr/include/eigen3 -DTOML_HEADER_ONLY=0 -DTOML_SHARED_LIB=1 -MMD -MP
+LDLIBS   := -lcmocka -lusb-1.0 -lsodium -ltomlplusplus -lpthread -lrt -ldl
 
 FLAGS.default := -O2 -g
 FLAGS.asan    := -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all
@@ -37,6 +37,8 @@ deps.drivers/hand_emu    := drivers/barrett drivers/can rt
 deps.drivers/usb         := rt
 deps.drivers/falcon      := drivers/usb rt
 deps.drivers/falcon_emu  := drivers/falcon drivers/usb rt
+deps.ipc/link            := rt
+deps.rt/config           := control rt
 deps.tests/support       :=
 deps.tools/teleop-latency := rt
 deps.tools/bench-latency := rt
@@ -44,6 +46,9 @@ deps.tools/bench-can     := drivers/hand_emu drivers/barrett drivers/can rt
 build/tests/test_rt_latency_format build/asan/tests/test_rt_latency_format: | build/bin/teleop-latency
 deps.tools/bench-ring    :=
 deps.tools/teleop-telemetry := ipc
+deps.tools/bench-link    := ipc/link rt
+deps.tools/udp-relay     := ipc/link rt
+deps.tools/teleop-keygen := ipc/link rt
 # suites: a test directory links its own module and that module's deps, plus tests/support
 deps.tests/rt            := tests/support rt
 deps.tests/ipc           := tests/support ipc
@@ -51,6 +56,8 @@ deps.tests/control       := tests/support control
 deps.tests/drivers/can   := tests/support drivers/can rt
 deps.tests/drivers/barrett := tests/support drivers/hand_emu drivers/barrett drivers/can rt
 deps.tests/drivers/falcon  := tests/support drivers/falcon_emu drivers/falcon drivers/usb rt
+deps.tests/ipc/link      := tests/support ipc/link ipc rt
+deps.tests/rt/config     := tests/support rt/config control rt
 
 # ---- discovery --------------------------------------------------------------------------------
 SRC_ROOTS   := rt drivers control ipc tools tests
