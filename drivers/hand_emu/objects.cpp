@@ -5,15 +5,16 @@
 namespace teleop::hand_emu {
 namespace {
 
-// n = 1.5 for all: Hertzian contact of a rounded fingertip pad on a curved surface. The k ratios
-// follow the paper's ranking (plush doll < ocean ball < tennis ball < plastic toy egg, §4.2.1) with
-// the median at 4.0 N·m/rad^1.5 (the paper's "400" divided by 100, docs/objects.md); neighbours
-// doll/ocean and tennis/egg are close (hard to tell apart with constant mapping, §4.2.3).
+// n = 1.5 for all: Hertzian contact of a rounded fingertip on a curved surface. k follows the
+// paper's order (plush doll < ocean ball < tennis ball < plastic toy egg, §4.2.1) in a scale where
+// the paper's K_s = 100·k, so Eq. (14)'s median 400 falls between ocean ball and tennis ball; the
+// neighbour ratios make doll/ocean and tennis/egg hard to tell apart at constant mapping (< 70 %,
+// §4.2.3) and every pair > 70 % apart with Eq. (14). docs/objects.md has the arithmetic.
 constexpr HuntCrossley kObjects[] = {
-    {"plush doll", 2.5, 0.75, 1.5, {0.55, 0.55, 0.60}},
-    {"ocean ball", 3.2, 0.16, 1.5, {0.45, 0.45, 0.50}},
-    {"tennis ball", 5.2, 0.42, 1.5, {0.80, 0.80, 0.85}},
-    {"plastic toy egg", 6.8, 0.14, 1.5, {0.90, 0.90, 0.95}},
+    {"plush doll", 2.5, 0.75, 1.5, {0.45, 0.45, 0.50}},
+    {"ocean ball", 3.2, 0.16, 1.5, {0.75, 0.75, 0.80}},
+    {"tennis ball", 5.6, 0.45, 1.5, {0.80, 0.80, 0.85}},
+    {"plastic toy egg", 7.3, 0.15, 1.5, {0.90, 0.90, 0.95}},
     {"water-filled bottle", 9.0, 1.35, 1.5, {0.70, 0.70, 0.75}},
 };
 

@@ -287,7 +287,7 @@ static void object_library(void**) {
     b.wake_all();
     b.home_all();
     b.set(11, Prop::MODE, 3);
-    b.host.send(encode_set(directed_id(0, 11), 48, static_cast<std::int32_t>(0.9 * kInnerCountsPerRad), 6));
+    b.host.send(encode_set(directed_id(0, 11), 48, static_cast<std::int32_t>(1.15 * kInnerCountsPerRad), 6));
     b.wait(2 * rt::kSecond);
     const HuntCrossley* o = find_object(ObjectId::kOceanBall);
     const DigitTruth t = b.hand.truth(0);
