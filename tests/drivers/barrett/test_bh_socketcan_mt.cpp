@@ -1,0 +1,127 @@
+// The same Hand driver over the SocketCAN backend: its fd is one end of
+// socketpair(AF_UNIX, SOCK_SEQPACKET) carrying struct can_frame, the other end is bridged onto the
+// emulated bus with the emulated hand. Start-up runs against a bridge thread that keeps the
+// emulated bus in step with CLOCK_MONOTONIC (short, generous timings); streaming then runs in
+// lockstep on one thread, pumping the bridge between ticks.
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <ctime>
+#include <linux/can.h>
+#include <string>
+#include <sys/socket.h>
+#include <thread>
+#include <unistd.h>
+
+#include "drivers/barrett/hand.hpp"
+#include "drivers/can/emu_bus.hpp"
+#include "drivers/can/socketcan.hpp"
+#include "drivers/hand_emu/hand_emu.hpp"
+#include "tests/support/cmocka.hpp"
+
+using namespace teleop;
+
+namespace {
+
+rt::Nanos mono() {
+    timespec ts{};
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return static_cast<rt::Nanos>(ts.tv_sec) * rt::kSecond + ts.tv_nsec;
+}
+
+// The far end of the socketpair as a node on the emulated bus.
+struct Bridge final : can::EmuNode {
+    can::EmuBus& bus;
+    int fd;
+    int port;
+    Bridge(can::EmuBus& b, int f) : bus(b), fd(f), port(b.attach(*this)) {}
+    void on_frame(const can::Frame& f, rt::Nanos) noexcept override {
+        can_frame cf{};
+        cf.can_id = f.id;
+        cf.can_dlc = f.dlc;
+        std::memcpy(cf.data, f.data, 8);
+        (void)::send(fd, &cf, sizeof cf, MSG_DONTWAIT | MSG_NOSIGNAL);
+    }
+    void pump() {
+        can_frame cf{};
+        while (::recv(fd, &cf, sizeof cf, MSG_DONTWAIT) == static_cast<ssize_t>(sizeof cf)) {
+            can::Frame f;
+            f.id = cf.can_id;
+            f.dlc = cf.can_dlc;
+            std::memcpy(f.data, cf.data, 8);
+            bus.transmit(port, f, bus.now());
+        }
+    }
+};
+
+}  // namespace
+
+static void hand_over_socketcan_backend(void**) {
+    int sv[2];
+    assert_int_equal(::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, sv), 0);
+    std::string err;
+    auto sock = can::SocketCanBus::from_fd(sv[0], &err);
+    assert_non_null(sock.get());
+
+    can::EmuBus bus;
+    hand_emu::HandEmuConfig hc;
+    hc.q0 = {0.05, 0.05, 0.05, 0.05};
+    hc.wake_silence = 5 * rt::kMillisecond;
+    hc.hi_silence = 20 * rt::kMillisecond;
+    hand_emu::HandEmu hand(bus, hc);
+    Bridge bridge(bus, sv[1]);
+
+    barrett::HandConfig dc;
+    dc.probe_timeout = 20 * rt::kMillisecond;
+    dc.wake_wait = 50 * rt::kMillisecond;
+    dc.get_timeout = 200 * rt::kMillisecond;
+    dc.hi_silence = 50 * rt::kMillisecond;
+    dc.hi_poll = 20 * rt::kMillisecond;
+    dc.miss_limit = 1000;
+    barrett::Hand driver(*sock, dc);
+
+    std::atomic<bool> stop{false};
+    std::thread runner([&] {
+        const rt::Nanos t0 = mono();
+        while (!stop.load(std::memory_order_acquire)) {
+            bridge.pump();
+            bus.advance_to(mono() - t0);
+            std::this_thread::sleep_for(std::chrono::microseconds(100));
+        }
+    });
+    const std::string e = driver.start();
+    stop.store(true, std::memory_order_release);
+    runner.join();
+    print_message("start-up over the socketpair: '%s'\n", e.c_str());
+    assert_string_equal(e.c_str(), "");
+
+    // lockstep: driver tick, then the bridge carries the frames and the bus runs 1 ms
+    rt::Nanos t = bus.now();
+    for (int i = 0; i < 600; ++i) {
+        driver.set_target(0, 0.5);
+        driver.set_target(3, 1.0);
+        driver.step(t);
+        bridge.pump();
+        t += rt::kMillisecond;
+        bus.advance_to(t);
+        if (i > 10) {
+            assert_true(driver.digit(0).position_age <= 2 * rt::kMillisecond);
+            assert_true(driver.digit(1).strain_age <= 2 * rt::kMillisecond);
+        }
+    }
+    assert_int_equal(driver.state(), barrett::HandState::kStreaming);
+    assert_true(std::abs(hand.truth(0).angle - 0.5) < 0.01);
+    assert_true(std::abs(hand.truth(3).angle - 1.0) < 0.01);
+    assert_true(std::abs(driver.digit(0).angle - 0.5) < 0.01);
+    assert_true(driver.digit(1).torque_valid);
+    assert_true(std::abs(driver.digit(1).torque) < 0.1);
+    assert_int_equal(driver.counters().missed[0], 0);
+    assert_true(sock->counters().tx_frames > 1500);
+    ::close(sv[1]);
+}
+
+int main() {
+    const struct CMUnitTest tests[] = {cmocka_unit_test(hand_over_socketcan_backend)};
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
