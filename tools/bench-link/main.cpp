@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "ipc/link/auth.hpp"
+#include "ipc/link/endpoint.hpp"
 #include "ipc/link/replay.hpp"
 #include "ipc/link/udp.hpp"
 #include "ipc/link/wire.hpp"
@@ -143,6 +144,52 @@ double codec_auth_us(const Key& key, int n) {
     return static_cast<double>(t1 - t0) * 1e-3 / n;
 }
 
+// One link step of each side as the loops run it (poll: drain + verify + decode + supervise, then
+// send: encode + sign + sendto), over loopback UDP in lockstep; median wall time per step in µs.
+void endpoint_steps(const Key& key, int ticks, double* master_us, double* slave_us) {
+    UdpDatagram mu, su;
+    std::string err;
+    if (!mu.open({0x7F000001, 0}, {}, &err) || !su.open({0x7F000001, 0}, {}, &err)) {
+        std::fprintf(stderr, "bench-link: %s\n", err.c_str());
+        std::exit(1);
+    }
+    mu.set_peer(su.local());
+    su.set_peer(mu.local());
+    EndpointConfig c;
+    c.role = Role::kMaster;
+    c.peer = su.local();
+    Endpoint master(c, key, mu, NonceSource(1));
+    c.role = Role::kSlave;
+    c.peer = mu.local();
+    Endpoint slave(c, key, su, NonceSource(2));
+    std::vector<double> m, s;
+    m.reserve(static_cast<std::size_t>(ticks));
+    s.reserve(static_cast<std::size_t>(ticks));
+    MasterCommand cmd;
+    SlaveReport rep;
+    for (int i = 0; i < ticks + 100; ++i) {
+        const std::int64_t now = static_cast<std::int64_t>(i + 1) * 1'000'000;  // virtual 1 ms ticks
+        cmd.finger[0] = i * 1e-3;
+        const std::int64_t t0 = now_ns();
+        master.poll(now);
+        master.send(now, cmd);
+        const std::int64_t t1 = now_ns();
+        slave.poll(now);
+        slave.send(now, rep);
+        const std::int64_t t2 = now_ns();
+        if (i >= 100) {
+            m.push_back(static_cast<double>(t1 - t0) * 1e-3);
+            s.push_back(static_cast<double>(t2 - t1) * 1e-3);
+        }
+    }
+    if (!master.established() || !slave.established() || slave.counters().total_drops() != 0) {
+        std::fprintf(stderr, "bench-link: endpoints did not stay up\n");
+        std::exit(1);
+    }
+    *master_us = median(m);
+    *slave_us = median(s);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -156,7 +203,7 @@ int main(int argc, char** argv) {
     std::array<std::uint8_t, kKeySize> raw{};
     for (std::size_t i = 0; i < raw.size(); ++i) raw[i] = static_cast<std::uint8_t>(i * 7 + 1);
     const Key key(raw);
-    std::vector<double> raw_med, link_med, raw_p99, link_p99, codec;
+    std::vector<double> raw_med, link_med, raw_p99, link_p99, codec, step_m, step_s;
     std::uint64_t bad = 0;
     for (int r = 0; r < runs; ++r) {  // interleaved, so drift in the machine's load hits both
         const auto a = run(false, n, key, &bad);
@@ -166,6 +213,10 @@ int main(int argc, char** argv) {
         raw_p99.push_back(percentile(a, 0.99));
         link_p99.push_back(percentile(b, 0.99));
         codec.push_back(codec_auth_us(key, 20000));
+        double sm = 0, ss = 0;
+        endpoint_steps(key, 5000, &sm, &ss);
+        step_m.push_back(sm);
+        step_s.push_back(ss);
     }
     const double raw_rtt = median(raw_med), link_rtt = median(link_med);
     std::printf("packet_bytes: %zu\n", kPacketSize);
@@ -176,6 +227,8 @@ int main(int argc, char** argv) {
     std::printf("raw_udp_rtt_p99_us: %.2f\n", median(raw_p99));
     std::printf("link_udp_rtt_p99_us: %.2f\n", median(link_p99));
     std::printf("link_codec_auth_us_per_packet: %.3f\n", median(codec));
+    std::printf("link_master_step_us: %.3f\n", median(step_m));
+    std::printf("link_slave_step_us: %.3f\n", median(step_s));
     std::printf("link_rejected_packets: %llu\n", static_cast<unsigned long long>(bad));
     std::printf("udp_rtt_ratio_vs_raw: %.3f\n", raw_rtt > 0 ? link_rtt / raw_rtt : 0.0);
     return bad == 0 ? 0 : 1;

@@ -9,6 +9,8 @@
 #include "ipc/link/endpoint.hpp"
 #include "ipc/link/udp.hpp"
 #include "tests/ipc/link/harness.hpp"
+#include "tests/support/alloc_counter.hpp"
+#include "tests/support/alloc_interpose.hpp"
 // cmocka.h defines fail() as a macro: include it after the standard headers.
 #include "tests/support/cmocka.hpp"
 
@@ -118,6 +120,24 @@ static void peer_gone_is_lost(void**) {
     assert_int_equal(r.slave->epoch(), 2);
 }
 
+// poll + send over real sockets, hellos, data and drops included, never touch the heap.
+static void udp_hot_path_does_not_allocate(void**) {
+    const char* why = nullptr;
+    if (!teleop::test::alloc_counter_start(&why)) fail_msg("allocation counter unavailable: %s", why);
+    UdpRig r;
+    for (int i = 0; i < 20; ++i) r.tick();
+    std::uint8_t junk[300] = {};
+    const auto before = teleop::test::alloc_counts();
+    for (int i = 0; i < 200; ++i) {
+        if (i % 10 == 0) send_from(r.mu.fd(), r.su.local(), junk, sizeof junk);  // counted drops too
+        r.tick();
+    }
+    const auto after = teleop::test::alloc_counts();
+    assert_int_equal(after.allocations - before.allocations, 0);
+    assert_int_equal(r.sd.state, LinkState::kUp);
+    assert_int_equal(r.slave->counters().drops(DropReason::kMalformed), 20);
+}
+
 static void bind_errors_are_specific(void**) {
     UdpDatagram a, b;
     std::string err;
@@ -137,6 +157,7 @@ int main() {
         cmocka_unit_test(handshake_and_ordered_data),
         cmocka_unit_test(other_sources_and_oversize_are_dropped),
         cmocka_unit_test(peer_gone_is_lost),
+        cmocka_unit_test(udp_hot_path_does_not_allocate),
         cmocka_unit_test(bind_errors_are_specific),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
