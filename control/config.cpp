@@ -17,8 +17,11 @@ bool finite_pos(double v) { return std::isfinite(v) && v > 0.0; }
 }  // namespace
 
 int bank_size(const EstimatorConfig& c) {
-    if (c.exponent_mode == ExponentMode::fixed) return 1;
-    return static_cast<int>(std::lround((c.n_max - c.n_min) / c.n_step)) + 1;
+    if (c.exponent_mode == ExponentMode::estimated)
+        return static_cast<int>(std::lround((c.n_max - c.n_min) / c.n_step)) + 1;
+    if (c.onset_mode == OnsetMode::estimated)
+        return static_cast<int>(std::lround((c.onset_offset_max - c.onset_offset_min) / c.onset_offset_step)) + 1;
+    return 1;
 }
 
 std::string validate(const EstimatorConfig& c) {
@@ -50,6 +53,22 @@ std::string validate(const EstimatorConfig& c) {
     }
     if (c.replay_ticks < 0 || c.replay_ticks > kMaxReplay)
         return bad("estimator.replay_ticks", c.replay_ticks, "must be 0..1024 ticks");
+    if (c.exponent_mode == ExponentMode::estimated && c.onset_mode == OnsetMode::estimated)
+        return bad("estimator.onset_mode", 1,
+                   "estimate either n (exponent_mode) or the contact angle (onset_mode), not both");
+    if (c.onset_mode == OnsetMode::estimated) {
+        if (!(std::isfinite(c.onset_offset_min) && c.onset_offset_min > -0.2 && c.onset_offset_min <= 0.0))
+            return bad("estimator.onset_offset_min", c.onset_offset_min, "must be in (-0.2, 0] rad");
+        if (!(std::isfinite(c.onset_offset_max) && c.onset_offset_max > c.onset_offset_min &&
+              c.onset_offset_max <= 0.5))
+            return bad("estimator.onset_offset_max", c.onset_offset_max, "must be in (onset_offset_min, 0.5] rad");
+        if (!(std::isfinite(c.onset_offset_step) && c.onset_offset_step >= 1e-4))
+            return bad("estimator.onset_offset_step", c.onset_offset_step, "must be >= 1e-4 rad");
+        const int m = bank_size(c);
+        if (m < 3 || m > kMaxBank)
+            return bad("estimator.onset_offset_step", c.onset_offset_step,
+                       "(onset_offset_max - onset_offset_min)/onset_offset_step + 1 must give 3..32 filters");
+    }
     if (c.velocity_window < 2 || c.velocity_window > 64)
         return bad("estimator.velocity_window", c.velocity_window, "must be 2..64 ticks");
     if (!(std::isfinite(c.x_min) && c.x_min >= 0.0 && c.x_min < 0.5))

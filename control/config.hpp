@@ -12,6 +12,12 @@ inline constexpr int kFingers = 3;          // F1 F2 F3 (BH8-280)
 inline constexpr double kPi = 3.14159265358979323846;
 inline constexpr double kRadPerDeg = kPi / 180.0;
 
+// Where x = 0 lies (the contact angle of Eq. 4's "distance moved after it initially contacts").
+enum class OnsetMode {
+    given,      // the angle passed to begin_contact() (the paper: the threshold crossing)
+    estimated,  // beyond the paper: a bank over offsets before that angle, least residual wins
+};
+
 // What a finger reports as its stiffness for Eq. (6).
 enum class StiffnessMeasure {
     hc_k,              // the paper: the Hunt-Crossley k itself [N*m/rad^n]
@@ -41,6 +47,10 @@ struct EstimatorConfig {
     StiffnessMeasure measure = StiffnessMeasure::hc_k;  // Eq. (6) on k; use secant_at_torque when
                                                         // n is estimated (docs/estimator.md)
     double secant_torque = 0.08;         // N*m: tau_ref, inside every 2 N pre-contact (1.6 N at 5 cm)
+    OnsetMode onset_mode = OnsetMode::estimated;
+    double onset_offset_min = -0.01;     // rad, bank grid of contact angles: hint - offset; the
+    double onset_offset_max = 0.08;      // threshold fires 0.02-0.06 rad past the true touch at the
+    double onset_offset_step = 0.005;    // emulator's objects (docs/estimator.md)
     double n_min = 0.8;                  // bank grid when estimated
     double n_max = 2.6;
     double n_step = 0.1;
@@ -51,8 +61,9 @@ struct EstimatorConfig {
     double x_min = 0.005;                // rad: no update closer to the contact angle (x ~ 0 guard)
     double unload_velocity = 0.02;       // rad/s: x_dot below -this is unloading, not estimated
     int min_updates = 20;                // updates before a result may be called converged
-    double converged_rel_std = 0.025;    // 1-sigma relative std of the stiffness measure at which
-                                         // converged = true (95 % band about +-5 %)
+    double converged_rel_std = 0.05;     // 1-sigma relative std of the stiffness measure at which
+                                         // converged = true (95 % band about +-10 %: what a 2 N, 1 s
+                                         // pre-contact gives when the touch angle is estimated too)
 };
 
 struct ContactConfig {
@@ -123,7 +134,8 @@ std::string validate(const ForceConfig& c);
 std::string validate(const PreContactConfig& c);
 std::string validate(const ControlConfig& c);
 
-// Number of filters in the exponent bank (1 when the exponent is fixed).
+// Number of filters in the bank: over n when the exponent is estimated, else over the contact
+// angle when the onset is estimated, else 1.
 int bank_size(const EstimatorConfig& c);
 inline constexpr int kMaxBank = 32;
 inline constexpr int kMaxReplay = 1024;

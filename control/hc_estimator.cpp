@@ -9,9 +9,14 @@ HcEstimator::HcEstimator(const EstimatorConfig& cfg) noexcept
     : cfg_(cfg), m_(control::bank_size(cfg)), velocity_(cfg.velocity_window, cfg.tick_rate_hz) {
     if (m_ < 1) m_ = 1;
     if (m_ > kMaxBank) m_ = kMaxBank;
-    for (int j = 0; j < m_; ++j)
-        n_[static_cast<std::size_t>(j)] =
-            cfg_.exponent_mode == ExponentMode::fixed ? cfg_.assumed_n : cfg_.n_min + j * cfg_.n_step;
+    const bool n_bank = cfg_.exponent_mode == ExponentMode::estimated;
+    onset_bank_ = !n_bank && m_ > 1;
+    axis_step_ = n_bank ? cfg_.n_step : (onset_bank_ ? cfg_.onset_offset_step : 0.0);
+    for (int j = 0; j < m_; ++j) {
+        const auto u = static_cast<std::size_t>(j);
+        n_[u] = n_bank ? cfg_.n_min + j * cfg_.n_step : cfg_.assumed_n;
+        offset_[u] = onset_bank_ ? cfg_.onset_offset_min + j * cfg_.onset_offset_step : 0.0;
+    }
     reset();
 }
 
@@ -66,12 +71,24 @@ void HcEstimator::replay() noexcept {
 void HcEstimator::end_contact() noexcept { in_contact_ = false; }
 
 void HcEstimator::feed(double x, double x_dot, double torque) noexcept {
-    // x^n for every n of the grid from two pow calls: n_j = n_0 + j*step.
-    double xn = std::pow(x, n_[0]);
-    const double ratio = m_ > 1 ? std::pow(x, cfg_.n_step) : 1.0;
-    for (int j = 0; j < m_; ++j) {
-        mu_sum_[static_cast<std::size_t>(j)] += Eigen::Vector2d(xn, xn * x_dot);  // mu of Eq. (5)
-        xn *= ratio;
+    if (onset_bank_) {
+        // Each member has its own x = 0; Eq. (4) is hybrid (F = 0 for x < 0), so a member whose
+        // contact angle is too late predicts no force where there is some, one too early predicts
+        // force where there is none: all members see the same samples and compete fairly.
+        for (int j = 0; j < m_; ++j) {
+            const auto u = static_cast<std::size_t>(j);
+            const double xj = x + offset_[u];
+            const double xn = xj > 0.0 ? std::pow(xj, n_[u]) : 0.0;
+            mu_sum_[u] += Eigen::Vector2d(xn, xn * x_dot);  // mu of Eq. (5)
+        }
+    } else {
+        // x^n for every n of the grid from two pow calls: n_j = n_0 + j*step.
+        double xn = std::pow(x, n_[0]);
+        const double ratio = m_ > 1 ? std::pow(x, cfg_.n_step) : 1.0;
+        for (int j = 0; j < m_; ++j) {
+            mu_sum_[static_cast<std::size_t>(j)] += Eigen::Vector2d(xn, xn * x_dot);  // mu of Eq. (5)
+            xn *= ratio;
+        }
     }
     phi_sum_ += torque;  // phi = F
     ++samples_;
@@ -121,7 +138,10 @@ TickStatus HcEstimator::process(double joint_angle, double x_dot, double joint_t
     const double x = joint_angle - contact_angle_;
     const bool boundary = ++step_ticks_ >= cfg_.update_period_ticks;
     TickStatus st = TickStatus::accumulating;
-    if (x < cfg_.x_min) {
+    // x ~ 0 guard. With the onset bank the samples just before the hint are the ones that place
+    // the touch, so the gate opens at the earliest member's contact angle instead.
+    const double gate = onset_bank_ ? -offset_[static_cast<std::size_t>(m_ - 1)] : cfg_.x_min;
+    if (x < gate) {
         ++counters_.skipped_small_x;
         st = TickStatus::skipped_small_x;
     } else if (x_dot < -cfg_.unload_velocity) {
@@ -201,22 +221,28 @@ HcEstimate HcEstimator::estimate() const noexcept {
     out.residual_rms = std::sqrt(sigma2);
     const double tau = cfg_.secant_torque;
     LnValue lk = ln_k(b, sigma2), ls = ln_secant(b, out.n, tau, sigma2);
+    out.contact_angle = contact_angle_ - offset_[u];
     if (!fixed) {
         if (best == 0 || best == m_ - 1) {
-            out.n_at_bound = true;
+            out.at_grid_edge = true;
         } else {
             const double jm = bank_[u - 1].data_cost(), j0 = b.data_cost(), jp = bank_[u + 1].data_cost();
             const double curv = jm - 2.0 * j0 + jp;  // > 0 at an interior minimum
             if (curv > 0.0) {
                 const double d = 0.5 * (jm - jp) / curv;  // vertex offset in grid steps, |d| <= 0.5
-                const double h = cfg_.n_step;
-                // cost(n) ~ cost_min + (n - n_hat)^2 * J''/2: one sigma where it rises by sigma^2
-                const double var_n = 2.0 * sigma2 * h * h / curv;
-                out.n_std = std::sqrt(var_n);
-                out.n += d * h;
-                lk = interpolate(ln_k(bank_[u - 1], sigma2), lk, ln_k(bank_[u + 1], sigma2), d, h, var_n);
+                const double h = axis_step_;
+                // cost(a) ~ cost_min + (a - a_hat)^2 * J''/2: one sigma where it rises by sigma^2
+                const double var_a = 2.0 * sigma2 * h * h / curv;
+                if (onset_bank_) {
+                    out.contact_angle -= d * h;
+                    out.onset_std = std::sqrt(var_a);
+                } else {
+                    out.n += d * h;
+                    out.n_std = std::sqrt(var_a);
+                }
+                lk = interpolate(ln_k(bank_[u - 1], sigma2), lk, ln_k(bank_[u + 1], sigma2), d, h, var_a);
                 ls = interpolate(ln_secant(bank_[u - 1], n_[u - 1], tau, sigma2), ls,
-                                 ln_secant(bank_[u + 1], n_[u + 1], tau, sigma2), d, h, var_n);
+                                 ln_secant(bank_[u + 1], n_[u + 1], tau, sigma2), d, h, var_a);
                 const double lam_m = bank_[u - 1].theta()(1), lam_p = bank_[u + 1].theta()(1);
                 out.lambda += d * 0.5 * (lam_p - lam_m) + 0.5 * d * d * (lam_p - 2.0 * out.lambda + lam_m);
             }
@@ -235,7 +261,7 @@ HcEstimate HcEstimator::estimate() const noexcept {
     out.stiffness_rel_std = secant ? out.k_secant_rel_std : out.k_rel_std;
     const double ratio = out.stiffness_rel_std / cfg_.converged_rel_std;
     out.confidence = 1.0 / (1.0 + ratio * ratio);
-    out.converged = out.updates >= cfg_.min_updates && out.stiffness > 0.0 && !out.n_at_bound &&
+    out.converged = out.updates >= cfg_.min_updates && out.stiffness > 0.0 && !out.at_grid_edge &&
                     out.stiffness_rel_std <= cfg_.converged_rel_std;
     return out;
 }

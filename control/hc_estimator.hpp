@@ -28,9 +28,11 @@ struct HcEstimate {
     double stiffness = 0.0;    // the configured measure (k or k_secant): the finger's value for Eq. (6)
     double stiffness_rel_std = 1e9;
     double n_std = 0.0;        // 1-sigma of n (0 when n is fixed)
+    double contact_angle = 0.0;  // rad, x = 0 of the estimate (given, or estimated by the bank)
+    double onset_std = 0.0;      // 1-sigma of contact_angle (0 when given)
     double residual_rms = 0.0; // N*m, RMS a-posteriori residual per update
     int updates = 0;
-    bool n_at_bound = false;   // the cost minimum sits on the edge of the n grid
+    bool at_grid_edge = false; // the cost minimum sits on the edge of the bank grid (n or onset)
     bool converged = false;
     double confidence = 0.0;   // 1 / (1 + (stiffness_rel_std / converged_rel_std)^2), 0.5 at the threshold
 };
@@ -90,6 +92,9 @@ private:
     int m_;
     std::array<Rls2, kMaxBank> bank_{};
     std::array<double, kMaxBank> n_{};
+    std::array<double, kMaxBank> offset_{};  // member j's contact angle: contact_angle_ - offset_[j]
+    bool onset_bank_ = false;
+    double axis_step_ = 0.0;                 // grid step of the bank's axis (n or offset)
     std::array<Eigen::Vector2d, kMaxBank> mu_sum_{};
     double phi_sum_ = 0.0;
     int samples_ = 0;       // samples in the current step

@@ -24,10 +24,12 @@ void defaults_are_the_papers(void**) {
     assert_true(c.force.k_f == 0.7 && c.force.finger_force_clamp_n == 15.0);          // Eq. (12)
     assert_true(c.force.grasp_cap_n == 7.0 && c.force.precontact_cap_n == 2.0);
     assert_true(c.precontact.hold_s == 1.0);
-    assert_int_equal(bank_size(c.estimator), 1);
+    assert_int_equal(bank_size(c.estimator), 19);  // the onset bank: -0.01 .. 0.08 rad by 5 mrad
     EstimatorConfig e;
+    e.onset_mode = OnsetMode::given;
+    assert_int_equal(bank_size(e), 1);               // the paper: one filter per finger
     e.exponent_mode = ExponentMode::estimated;
-    assert_int_equal(bank_size(e), 19);
+    assert_int_equal(bank_size(e), 19);              // n 0.8 .. 2.6 by 0.1
 }
 
 void conversions_in_one_place(void**) {
@@ -42,9 +44,13 @@ void bad_values_are_named(void**) {
     { EstimatorConfig c; c.forgetting = 1.2; names(validate(c), "estimator.forgetting"); }
     { EstimatorConfig c; c.p0 = -1; names(validate(c), "estimator.p0"); }
     { EstimatorConfig c; c.p_trace_max = c.p0; names(validate(c), "estimator.p_trace_max"); }
-    { EstimatorConfig c; c.exponent_mode = ExponentMode::estimated; c.n_step = 0.01; names(validate(c), "estimator.n_step"); }
-    { EstimatorConfig c; c.exponent_mode = ExponentMode::estimated; c.n_max = c.n_min; names(validate(c), "estimator.n_max"); }
+    { EstimatorConfig c; c.exponent_mode = ExponentMode::estimated; c.onset_mode = OnsetMode::given; c.n_step = 0.01; names(validate(c), "estimator.n_step"); }
+    { EstimatorConfig c; c.exponent_mode = ExponentMode::estimated; c.onset_mode = OnsetMode::given; c.n_max = c.n_min; names(validate(c), "estimator.n_max"); }
     { EstimatorConfig c; c.replay_ticks = 5000; names(validate(c), "estimator.replay_ticks"); }
+    { EstimatorConfig c; c.exponent_mode = ExponentMode::estimated; names(validate(c), "estimator.onset_mode"); }
+    { EstimatorConfig c; c.onset_offset_step = 0.001; names(validate(c), "estimator.onset_offset_step"); }
+    { EstimatorConfig c; c.onset_offset_min = 0.01; names(validate(c), "estimator.onset_offset_min"); }
+    { EstimatorConfig c; c.onset_offset_max = -0.02; names(validate(c), "estimator.onset_offset_max"); }
     { EstimatorConfig c; c.k0 = NAN; names(validate(c), "estimator.k0"); }
     { EstimatorConfig c; c.velocity_window = 1; names(validate(c), "estimator.velocity_window"); }
     { EstimatorConfig c; c.secant_torque = 0; names(validate(c), "estimator.secant_torque"); }

@@ -92,12 +92,16 @@ EstimatorConfig fixed_n(double n, int period, bool average) {
     c.update_period_ticks = period;
     c.average_within_step = average;
     c.measure = StiffnessMeasure::hc_k;
+    c.onset_mode = OnsetMode::given;  // x from the true contact angle: the estimator's own accuracy
+    c.converged_rel_std = 0.025;      // +-5 % at 95 %
     return c;
 }
 
 EstimatorConfig estimated_n() {
     EstimatorConfig c;
     c.exponent_mode = ExponentMode::estimated;
+    c.onset_mode = OnsetMode::given;
+    c.converged_rel_std = 0.025;
     c.measure = StiffnessMeasure::secant_at_torque;
     return c;
 }
@@ -115,12 +119,12 @@ void paper_step_misses_5_percent(void**) {
     }
 }
 
-// The default: the paper's 10 ms step, Eq. (5) fed the mean of the step's ten samples.
+// The default step: the paper's 10 ms, Eq. (5) fed the mean of the step's ten samples.
 void default_10ms_averaged_reaches_5_percent(void**) {
     const EstimatorConfig def;
     assert_true(def.update_period_ticks == 10 && def.average_within_step);
     for (const HcObject& o : kEmu) {
-        const Stats s = run_case("default_10ms_averaged", o, def);
+        const Stats s = run_case("10ms_averaged", o, fixed_n(1.5, 10, true));
         assert_true(s.k_p95 < 0.05);
         assert_true(s.k_mean < 0.025);
         assert_true(s.converged >= 90);
@@ -174,19 +178,30 @@ void estimated_n_secant_within_5_percent(void**) {
 // `converged` (sigma <= 2.5 %) means "within about 5 %".
 void confidence_is_calibrated(void**) {
     for (const HcObject& o : {kOceanBall, kTennisBall}) {
-        const Stats s = run_case("calibration", o, EstimatorConfig{});
+        const Stats s = run_case("calibration", o, fixed_n(1.5, 10, true));
         assert_true(s.k_cover >= 0.88 && s.k_cover <= 1.0);
     }
 }
 
 // The contact angle from the strain-gauge threshold (the paper's "distance moved after it
-// initially contacts") lies past the true touch at this noise; the figures show what that costs.
-// Asserted: the bias is real for both, and the estimator's confidence cannot see it.
-void detector_contact_angle_bias(void**) {
+// initially contacts") lies past the true touch at this noise. Taken as given, it biases k by
+// about +100 % and the confidence cannot see it (bias, not noise). The default onset bank finds
+// the touch from the same data: no bias, and a confidence that knows the price (the touch angle
+// of a 2 N squeeze is itself uncertain, so the spread grows from ~2 % to ~10 % at p95).
+void detector_contact_angle(void**) {
+    EstimatorConfig given;
+    given.onset_mode = OnsetMode::given;
     for (const HcObject& o : {kDoll, kToyEgg}) {
-        const Stats s = run_case("detector_contact_angle", o, EstimatorConfig{}, true);
-        assert_true(s.k_mean > 0.1);
-        assert_true(s.k_cover < 0.5);
+        const Stats s = run_case("detector_angle_given", o, given, true);
+        assert_true(s.k_mean > 0.5);
+        assert_true(s.k_cover < 0.1);
+    }
+    for (const HcObject& o : kEmu) {
+        const Stats s = run_case("detector_angle_onset_bank", o, EstimatorConfig{}, true);
+        assert_true(s.k_mean < 0.05);
+        assert_true(s.k_p95 < 0.12);
+        assert_true(s.k_cover >= 0.85);
+        assert_true(s.converged >= 70);
     }
 }
 
@@ -203,6 +218,7 @@ void no_contact_no_update(void**) {
 
 void small_x_is_skipped(void**) {
     EstimatorConfig cfg;
+    cfg.onset_mode = OnsetMode::given;
     cfg.x_min = 0.01;
     HcEstimator est(cfg);
     est.begin_contact(1.0);
@@ -305,7 +321,7 @@ int main() {
         cmocka_unit_test(wrong_assumed_n_biases_k),
         cmocka_unit_test(estimated_n_secant_within_5_percent),
         cmocka_unit_test(confidence_is_calibrated),
-        cmocka_unit_test(detector_contact_angle_bias),
+        cmocka_unit_test(detector_contact_angle),
         cmocka_unit_test(no_contact_no_update),
         cmocka_unit_test(small_x_is_skipped),
         cmocka_unit_test(unloading_is_skipped),

@@ -160,8 +160,8 @@ void cancel_and_restart(void**) {
 }
 
 // One whole pre-contact: three fingers on the tennis ball, the 2 N squeeze of ~1 s generated with
-// the strain-gauge noise, contact detection, estimators (x from the true contact angle, see
-// docs/estimator.md), Eq. (6), Eq. (14), ramped k_p.
+// the strain-gauge noise, contact detection, estimators with the default configuration (contact
+// angle hinted by the detector, refined by the onset bank), Eq. (6), Eq. (14), ramped k_p.
 void whole_precontact(void**) {
     using namespace teleop::control::testdata;
     const ControlConfig cfg;
@@ -188,7 +188,7 @@ void whole_precontact(void**) {
             if (t >= runs[f].ticks()) s.torque = 0.0;
             const auto edge = det[f].update(s.torque, s.angle);
             if (edge == ContactDetector::Edge::touched) {
-                est[f].begin_contact(runs[f].contact_angle());
+                est[f].begin_contact(det[f].contact_angle());
                 touched[f] = true;
             }
             if (edge == ContactDetector::Edge::released) est[f].end_contact();
@@ -207,7 +207,8 @@ void whole_precontact(void**) {
     const double ks_paper_true = cfg.mapping.ks_to_paper(kTennisBall.k);
     std::printf("precontact: tennis ball K_s paper-scale %.1f (truth %.1f), k_p target %.1f deg/m\n",
                 o.ks_paper, ks_paper_true, o.kp_target / kRadPerDeg);
-    assert_true(std::fabs(o.ks_paper - ks_paper_true) < 0.05 * ks_paper_true);
+    // three fingers at ~4.5 % 1-sigma each (docs/estimator.md): the mean within 10 %
+    assert_true(std::fabs(o.ks_paper - ks_paper_true) < 0.10 * ks_paper_true);
     assert_true(std::fabs(ks_paper_true - 520.0) < 1e-9);  // the emulator's tennis ball
     for (int i = 0; i < 600; ++i) kp.tick(false);
     assert_true(std::fabs(kp.current() - o.kp_target) < 1e-12);
