@@ -5,6 +5,8 @@
 #include <cstring>
 
 #include "tests/drivers/falcon/falcon_rig.hpp"
+#include "tests/support/alloc_counter.hpp"
+#include "tests/support/alloc_interpose.hpp"
 // cmocka.h defines macros that clash with Eigen: include it last.
 #include "tests/support/cmocka.hpp"
 
@@ -227,6 +229,28 @@ static void bad_force_and_config(void**) {
     assert_non_null(std::strstr(e.c_str(), "command_limit"));
 }
 
+static void hot_path_does_not_allocate(void**) {
+    Rig rig;
+    assert_string_equal(rig.start().c_str(), "");
+    assert_true(rig.home());
+    using W = falcon_emu::HandWaypoint;
+    rig.emu.script_hand({W{rig.t, {0, 0, 0.11}, 0}, W{rig.t + 300 * rt::kMillisecond, {0.02, 0.01, 0.13}, kButtonPlus}});
+    const char* why = "";
+    if (!teleop::test::alloc_counter_start(&why)) fail_msg("allocation counter unavailable: %s", why);
+    const auto before = teleop::test::alloc_counts();
+    for (int i = 0; i < 400; ++i) {
+        rig.driver.set_force(Vec3(0.5, -0.5, 1.0 + 0.001 * i));
+        if (i == 100) rig.emu.link_faults().split_replies = 20;
+        if (i == 200) rig.emu.link_faults().merge_replies = 2;
+        if (i == 300) rig.emu.link_faults().drop_replies = 2;
+        rig.tick();  // emulator physics, emulated USB, driver I/O step
+    }
+    const auto after = teleop::test::alloc_counts();
+    std::printf("# allocation counter: %s\n", teleop::test::alloc_counter_mechanism());
+    assert_int_equal(after.allocations - before.allocations, 0);
+    assert_true(rig.driver.counters().missed_replies >= 2);  // the faults did happen
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(homing_leds_and_no_force_before),
@@ -239,6 +263,7 @@ int main() {
         cmocka_unit_test(unplugged_before_write),
         cmocka_unit_test(bogus_encoders_flag_fk_failure),
         cmocka_unit_test(bad_force_and_config),
+        cmocka_unit_test(hot_path_does_not_allocate),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
