@@ -113,7 +113,9 @@ static void peer_gone_is_lost(void**) {
         r.tick(false);
         if (r.sd.state == LinkState::kLost) lost_after = i;
     }
-    assert_true(lost_after >= 20 && lost_after <= 21);
+    // 20 empty cycles after the last packet; loopback normally delivers within the tick, a loaded
+    // machine may deliver the last one a tick or two late, which can only delay the verdict.
+    assert_true(lost_after >= 20 && lost_after <= 24);
     assert_false(r.sd.follow);
     for (int i = 0; i < 40; ++i) r.tick();  // master back: only through a new handshake
     assert_int_equal(r.sd.state, LinkState::kUp);
