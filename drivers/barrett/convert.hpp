@@ -45,6 +45,14 @@ struct StrainCalibration {
     double to_torque(std::int32_t raw) const noexcept {
         return (static_cast<double>(raw) - offset_counts) * nm_per_count;
     }
+    // The inverse, rounded and saturated to 0..4095 like the sensor.
+    std::int32_t to_raw(double torque) const noexcept {
+        double c = std::round(offset_counts + torque / nm_per_count);
+        if (!(c == c)) c = offset_counts;
+        if (c < 0.0) c = 0.0;
+        if (c > 4095.0) c = 4095.0;
+        return static_cast<std::int32_t>(c);
+    }
 };
 
 inline constexpr std::int32_t kStrainMax = 4095;

@@ -88,6 +88,14 @@ void Hand::idle() noexcept {
     if (m.state == HandState::kStreaming || m.state == HandState::kHold) m.state = HandState::kIdle;
 }
 
+void Hand::resume() noexcept {
+    Impl& m = *impl_;
+    if (m.state != HandState::kHold && m.state != HandState::kIdle) return;
+    for (int d = 0; d < kDigits; ++d) m.need_pid[d] = m.state == HandState::kIdle;
+    m.enter_hold();  // targets = measured positions
+    m.state = HandState::kStreaming;
+}
+
 void Hand::Impl::set_reason(const char* what, int d) noexcept {
     if (reason[0] != '\0') return;  // keep the first cause
     if (d >= 0)
@@ -200,10 +208,15 @@ void Hand::Impl::account_misses() noexcept {
 void Hand::Impl::send_slot(int d) noexcept {
     const std::uint32_t to = directed_id(kHostId, kFirstHandId + d);
     can::Frame f;
-    if (read[d].fault == DigitFault::kMissedReplies || state == HandState::kIdle)
+    if (read[d].fault == DigitFault::kMissedReplies || state == HandState::kIdle) {
         f = encode_set(to, (*table)[Prop::MODE], static_cast<int>(Mode::kIdle), 4);
-    else
+    } else if (need_pid[d]) {
+        // entering MODE 3 the puck takes its present position as the set-point
+        f = encode_set(to, (*table)[Prop::MODE], static_cast<int>(Mode::kPid), 4);
+        need_pid[d] = false;
+    } else {
         f = encode_set(to, (*table)[Prop::P], target_counts[d], 6);
+    }
     if (bus->send(f) != can::TxStatus::kOk) ++counters.tx_failed;
 }
 

@@ -100,6 +100,9 @@ public:
     void set_target(int digit, double rad) noexcept;  // clamped to the joint range
     void hold() noexcept;  // stream the measured positions as set-points
     void idle() noexcept;  // MODE 0 on every puck (the worm drive holds mechanically)
+    // Back to streaming from hold or idle (not from a fault, which latches), starting from the
+    // measured positions; after idle each puck is put back in MODE 3 first.
+    void resume() noexcept;
 
     const DigitReading& digit(int d) const noexcept;
     HandState state() const noexcept;

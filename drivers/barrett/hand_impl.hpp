@@ -57,6 +57,7 @@ struct Hand::Impl {
     bool got_reply[kDigits] = {};
     rt::Nanos pos_requested = 0, sg_requested = 0;
     rt::Nanos pos_time[kDigits] = {}, sg_time[kDigits] = {};
+    bool need_pid[kDigits] = {};  // resume from idle: SET MODE 3 before the next SET P
     bool has_strain[kDigits] = {};
     bool has_secondary[kDigits] = {};
     int sg_group = kGroupHand;

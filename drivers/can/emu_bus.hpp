@@ -11,6 +11,7 @@
 
 #include "drivers/can/bus.hpp"
 #include "drivers/can/frame.hpp"
+#include "rt/step.hpp"
 #include "rt/time.hpp"
 
 namespace teleop::can {
@@ -127,6 +128,27 @@ private:
     rt::Nanos busy_done_ = 0;  // busy time of completed frames
     std::uint64_t rng_;
     EmuBusStats stats_;
+};
+
+// The emulated bus in a lockstep runner: stepping it to `now` runs every node on it (the emulated
+// hand included) up to that time. Put it before the driver's step in the same tick.
+class EmuBusStep final : public rt::Step {
+public:
+    explicit EmuBusStep(EmuBus& bus) : bus_(bus) {}
+    void step(rt::Nanos now) noexcept override { bus_.advance_to(now); }
+
+private:
+    EmuBus& bus_;
+};
+
+// The bus's virtual time as an rt::Clock, for start-up code and tools.
+class EmuBusClock final : public rt::Clock {
+public:
+    explicit EmuBusClock(const EmuBus& bus) : bus_(bus) {}
+    rt::Nanos now() const override { return bus_.now(); }
+
+private:
+    const EmuBus& bus_;
 };
 
 }  // namespace teleop::can

@@ -16,15 +16,17 @@ struct Rig {
     teleop::can::EmuPort host;
     teleop::hand_emu::HandEmu hand;
     teleop::barrett::Hand driver;
+    teleop::can::EmuBusStep bus_step{bus};
 
     explicit Rig(const teleop::hand_emu::HandEmuConfig& hc = {}, teleop::barrett::HandConfig dc = {})
         : bus(), host(bus), hand(bus, hc), driver(host, std::move(dc)) {
         host.add_filter(0x000, 0x3E0, true);  // everything not sent by a host (FROM != 0)
     }
-    // One lockstep tick: the bus (and the hand on it) runs up to t, then the driver's step.
+    // One lockstep tick, as a lockstep runner would call the two steps: the bus (and the hand on
+    // it) runs up to t, then the driver.
     void tick(teleop::rt::Nanos t) {
-        bus.advance_to(t);
-        driver.step(t);
+        teleop::rt::Step* steps[] = {&bus_step, &driver};
+        for (teleop::rt::Step* s : steps) s->step(t);
     }
 };
 

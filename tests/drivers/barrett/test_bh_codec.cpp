@@ -2,9 +2,11 @@
 // of every reply form.
 #include "tests/support/cmocka.hpp"
 
+#include <cmath>
 #include <cstring>
 #include <string>
 
+#include "drivers/barrett/convert.hpp"
 #include "drivers/barrett/properties.hpp"
 #include "drivers/barrett/puck.hpp"
 
@@ -221,12 +223,36 @@ static void property_tables_by_version(void**) {
     assert_true(why.find("puck 14") != std::string::npos);
 }
 
+static void conversions(void**) {
+    assert_true(std::abs(kInnerCountsPerRad - 81487.3) < 0.1);
+    assert_true(std::abs(kSpreadCountsPerRad - 11408.2) < 0.1);
+    assert_true(std::abs(kSecondaryCountsPerRad - 32594.9) < 0.1);
+    assert_int_equal(rad_to_counts(kInnerMax, kInnerCountsPerRad), 199111);  // 140° (OWD, RCPRG)
+    assert_int_equal(rad_to_counts(kSpreadMax, kSpreadCountsPerRad), 35840);  // 180°
+    assert_true(std::abs(counts_to_rad(199111, kInnerCountsPerRad) - kInnerMax) < 1e-5);
+    assert_int_equal(rad_to_counts(1e9, kInnerCountsPerRad), kMaxCounts);  // saturates to 22 bits
+    assert_int_equal(rad_to_counts(-1e9, kInnerCountsPerRad), -kMaxCounts);
+    assert_int_equal(rad_to_counts(std::nan(""), kInnerCountsPerRad), 0);
+    StrainCalibration c;
+    assert_true(c.to_torque(2048) == 0.0);
+    assert_true(std::abs(c.to_torque(3072) - 0.5) < 1e-12);
+    assert_int_equal(c.to_raw(0.5), 3072);
+    assert_int_equal(c.to_raw(7.0), 4095);
+    assert_int_equal(c.to_raw(-7.0), 0);
+    StrainCalibration custom{2000.0, 0.001};
+    assert_true(std::abs(custom.to_torque(2100) - 0.1) < 1e-12);
+    assert_int_equal(custom.to_raw(custom.to_torque(1234)), 1234);
+    // breakaway: motor runs ahead of 2.5 x the secondary encoder
+    assert_false(breakaway(100000, 40000, 9500));
+    assert_true(breakaway(110000, 40000, 9500));
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(ids_and_groups),        cmocka_unit_test(wake_get_set_hi_vectors),
         cmocka_unit_test(property_reply_forms),  cmocka_unit_test(position_reply_forms),
         cmocka_unit_test(packed_torque_vector),  cmocka_unit_test(request_parsing),
-        cmocka_unit_test(property_tables_by_version),
+        cmocka_unit_test(property_tables_by_version), cmocka_unit_test(conversions),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -240,6 +240,22 @@ static void hold_and_idle(void**) {
     // the worm drive is not backdrivable: idle fingers stay put
     for (int i = 0; i < 100; ++i) r.tick(t += rt::kMillisecond);
     assert_true(std::abs(r.hand.truth(0).angle - 0.7) < 0.01);
+    // resume: MODE 3 again, from where the fingers are, then new targets are followed
+    r.driver.resume();
+    assert_int_equal(r.driver.state(), HandState::kStreaming);
+    for (int i = 0; i < 4; ++i) r.tick(t += rt::kMillisecond);
+    for (int d = 0; d < 4; ++d) assert_int_equal(r.hand.puck(d)->mode(), Mode::kPid);
+    assert_true(std::abs(r.hand.truth(0).angle - 0.7) < 0.01);
+    for (int i = 0; i < 400; ++i) {
+        r.driver.set_target(0, 0.3);
+        r.tick(t += rt::kMillisecond);
+    }
+    assert_true(std::abs(r.hand.truth(0).angle - 0.3) < 0.01);
+    // a fault latches: resume does nothing
+    r.host.set_bus_off();
+    r.tick(t += rt::kMillisecond);
+    r.driver.resume();
+    assert_int_equal(r.driver.state(), HandState::kFault);
 }
 
 int main() {
