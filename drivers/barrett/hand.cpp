@@ -224,15 +224,22 @@ void Hand::step(rt::Nanos now) noexcept {
     Impl& m = *impl_;
     if (!m.started) return;
     ++m.counters.ticks;
+    // Drain first, even when the bus is in trouble: SocketCAN reports bus-off and the restart
+    // after it as error frames, which only a receive consumes.
+    can::Frame f;
+    while (m.bus->receive(f, 0) == can::RxStatus::kFrame) m.handle(f, now);
     const can::BusState bs = m.bus->state();
     if (bs == can::BusState::kBusOff || bs == can::BusState::kDown) {
         const DigitFault why = bs == can::BusState::kBusOff ? DigitFault::kBusOff : DigitFault::kBusDown;
         m.set_reason(can::describe(bs), -1);
         for (int d = 0; d < kDigits; ++d) m.fault_digit(d, why);
-        return;  // nothing can be sent; the pucks keep their last set-points (hold)
+        for (int d = 0; d < kDigits; ++d) m.expect_pos[d] = m.expect_sg[d] = false;
+        // Bus-off: the pucks keep their last set-points (hold). Down: keep offering the held
+        // set-points, the first one accepted tells that the interface is back.
+        if (bs == can::BusState::kBusOff) return;
+        m.send_slot(static_cast<int>(m.tick++ % kDigits));
+        return;
     }
-    can::Frame f;
-    while (m.bus->receive(f, 0) == can::RxStatus::kFrame) m.handle(f, now);
     m.account_misses();
     for (int d = 0; d < kDigits; ++d) {
         m.read[d].position_age = now - m.pos_time[d];

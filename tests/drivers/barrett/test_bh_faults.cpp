@@ -187,6 +187,30 @@ static void bus_off_safe_state(void**) {
     assert_true(r.driver.counters().position_replies > 0);
 }
 
+static void interface_down_then_back(void**) {
+    Rig r;
+    rt::Nanos t;
+    started(r, t);
+    for (int i = 0; i < 500; ++i) {
+        r.driver.set_target(1, 0.6);
+        r.tick(t += rt::kMillisecond);
+    }
+    r.host.set_down(true);
+    for (int i = 0; i < 10; ++i) r.tick(t += rt::kMillisecond);
+    assert_int_equal(r.driver.state(), HandState::kFault);
+    assert_int_equal(r.driver.digit(1).fault, DigitFault::kBusDown);
+    assert_true(std::strstr(r.driver.fault_reason(), "down") != nullptr);
+    assert_true(r.driver.counters().tx_failed >= 10);
+    r.host.set_down(false);
+    for (int i = 0; i < 200; ++i) {
+        r.driver.set_target(1, 1.2);
+        r.tick(t += rt::kMillisecond);
+    }
+    assert_int_equal(r.host.state(), can::BusState::kActive);
+    assert_true(std::abs(r.hand.truth(1).angle - 0.6) < 0.01);  // held, not the new target
+    assert_true(std::abs(r.driver.digit(1).angle - 0.6) < 0.01);  // readings flow again
+}
+
 static void duplicates_and_delays(void**) {
     Rig r;
     rt::Nanos t;
@@ -265,6 +289,7 @@ int main() {
         cmocka_unit_test(missing_replies_fault_after_n_ticks),
         cmocka_unit_test(transient_misses_do_not_fault),
         cmocka_unit_test(bus_off_safe_state),
+        cmocka_unit_test(interface_down_then_back),
         cmocka_unit_test(duplicates_and_delays),
         cmocka_unit_test(hold_and_idle),
     };

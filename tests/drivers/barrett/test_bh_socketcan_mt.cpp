@@ -9,6 +9,7 @@
 #include <cstring>
 #include <ctime>
 #include <linux/can.h>
+#include <linux/can/error.h>
 #include <string>
 #include <sys/socket.h>
 #include <thread>
@@ -118,6 +119,38 @@ static void hand_over_socketcan_backend(void**) {
     assert_true(std::abs(driver.digit(1).torque) < 0.1);
     assert_int_equal(driver.counters().missed[0], 0);
     assert_true(sock->counters().tx_frames > 1500);
+
+    // the controller reports bus-off, then the restart, as error frames on the socket
+    auto error_frame = [&](std::uint32_t cls) {
+        can_frame cf{};
+        cf.can_id = CAN_ERR_FLAG | cls;
+        cf.can_dlc = 8;
+        assert_int_equal(::send(sv[1], &cf, sizeof cf, 0), sizeof cf);
+    };
+    auto lockstep = [&](int n, double target) {
+        for (int i = 0; i < n; ++i) {
+            driver.set_target(0, target);
+            driver.step(t);
+            bridge.pump();
+            t += rt::kMillisecond;
+            bus.advance_to(t);
+        }
+    };
+    error_frame(CAN_ERR_BUSOFF);
+    lockstep(3, 0.9);
+    assert_int_equal(sock->state(), can::BusState::kBusOff);
+    assert_int_equal(driver.state(), barrett::HandState::kFault);
+    assert_int_equal(driver.digit(0).fault, barrett::DigitFault::kBusOff);
+    assert_true(std::strstr(driver.fault_reason(), "bus-off") != nullptr);
+    const std::uint64_t tx_before = sock->counters().tx_frames;
+    lockstep(20, 0.9);
+    assert_int_equal(sock->counters().tx_frames, tx_before);  // silent while bus-off
+    error_frame(CAN_ERR_RESTARTED);
+    lockstep(200, 0.9);
+    assert_int_equal(sock->state(), can::BusState::kActive);  // restarted, then frames flowed
+    assert_true(sock->counters().tx_frames > tx_before + 300);
+    assert_int_equal(driver.state(), barrett::HandState::kFault);  // latched, holding
+    assert_true(std::abs(hand.truth(0).angle - 0.5) < 0.01);      // new targets ignored
     ::close(sv[1]);
 }
 
