@@ -98,7 +98,7 @@ $(3)/$(notdir $(4)): $(patsubst %.cpp,$(2)/obj/%.o,$(filter $(4)/%,$(ALL_CPP))) 
                      $(foreach m,$(call link_mods,$(4)),$(2)/lib/$(m).a)
 	@mkdir -p $$(@D)
 	@echo "  LD  [$(1)] $$@"
-	@$$(CXX) $$(FLAGS.$(1)) -o $$@ $$(filter %.o,$$^) $$(filter %.a,$$^) $$(LDLIBS)
+	@$$(CXX) $$(FLAGS.$(1)) -o $$@ $$(filter %.o,$$^) -Wl,--start-group $$(filter %.a,$$^) -Wl,--end-group $$(LDLIBS)
 endef
 
 # $(1) variant, $(2) output root, $(3) suite name
@@ -107,7 +107,7 @@ $(2)/tests/$(3): $(2)/obj/$(call suite_dir,$(3))/$(3).o \
                  $(foreach m,$(call link_mods,$(call suite_dir,$(3))),$(2)/lib/$(m).a)
 	@mkdir -p $$(@D)
 	@echo "  LD  [$(1)] $$@"
-	@$$(CXX) $$(FLAGS.$(1)) -o $$@ $$(filter %.o,$$^) $$(filter %.a,$$^) $$(LDLIBS)
+	@$$(CXX) $$(FLAGS.$(1)) -o $$@ $$(filter %.o,$$^) -Wl,--start-group $$(filter %.a,$$^) -Wl,--end-group $$(LDLIBS)
 endef
 
 root.default := build
