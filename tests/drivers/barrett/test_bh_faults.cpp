@@ -243,6 +243,42 @@ static void duplicates_and_delays(void**) {
     readings_match_truth(r);
 }
 
+static void deterministic_from_the_seed(void**) {
+    // two identical rigs with probabilistic faults and noisy strain gauges: identical runs
+    auto run = [](std::uint64_t seed, HandCounters& c, double& torque, double& angle) {
+        hand_emu::HandEmuConfig hc;
+        hc.object = hand_emu::ObjectId::kPlushDoll;
+        hc.seed = seed;
+        Rig r(hc);
+        can::FaultRule drop;
+        drop.kind = can::FaultRule::Kind::kDrop;
+        drop.id = 0x400;
+        drop.mask = 0x400;
+        drop.probability = 0.02;
+        assert_string_equal(r.driver.start().c_str(), "");
+        r.bus.add_fault(drop);
+        rt::Nanos t = r.bus.now();
+        for (int i = 0; i < 1500; ++i) {
+            for (int d = 0; d < 3; ++d) r.driver.set_target(d, 0.8);
+            r.tick(t += rt::kMillisecond);
+        }
+        c = r.driver.counters();
+        torque = r.driver.digit(0).torque;
+        angle = r.driver.digit(0).angle;
+    };
+    HandCounters a, b, c;
+    double ta, tb, tc, aa, ab, ac;
+    run(5, a, ta, aa);
+    run(5, b, tb, ab);
+    run(6, c, tc, ac);
+    assert_true(ta == tb && aa == ab);
+    assert_int_equal(a.missed[0], b.missed[0]);
+    assert_int_equal(a.position_replies, b.position_replies);
+    assert_true(a.missed[0] > 0);
+    assert_true(ta > 0.1);  // in contact with the doll
+    assert_true(ta != tc);  // another seed, other noise
+}
+
 static void hold_and_idle(void**) {
     Rig r;
     rt::Nanos t;
@@ -291,6 +327,7 @@ int main() {
         cmocka_unit_test(bus_off_safe_state),
         cmocka_unit_test(interface_down_then_back),
         cmocka_unit_test(duplicates_and_delays),
+        cmocka_unit_test(deterministic_from_the_seed),
         cmocka_unit_test(hold_and_idle),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);

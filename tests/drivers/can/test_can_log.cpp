@@ -156,10 +156,35 @@ static void replay_onto_emulated_bus(void**) {
     assert_true(err.find("no CAN frames") != std::string::npos);
 }
 
+static void random_lines_never_crash(void**) {
+    std::uint64_t x = 12345;
+    auto next = [&] {
+        x ^= x << 13, x ^= x >> 7, x ^= x << 17;
+        return x;
+    };
+    const char alphabet[] = "()0123456789.#RabcdefABCDEF can0vx\t\n-";
+    int ok = 0;
+    for (int i = 0; i < 20000; ++i) {
+        char buf[64];
+        const std::size_t n = next() % sizeof buf;
+        for (std::size_t k = 0; k < n; ++k) buf[k] = alphabet[next() % (sizeof alphabet - 1)];
+        if (i % 3 == 0 && n > 20) std::memcpy(buf, "(1.000000) can0 ", 16);
+        if (i % 3 == 1 && n > 20) std::memcpy(buf, "(1.000000) can0 5A6#", 20);
+        LogEntry e;
+        const ParseStatus s = parse_line(buf, n, e);
+        if (s == ParseStatus::kOk) {
+            ++ok;
+            assert_true(e.f.dlc <= 8);
+        }
+    }
+    print_message("%d of 20000 random lines parsed\n", ok);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(format_vectors), cmocka_unit_test(parse_candump_lines),
         cmocka_unit_test(writer_ring),    cmocka_unit_test(replay_onto_emulated_bus),
+        cmocka_unit_test(random_lines_never_crash),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
