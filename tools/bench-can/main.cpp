@@ -3,8 +3,17 @@
 //   can_bus_load_exact_pct mean wire time with each frame's exact stuffing (what a real bus would see)
 //   hand_tick_cpu_ns       median CPU time of one Hand::step (decode the replies, encode the requests)
 //   hand_tick_vs_raw_io_ratio  that, over a baseline tick sending the same frames pre-encoded
+//   hand_tick_socketpair_ns  one Hand::step on the SocketCAN backend (read/write syscalls) through
+//                          socketpair(AF_UNIX, SOCK_SEQPACKET) bridged to the emulated hand, and
+//                          its ratio over the same frames written/read raw on that socket
 // Each figure is the median over several runs; clock overhead is measured and subtracted.
 #include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstring>
+#include <linux/can.h>
+#include <sys/socket.h>
+#include <thread>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -13,6 +22,7 @@
 #include "drivers/barrett/hand.hpp"
 #include "drivers/can/emu_bus.hpp"
 #include "drivers/can/emu_port.hpp"
+#include "drivers/can/socketcan.hpp"
 #include "drivers/hand_emu/hand_emu.hpp"
 
 using namespace teleop;
@@ -99,6 +109,112 @@ RunResult run(bool exact, int ticks, double overhead_ns) {
                      median(tick_ns), median(poll_ns)};
 }
 
+// The far end of a socketpair as a node on the emulated bus (as in test_bh_socketcan_mt).
+struct Bridge final : can::EmuNode {
+    can::EmuBus& bus;
+    int fd, port;
+    Bridge(can::EmuBus& b, int f) : bus(b), fd(f), port(b.attach(*this)) {}
+    void on_frame(const can::Frame& f, rt::Nanos) noexcept override {
+        can_frame cf{};
+        cf.can_id = f.id;
+        cf.can_dlc = f.dlc;
+        std::memcpy(cf.data, f.data, 8);
+        (void)::send(fd, &cf, sizeof cf, MSG_DONTWAIT | MSG_NOSIGNAL);
+    }
+    void pump() {
+        can_frame cf{};
+        while (::recv(fd, &cf, sizeof cf, MSG_DONTWAIT) == static_cast<ssize_t>(sizeof cf)) {
+            can::Frame f;
+            f.id = cf.can_id;
+            f.dlc = cf.can_dlc;
+            std::memcpy(f.data, cf.data, 8);
+            bus.transmit(port, f, bus.now());
+        }
+    }
+};
+
+struct SocketpairResult {
+    double tick_ns = -1, raw_io_ns = -1;
+};
+
+SocketpairResult socketpair_tick_ns(int ticks, double overhead_ns) {
+    int sv[2];
+    if (::socketpair(AF_UNIX, SOCK_SEQPACKET, 0, sv) != 0) return {};
+    std::string err;
+    auto sock = can::SocketCanBus::from_fd(sv[0], &err);
+    can::EmuBus bus;
+    hand_emu::HandEmuConfig hc;
+    hc.q0 = {0.05, 0.05, 0.05, 0.05};
+    hc.wake_silence = 5 * rt::kMillisecond;
+    hc.hi_silence = 20 * rt::kMillisecond;
+    hand_emu::HandEmu hand(bus, hc);
+    Bridge bridge(bus, sv[1]);
+    barrett::HandConfig dc;
+    dc.probe_timeout = 20 * rt::kMillisecond;
+    dc.wake_wait = 50 * rt::kMillisecond;
+    dc.get_timeout = 200 * rt::kMillisecond;
+    dc.hi_silence = 50 * rt::kMillisecond;
+    dc.hi_poll = 20 * rt::kMillisecond;
+    barrett::Hand driver(*sock, dc);
+    std::atomic<bool> stop{false};
+    std::thread runner([&] {  // start-up in real time against the bridge
+        const rt::Nanos t0 = cpu_now();
+        while (!stop.load(std::memory_order_acquire)) {
+            bridge.pump();
+            bus.advance_to(cpu_now() - t0);
+            std::this_thread::sleep_for(std::chrono::microseconds(100));
+        }
+    });
+    const std::string e = driver.start();
+    stop.store(true, std::memory_order_release);
+    runner.join();
+    if (!e.empty()) {
+        std::fprintf(stderr, "bench-can: socketpair start-up: %s\n", e.c_str());
+        ::close(sv[1]);
+        return {};
+    }
+    std::vector<double> ns;
+    ns.reserve(static_cast<std::size_t>(ticks));
+    rt::Nanos t = bus.now();
+    for (int i = 0; i < ticks; ++i) {
+        for (int d = 0; d < 4; ++d) driver.set_target(d, 0.5 + 0.1 * std::sin(1e-3 * i));
+        const rt::Nanos c0 = cpu_now();
+        driver.step(t);
+        const rt::Nanos c1 = cpu_now();
+        ns.push_back(static_cast<double>(c1 - c0) - overhead_ns);
+        bridge.pump();
+        t += rt::kMillisecond;
+        bus.advance_to(t);
+    }
+    // baseline: the same frames, pre-encoded, written and the replies read on the same socket
+    std::vector<double> raw;
+    raw.reserve(static_cast<std::size_t>(ticks));
+    can::Frame even[2], odd[4], f;
+    even[0].id = 0x405, even[0].dlc = 1, even[0].data[0] = 48;
+    odd[0].id = 0x40D, odd[0].dlc = 1, odd[0].data[0] = 25;
+    for (int k = 0; k < 4; ++k) {
+        can::Frame& sp = k == 0 ? even[1] : odd[k];
+        sp.id = static_cast<std::uint32_t>(11 + k), sp.dlc = 6, sp.data[0] = 0xB0;
+        const std::int32_t c = 40000;
+        std::memcpy(sp.data + 2, &c, 4);
+    }
+    for (int i = 0; i < ticks; ++i) {
+        const rt::Nanos c0 = cpu_now();
+        while (sock->receive(f, 0) == can::RxStatus::kFrame) {}
+        if (i % 2 == 0)
+            for (const can::Frame& x : even) sock->send(x);
+        else
+            for (const can::Frame& x : odd) sock->send(x);
+        const rt::Nanos c1 = cpu_now();
+        raw.push_back(static_cast<double>(c1 - c0) - overhead_ns);
+        bridge.pump();
+        t += rt::kMillisecond;
+        bus.advance_to(t);
+    }
+    ::close(sv[1]);
+    return SocketpairResult{median(ns), median(raw)};
+}
+
 }  // namespace
 
 int main() {
@@ -120,11 +236,15 @@ int main() {
         poll.push_back(w.poll_ns);
     }
     const double tick_med = median(tick), poll_med = std::max(1.0, median(poll));
+    const SocketpairResult sp = socketpair_tick_ns(4000, overhead);
     std::printf("can_bus_load_pct: %.1f\n", median(load));
     std::printf("can_bus_load_exact_pct: %.1f\n", median(exact));
     std::printf("hand_tick_cpu_ns: %.0f\n", tick_med);
     std::printf("hand_raw_io_baseline_ns: %.0f\n", median(poll));
     std::printf("hand_tick_vs_raw_io_ratio: %.2f\n", tick_med / poll_med);
+    std::printf("hand_tick_socketpair_ns: %.0f\n", sp.tick_ns);
+    std::printf("socketpair_raw_io_baseline_ns: %.0f\n", sp.raw_io_ns);
+    std::printf("hand_tick_socketpair_vs_raw_io_ratio: %.2f\n", sp.tick_ns / std::max(1.0, sp.raw_io_ns));
     std::printf("clock_overhead_ns: %.0f\n", overhead);
     std::printf("runs: %d\n", kRuns);
     return 0;
