@@ -182,7 +182,8 @@ void FalconDriver::on_reply(const Reply& r, rt::Nanos now) noexcept {
     const Vec3 theta(encoder_to_theta(r.encoder[0]), encoder_to_theta(r.encoder[1]),
                      encoder_to_theta(r.encoder[2]));
     Vec3 p;
-    const FkResult fk = forward_kinematics(cfg_.geometry, theta, fk_guess_, p, cfg_.fk);
+    Mat3 J;
+    const FkResult fk = forward_kinematics(cfg_.geometry, theta, fk_guess_, p, cfg_.fk, &J);
     sample_.fk_iterations = fk.iterations;
     if (!fk.converged) {
         ++counters_.fk_failures;
@@ -204,7 +205,8 @@ void FalconDriver::on_reply(const Reply& r, rt::Nanos now) noexcept {
     sample_.position = p;
     sample_.position_valid = true;
     fk_guess_ = p;
-    have_jacobian_ = jacobian(cfg_.geometry, p, J_);
+    J_ = J;
+    have_jacobian_ = J_.allFinite();
 }
 
 }  // namespace teleop::falcon

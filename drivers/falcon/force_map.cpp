@@ -18,10 +18,9 @@ bool force_to_commands(const Mat3& J, const Vec3& force, const ForceMapConfig& c
                        MotorCommands& out) noexcept {
     out = MotorCommands{};
     if (!force.allFinite() || !J.allFinite()) return false;
-    const Mat3 Jt = J.transpose();
-    Eigen::FullPivLU<Mat3> lu(Jt);
-    if (!lu.isInvertible()) return false;
-    const Vec3 tau = lu.solve(force);
+    Mat3 Jinv;
+    if (!invert(J, Jinv)) return false;
+    const Vec3 tau = Jinv.transpose() * force;  // τ = J⁻ᵀ·F
     Vec3 raw = -cfg.command_scale * tau;
     const double peak = raw.cwiseAbs().maxCoeff();
     const double limit = static_cast<double>(cfg.command_limit);

@@ -5,8 +5,7 @@
 namespace teleop::falcon {
 namespace {
 
-bool leg_ik(const Geometry& g, double phi, const Vec3& p, LegAngles& out) noexcept {
-    const double cp = std::cos(phi), sp = std::sin(phi);
+bool leg_ik(const Geometry& g, double cp, double sp, const Vec3& p, LegAngles& out) noexcept {
     // World point in the leg's (u, v, w) frame, shifted to the leg base (§5 step 1).
     const double u = p.x() * cp + p.y() * sp - g.r;
     const double v = -p.x() * sp + p.y() * cp - g.s;
@@ -14,8 +13,7 @@ bool leg_ik(const Geometry& g, double phi, const Vec3& p, LegAngles& out) noexce
 
     const double c3 = (v + g.f) / g.b;
     if (!(c3 > -1.0 && c3 < 1.0)) return false;
-    const double theta3 = std::acos(c3);  // the Falcon's branch
-    const double s3 = std::sin(theta3);
+    const double s3 = std::sqrt(1.0 - c3 * c3);  // θ3 = arccos(c3) ∈ (0, π): the Falcon's branch
 
     // Closure of the leg in the u-w plane, as a quadratic in t = tan(θ1/2) (§5 step 3).
     const double L = g.d + g.e + g.b * s3;
@@ -26,13 +24,19 @@ bool leg_ik(const Geometry& g, double phi, const Vec3& p, LegAngles& out) noexce
     const double disc = L1 * L1 - 4 * L0 * L2;
     if (!(disc >= 0.0) || L2 == 0.0) return false;
     const double t = (-L1 - std::sqrt(disc)) / (2 * L2);
-    const double theta1 = 2 * std::atan(t);
+    const double c1 = (1 - t * t) / (1 + t * t), s1 = 2 * t / (1 + t * t);
 
-    const double c2 = (u - g.a * std::cos(theta1) + g.c) / L;
+    const double c2 = (u - g.a * c1 + g.c) / L;
     if (!(c2 >= -1.0 && c2 <= 1.0)) return false;
-    out.theta1 = theta1;
+    out.theta1 = 2 * std::atan(t);
     out.theta2 = std::acos(c2);
-    out.theta3 = theta3;
+    out.theta3 = std::acos(c3);
+    out.c1 = c1;
+    out.s1 = s1;
+    out.c2 = c2;
+    out.s2 = std::sqrt(1.0 - c2 * c2);  // θ2 ∈ [0, π]
+    out.c3 = c3;
+    out.s3 = s3;
     return true;
 }
 
@@ -40,7 +44,7 @@ bool leg_ik(const Geometry& g, double phi, const Vec3& p, LegAngles& out) noexce
 
 bool inverse_kinematics(const Geometry& g, const Vec3& p, Legs& legs) noexcept {
     for (std::size_t i = 0; i < 3; ++i)
-        if (!leg_ik(g, g.phi[i], p, legs[i])) return false;
+        if (!leg_ik(g, std::cos(g.phi[i]), std::sin(g.phi[i]), p, legs[i])) return false;
     return true;
 }
 
@@ -55,10 +59,9 @@ void jacobian(const Geometry& g, const Legs& legs, Mat3& J) noexcept {
     for (std::size_t i = 0; i < 3; ++i) {
         const LegAngles& l = legs[i];
         const double cp = std::cos(g.phi[i]), sp = std::sin(g.phi[i]);
-        const double c2 = std::cos(l.theta2), s2 = std::sin(l.theta2);
-        const double c3 = std::cos(l.theta3), s3 = std::sin(l.theta3);
-        // Stamper eq. 4.11-4.13: third column sinθ2·sinθ3.
-        const double ji = g.a * std::sin(l.theta2 - l.theta1) * s3;
+        const double c2 = l.c2, s2 = l.s2, c3 = l.c3, s3 = l.s3;
+        // Stamper eq. 4.11-4.13: third column sinθ2·sinθ3; sin(θ2 − θ1) expanded.
+        const double ji = g.a * (s2 * l.c1 - c2 * l.s1) * s3;
         const int row = static_cast<int>(i);
         J(row, 0) = (c2 * s3 * cp - c3 * sp) / ji;
         J(row, 1) = (c3 * cp + c2 * s3 * sp) / ji;
@@ -73,8 +76,18 @@ bool jacobian(const Geometry& g, const Vec3& p, Mat3& J) noexcept {
     return J.allFinite();
 }
 
+bool invert(const Mat3& J, Mat3& inverse) noexcept {
+    if (!J.allFinite()) return false;
+    double det = 0;
+    bool ok = false;
+    // Singular relative to the matrix's own scale (J is in rad/m, entries ~10).
+    const double scale = J.cwiseAbs().maxCoeff();
+    J.computeInverseAndDetWithCheck(inverse, det, ok, 1e-9 * scale * scale * scale);
+    return ok && inverse.allFinite();
+}
+
 FkResult forward_kinematics(const Geometry& g, const Vec3& theta1, const Vec3& guess, Vec3& p,
-                            const FkConfig& cfg) noexcept {
+                            const FkConfig& cfg, Mat3* J_out) noexcept {
     FkResult res;
     Vec3 x = guess;
     Legs legs;
@@ -87,11 +100,10 @@ FkResult forward_kinematics(const Geometry& g, const Vec3& theta1, const Vec3& g
     double norm = err.norm();
     while (norm > cfg.tolerance_rad && res.iterations < cfg.max_iterations) {
         ++res.iterations;
-        Mat3 J;
+        Mat3 J, Jinv;
         jacobian(g, legs, J);
-        Eigen::FullPivLU<Mat3> lu(J);
-        if (!lu.isInvertible()) break;
-        Vec3 step = lu.solve(err);
+        if (!invert(J, Jinv)) break;
+        Vec3 step = Jinv * err;
         const double len = step.norm();
         if (len > cfg.max_step_m) step *= cfg.max_step_m / len;
         double gain = 1.0;
@@ -116,7 +128,10 @@ FkResult forward_kinematics(const Geometry& g, const Vec3& theta1, const Vec3& g
     }
     res.residual_rad = norm;
     res.converged = norm <= cfg.tolerance_rad;
-    if (res.converged) p = x;
+    if (res.converged) {
+        p = x;
+        if (J_out != nullptr) jacobian(g, legs, *J_out);
+    }
     return res;
 }
 

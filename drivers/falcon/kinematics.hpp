@@ -28,6 +28,8 @@ struct Geometry {
 
 struct LegAngles {
     double theta1 = 0, theta2 = 0, theta3 = 0;
+    // cos/sin of the three, as the IK finds them (the Jacobian reuses them: no more trig).
+    double c1 = 1, s1 = 0, c2 = 1, s2 = 0, c3 = 1, s3 = 0;
 };
 using Legs = std::array<LegAngles, 3>;
 
@@ -67,7 +69,11 @@ struct FkResult {
 // Forward kinematics by damped Newton from `guess` (the previous solution): step J⁻¹·Δθ,
 // halved while the residual does not shrink. `p` is written only when converged; otherwise the
 // caller learns it (libnifalcon silently keeps the old position).
+// `J_out`, if given, receives the Jacobian at the solution (saves the caller an IK).
 FkResult forward_kinematics(const Geometry& g, const Vec3& theta1, const Vec3& guess, Vec3& p,
-                            const FkConfig& cfg = {}) noexcept;
+                            const FkConfig& cfg = {}, Mat3* J_out = nullptr) noexcept;
+
+// Closed-form 3×3 inverse; false when J is (numerically) singular.
+bool invert(const Mat3& J, Mat3& inverse) noexcept;
 
 }  // namespace teleop::falcon
