@@ -98,6 +98,41 @@ static void status_bytes_stripped_and_status_only_normal(void**) {
     assert_int_equal(emu.counters().garbled_bytes, 16);
 }
 
+static void emulator_survives_garbage_commands(void**) {
+    falcon_emu::EmulatorConfig ec;
+    ec.firmware_loaded = true;
+    falcon_emu::FalconEmulator emu(ec);
+    usb::EmulatedDevice dev(emu);
+    ftdi::Ftdi f(dev);
+    const char* step = "";
+    assert_int_equal(static_cast<int>(f.enter_normal_mode(dev.now() + rt::kSecond, step)), 0);
+    std::uint32_t x = 99;
+    std::uint8_t junk[200];
+    for (auto& b : junk) {
+        x = x * 1664525u + 1013904223u;
+        b = static_cast<std::uint8_t>(x >> 24);
+    }
+    junk[50] = '<';  // a frame start in the middle of the garbage
+    assert_int_equal(static_cast<int>(f.write(junk, sizeof junk, dev.now() + rt::kSecond)), 0);
+    assert_true(emu.counters().bad_command_bytes > 150);
+    Command c;
+    c.motor = {100, -200, 300};
+    c.leds = kLedBlue;
+    Frame cmd;
+    encode_command(c, cmd);
+    assert_int_equal(static_cast<int>(f.write(cmd.data(), cmd.size(), dev.now() + rt::kSecond)), 0);
+    assert_int_equal(emu.last_command().motor[1], -200);
+    assert_int_equal(emu.leds(), kLedBlue);
+    // The command watchdog: 50 ms without a command zeroes the motors.
+    const rt::Nanos t0 = dev.now();
+    emu.step(t0);
+    emu.step(t0 + rt::kMillisecond);
+    assert_true(emu.applied_force().norm() > 0.0);
+    for (int i = 2; i <= 60; ++i) emu.step(t0 + i * rt::kMillisecond);
+    assert_true(emu.applied_force().norm() == 0.0);
+    assert_int_equal(emu.counters().watchdog_trips, 1);
+}
+
 static void boot_mode_registers(void**) {
     falcon_emu::FalconEmulator emu;
     usb::EmulatedDevice dev(emu);
@@ -160,6 +195,7 @@ int main() {
         cmocka_unit_test(baud_divisors),
         cmocka_unit_test(emulated_device_rules),
         cmocka_unit_test(status_bytes_stripped_and_status_only_normal),
+        cmocka_unit_test(emulator_survives_garbage_commands),
         cmocka_unit_test(boot_mode_registers),
         cmocka_unit_test(libusb_errors_all_mapped),
         cmocka_unit_test(libusb_open_without_device_is_specific),
