@@ -1,6 +1,8 @@
 // Handshake, every drop reason, and no resume without a fresh handshake, over the in-memory link.
 #include "tests/support/cmocka.hpp"
 
+#include <random>
+
 #include "ipc/link/drop_log.hpp"
 #include "tests/ipc/link/harness.hpp"
 
@@ -245,6 +247,35 @@ static void master_restart_is_a_new_session(void**) {
     assert_int_equal(r.sd.state, LinkState::kUp);
 }
 
+// Random datagrams from the peer's own address, some with a valid-looking header: every one is
+// dropped and counted, nothing is applied, the session survives.
+static void random_datagrams_never_apply(void**) {
+    Rig r(12);
+    r.run(10);
+    std::mt19937_64 rng(99);
+    const Bytes real = last_of(r.master_tap.sent, Kind::kData);
+    const std::uint64_t drops = r.slave.counters().total_drops();
+    std::uint8_t buf[400];
+    for (int i = 0; i < 5000; ++i) {
+        const std::size_t len = i % 3 == 0 ? kPacketSize : rng() % sizeof buf;
+        for (std::size_t k = 0; k < len; ++k) buf[k] = static_cast<std::uint8_t>(rng());
+        if (i % 2 == 0 && len >= kHeaderSize) std::memcpy(buf, real.data(), 8 + (rng() % 40));
+        r.link.inject(true, buf, len, kMasterAddr);
+        if (i % 40 == 39) {  // a real cycle among the garbage: at most 64 datagrams per poll
+            r.tick();
+            assert_true(r.slave.fresh());
+            assert_true(r.slave.command().finger[0] == static_cast<double>(r.ticks - 2) * 1e-3);
+            assert_true(r.slave.command().k_p == 1.0);
+        }
+    }
+    r.run(100);  // drains the rest
+    assert_int_equal(r.slave.counters().total_drops() - drops, 5000);
+    assert_true(r.slave.counters().drops(DropReason::kUnauthenticated) > 0);
+    assert_true(r.slave.counters().drops(DropReason::kMalformed) > 0);
+    assert_true(r.slave.established());
+    assert_int_equal(r.slave.epoch(), 1);
+}
+
 static void drop_reporter_is_rate_limited(void**) {
     Rig r;
     r.run(10);
@@ -276,6 +307,7 @@ int main() {
         cmocka_unit_test(link_loss_needs_fresh_handshake),
         cmocka_unit_test(one_way_loss_brings_both_down),
         cmocka_unit_test(master_restart_is_a_new_session),
+        cmocka_unit_test(random_datagrams_never_apply),
         cmocka_unit_test(drop_reporter_is_rate_limited),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
