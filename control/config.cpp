@@ -51,8 +51,11 @@ std::string validate(const EstimatorConfig& c) {
             return bad("estimator.n_step", c.n_step,
                        "(n_max - n_min)/n_step + 1 must give 3..32 bank filters");
     }
-    if (c.replay_ticks < 0 || c.replay_ticks > kMaxReplay)
-        return bad("estimator.replay_ticks", c.replay_ticks, "must be 0..1024 ticks");
+    if (c.replay_ticks < 0 || c.replay_ticks > kMaxReplay - 124)
+        return bad("estimator.replay_ticks", c.replay_ticks, "must be 0..900 ticks");
+    if (c.replay_per_tick < 8 || c.replay_per_tick > 200)
+        return bad("estimator.replay_per_tick", c.replay_per_tick,
+                   "must be 8..200 (the backlog must catch up before the history ring wraps)");
     if (c.exponent_mode == ExponentMode::estimated && c.onset_mode == OnsetMode::estimated)
         return bad("estimator.onset_mode", 1,
                    "estimate either n (exponent_mode) or the contact angle (onset_mode), not both");

@@ -57,6 +57,7 @@ struct EstimatorConfig {
     int replay_ticks = 500;              // on the first touch, also feed the last this-many ticks:
                                          // the detector fires only once the torque is well above the
                                          // noise, past much of the loading (0 = off, the paper)
+    int replay_per_tick = 24;            // history samples fed per tick on top of the current one
     int velocity_window = 10;            // ticks in the least-squares slope that gives x_dot
     double x_min = 0.005;                // rad: no update closer to the contact angle (x ~ 0 guard)
     double unload_velocity = 0.02;       // rad/s: x_dot below -this is unloading, not estimated

@@ -30,7 +30,7 @@ void HcEstimator::reset() noexcept {
     samples_ = 0;
     step_ticks_ = 0;
     velocity_.reset();
-    hist_head_ = hist_count_ = 0;
+    total_ = cursor_ = stop_ = 0;
     in_contact_ = false;
     has_contact_angle_ = false;
 }
@@ -48,27 +48,39 @@ void HcEstimator::begin_contact(double contact_angle) noexcept {
         has_contact_angle_ = true;
     }
     in_contact_ = true;
-    step_ticks_ = 0;
-    samples_ = 0;
-    phi_sum_ = 0.0;
-    for (int j = 0; j < m_; ++j) mu_sum_[static_cast<std::size_t>(j)].setZero();
     ++counters_.contacts;
-    if (first) replay();
-}
-
-void HcEstimator::replay() noexcept {
-    // The samples between the true touch and the detector's edge are the low-force part of the
-    // loading, the part that pins n and the curvature; the guards drop those before the contact
-    // angle (x < x_min). Bounded work: at most replay_ticks samples, once per object.
-    const int n = hist_count_ < cfg_.replay_ticks ? hist_count_ : cfg_.replay_ticks;
-    for (int i = n; i >= 1; --i) {
-        const Past& p = history_[static_cast<std::size_t>((hist_head_ - i + kMaxReplay) % kMaxReplay)];
-        process(p.angle, p.x_dot, p.torque);
-        ++counters_.replayed;
+    if (first) {
+        // Replay: the samples between the true touch and the detector's edge are the low-force
+        // part of the loading, the part that places the touch and pins n. They are fed from the
+        // history ring, at most replay_per_tick extra per tick, so no tick pays for all of them.
+        const std::uint64_t back = total_ < static_cast<std::uint64_t>(cfg_.replay_ticks)
+                                       ? total_ : static_cast<std::uint64_t>(cfg_.replay_ticks);
+        cursor_ = total_ - back;
+        step_ticks_ = 0;
+        samples_ = 0;
+        phi_sum_ = 0.0;
+        for (int j = 0; j < m_; ++j) mu_sum_[static_cast<std::size_t>(j)].setZero();
+    } else if (cursor_ >= stop_) {
+        cursor_ = total_;  // a re-touch: from now on (the backlog, if any, is still being fed)
     }
 }
 
-void HcEstimator::end_contact() noexcept { in_contact_ = false; }
+void HcEstimator::end_contact() noexcept {
+    if (in_contact_) stop_ = total_;
+    in_contact_ = false;
+}
+
+namespace {
+
+// x^n, with the exponents that occur most (Hertz 1.5, linear, quadratic) without a pow call.
+inline double power(double x, double n) noexcept {
+    if (n == 1.5) return x * std::sqrt(x);
+    if (n == 1.0) return x;
+    if (n == 2.0) return x * x;
+    return std::pow(x, n);
+}
+
+}  // namespace
 
 void HcEstimator::feed(double x, double x_dot, double torque) noexcept {
     if (onset_bank_) {
@@ -78,12 +90,12 @@ void HcEstimator::feed(double x, double x_dot, double torque) noexcept {
         for (int j = 0; j < m_; ++j) {
             const auto u = static_cast<std::size_t>(j);
             const double xj = x + offset_[u];
-            const double xn = xj > 0.0 ? std::pow(xj, n_[u]) : 0.0;
+            const double xn = xj > 0.0 ? power(xj, n_[u]) : 0.0;
             mu_sum_[u] += Eigen::Vector2d(xn, xn * x_dot);  // mu of Eq. (5)
         }
     } else {
         // x^n for every n of the grid from two pow calls: n_j = n_0 + j*step.
-        double xn = std::pow(x, n_[0]);
+        double xn = power(x, n_[0]);
         const double ratio = m_ > 1 ? std::pow(x, cfg_.n_step) : 1.0;
         for (int j = 0; j < m_; ++j) {
             mu_sum_[static_cast<std::size_t>(j)] += Eigen::Vector2d(xn, xn * x_dot);  // mu of Eq. (5)
@@ -122,16 +134,19 @@ TickStatus HcEstimator::tick(double joint_angle, double joint_torque) noexcept {
         return TickStatus::bad_input;
     }
     velocity_.push(joint_angle);
-    const double x_dot = velocity_.slope();
-    if (!in_contact_) {
-        if (cfg_.replay_ticks > 0) {
-            history_[static_cast<std::size_t>(hist_head_)] = Past{joint_angle, x_dot, joint_torque};
-            hist_head_ = (hist_head_ + 1) % kMaxReplay;
-            if (hist_count_ < kMaxReplay) ++hist_count_;
-        }
-        return TickStatus::idle;
+    history_[static_cast<std::size_t>(total_ % kMaxReplay)] = Past{joint_angle, velocity_.slope(), joint_torque};
+    ++total_;
+    const std::uint64_t limit = in_contact_ ? total_ : stop_;
+    TickStatus st = TickStatus::idle;
+    for (int budget = cfg_.replay_per_tick + 1; budget > 0 && cursor_ < limit; --budget) {
+        const Past& p = history_[static_cast<std::size_t>(cursor_ % kMaxReplay)];
+        if (cursor_ + 1 < total_) ++counters_.replayed;
+        ++cursor_;
+        const TickStatus s = process(p.angle, p.x_dot, p.torque);
+        st = (s == TickStatus::updated || st != TickStatus::updated) ? s : st;
     }
-    return process(joint_angle, x_dot, joint_torque);
+    if (st == TickStatus::idle && cursor_ >= limit && !in_contact_) return TickStatus::idle;
+    return st;
 }
 
 TickStatus HcEstimator::process(double joint_angle, double x_dot, double joint_torque) noexcept {

@@ -55,7 +55,8 @@ struct EstimatorCounters {
     std::uint64_t windup_limited = 0;
     std::uint64_t numeric_rejects = 0;
     std::uint64_t contacts = 0;
-    std::uint64_t replayed = 0;        // history samples fed on a first touch
+    std::uint64_t replayed = 0;        // samples fed on a later tick than they arrived on (the
+                                       // first-touch history and its catch-up)
 };
 
 class HcEstimator {
@@ -71,7 +72,8 @@ public:
     void end_contact() noexcept;
     bool in_contact() const noexcept { return in_contact_; }
 
-    // Every 1 kHz tick: joint angle [rad] and joint torque [N*m] of this finger.
+    // Every 1 kHz tick, in contact or not: joint angle [rad] and joint torque [N*m] of this finger.
+    // Returns the status of the last sample processed (the backlog of a first touch included).
     TickStatus tick(double joint_angle, double joint_torque) noexcept;
 
     HcEstimate estimate() const noexcept;
@@ -82,7 +84,6 @@ private:
     void feed(double x, double x_dot, double torque) noexcept;
     bool run_step() noexcept;
     TickStatus process(double joint_angle, double x_dot, double joint_torque) noexcept;
-    void replay() noexcept;
 
     struct Past {
         double angle, x_dot, torque;
@@ -101,7 +102,9 @@ private:
     int step_ticks_ = 0;    // in-contact ticks in the current step
     WindowSlope velocity_;
     std::array<Past, kMaxReplay> history_{};
-    int hist_head_ = 0, hist_count_ = 0;
+    std::uint64_t total_ = 0;   // samples ever written to history_
+    std::uint64_t cursor_ = 0;  // next sample to process
+    std::uint64_t stop_ = 0;    // end of the last contact (the backlog is fed up to here)
     double contact_angle_ = 0.0;
     bool in_contact_ = false;
     bool has_contact_angle_ = false;

@@ -29,7 +29,8 @@ struct PreContactInput {
     std::array<bool, kFingers> in_contact{};
     std::array<double, kFingers> finger_force_n{};  // filtered (ContactDetector::filtered_torque /
                                                     // lever): one raw sample is +-0.4 N of noise
-    ObjectStiffness stiffness{};  // current aggregate (Eq. 6); read when the contact ends
+    ObjectStiffness stiffness{};  // aggregate (Eq. 6); read only on the tick that state() is
+                                  // estimate_ready at, so compute it then (estimate() ~1 us/finger)
 };
 
 struct PreContactOutput {

@@ -311,6 +311,52 @@ void noiseless_recovers_all_three(void**) {
     assert_true(e.converged);
 }
 
+// The onset bank on clean data: hinted 30 mrad late (as the threshold would be), it finds the
+// touch and k; the history backlog is fed at most replay_per_tick + 1 samples per tick.
+void onset_bank_finds_the_touch(void**) {
+    const EstimatorConfig cfg;
+    HcEstimator est(cfg);
+    const double contact = 0.8;
+    auto angle_at = [&](int i) { return contact - 0.15 + 0.25 * std::min(i, 1000) / 1000.0; };  // 0.25 rad/s
+    for (int i = 0; i < 900; ++i) {  // 300 ticks loading before the late hint
+        const double a = angle_at(i);
+        est.tick(a, hc_torque(kTennisBall, a - contact, a < contact ? 0.0 : 0.25));
+    }
+    est.begin_contact(contact + 0.03);
+    std::uint64_t prev = est.counters().replayed;
+    for (int i = 900; i < 1400; ++i) {
+        const double a = angle_at(i);
+        est.tick(a, hc_torque(kTennisBall, a - contact, i < 1000 ? 0.25 : 0.0));
+        const std::uint64_t now = est.counters().replayed;
+        assert_true(now - prev <= static_cast<std::uint64_t>(cfg.replay_per_tick + 1));
+        prev = now;
+    }
+    // the 500 history samples plus the ~21 that arrived during the catch-up
+    assert_true(est.counters().replayed >= 500 && est.counters().replayed <= 530);
+    const HcEstimate e = est.estimate();
+    std::printf("estimator: onset bank contact_angle=%.5f (truth %.5f) k=%.4f (truth %.4f)\n",
+                e.contact_angle, contact, e.k, kTennisBall.k);
+    assert_true(std::fabs(e.contact_angle - contact) < 0.001);
+    assert_true(std::fabs(e.k - kTennisBall.k) < 0.01 * kTennisBall.k);
+    assert_true(e.converged && !e.at_grid_edge);
+}
+
+// A contact shorter than the catch-up still gets its backlog fed, up to where it ended.
+void short_contact_backlog_is_fed(void**) {
+    const EstimatorConfig cfg;
+    HcEstimator est(cfg);
+    for (int i = 0; i < 600; ++i) est.tick(0.5 + 1e-4 * i, 0.001 * i);
+    est.begin_contact(0.52);
+    est.tick(0.56, 0.6);
+    est.end_contact();
+    for (int i = 0; i < 50; ++i) est.tick(0.5, 0.0);
+    assert_int_equal(static_cast<int>(est.counters().replayed), cfg.replay_ticks + 1);  // + the touch tick's
+    const std::uint64_t fed = est.counters().replayed;
+    for (int i = 0; i < 50; ++i) est.tick(0.5, 0.0);  // after the backlog: nothing more is fed
+    assert_true(est.counters().replayed == fed);
+    assert_true(est.tick(0.5, 0.0) == TickStatus::idle);
+}
+
 }  // namespace
 
 int main() {
@@ -328,6 +374,8 @@ int main() {
         cmocka_unit_test(bad_input_counted_state_kept),
         cmocka_unit_test(reset_per_object),
         cmocka_unit_test(noiseless_recovers_all_three),
+        cmocka_unit_test(onset_bank_finds_the_touch),
+        cmocka_unit_test(short_contact_backlog_is_fed),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

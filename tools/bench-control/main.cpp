@@ -1,0 +1,196 @@
+// bench-control: cost of the control core on this machine. Prints `key: value` lines:
+//   rls_update_ns            median of one Eq. (5) update (Rls2::update)
+//   estimator_tick_ns        one HcEstimator::tick in contact, default config (19-filter onset bank)
+//   estimator_tick_paper_ns  the same with the paper's single filter (onset given, n fixed)
+//   estimator_catchup_tick_ns the tick right after a first touch: the current sample plus 24 of
+//                            the 500-tick history backlog (about 21 such ticks per object)
+//   estimate_ns              one HcEstimator::estimate() (bank minimum, refinement, confidence)
+//   control_tick_ns          one full control tick for three fingers (contact, estimator,
+//                            coordination, Eq. 11, Eq. 12, k_p ramp, pre-contact machine; Eq. 6
+//                            and estimate() on the tick the machine asks for them)
+//   control_tick_paper_ns    the same with the paper's estimator configuration
+//   ratio_control_tick_vs_paper
+// Each figure is the median over 9 runs of the mean over a batch; data generated beforehand.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <vector>
+
+#include "control/contact.hpp"
+#include "control/force_map.hpp"
+#include "control/hc_estimator.hpp"
+#include "control/kp.hpp"
+#include "control/motion_map.hpp"
+#include "control/precontact.hpp"
+#include "control/stiffness.hpp"
+#include "tests/control/hc_data.hpp"
+
+using namespace teleop::control;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+volatile double g_sink = 0.0;
+
+template <class F>
+double median_ns(int batch, F&& body) {
+    std::vector<double> runs;
+    for (int r = 0; r < 9; ++r) {
+        const auto t0 = Clock::now();
+        for (int i = 0; i < batch; ++i) body(i);
+        const auto t1 = Clock::now();
+        runs.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count() / batch);
+    }
+    std::sort(runs.begin(), runs.end());
+    return runs[runs.size() / 2];
+}
+
+struct Recorded {
+    std::vector<testdata::PreContactRun::Sample> s;
+};
+
+Recorded record(const testdata::HcObject& o, unsigned seed) {
+    testdata::PreContactRun run(o, seed);
+    Recorded r;
+    for (int i = 0; i < run.ticks(); ++i) r.s.push_back(run.sample(i));
+    return r;
+}
+
+// One slave+master control tick for three fingers, everything but the I/O.
+struct Core {
+    explicit Core(const ControlConfig& c)
+        : cfg(c), est{HcEstimator{c.estimator}, HcEstimator{c.estimator}, HcEstimator{c.estimator}},
+          det{ContactDetector{c.contact}, ContactDetector{c.contact}, ContactDetector{c.contact}},
+          motion(c.mapping), force(c.force, c.mapping), kp(c.mapping, 1000.0), pre(c.precontact, c.force, c.mapping) {
+        pre.start();
+    }
+    void tick(const std::array<const testdata::PreContactRun::Sample*, kFingers>& s, double grip_z) {
+        PreContactInput pi;
+        pi.selected = {true, true, true};
+        std::array<double, kFingers> f{};
+        const bool want_ks = pre.state() == PreContactState::estimate_ready;
+        for (std::size_t i = 0; i < 3; ++i) {
+            const auto edge = det[i].update(s[i]->torque, s[i]->angle);
+            if (edge == ContactDetector::Edge::touched) {
+                est[i].begin_contact(det[i].contact_angle());
+                touched[i] = true;
+            }
+            if (edge == ContactDetector::Edge::released) est[i].end_contact();
+            est[i].tick(s[i]->angle, s[i]->torque);
+            pi.in_contact[i] = det[i].in_contact();
+            f[i] = det[i].filtered_torque() / testdata::kLeverM;
+        }
+        pi.finger_force_n = f;
+        if (want_ks) {
+            const std::array<HcEstimate, kFingers> e{est[0].estimate(), est[1].estimate(), est[2].estimate()};
+            pi.stiffness = aggregate_stiffness(e, touched, cfg.mapping);
+        }
+        const PreContactOutput o = pre.tick(pi);
+        if (o.kp_changed) kp.request(o.kp_target);
+        const Coordination co = coordinate(pi.selected, pi.in_contact);
+        const double k = kp.tick(co.any_touching);
+        GripInput g;
+        g.z = grip_z;
+        g.buttons = {false, false, false, false};
+        const FingerTargets& t = motion.tick(g, k, f, co.may_close, o.force_cap_n);
+        const FalconForce ff = force.tick(f);
+        g_sink = g_sink + t.finger[0] + ff.fz;
+        if (o.state == PreContactState::kp_set || o.state == PreContactState::aborted) {
+            pre.start();
+            for (auto& x : est) x.reset();
+            touched = {};
+        }
+    }
+    ControlConfig cfg;
+    std::array<HcEstimator, kFingers> est;
+    std::array<ContactDetector, kFingers> det;
+    std::array<bool, kFingers> touched{};
+    MotionMapper motion;
+    ForceMapper force;
+    KpScheduler kp;
+    PreContact pre;
+};
+
+double control_tick(const ControlConfig& c, const std::array<Recorded, kFingers>& rec) {
+    Core core(c);
+    const int len = static_cast<int>(std::min({rec[0].s.size(), rec[1].s.size(), rec[2].s.size()}));
+    return median_ns(20000, [&](int i) {
+        const int j = i % len;
+        core.tick({&rec[0].s[static_cast<std::size_t>(j)], &rec[1].s[static_cast<std::size_t>(j)],
+                   &rec[2].s[static_cast<std::size_t>(j)]},
+                  1e-5 * (i % 1000));
+    });
+}
+
+double estimator_tick(const EstimatorConfig& c, const Recorded& rec) {
+    // in contact for the whole batch: the loading, hold and release of one pre-contact, repeated
+    HcEstimator est(c);
+    est.begin_contact(rec.s[150].angle);
+    const int len = static_cast<int>(rec.s.size());
+    return median_ns(20000, [&](int i) {
+        const auto& s = rec.s[static_cast<std::size_t>(150 + i % (len - 150))];
+        g_sink = g_sink + static_cast<double>(est.tick(s.angle, s.torque));
+    });
+}
+
+}  // namespace
+
+int main() {
+    const auto tennis = record(testdata::kTennisBall, 1);
+    const std::array<Recorded, kFingers> rec{record(testdata::kTennisBall, 1), record(testdata::kTennisBall, 2),
+                                             record(testdata::kTennisBall, 3)};
+
+    // Eq. (5) alone
+    std::vector<Eigen::Vector2d> mu;
+    std::vector<double> phi;
+    for (int i = 0; i < 1024; ++i) {
+        const double x = 0.001 + 0.1 * i / 1024.0;
+        mu.emplace_back(std::pow(x, 1.5), std::pow(x, 1.5) * 0.3);
+        phi.push_back(5.2 * mu.back()(0));
+    }
+    Rls2 rls;
+    rls.reset(Eigen::Vector2d(1.0, 1.0), 1e6);
+    const double rls_ns = median_ns(200000, [&](int i) {
+        const auto u = static_cast<std::size_t>(i & 1023);
+        g_sink = g_sink + static_cast<double>(rls.update(mu[u], phi[u], 1.0, 1e8));
+    });
+
+    EstimatorConfig paper_est;
+    paper_est.onset_mode = OnsetMode::given;
+    const double est_ns = estimator_tick(EstimatorConfig{}, tennis);
+    const double est_paper_ns = estimator_tick(paper_est, tennis);
+
+    // the first ticks after a touch carry the replay backlog
+    HcEstimator rep{EstimatorConfig{}};
+    std::vector<double> reps;
+    for (int r = 0; r < 9; ++r) {
+        rep.reset();
+        for (std::size_t i = 0; i < 600; ++i) rep.tick(tennis.s[i].angle, tennis.s[i].torque);
+        rep.begin_contact(tennis.s[150].angle);
+        const auto t0 = Clock::now();
+        rep.tick(tennis.s[600].angle, tennis.s[600].torque);
+        const auto t1 = Clock::now();
+        reps.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+    }
+    std::sort(reps.begin(), reps.end());
+
+    HcEstimator full{EstimatorConfig{}};
+    full.begin_contact(tennis.s[150].angle);
+    for (std::size_t i = 150; i < tennis.s.size(); ++i) full.tick(tennis.s[i].angle, tennis.s[i].torque);
+    const double estimate_ns = median_ns(20000, [&](int) { g_sink = g_sink + full.estimate().k; });
+
+    ControlConfig def, paper;
+    paper.estimator = paper_est;
+    const double tick_ns = control_tick(def, rec);
+    const double tick_paper_ns = control_tick(paper, rec);
+
+    std::printf("rls_update_ns: %.1f\n", rls_ns);
+    std::printf("estimator_tick_ns: %.1f\n", est_ns);
+    std::printf("estimator_tick_paper_ns: %.1f\n", est_paper_ns);
+    std::printf("estimator_catchup_tick_ns: %.0f\n", reps[reps.size() / 2]);
+    std::printf("estimate_ns: %.1f\n", estimate_ns);
+    std::printf("control_tick_ns: %.1f\n", tick_ns);
+    std::printf("control_tick_paper_ns: %.1f\n", tick_paper_ns);
+    std::printf("ratio_control_tick_vs_paper: %.2f\n", tick_ns / tick_paper_ns);
+    return 0;
+}
