@@ -1,9 +1,11 @@
 // SpscRing two-thread stress: one producer, one consumer, every item checked for order and loss.
-// The default and ASan builds move 10 million items (the floor). Under TSan every atomic
-// access goes through the race detector (about 20x slower here), so the TSan
-// build moves 2 million: enough to wrap a 64-slot ring ~30,000 times with the detector watching.
-// Measured on the 2-core dev box, idle: 10 M + 1 M items take 1.0 s default, 20.5 s under TSan
-// (over the ~20 s budget before any load from other builds); 2 M + 0.2 M take 2.9 s under TSan.
+// The default and ASan builds move 10 million items through a 64-slot ring (the floor),
+// plus 200,000 through a 2-slot ring. Under TSan every atomic access goes through the race
+// detector (about 20x slower here), so the TSan build moves 2 million + 40,000: enough to wrap the
+// 64-slot ring ~30,000 times with the detector watching. Measured on the 2-core dev box with pure
+// spinning, idle: 10 M + 1 M items took 1.0 s default and 20.5 s under TSan (over the ~20 s
+// budget before any load from other builds); 2 M + 0.2 M took 2.9 s under TSan. With the backoff
+// below and the box at load 7.7: 3.1 s default, 9.2 s ASan, 3.9 s TSan.
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -27,24 +29,40 @@ struct Item {
 };
 constexpr std::uint64_t check_of(std::uint64_t seq) { return seq * 0x9E3779B97F4A7C15ull ^ 0xA5A5A5A5u; }
 
+// Spin a little, then yield: the two threads are not pinned and other builds share the two
+// cores, so both may land on one CPU, where pure spinning would let only N items through per
+// scheduler time slice.
+struct Backoff {
+    int spins = 0;
+    void operator()() {
+        if (++spins > 64) {
+            spins = 0;
+            std::this_thread::yield();
+        }
+    }
+};
+
 template <std::size_t N>
 static void stress(std::uint64_t items) {
     auto ring = std::make_unique<SpscRing<Item, N>>();
     std::atomic<bool> go{false};
     std::thread producer([&] {
-        while (!go.load(std::memory_order_acquire)) {
-        }
+        while (!go.load(std::memory_order_acquire)) std::this_thread::yield();
+        Backoff wait;
         for (std::uint64_t i = 0; i < items; ++i) {
             const Item it{i, check_of(i)};
-            while (!ring->try_push(it)) {
-            }
+            while (!ring->try_push(it)) wait();
         }
     });
     std::uint64_t expected = 0, bad_order = 0, bad_check = 0, max_size = 0;
     go.store(true, std::memory_order_release);
+    Backoff wait;
     while (expected < items) {
         Item it{};
-        if (!ring->try_pop(it)) continue;
+        if (!ring->try_pop(it)) {
+            wait();
+            continue;
+        }
         if (it.seq != expected) ++bad_order;
         if (it.check != check_of(it.seq)) ++bad_check;
         ++expected;
@@ -63,7 +81,7 @@ static void stress(std::uint64_t items) {
 
 static void small_ring_order_and_no_loss(void**) { stress<64>(kItems); }
 // A ring of 2 keeps both sides on the full/empty edge: every push and pop re-reads the peer index.
-static void tiny_ring_edge_of_full(void**) { stress<2>(kItems / 10); }
+static void tiny_ring_edge_of_full(void**) { stress<2>(kItems / 50); }
 
 int main() {
     const struct CMUnitTest tests[] = {

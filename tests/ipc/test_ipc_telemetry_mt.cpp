@@ -38,11 +38,11 @@ struct ReaderResult {
 };
 
 void read_until_done(const SegmentReader& r, std::atomic<int>& ready, const std::atomic<bool>& done,
-                     ReaderResult& res) {
+                     std::atomic<std::uint64_t>& seen, ReaderResult& res) {
     auto cur = r.cursor(0, ChannelCursor::Start::oldest);
     ready.fetch_add(1);
     Wide s{};
-    std::uint64_t last = 0;
+    std::uint64_t last = 0, idle = 0;
     bool any = false;
     for (;;) {
         const bool finished = done.load(std::memory_order_acquire);
@@ -54,7 +54,10 @@ void read_until_done(const SegmentReader& r, std::atomic<int>& ready, const std:
             last = s.n;
             any = true;
         }
+        seen.store(cur.position(), std::memory_order_release);
         if (finished) break;  // drained after the writer's last sample
+        // Now and then, give a writer that shares this CPU its turn (other builds load the box).
+        if (++idle % 1024 == 0) std::this_thread::yield();
     }
     res.delivered = cur.delivered();
     res.lost = cur.lost();
@@ -77,8 +80,9 @@ static void seqlock_under_concurrent_writer(void**) {
     std::atomic<bool> done{false};
     std::atomic<int> ready{0};
     ReaderResult a, b;
-    std::thread ta([&] { read_until_done(reader.value(), ready, done, a); });
-    std::thread tb([&] { read_until_done(reader.value(), ready, done, b); });
+    std::atomic<std::uint64_t> seen_a{0}, seen_b{0};
+    std::thread ta([&] { read_until_done(reader.value(), ready, done, seen_a, a); });
+    std::thread tb([&] { read_until_done(reader.value(), ready, done, seen_b, b); });
     while (ready.load() != 2) {
     }
     std::atomic<std::uint64_t> writer_pace{0};
@@ -88,6 +92,13 @@ static void seqlock_under_concurrent_writer(void**) {
         // Pace the writer a little (a real one writes at 1 kHz), so the readers keep up often
         // enough to read slots that are being rewritten under them.
         for (int spin = 0; spin < 64; ++spin) writer_pace.fetch_add(1, std::memory_order_relaxed);
+        // Every 64 samples wait until both readers have caught up to the previous 64: whatever the
+        // scheduler does on two loaded cores, they read while this thread overwrites the ring.
+        if (n % 64 == 63) {
+            while (seen_a.load(std::memory_order_acquire) + 64 < n || seen_b.load(std::memory_order_acquire) + 64 < n) {
+                std::this_thread::yield();
+            }
+        }
     }
     done.store(true, std::memory_order_release);
     ta.join();

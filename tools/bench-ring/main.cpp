@@ -135,6 +135,16 @@ double round_trip(Q* ping, Q* pong, std::uint64_t trips, int cpu_a, int cpu_b) {
     return std::chrono::duration<double, std::nano>(t1 - t0).count() / static_cast<double>(trips - 1);
 }
 
+// The 1-minute load average: on a shared machine it says how much the figures can be trusted.
+double load_average() {
+    double l = -1;
+    if (FILE* f = std::fopen("/proc/loadavg", "r")) {
+        if (std::fscanf(f, "%lf", &l) != 1) l = -1;
+        std::fclose(f);
+    }
+    return l;
+}
+
 double median(std::vector<double> v) {
     std::sort(v.begin(), v.end());
     const std::size_t n = v.size();
@@ -143,7 +153,7 @@ double median(std::vector<double> v) {
 
 struct Options {
     int cpu_a = 0, cpu_b = 1;
-    std::uint64_t runs = 21, items = 2'000'000, trips = 50'000, capacity = 1024;
+    std::uint64_t runs = 15, items = 1'000'000, trips = 20'000, capacity = 1024;
 };
 
 struct Samples {
@@ -192,9 +202,9 @@ void usage() {
     std::fprintf(stderr,
                  "usage: bench-ring [--cpus A,B] [--runs R] [--items N] [--trips N] [--capacity C]\n"
                  "  --cpus A,B     producer/ping CPU and consumer/echo CPU (default 0,1)\n"
-                 "  --runs R       runs per queue and measurement, median reported (default 21)\n"
-                 "  --items N      items per throughput run (default 2000000)\n"
-                 "  --trips N      round trips per latency run (default 50000)\n"
+                 "  --runs R       runs per queue and measurement, median reported (default 15)\n"
+                 "  --items N      items per throughput run (default 1000000)\n"
+                 "  --trips N      round trips per latency run (default 20000)\n"
                  "  --capacity C   1024 (default), 65536 or 1048576 items, the same for both queues\n");
 }
 
@@ -236,6 +246,7 @@ int main(int argc, char** argv) {
         }
         ++i;
     }
+    const double load_before = load_average();
     const Samples s = o.capacity == 1024    ? measure<1024>(o)
                       : o.capacity == 65536 ? measure<65536>(o)
                                             : measure<1048576>(o);
@@ -247,6 +258,7 @@ int main(int argc, char** argv) {
     std::printf("cpus: %d,%d\n", o.cpu_a, o.cpu_b);
     std::printf("pinned: %s\n", g_pin_failures.load() == 0 ? "yes" : "no (pthread_setaffinity_np failed)");
     std::printf("hardware_threads: %u\n", std::thread::hardware_concurrency());
+    std::printf("load_average_before_after: %.2f %.2f\n", load_before, load_average());
     std::printf("runs: %llu\n", static_cast<unsigned long long>(o.runs));
     std::printf("items_per_run: %llu\n", static_cast<unsigned long long>(o.items));
     std::printf("trips_per_run: %llu\n", static_cast<unsigned long long>(o.trips));
