@@ -23,9 +23,11 @@
 #include "control/motion_map.hpp"
 #include "control/precontact.hpp"
 #include "control/stiffness.hpp"
+#include "tests/control/control_loop.hpp"
 #include "tests/control/hc_data.hpp"
 
 using namespace teleop::control;
+using teleop::control::testdata::Core;
 using Clock = std::chrono::steady_clock;
 
 namespace {
@@ -55,61 +57,6 @@ Recorded record(const testdata::HcObject& o, unsigned seed) {
     for (int i = 0; i < run.ticks(); ++i) r.s.push_back(run.sample(i));
     return r;
 }
-
-// One slave+master control tick for three fingers, everything but the I/O.
-struct Core {
-    explicit Core(const ControlConfig& c)
-        : cfg(c), est{HcEstimator{c.estimator}, HcEstimator{c.estimator}, HcEstimator{c.estimator}},
-          det{ContactDetector{c.contact}, ContactDetector{c.contact}, ContactDetector{c.contact}},
-          motion(c.mapping), force(c.force, c.mapping), kp(c.mapping, 1000.0), pre(c.precontact, c.force, c.mapping) {
-        pre.start();
-    }
-    void tick(const std::array<const testdata::PreContactRun::Sample*, kFingers>& s, double grip_z) {
-        PreContactInput pi;
-        pi.selected = {true, true, true};
-        std::array<double, kFingers> f{};
-        const bool want_ks = pre.state() == PreContactState::estimate_ready;
-        for (std::size_t i = 0; i < 3; ++i) {
-            const auto edge = det[i].update(s[i]->torque, s[i]->angle);
-            if (edge == ContactDetector::Edge::touched) {
-                est[i].begin_contact(det[i].contact_angle());
-                touched[i] = true;
-            }
-            if (edge == ContactDetector::Edge::released) est[i].end_contact();
-            est[i].tick(s[i]->angle, s[i]->torque);
-            pi.in_contact[i] = det[i].in_contact();
-            f[i] = det[i].filtered_torque() / testdata::kLeverM;
-        }
-        pi.finger_force_n = f;
-        if (want_ks) {
-            const std::array<HcEstimate, kFingers> e{est[0].estimate(), est[1].estimate(), est[2].estimate()};
-            pi.stiffness = aggregate_stiffness(e, touched, cfg.mapping);
-        }
-        const PreContactOutput o = pre.tick(pi);
-        if (o.kp_changed) kp.request(o.kp_target);
-        const Coordination co = coordinate(pi.selected, pi.in_contact);
-        const double k = kp.tick(co.any_touching);
-        GripInput g;
-        g.z = grip_z;
-        g.buttons = {false, false, false, false};
-        const FingerTargets& t = motion.tick(g, k, f, co.may_close, o.force_cap_n);
-        const FalconForce ff = force.tick(f);
-        g_sink = g_sink + t.finger[0] + ff.fz;
-        if (o.state == PreContactState::kp_set || o.state == PreContactState::aborted) {
-            pre.start();
-            for (auto& x : est) x.reset();
-            touched = {};
-        }
-    }
-    ControlConfig cfg;
-    std::array<HcEstimator, kFingers> est;
-    std::array<ContactDetector, kFingers> det;
-    std::array<bool, kFingers> touched{};
-    MotionMapper motion;
-    ForceMapper force;
-    KpScheduler kp;
-    PreContact pre;
-};
 
 double control_tick(const ControlConfig& c, const std::array<Recorded, kFingers>& rec) {
     Core core(c);
