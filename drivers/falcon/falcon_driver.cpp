@@ -115,14 +115,18 @@ Command FalconDriver::next_command() noexcept {
     return c;
 }
 
-void FalconDriver::send(const Command& c, rt::Nanos deadline) noexcept {
+bool FalconDriver::send(const Command& c, rt::Nanos deadline) noexcept {
     Frame f;
     encode_command(c, f);
     last_command_ = c;
     const usb::Status s = ftdi_->write(f.data(), f.size(), deadline);
-    if (s == usb::Status::ok) return;
+    if (s == usb::Status::ok) return true;
     ++counters_.write_errors;
-    fail(s == usb::Status::disconnected ? Fault::disconnected : Fault::io_error, s, "command write");
+    // A write that merely ran out of time costs this tick's reply, like a lost one; anything
+    // else means the link is broken.
+    if (s != usb::Status::timeout)
+        fail(s == usb::Status::disconnected ? Fault::disconnected : Fault::io_error, s, "command write");
+    return false;
 }
 
 void FalconDriver::step(rt::Nanos now) noexcept {
@@ -130,11 +134,17 @@ void FalconDriver::step(rt::Nanos now) noexcept {
     sample_.fresh = false;
     if (!ftdi_ || sample_.fault == Fault::disconnected) return;
     const rt::Nanos deadline = now + cfg_.io_budget;
-    send(next_command(), deadline);
+    const bool sent = send(next_command(), deadline);
     if (sample_.fault == Fault::disconnected) {
         // The handle is gone; the zero-force command below documents intent and is what any
         // caller inspecting last_command() sees (the device's own timeout zeroes its motors).
         last_command_ = Command{};
+        return;
+    }
+    if (!sent && sample_.fault == Fault::none) {
+        ++counters_.missed_replies;
+        if (++consecutive_missed_ >= cfg_.fault_after_missed)
+            fail(Fault::no_reply, usb::Status::timeout, "command write");
         return;
     }
     std::uint8_t buf[ftdi::kPayloadPerPacket];

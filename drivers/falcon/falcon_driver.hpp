@@ -85,7 +85,7 @@ public:
     const FalconConfig& config() const noexcept { return cfg_; }
 
 private:
-    void send(const Command& c, rt::Nanos deadline) noexcept;
+    bool send(const Command& c, rt::Nanos deadline) noexcept;
     void fail(Fault f, usb::Status s, const char* what) noexcept;
     void on_reply(const Reply& r, rt::Nanos now) noexcept;
     Command next_command() noexcept;

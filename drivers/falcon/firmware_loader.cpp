@@ -155,21 +155,25 @@ LoadStep FirmwareLoader::do_boot_mode() {
 LoadStep FirmwareLoader::do_handshake() {
     static constexpr std::uint8_t kHello[3] = {0x0A, 0x43, 0x0D};  // "\nC\r"
     static constexpr std::uint8_t kReply[4] = {0x0A, 0x44, 0x2C, 0x0D};  // "\nD,\r"
-    std::uint8_t seen[128];
+    // A sliding window: the last 3 bytes of what came before, then the newest packet, so a
+    // reply split across packets or preceded by any amount of junk is still found.
+    std::uint8_t seen[3 + ftdi::kPayloadPerPacket];
     for (int t = 1; t <= cfg_.handshake_tries; ++t) {
         const rt::Nanos until = deadline(cfg_.handshake_timeout);
         usb::Status s = ftdi_->write(kHello, sizeof kHello, until);
         if (s != usb::Status::ok) return attempt_failed(usb_failure("writing \"\\nC\\r\"", s));
-        std::size_t n = 0;
-        while (dev_->now() < until && n + ftdi::kPayloadPerPacket <= sizeof seen) {
+        std::size_t keep = 0;
+        while (dev_->now() < until) {
             std::size_t got = 0;
-            s = ftdi_->read_packet(seen + n, sizeof seen - n, got, until);
+            s = ftdi_->read_packet(seen + keep, sizeof seen - keep, got, until);
             if (s == usb::Status::timeout) break;
             if (s != usb::Status::ok) return attempt_failed(usb_failure("reading the handshake reply", s));
-            n += got;
+            const std::size_t n = keep + got;
             // Accept the reply anywhere: hosts have seen a leading 0x00 or junk before it.
             for (std::size_t i = 0; i + sizeof kReply <= n; ++i)
                 if (std::memcmp(seen + i, kReply, sizeof kReply) == 0) return LoadStep::autobaud;
+            keep = n < 3 ? n : 3;
+            std::memmove(seen, seen + n - keep, keep);
         }
     }
     return attempt_failed("no \"\\nD,\\r\" answer to \"\\nC\\r\" at 9600 baud in " +

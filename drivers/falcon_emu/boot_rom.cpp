@@ -45,6 +45,10 @@ void BootRom::receive(std::uint8_t byte, std::uint16_t divisor) noexcept {
                     return;
                 }
                 static constexpr std::uint8_t kReply[4] = {0x0A, 0x44, 0x2C, 0x0D};  // "\nD,\r"
+                for (; faults_.handshake_junk > 0; --faults_.handshake_junk) {
+                    const std::uint8_t junk = static_cast<std::uint8_t>(faults_.handshake_junk * 37);
+                    send(&junk, 1);
+                }
                 send(kReply, sizeof kReply);
                 if (!faults_.mute) {
                     ++handshakes_;

@@ -15,6 +15,7 @@ const char* to_string(BootState s) noexcept;
 
 struct BootFaults {
     int ignore_handshakes = 0;   // the next N complete "\nC\r" get no answer
+    int handshake_junk = 0;      // bytes of junk sent before the next handshake answer (no-hub case)
     bool mute = false;           // the boot stage never answers anything
     long corrupt_echo_at = -1;   // download byte index whose echo is wrong (bit 0 flipped)
     long drop_echo_at = -1;      // download byte index whose echo is lost

@@ -70,8 +70,13 @@ usb::Status FalconEmulator::on_control_out(std::uint8_t type, std::uint8_t reque
 }
 
 usb::Status FalconEmulator::on_bulk_out(std::uint8_t ep, const std::uint8_t* data, std::size_t n,
-                                        rt::Nanos /*deadline*/) noexcept {
+                                        rt::Nanos deadline) noexcept {
     if (ep != ftdi::kEndpointOut) return usb::Status::stall;
+    if (link_.timeout_outs > 0) {
+        --link_.timeout_outs;
+        now_ = std::max(now_, deadline);
+        return usb::Status::timeout;
+    }
     advance_wire(n);
     const std::uint16_t divisor = chip_.registers().baud_divisor;
     if (firmware_running()) {

@@ -34,6 +34,7 @@ struct LinkFaults {
     std::uint8_t stray[32] = {};  // bytes injected before the next reply
     std::size_t stray_len = 0;
     long unplug_after_outs = -1;  // unplug once this many more OUT transfers have arrived
+    int timeout_outs = 0;         // the next N OUT transfers time out undelivered (bus stall)
 };
 
 struct EmulatorConfig {

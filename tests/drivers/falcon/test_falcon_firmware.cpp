@@ -154,6 +154,14 @@ static void handshake_needs_retries(void**) {
     assert_int_equal(r.attempts, 1);  // retried within the handshake, no re-open
     assert_int_equal(emu.boot_faults().ignore_handshakes, 0);
     assert_int_equal(emu.boot_rom().handshakes_answered(), 1);
+    // Without a powered hub the answer can come after far more bytes than 7 (fact sheet §9).
+    falcon_emu::FalconEmulator noisy;
+    noisy.boot_faults().handshake_junk = 150;
+    usb::EmulatedOpener o2(noisy);
+    const LoadReport r2 = FirmwareLoader(o2, quick(file.path)).run(dev);
+    assert_true(r2.ok);
+    assert_int_equal(r2.attempts, 1);
+    dev.reset();
 }
 
 static void echo_mismatch_named_and_retried(void**) {

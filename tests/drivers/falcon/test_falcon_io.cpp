@@ -150,6 +150,12 @@ static void missed_replies_then_no_reply_fault(void**) {
     assert_int_equal(rig.driver.counters().missed_replies, 3);
     assert_int_equal(static_cast<int>(rig.driver.sample().fault), static_cast<int>(Fault::none));
     assert_true(rig.driver.sample().fresh);
+    rig.emu.link_faults().timeout_outs = 2;  // writes that time out cost a reply each, no fault
+    rig.run(3);
+    assert_int_equal(rig.driver.counters().write_errors, 2);
+    assert_int_equal(rig.driver.counters().missed_replies, 5);
+    assert_int_equal(static_cast<int>(rig.driver.sample().fault), static_cast<int>(Fault::none));
+    assert_true(rig.driver.sample().fresh);
     rig.emu.link_faults().drop_replies = 1000;
     rig.run(25);
     assert_int_equal(static_cast<int>(rig.driver.sample().fault), static_cast<int>(Fault::no_reply));
