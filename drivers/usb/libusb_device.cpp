@@ -92,26 +92,44 @@ std::unique_ptr<LibusbDevice> LibusbDevice::open(const LibusbSelector& sel, std:
     }
     d->claimed_ = true;
     d->in_ = libusb_alloc_transfer(0);
+    d->out_ = libusb_alloc_transfer(0);
     d->in_buf_ = new unsigned char[sel.in_packet];
-    if (d->in_ == nullptr) {
+    d->out_buf_ = new unsigned char[sel.out_buffer];
+    if (d->in_ == nullptr || d->out_ == nullptr) {
         error = "libusb_alloc_transfer failed: out of memory";
         return nullptr;
     }
     libusb_fill_bulk_transfer(d->in_, d->handle_, sel.in_endpoint, d->in_buf_, static_cast<int>(sel.in_packet),
                               &LibusbDevice::on_in_complete, d.get(), 0);
+    libusb_fill_bulk_transfer(d->out_, d->handle_, sel.out_endpoint, d->out_buf_, 0,
+                              &LibusbDevice::on_out_complete, d.get(), 0);
     return d;
 }
 
-LibusbDevice::~LibusbDevice() {
-    if (in_ != nullptr && in_flight_) {
-        libusb_cancel_transfer(in_);
-        for (int i = 0; i < 100 && in_done_ == 0; ++i) {
+namespace {
+// Cancels a transfer still in flight and waits (bounded) for libusb to give it back.
+bool retire(libusb_context* ctx, libusb_transfer* t, bool in_flight, int* done) {
+    if (t == nullptr) return true;
+    if (in_flight && *done == 0) {
+        libusb_cancel_transfer(t);
+        for (int i = 0; i < 100 && *done == 0; ++i) {
             timeval tv{0, 10000};
-            libusb_handle_events_timeout_completed(ctx_, &tv, &in_done_);
+            libusb_handle_events_timeout_completed(ctx, &tv, done);
         }
     }
-    if (in_ != nullptr && (!in_flight_ || in_done_ != 0)) libusb_free_transfer(in_);  // else leak: never free a live transfer
-    delete[] in_buf_;
+    return !in_flight || *done != 0;
+}
+}  // namespace
+
+LibusbDevice::~LibusbDevice() {
+    // A transfer libusb still owns is leaked rather than freed under its feet (and then its
+    // buffer must stay too).
+    const bool in_free = retire(ctx_, in_, in_flight_, &in_done_);
+    const bool out_free = retire(ctx_, out_, out_in_flight_, &out_done_);
+    if (in_ != nullptr && in_free) libusb_free_transfer(in_);
+    if (out_ != nullptr && out_free) libusb_free_transfer(out_);
+    if (in_free) delete[] in_buf_;
+    if (out_free) delete[] out_buf_;
     if (handle_ != nullptr) {
         if (claimed_) libusb_release_interface(handle_, sel_.interface_number);
         libusb_close(handle_);
@@ -121,6 +139,25 @@ LibusbDevice::~LibusbDevice() {
 
 void LibusbDevice::on_in_complete(libusb_transfer* t) {
     static_cast<LibusbDevice*>(t->user_data)->in_done_ = 1;
+}
+
+void LibusbDevice::on_out_complete(libusb_transfer* t) {
+    static_cast<LibusbDevice*>(t->user_data)->out_done_ = 1;
+}
+
+bool LibusbDevice::wait(int* flag, rt::Nanos deadline, Status& error) noexcept {
+    error = Status::ok;
+    while (*flag == 0) {
+        const rt::Nanos left = deadline - monotonic_now();
+        if (left <= 0) return false;
+        timeval tv{static_cast<time_t>(left / rt::kSecond), static_cast<suseconds_t>((left % rt::kSecond) / 1000)};
+        const int rc = libusb_handle_events_timeout_completed(ctx_, &tv, flag);
+        if (rc != 0 && rc != LIBUSB_ERROR_INTERRUPTED) {
+            error = fail_code(rc, "USB event handling");
+            return false;
+        }
+    }
+    return true;
 }
 
 rt::Nanos LibusbDevice::now() const noexcept { return monotonic_now(); }
@@ -134,7 +171,9 @@ unsigned LibusbDevice::timeout_ms(rt::Nanos deadline) const noexcept {
 Status LibusbDevice::fail_code(int code, const char* what) noexcept {
     const Status s = status_from_libusb_error(code);
     if (s == Status::disconnected) connected_ = false;
-    std::snprintf(error_, sizeof error_, "%s: %s", what, libusb_error_message(code).c_str());
+    const char* text = libusb_error_text(code);
+    if (text != nullptr) std::snprintf(error_, sizeof error_, "%s: %s", what, text);
+    else std::snprintf(error_, sizeof error_, "%s: libusb error %d", what, code);
     return s;
 }
 
@@ -156,12 +195,28 @@ Status LibusbDevice::bulk_out(std::uint8_t endpoint, const std::uint8_t* data, s
                               std::size_t& sent, rt::Nanos deadline) noexcept {
     sent = 0;
     if (!connected_) return fail_code(LIBUSB_ERROR_NO_DEVICE, "bulk OUT");
-    int done = 0;
-    // libusb's API takes a non-const buffer for both directions; OUT transfers only read it.
-    const int rc = libusb_bulk_transfer(handle_, endpoint, const_cast<unsigned char*>(data), static_cast<int>(length),
-                                        &done, timeout_ms(deadline));
-    sent = done > 0 ? static_cast<std::size_t>(done) : 0;
-    return rc != 0 ? fail_code(rc, "bulk OUT") : Status::ok;
+    if (endpoint != sel_.out_endpoint || (data == nullptr && length != 0))
+        return fail_code(LIBUSB_ERROR_INVALID_PARAM, "bulk OUT");
+    Status err = Status::ok;
+    if (out_in_flight_) {  // an earlier write that timed out: it goes first
+        if (!wait(&out_done_, deadline, err)) return err == Status::ok ? Status::timeout : err;
+        out_in_flight_ = false;
+    }
+    while (sent < length) {
+        const std::size_t n = length - sent < sel_.out_buffer ? length - sent : sel_.out_buffer;
+        std::memcpy(out_buf_, data + sent, n);
+        out_->length = static_cast<int>(n);
+        out_done_ = 0;
+        const int rc = libusb_submit_transfer(out_);
+        if (rc != 0) return fail_code(rc, "bulk OUT submit");
+        out_in_flight_ = true;
+        if (!wait(&out_done_, deadline, err)) return err == Status::ok ? Status::timeout : err;
+        out_in_flight_ = false;
+        if (out_->status != LIBUSB_TRANSFER_COMPLETED) return fail_transfer(out_->status, "bulk OUT");
+        sent += static_cast<std::size_t>(out_->actual_length);
+        if (out_->actual_length == 0) return fail_code(LIBUSB_ERROR_IO, "bulk OUT (nothing accepted)");
+    }
+    return Status::ok;
 }
 
 Status LibusbDevice::bulk_in(std::uint8_t endpoint, std::uint8_t* data, std::size_t capacity,
@@ -175,13 +230,8 @@ Status LibusbDevice::bulk_in(std::uint8_t endpoint, std::uint8_t* data, std::siz
         if (rc != 0) return fail_code(rc, "bulk IN submit");
         in_flight_ = true;
     }
-    while (in_done_ == 0) {
-        const rt::Nanos left = deadline - monotonic_now();
-        if (left <= 0) return Status::timeout;  // stays in flight; the next read collects it
-        timeval tv{static_cast<time_t>(left / rt::kSecond), static_cast<suseconds_t>((left % rt::kSecond) / 1000)};
-        const int rc = libusb_handle_events_timeout_completed(ctx_, &tv, &in_done_);
-        if (rc != 0 && rc != LIBUSB_ERROR_INTERRUPTED) return fail_code(rc, "bulk IN event handling");
-    }
+    Status err = Status::ok;
+    if (!wait(&in_done_, deadline, err)) return err == Status::ok ? Status::timeout : err;  // stays queued
     in_flight_ = false;
     if (in_->status != LIBUSB_TRANSFER_COMPLETED) return fail_transfer(in_->status, "bulk IN");
     const std::size_t n = static_cast<std::size_t>(in_->actual_length);

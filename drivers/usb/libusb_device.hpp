@@ -3,6 +3,8 @@
 // Bulk IN keeps one 64-byte asynchronous transfer in flight (allocated once at open, as the FTDI
 // needs whole packets) and pumps libusb events until it completes or the deadline passes, so a
 // read that times out costs nothing: the transfer stays queued and the next read picks it up.
+// Bulk OUT uses one transfer allocated at open too (libusb's synchronous call would allocate a
+// transfer per write); an OUT that times out stays queued and the next write first waits for it.
 // Every libusb error becomes a specific message; LIBUSB_ERROR_NO_DEVICE becomes a disconnect.
 #pragma once
 
@@ -25,10 +27,14 @@ struct LibusbSelector {
     int interface_number = 0;
     std::uint8_t in_endpoint = 0x81;
     std::size_t in_packet = 64;
+    std::uint8_t out_endpoint = 0x02;
+    std::size_t out_buffer = 512;  // bytes per OUT transfer (longer writes go in pieces)
 };
 
 // Message for a libusb_error code, with what usually causes it and what to do.
 std::string libusb_error_message(int code);
+// The same as a static string (nullptr for a code libusb does not define): for the hot path.
+const char* libusb_error_text(int code) noexcept;
 // Message for a libusb_transfer_status.
 const char* libusb_transfer_status_message(int status) noexcept;
 Status status_from_libusb_error(int code) noexcept;
@@ -55,6 +61,9 @@ public:
 private:
     LibusbDevice() = default;
     static void on_in_complete(libusb_transfer* t);
+    static void on_out_complete(libusb_transfer* t);
+    // Pumps events until *flag is set or the deadline passes; false on timeout.
+    bool wait(int* flag, rt::Nanos deadline, Status& error) noexcept;
     unsigned timeout_ms(rt::Nanos deadline) const noexcept;
     Status fail_code(int code, const char* what) noexcept;
     Status fail_transfer(int status, const char* what) noexcept;
@@ -67,6 +76,10 @@ private:
     bool claimed_ = false;
     bool in_flight_ = false;
     int in_done_ = 0;  // set by the completion callback
+    libusb_transfer* out_ = nullptr;
+    unsigned char* out_buf_ = nullptr;
+    bool out_in_flight_ = false;
+    int out_done_ = 0;
     bool connected_ = true;
     char error_[200] = "";
 };

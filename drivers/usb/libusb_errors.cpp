@@ -4,25 +4,30 @@
 
 namespace teleop::usb {
 
-std::string libusb_error_message(int code) {
-    const std::string name = libusb_error_name(code);
+const char* libusb_error_text(int code) noexcept {
     switch (code) {
         case LIBUSB_SUCCESS: return "success";
-        case LIBUSB_ERROR_IO: return name + ": input/output error on the USB bus (cable, hub or power problem; try another port or a powered hub)";
-        case LIBUSB_ERROR_INVALID_PARAM: return name + ": invalid parameter (a bug in the caller: endpoint, interface or buffer)";
-        case LIBUSB_ERROR_ACCESS: return name + ": permission denied (install the udev rule for 0403:cb48, e.g. MODE=\"0664\" GROUP=\"plugdev\", and add the user to plugdev)";
-        case LIBUSB_ERROR_NO_DEVICE: return name + ": the device is gone (unplugged or powered off)";
-        case LIBUSB_ERROR_NOT_FOUND: return name + ": entity not found (interface or endpoint missing, or a kernel driver could not be detached)";
-        case LIBUSB_ERROR_BUSY: return name + ": resource busy (another program, e.g. a second teleopd or libnifalcon, has claimed the interface)";
-        case LIBUSB_ERROR_TIMEOUT: return name + ": operation timed out";
-        case LIBUSB_ERROR_OVERFLOW: return name + ": overflow (the device sent more data than the buffer holds)";
-        case LIBUSB_ERROR_PIPE: return name + ": pipe error (endpoint stalled or control request refused)";
-        case LIBUSB_ERROR_INTERRUPTED: return name + ": system call interrupted (a signal arrived; retry)";
-        case LIBUSB_ERROR_NO_MEM: return name + ": out of memory in libusb";
-        case LIBUSB_ERROR_NOT_SUPPORTED: return name + ": operation not supported on this platform or by this driver";
-        case LIBUSB_ERROR_OTHER: return name + ": unspecified libusb error";
-        default: return "libusb error " + std::to_string(code) + " (" + name + ")";
+        case LIBUSB_ERROR_IO: return "LIBUSB_ERROR_IO: input/output error on the USB bus (cable, hub or power problem; try another port or a powered hub)";
+        case LIBUSB_ERROR_INVALID_PARAM: return "LIBUSB_ERROR_INVALID_PARAM: invalid parameter (a bug in the caller: endpoint, interface or buffer)";
+        case LIBUSB_ERROR_ACCESS: return "LIBUSB_ERROR_ACCESS: permission denied (install the udev rule for 0403:cb48, e.g. MODE=\"0664\" GROUP=\"plugdev\", and add the user to plugdev)";
+        case LIBUSB_ERROR_NO_DEVICE: return "LIBUSB_ERROR_NO_DEVICE: the device is gone (unplugged or powered off)";
+        case LIBUSB_ERROR_NOT_FOUND: return "LIBUSB_ERROR_NOT_FOUND: entity not found (interface or endpoint missing, or a kernel driver could not be detached)";
+        case LIBUSB_ERROR_BUSY: return "LIBUSB_ERROR_BUSY: resource busy (another program, e.g. a second teleopd or libnifalcon, has claimed the interface)";
+        case LIBUSB_ERROR_TIMEOUT: return "LIBUSB_ERROR_TIMEOUT: operation timed out";
+        case LIBUSB_ERROR_OVERFLOW: return "LIBUSB_ERROR_OVERFLOW: overflow (the device sent more data than the buffer holds)";
+        case LIBUSB_ERROR_PIPE: return "LIBUSB_ERROR_PIPE: pipe error (endpoint stalled or control request refused)";
+        case LIBUSB_ERROR_INTERRUPTED: return "LIBUSB_ERROR_INTERRUPTED: system call interrupted (a signal arrived; retry)";
+        case LIBUSB_ERROR_NO_MEM: return "LIBUSB_ERROR_NO_MEM: out of memory in libusb";
+        case LIBUSB_ERROR_NOT_SUPPORTED: return "LIBUSB_ERROR_NOT_SUPPORTED: operation not supported on this platform or by this driver";
+        case LIBUSB_ERROR_OTHER: return "LIBUSB_ERROR_OTHER: unspecified libusb error";
+        default: return nullptr;
     }
+}
+
+std::string libusb_error_message(int code) {
+    const char* t = libusb_error_text(code);
+    if (t != nullptr) return t;
+    return "libusb error " + std::to_string(code) + " (" + libusb_error_name(code) + ")";
 }
 
 const char* libusb_transfer_status_message(int status) noexcept {
