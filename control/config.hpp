@@ -81,11 +81,11 @@ struct MappingConfig {
     double kp_min_deg_per_m = 100.0;        // clamp of the variable mapping
     double kp_max_deg_per_m = 1200.0;
     double kp_ramp_s = 0.5;                 // a k_p change is ramped over this time, between grasps
-    double ks_paper_per_si = 100.0;         // THE K_s conversion: paper-scale units per SI unit of
-                                            // the estimator's measure (hc_k: N*m/rad^1.5), chosen so
-                                            // the median Exp. 2 object is 400 (Eq. 14; the emulator's
-                                            // median k is 4.0); re-derive it when the measure or the
-                                            // object library changes (docs/mapping.md)
+    double ks_paper_per_si = 400.0 / 4.2;   // THE K_s conversion: paper-scale units per SI unit of
+                                            // the estimator's measure (hc_k: N*m/rad^1.5). Eq. (14)
+                                            // puts the median Exp. 2 object at 400; the emulator's
+                                            // median k is (3.2 + 5.2)/2 = 4.2. Re-derive it when the
+                                            // measure or the object library changes (docs/mapping.md)
     double spread_kp_deg_per_m = 400.0;     // Falcon x -> spread (§3.2 gives no number; same as k_p)
     double close_sign = 1.0;                // +1: Falcon +z (pushed forward) closes the fingers
     double finger_max_deg = 140.0;          // finger base joint range (§3.1)

@@ -18,8 +18,8 @@ struct HcObject {
 };
 
 // The emulator's object library (drivers/hand_emu/objects.cpp, the ground truth of the emulated
-// world), mirrored here because the control suites link only control/. n = 1.5 for all; k median
-// 4.0 N*m/rad^1.5 = 400 in the paper's scale with ks_paper_per_si = 100. At the 2 N pre-contact
+// world), mirrored here because the control suites link only control/. n = 1.5 for all; the
+// median of the four Exp. 2 objects' k is 4.2 N*m/rad^1.5 = 400 in the paper's scale. At the 2 N pre-contact
 // (0.1 N*m at a 5 cm lever) the penetration runs from 0.06 rad (egg) to 0.12 rad (doll).
 inline constexpr HcObject kDoll{"plush doll", 2.5, 0.75, 1.5};
 inline constexpr HcObject kOceanBall{"ocean ball", 3.2, 0.16, 1.5};

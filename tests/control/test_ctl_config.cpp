@@ -35,7 +35,7 @@ void defaults_are_the_papers(void**) {
 void conversions_in_one_place(void**) {
     MappingConfig m;
     assert_true(std::fabs(m.kp_constant() - 400.0 * 3.14159265358979 / 180.0) < 1e-9);  // rad/m
-    assert_true(std::fabs(m.ks_to_paper(4.0) - 400.0) < 1e-9);
+    assert_true(std::fabs(m.ks_to_paper(4.2) - 400.0) < 1e-9);
     assert_true(std::fabs(m.ks_from_paper(m.ks_to_paper(2.37)) - 2.37) < 1e-12);
 }
 

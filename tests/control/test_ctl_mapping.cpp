@@ -19,7 +19,7 @@ void eq14_worked_examples(void**) {
     const KpLaw law{MappingConfig{}};
     // k_p = 1.5 * (K_s - 400) + 400, deg/m, on paper-scale K_s
     assert_true(near(law.variable(400.0), 400.0 * kDeg));   // the median object keeps the default
-    // the emulator's objects (k = 2.5, 3.2, 5.2, 6.8 N*m/rad^1.5, x100 to the paper scale)
+    // round paper-scale values near the emulator's objects (k = 2.5, 3.2, 5.2, 6.8 N*m/rad^1.5)
     assert_true(near(law.variable(250.0), 175.0 * kDeg));   // plush doll: softer
     assert_true(near(law.variable(320.0), 280.0 * kDeg));   // ocean ball
     assert_true(near(law.variable(520.0), 580.0 * kDeg));   // tennis ball
@@ -81,17 +81,17 @@ void eq6_mean_of_contacting_fingers(void**) {
         x.converged = true;
         x.stiffness_rel_std = 0.01;
     }
-    e[0].stiffness = 3.5;
-    e[1].stiffness = 4.0;
-    e[2].stiffness = 4.5;
+    e[0].stiffness = 3.7;
+    e[1].stiffness = 4.2;
+    e[2].stiffness = 4.7;
     ObjectStiffness s = aggregate_stiffness(e, {true, true, true}, m);
     assert_true(s.valid && s.fingers == 3);
-    assert_true(near(s.ks_si, 4.0) && near(s.ks_paper, 400.0));
+    assert_true(near(s.ks_si, 4.2) && near(s.ks_paper, 400.0));  // the median object
     s = aggregate_stiffness(e, {true, false, true}, m);  // F2 never touched
-    assert_true(s.fingers == 2 && near(s.ks_si, 4.0));
+    assert_true(s.fingers == 2 && near(s.ks_si, 4.2));
     e[2].converged = false;                              // F3 touched but did not converge
     s = aggregate_stiffness(e, {true, true, true}, m);
-    assert_true(s.fingers == 2 && near(s.ks_si, 3.75) && near(s.ks_paper, 375.0));
+    assert_true(s.fingers == 2 && near(s.ks_si, 3.95) && near(s.ks_paper, 3.95 * 400.0 / 4.2));
     e[0].stiffness = NAN;
     e[1].converged = false;
     s = aggregate_stiffness(e, {true, true, true}, m);
