@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "rt/lockstep_runner.hpp"
 #include "tests/drivers/falcon/falcon_rig.hpp"
 #include "tests/support/alloc_counter.hpp"
 #include "tests/support/alloc_interpose.hpp"
@@ -257,6 +258,23 @@ static void hot_path_does_not_allocate(void**) {
     assert_true(rig.driver.counters().missed_replies >= 2);  // the faults did happen
 }
 
+static void runs_under_the_lockstep_runner(void**) {
+    // The emulator and the driver as two 1 kHz loops of rt::LockstepRunner: the emulator (device
+    // side) at the higher priority, so at each instant the physics moves before the driver reads.
+    Rig rig;
+    assert_string_equal(rig.start().c_str(), "");
+    rt::LockstepRunner runner(42, rig.t);
+    runner.add(rig.emu, rt::kMillisecond, 0, 2, "falcon_emu");  // phase is relative to the start
+    runner.add(rig.driver, rt::kMillisecond, 0, 1, "falcon");
+    rig.script_homing();
+    runner.run_for(2500 * rt::kMillisecond);
+    assert_true(rig.driver.sample().homed);
+    assert_int_equal(rig.emu.leds(), kLedGreen);
+    assert_int_equal(rig.driver.counters().missed_replies, 0);
+    assert_int_equal(rig.driver.counters().ticks, 2500);
+    assert_true((rig.driver.sample().position - rig.emu.true_position()).norm() < 0.15e-3);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(homing_leds_and_no_force_before),
@@ -270,6 +288,7 @@ int main() {
         cmocka_unit_test(bogus_encoders_flag_fk_failure),
         cmocka_unit_test(bad_force_and_config),
         cmocka_unit_test(hot_path_does_not_allocate),
+        cmocka_unit_test(runs_under_the_lockstep_runner),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
