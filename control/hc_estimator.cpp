@@ -137,15 +137,15 @@ TickStatus HcEstimator::tick(double joint_angle, double joint_torque) noexcept {
     history_[static_cast<std::size_t>(total_ % kMaxReplay)] = Past{joint_angle, velocity_.slope(), joint_torque};
     ++total_;
     const std::uint64_t limit = in_contact_ ? total_ : stop_;
+    // The status of the last sample processed, except that an update anywhere in the batch wins.
     TickStatus st = TickStatus::idle;
     for (int budget = cfg_.replay_per_tick + 1; budget > 0 && cursor_ < limit; --budget) {
         const Past& p = history_[static_cast<std::size_t>(cursor_ % kMaxReplay)];
         if (cursor_ + 1 < total_) ++counters_.replayed;
         ++cursor_;
         const TickStatus s = process(p.angle, p.x_dot, p.torque);
-        st = (s == TickStatus::updated || st != TickStatus::updated) ? s : st;
+        if (st != TickStatus::updated) st = s;
     }
-    if (st == TickStatus::idle && cursor_ >= limit && !in_contact_) return TickStatus::idle;
     return st;
 }
 
