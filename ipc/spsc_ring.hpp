@@ -1,10 +1,13 @@
 // SpscRing<T, N>: bounded, wait-free ring between exactly one producer thread and exactly one
 // consumer thread (the shape of the rigtorp SPSCQueue design, written here from its description).
 //
-// Layout. Three cache-line-aligned regions so the two threads do not false-share:
-//   producer line:  head_ (next index to write)   + tail_cache_ (producer's copy of tail_)
-//   consumer line:  tail_ (next index to read)    + head_cache_ (consumer's copy of head_)
-//   slots_[N]       inline storage, constructed once; nothing is allocated after construction.
+// Layout: each of these starts a cache line, so the two threads do not false-share:
+//   head_        next index to write; stored by the producer, read by the consumer when it must
+//   tail_cache_  the producer's private copy of tail_ (its own line: the consumer's reads of head_
+//                never pull it away, and the producer's refreshes never invalidate head_ for it)
+//   tail_        next index to read; stored by the consumer, read by the producer when it must
+//   head_cache_  the consumer's private copy of head_
+//   slots_[N]    inline storage, constructed once; nothing is allocated after construction.
 // head_ and tail_ are free-running 64-bit counters (they never wrap in practice: 2^64 items at
 // 10^9/s is 584 years); the slot of index i is i & (N-1), so N must be a power of two, and all N
 // slots are usable (full is head - tail == N, empty is head == tail).
@@ -105,9 +108,9 @@ private:
     static constexpr std::uint64_t kMask = N - 1;
 
     alignas(kCacheLine) std::atomic<std::uint64_t> head_{0};
-    std::uint64_t tail_cache_ = 0;  // producer's view of tail_
+    alignas(kCacheLine) std::uint64_t tail_cache_ = 0;  // producer's view of tail_
     alignas(kCacheLine) std::atomic<std::uint64_t> tail_{0};
-    std::uint64_t head_cache_ = 0;  // consumer's view of head_
+    alignas(kCacheLine) std::uint64_t head_cache_ = 0;  // consumer's view of head_
     alignas(kCacheLine) T slots_[N]{};
     // Keeps whatever follows this object off the last slot's cache line.
     alignas(kCacheLine) char tail_pad_[kCacheLine]{};

@@ -117,9 +117,10 @@ static void carries_odd_sized_items_intact(void**) {
     }
 }
 
-// The layout promise of the header, checked by the compiler: each index on its own line.
+// The layout promise of the header, checked by the compiler: each index and each cached copy on
+// its own line, then the slots and a trailing pad.
 static_assert(alignof(SpscRing<char, 2>) >= teleop::ipc::kCacheLine);
-static_assert(sizeof(SpscRing<char, 2>) >= 4 * teleop::ipc::kCacheLine);
+static_assert(sizeof(SpscRing<char, 2>) >= 6 * teleop::ipc::kCacheLine);
 
 int main() {
     const struct CMUnitTest tests[] = {
