@@ -2,11 +2,15 @@
 // angle past the contact angle [rad], F the joint torque [N*m] (§4.2.2), theta = [k, lambda]
 // by the RLS of Eq. (5) on a 10 ms step fed from the 1 kHz loop.
 //
-// Beyond the paper: the exponent n is estimated by profile least squares over a bank of Eq. (5)
-// filters, one per n on a grid; the n whose filter has the least residual cost wins, refined
-// between grid points by a parabola through the costs. The result carries a relative standard
-// deviation of k from the covariance and the residual, a confidence and a converged flag.
-// docs/estimator.md has the reasoning and the figures.
+// Beyond the paper (docs/estimator.md has the reasoning and the figures):
+// - each 10 ms step feeds Eq. (5) the mean of its ten samples (unbiased: the model is linear in
+//   theta), which is what reaches 5 % at the strain-gauge noise;
+// - a bank of Eq. (5) filters, one per grid value of either the contact angle (default: the
+//   threshold fires well past the true touch) or the exponent n, all fed the same samples; the
+//   least residual (data) cost wins, refined by a parabola through the neighbours' costs;
+// - on the first touch the last replay_ticks samples are fed from a history ring, a few per tick;
+// - a relative standard deviation from the covariance and the residual (and the bank's cost
+//   curvature), a confidence and a converged flag.
 #pragma once
 
 #include <array>
