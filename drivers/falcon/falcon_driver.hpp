@@ -29,6 +29,9 @@ struct FalconConfig {
     int fault_after_missed = 20;  // consecutive ticks without a reply → Fault::no_reply
     double velocity_cutoff_hz = 50.0;
     bool force_before_homed = false;  // [unconfirmed] what the firmware does then; default: no force
+    // Largest force magnitude passed on [N]; larger requests are scaled down (direction kept).
+    // 8.9 N: Novint's "> 8.9 N" spec, the config's control.force.falcon_force_limit_n default.
+    double force_limit_n = 8.9;
     std::uint8_t leds_unhomed = kLedRed;
     std::uint8_t leds_homed = kLedGreen;
     Vec3 initial_guess{0, 0, 0.11};  // FK start before the first reply (workspace centre)
@@ -55,7 +58,7 @@ struct FalconSample {
 struct FalconCounters {
     std::uint64_t ticks = 0, replies = 0, missed_replies = 0, extra_replies = 0;
     std::uint64_t write_errors = 0, read_errors = 0, fk_failures = 0, saturated_commands = 0;
-    std::uint64_t rejected_forces = 0, zero_force_commands = 0;
+    std::uint64_t rejected_forces = 0, clamped_forces = 0, zero_force_commands = 0;
 };
 
 class FalconDriver final : public rt::Step {

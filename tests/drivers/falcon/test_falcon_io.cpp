@@ -77,7 +77,7 @@ static void requested_force_comes_back(void**) {
         assert_true((got - F).norm() < 0.01 * F.norm() + 0.01);
     }
     // Beyond saturation: same direction, less magnitude, the busiest motor at the limit.
-    const Vec3 big(20, -10, 30);
+    const Vec3 big(30, 0, 0);  // limited to 8.9 N first, which along x still saturates a motor
     rig.driver.set_force(big);
     rig.run(2);
     const Vec3 got = rig.emu.applied_force();
@@ -221,6 +221,22 @@ static void bogus_encoders_flag_fk_failure(void**) {
     assert_true(rig.driver.sample().position_valid);
 }
 
+static void force_magnitude_limited(void**) {
+    Rig rig;
+    assert_string_equal(rig.start().c_str(), "");
+    assert_true(rig.home());
+    rig.driver.set_force(Vec3(0, 0, -12));  // within the motors' reach along z, above 8.9 N
+    rig.run(2);
+    const Vec3 got = rig.emu.applied_force();
+    assert_true(std::fabs(got.norm() - 8.9) < 0.1);
+    assert_true(got.normalized().dot(Vec3(0, 0, -1)) > 0.9999);
+    assert_int_equal(rig.driver.counters().clamped_forces, 1);
+    FalconConfig c;
+    c.force_limit_n = 0;
+    FalconDriver d(rig.opener, c);
+    assert_non_null(std::strstr(d.start().c_str(), "force_limit_n"));
+}
+
 static void bad_force_and_config(void**) {
     Rig rig;
     assert_string_equal(rig.start().c_str(), "");
@@ -286,6 +302,7 @@ int main() {
         cmocka_unit_test(disconnect_mid_run),
         cmocka_unit_test(unplugged_before_write),
         cmocka_unit_test(bogus_encoders_flag_fk_failure),
+        cmocka_unit_test(force_magnitude_limited),
         cmocka_unit_test(bad_force_and_config),
         cmocka_unit_test(hot_path_does_not_allocate),
         cmocka_unit_test(runs_under_the_lockstep_runner),
