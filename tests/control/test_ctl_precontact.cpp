@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "control/contact.hpp"
 #include "control/hc_estimator.hpp"
@@ -214,6 +215,49 @@ void whole_precontact(void**) {
     assert_true(std::fabs(kp.current() - o.kp_target) < 1e-12);
 }
 
+// Eq. (6) over three fingers, 100 seeded pre-contacts per object, default configuration and the
+// detector's contact angle: the object's K_s, which is what sets k_p.
+void object_stiffness_over_seeded_runs(void**) {
+    using namespace teleop::control::testdata;
+    const ControlConfig cfg;
+    for (const HcObject& o : {kDoll, kOceanBall, kTennisBall, kToyEgg}) {
+        std::vector<double> err;
+        for (int r = 0; r < 100; ++r) {
+            std::array<HcEstimator, kFingers> est{HcEstimator{cfg.estimator}, HcEstimator{cfg.estimator},
+                                                  HcEstimator{cfg.estimator}};
+            std::array<HcEstimate, kFingers> e;
+            std::array<bool, kFingers> touched{};
+            for (std::size_t f = 0; f < 3; ++f) {
+                ContactDetector det{cfg.contact};
+                PreContactRun run(o, 9000u + 3u * static_cast<unsigned>(r) + static_cast<unsigned>(f));
+                for (int i = 0; i < run.ticks(); ++i) {
+                    const auto smp = run.sample(i);
+                    const auto edge = det.update(smp.torque, smp.angle);
+                    if (edge == ContactDetector::Edge::touched) {
+                        est[f].begin_contact(det.contact_angle());
+                        touched[f] = true;
+                    }
+                    if (edge == ContactDetector::Edge::released) est[f].end_contact();
+                    est[f].tick(smp.angle, smp.torque);
+                }
+                for (int i = 0; i < 100; ++i) est[f].tick(0.0, 0.0);  // the release's 50 ms grace and more
+                e[f] = est[f].estimate();
+            }
+            const ObjectStiffness ks = aggregate_stiffness(e, touched, cfg.mapping);
+            if (ks.valid) err.push_back(std::fabs(ks.ks_si - o.k) / o.k);
+        }
+        std::sort(err.begin(), err.end());
+        double mean = 0.0;
+        for (double v : err) mean += v / static_cast<double>(err.size());
+        const double p95 = err[static_cast<std::size_t>(0.95 * static_cast<double>(err.size() - 1))];
+        std::printf("precontact: object=%-15s K_s (Eq. 6, 3 fingers) valid=%zu/100 err_mean=%.4f err_p95=%.4f\n",
+                    o.name, err.size(), mean, p95);
+        assert_true(err.size() >= 95);
+        assert_true(mean < 0.03);
+        assert_true(p95 < 0.06);
+    }
+}
+
 }  // namespace
 
 int main() {
@@ -226,6 +270,7 @@ int main() {
         cmocka_unit_test(abort_release_timeout),
         cmocka_unit_test(cancel_and_restart),
         cmocka_unit_test(whole_precontact),
+        cmocka_unit_test(object_stiffness_over_seeded_runs),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
