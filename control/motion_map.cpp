@@ -36,7 +36,7 @@ const FingerTargets& MotionMapper::tick(const GripInput& grip, double kp,
         }
         prev_buttons_[u] = grip.buttons[u];
     }
-    if (!std::isfinite(grip.x) || !std::isfinite(grip.z) || !std::isfinite(kp)) {
+    if (!std::isfinite(grip.x) || !std::isfinite(grip.z) || !std::isfinite(kp) || !(kp > 0.0)) {
         ++counters_.bad_input;
         anchored_ = false;  // the next good sample is a new reference: no jump
         return out_;

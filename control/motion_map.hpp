@@ -27,7 +27,7 @@ struct FingerTargets {
 };
 
 struct MotionCounters {
-    std::uint64_t bad_input = 0;    // non-finite grip position or k_p
+    std::uint64_t bad_input = 0;    // non-finite grip position, or k_p not finite and > 0
     std::uint64_t glitches = 0;     // grip step above max_grip_step_m
     std::uint64_t force_stops = 0;  // ticks a finger was stopped at the force cap
 };

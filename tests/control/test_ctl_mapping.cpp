@@ -175,11 +175,13 @@ void bad_grip_input_moves_nothing(void**) {
     assert_true(mm.targets().finger[0] == t);
     mm.tick(grip(0.0901), NAN, kNoForce, kFree, 7.0);
     assert_true(mm.targets().finger[0] == t);
-    assert_int_equal(static_cast<int>(mm.counters().bad_input), 2);
+    mm.tick(grip(0.0902), -kp, kNoForce, kFree, 7.0);  // a negative k_p would invert the mapping
+    assert_true(mm.targets().finger[0] == t);
+    assert_int_equal(static_cast<int>(mm.counters().bad_input), 3);
     assert_int_equal(static_cast<int>(mm.counters().glitches), 1);
     const std::array<double, kFingers> nan_force{NAN, 0.0, 0.0};
-    mm.tick(grip(0.0902), kp, nan_force, kFree, 7.0);  // anchor after the bad k_p
-    mm.tick(grip(0.0903), kp, nan_force, kFree, 7.0);  // unknown force: treated as at the cap
+    mm.tick(grip(0.0903), kp, nan_force, kFree, 7.0);  // anchor after the bad k_p
+    mm.tick(grip(0.0904), kp, nan_force, kFree, 7.0);  // unknown force: treated as at the cap
     assert_true(mm.targets().finger[0] == t);
 }
 
