@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "control/config.hpp"
 
@@ -59,6 +60,17 @@ struct LinkSettings {
     double force_ramp_s = 0.1;        // master: force feedback to zero over this after a loss
 };
 
+// The emulated world of the demo and the system tests (ignored with real devices).
+inline constexpr const char* kObjectNames[] = {"plush_doll", "ocean_ball", "tennis_ball", "toy_egg",
+                                               "water_bottle"};  // ids 1..5, as hand_emu::ObjectId
+enum class Operator : std::uint8_t { kNone, kExp2 };
+struct Emulation {
+    std::vector<int> objects;     // slave: object id per pre-contact (trial), in order
+    Operator op = Operator::kNone;  // master: who holds the emulated Falcon's grip
+    int trials = 4;               // master, exp2: trials the scripted operator runs
+    std::uint32_t seed = 1;       // sensor noise of the emulated devices
+};
+
 struct TeleopConfig {
     std::string source;  // file the config came from
     Role role = Role::kMaster;
@@ -70,6 +82,9 @@ struct TeleopConfig {
     std::string can_log_file;    // "" = no CAN log
     Mapping mapping = Mapping::kVariable;
     control::ControlConfig control;
+    std::string falcon_firmware;   // the user's Novint firmware file; "" = must already run
+    double finger_lever_m = 0.05;  // joint torque -> fingertip force F_si = tau / lever
+    Emulation emulation;
 };
 
 // Reads and validates FILE. On failure *error holds one line per problem.

@@ -206,6 +206,24 @@ private:
             }
             return bad(s, path, "must be \"socketcan:IFNAME\" or \"emulated\"", n);
         }
+        case Type::kObjectList: {
+            const toml::array* a = n.as_array();
+            std::string names;
+            for (const char* o : kObjectNames) names += std::string(names.empty() ? "" : ", ") + "\"" + o + "\"";
+            if (a == nullptr || a->empty() || a->size() > 16)
+                return bad(s, path, "must be an array of 1 to 16 object names (" + names + ")", n);
+            std::vector<int> ids;
+            for (const toml::node& e : *a) {
+                const auto name = e.value_exact<std::string>();
+                int id = 0;
+                for (int i = 0; name && i < static_cast<int>(std::size(kObjectNames)); ++i)
+                    if (*name == kObjectNames[i]) id = i + 1;
+                if (id == 0) return bad(s, path, "names an unknown object; known: " + names, e);
+                ids.push_back(id);
+            }
+            *static_cast<std::vector<int>*>(s.field) = ids;
+            return;
+        }
         case Type::kFalcon: {
             auto& f = *static_cast<FalconDevice*>(s.field);
             if (str && *str == "emulated") { f = FalconDevice{}; return; }

@@ -38,6 +38,8 @@ std::vector<Spec> schema(TeleopConfig& c) {
         choice("role", &c.role, {{"master", 0}, {"slave", 1}}),
         Spec{"devices.hand", Type::kHand, &c.hand},
         Spec{"devices.falcon", Type::kFalcon, &c.falcon},
+        Spec{"devices.falcon_firmware", Type::kPath, &c.falcon_firmware},
+        dbl("devices.finger_lever_m", &c.finger_lever_m, 0.01, 0.2, "a length in m from 0.01 to 0.2"),
 
         Spec{"link.peer", Type::kIpv4, &c.link.peer},
         Spec{"link.peer_port", Type::kPort, &c.link.peer_port, 1, 65535, "a port from 1 to 65535"},
@@ -62,6 +64,11 @@ std::vector<Spec> schema(TeleopConfig& c) {
 
         Spec{"telemetry.name", Type::kString, &c.telemetry_name},
         Spec{"can.log_file", Type::kPath, &c.can_log_file},
+
+        Spec{"emulation.objects", Type::kObjectList, &c.emulation.objects},
+        choice("emulation.operator", &c.emulation.op, {{"none", 0}, {"exp2", 1}}),
+        integer("emulation.trials", &c.emulation.trials, 1, 16, "an integer from 1 to 16"),
+        Spec{"emulation.seed", Type::kUint32, &c.emulation.seed, 1, 4294967295.0, "an integer from 1 to 4294967295"},
 
         choice("control.mapping.mode", &c.mapping, {{"variable", 0}, {"constant", 1}}),
         dbl("control.mapping.kp_constant_deg_per_m", &m.kp_constant_deg_per_m),

@@ -12,7 +12,7 @@
 namespace teleop::config::detail {
 
 enum class Type : std::uint8_t {
-    kDouble, kInt, kUint32, kPort, kBool, kString, kPath, kIpv4, kChoice, kHand, kFalcon
+    kDouble, kInt, kUint32, kPort, kBool, kString, kPath, kIpv4, kChoice, kHand, kFalcon, kObjectList
 };
 
 struct Choice {

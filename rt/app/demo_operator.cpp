@@ -1,0 +1,253 @@
+#include "rt/app/demo_operator.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace teleop::app {
+namespace {
+
+using control::PreContactState;
+
+constexpr int kPressTicks = 30;  // a button press, and the pause after it (ticks = ms)
+
+// The homing gesture (drivers/falcon_emu: an axis homes when pulled out, then pushed in).
+double homing_z(double t, double z_rest, double z_back) noexcept {
+    struct P { double t, z; };
+    static constexpr P path[] = {{0.0, -1}, {0.1, -1}, {0.5, 0.175}, {0.65, 0.175}, {1.15, 0.082},
+                                 {1.3, 0.082}, {1.6, -2}};
+    auto z_of = [&](const P& p) { return p.z == -1 ? z_rest : p.z == -2 ? z_back : p.z; };
+    for (std::size_t i = 1; i < std::size(path); ++i) {
+        if (t <= path[i].t) {
+            const double a = (t - path[i - 1].t) / (path[i].t - path[i - 1].t);
+            return z_of(path[i - 1]) + a * (z_of(path[i]) - z_of(path[i - 1]));
+        }
+    }
+    return z_back;
+}
+
+double mean_angle(const MasterView& v) noexcept {
+    return (v.slave_angle[0] + v.slave_angle[1] + v.slave_angle[2]) / 3.0;
+}
+
+bool any(const std::array<bool, kFingers>& a) noexcept { return a[0] || a[1] || a[2]; }
+bool all(const std::array<bool, kFingers>& a) noexcept { return a[0] && a[1] && a[2]; }
+
+}  // namespace
+
+DemoOperator::DemoOperator(const DemoOperatorConfig& cfg) noexcept : cfg_(cfg), z_(cfg.z_rest) {
+    cfg_.trials = std::clamp(cfg_.trials, 0, kMaxTrials);
+}
+
+const char* DemoOperator::phase_name() const noexcept {
+    static constexpr const char* names[] = {"homing", "wait-ready", "select", "prepare", "start-precontact",
+                                            "approach", "press", "release", "wait-kp", "squeeze-in",
+                                            "squeeze-out", "open", "clutch", "done"};
+    return names[static_cast<std::size_t>(phase_)];
+}
+
+void DemoOperator::enter(Phase p, const MasterView&) noexcept {
+    phase_ = p;
+    t_phase_ = 0.0;
+    press_ticks_ = 0;
+    finger_ = 0;
+}
+
+bool DemoOperator::all_selected(const MasterView& v) const noexcept { return all(v.selected); }
+bool DemoOperator::none_selected(const MasterView& v) const noexcept { return !any(v.selected); }
+
+// Presses the button of each finger whose selection differs from `want_selected`, one at a time.
+bool DemoOperator::toggle_fingers(const MasterView& v, bool want_selected) noexcept {
+    while (finger_ < kFingers && press_ticks_ == 0 && v.selected[static_cast<std::size_t>(finger_)] == want_selected)
+        ++finger_;
+    if (finger_ >= kFingers) return true;
+    const std::uint8_t bit = cfg_.button_of[static_cast<std::size_t>(finger_)];
+    ++press_ticks_;
+    if (press_ticks_ <= kPressTicks) buttons_ |= bit;
+    else buttons_ &= static_cast<std::uint8_t>(~bit);
+    if (press_ticks_ >= 2 * kPressTicks) press_ticks_ = 0;  // look again: did it toggle?
+    return false;
+}
+
+void DemoOperator::clutch(Phase resume, double z_to, const MasterView& v) noexcept {
+    resume_ = resume;
+    clutch_to_ = z_to;
+    clutch_released_ = false;
+    enter(Phase::kClutch, v);
+}
+
+void DemoOperator::move(double velocity, double dt) noexcept {
+    z_ = std::clamp(z_ + velocity * dt, cfg_.z_back, cfg_.z_front);
+}
+
+void DemoOperator::fit_point(double z, double f) noexcept {
+    sz_ += z; sf_ += f; szz_ += z * z; szf_ += z * f;
+    ++n_fit_;
+}
+
+void DemoOperator::fit_end() noexcept {
+    const double n = n_fit_;
+    const double den = n * szz_ - sz_ * sz_;
+    if (n_fit_ >= 20 && den > 0.0) {
+        km_sum_ += (n * szf_ - sz_ * sf_) / den;  // K_m = dF_m/dz, least squares
+        ++results_[static_cast<std::size_t>(trial_)].squeezes;
+    }
+    sz_ = sf_ = szz_ = szf_ = 0.0;
+    n_fit_ = 0;
+}
+
+void DemoOperator::finish_trial(const MasterView& v, bool timed_out) noexcept {
+    TrialResult& r = results_[static_cast<std::size_t>(trial_)];
+    r.done = !timed_out;
+    r.timed_out = timed_out;
+    r.k_p = v.k_p;
+    r.k_m = r.squeezes > 0 ? km_sum_ / r.squeezes : 0.0;
+    r.t_end = t_;
+    km_sum_ = 0.0;
+    ++trial_;
+}
+
+OperatorScript::Output DemoOperator::tick(const MasterView& v) noexcept {
+    const double dt = 1e-3;
+    t_ += dt;
+    t_phase_ += dt;
+    Output out;
+    if (trial_ < cfg_.trials && phase_ != Phase::kHoming && phase_ != Phase::kWaitReady) {
+        TrialResult& r = results_[static_cast<std::size_t>(trial_)];
+        for (double f : v.finger_force) r.max_finger_force = std::max(r.max_finger_force, f);
+        r.max_f_m = std::max(r.max_f_m, v.f_m);
+        if (t_ - t_trial_ > cfg_.timeout_s) {
+            finish_trial(v, true);
+            enter(Phase::kOpen, v);
+        }
+    }
+
+    switch (phase_) {
+        case Phase::kHoming:
+            z_ = homing_z(t_phase_, cfg_.z_rest, cfg_.z_back);
+            if (t_phase_ > 1.7) {
+                if (v.homed) enter(Phase::kWaitReady, v);
+                else t_phase_ = 0.0;  // not homed: the gesture again
+            }
+            break;
+        case Phase::kWaitReady:
+            if (v.ready && v.link_up && t_phase_ > 0.2) {
+                if (trial_ >= cfg_.trials) { enter(Phase::kDone, v); break; }
+                t_trial_ = t_;
+                results_[static_cast<std::size_t>(trial_)].t_start = t_;
+                enter(Phase::kSelect, v);
+            }
+            break;
+        case Phase::kSelect:
+            if (toggle_fingers(v, true) && all_selected(v))
+                enter(mean_angle(v) < cfg_.open_angle - 0.05 ? Phase::kPrepare : Phase::kStartPreContact, v);
+            break;
+        case Phase::kPrepare:  // after the hand's start-up (HI opens to 0): close to the open pose
+            move(cfg_.v_approach, dt);
+            if (mean_angle(v) >= cfg_.open_angle - 0.02) {
+                // start the pre-contact from the back of the workspace: room to approach and press
+                if (z_ > cfg_.z_back + 0.02) clutch(Phase::kStartPreContact, cfg_.z_back, v);
+                else enter(Phase::kStartPreContact, v);
+            } else if (z_ >= cfg_.z_front) {
+                clutch(Phase::kPrepare, cfg_.z_back, v);
+            }
+            break;
+        case Phase::kStartPreContact:
+            out.start_precontact = t_phase_ <= dt * 1.5;
+            if (v.precontact == PreContactState::approach) enter(Phase::kApproach, v);
+            else if (t_phase_ > 0.5) enter(Phase::kStartPreContact, v);  // ask again
+            break;
+        case Phase::kApproach:  // slows down at the first felt touch, as a person would
+            move(v.f_m > 0.15 ? cfg_.v_press : cfg_.v_approach, dt);
+            if (v.precontact == PreContactState::contact) enter(Phase::kPress, v);
+            else if (v.precontact == PreContactState::aborted) enter(Phase::kRelease, v);
+            else if (z_ >= cfg_.z_front - cfg_.press_room && !any(v.contact) && v.f_m < 0.1)
+                clutch(Phase::kApproach, cfg_.z_back, v);
+            break;
+        case Phase::kPress:  // keep pushing gently: the 2 N cap holds the fingers (§2.2)
+            move(cfg_.v_press, dt);
+            if (v.precontact != PreContactState::contact) enter(Phase::kRelease, v);
+            break;
+        case Phase::kRelease:
+            move(-cfg_.v_release, dt);
+            if (v.precontact == PreContactState::kp_set || v.precontact == PreContactState::aborted ||
+                v.precontact == PreContactState::estimate_ready) {
+                TrialResult& r = results_[static_cast<std::size_t>(trial_)];
+                enter(Phase::kWaitKp, v);
+                r.precontact = v.precontact;
+            }
+            break;
+        case Phase::kWaitKp: {
+            TrialResult& r = results_[static_cast<std::size_t>(trial_)];
+            if (v.precontact == PreContactState::kp_set || v.precontact == PreContactState::aborted) {
+                r.precontact = v.precontact;
+                r.abort = v.abort;
+                r.ks_paper = v.precontact_ks_paper;
+                r.ks_si = v.ks_si;
+                r.ks_confidence = v.ks_confidence;
+            }
+            if (t_phase_ > cfg_.kp_settle_s && v.precontact != PreContactState::estimate_ready) {
+                squeeze_ = 0;
+                enter(Phase::kSqueezeIn, v);
+            }
+            break;
+        }
+        case Phase::kSqueezeIn:
+            move(cfg_.v_squeeze, dt);
+            if (all(v.contact) && v.f_m >= cfg_.f_fit_min) fit_point(z_, v.f_m);
+            if (v.f_m >= cfg_.f_squeeze || z_ >= cfg_.z_front) {
+                fit_end();
+                enter(Phase::kSqueezeOut, v);
+            }
+            break;
+        case Phase::kSqueezeOut:
+            move(-cfg_.v_squeeze, dt);
+            if (!any(v.contact) && v.f_m < 0.05) {
+                if (++squeeze_ < cfg_.squeezes) {
+                    const int s = squeeze_;
+                    enter(Phase::kSqueezeIn, v);
+                    squeeze_ = s;
+                } else {
+                    finish_trial(v, false);
+                    enter(Phase::kOpen, v);
+                }
+            } else if (z_ <= cfg_.z_back) {
+                clutch(Phase::kSqueezeOut, cfg_.z_front, v);
+            }
+            break;
+        case Phase::kOpen: {
+            move(-cfg_.v_release, dt);
+            if (mean_angle(v) <= cfg_.open_angle) {
+                enter(Phase::kWaitReady, v);
+            } else if (z_ <= cfg_.z_back) {
+                clutch(Phase::kOpen, cfg_.z_front, v);
+            }
+            break;
+        }
+        case Phase::kClutch:
+            // release control of the fingers, move the grip back, take control again
+            if (!clutch_released_) {
+                if (toggle_fingers(v, false) && none_selected(v)) {
+                    clutch_released_ = true;
+                    finger_ = 0;
+                    press_ticks_ = 0;
+                }
+            } else if (z_ != clutch_to_) {
+                const double step = cfg_.v_release * dt;
+                z_ = std::abs(clutch_to_ - z_) <= step ? clutch_to_ : z_ + (clutch_to_ > z_ ? step : -step);
+            } else if (toggle_fingers(v, true) && all_selected(v)) {
+                const Phase p = resume_;
+                const int s = squeeze_;
+                enter(p, v);
+                squeeze_ = s;
+            }
+            break;
+        case Phase::kDone:
+            z_ = std::max(cfg_.z_back, std::min(z_, cfg_.z_rest));
+            break;
+    }
+    out.hand.reference = {0.0, 0.0, z_};
+    out.hand.buttons = buttons_;
+    return out;
+}
+
+}  // namespace teleop::app

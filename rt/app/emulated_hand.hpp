@@ -1,0 +1,44 @@
+// The slave's emulated world: the emulated CAN bus with the BarrettHand pucks on it, the host's
+// port the real driver talks through, and the experimenter who places the objects of a trial
+// list in the hand. The bus lives in virtual time; on the real-time runner this maps CLOCK_MONOTONIC
+// onto it with a fixed offset taken at the first tick, so the driver's start-up (which ran the bus
+// ahead on its own) and the 1 kHz loop share one time line.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "drivers/can/emu_bus.hpp"
+#include "drivers/can/emu_port.hpp"
+#include "drivers/hand_emu/hand_emu.hpp"
+#include "rt/time.hpp"
+
+namespace teleop::app {
+
+class EmulatedHand {
+public:
+    EmulatedHand(const hand_emu::HandEmuConfig& cfg, std::vector<hand_emu::ObjectId> objects);
+
+    can::Bus& host() noexcept { return host_; }
+    // Bus time for loop time `now` (the offset is fixed on the first call).
+    rt::Nanos bus_time(rt::Nanos now) noexcept;
+    // Runs the bus and the pucks on it up to bus time t.
+    void advance(rt::Nanos t) noexcept { bus_.advance_to(t); }
+    // The experimenter: serial k (1, 2, ...) places objects[k-1]; past the end, no object.
+    void place(std::uint32_t serial) noexcept;
+    std::uint32_t placed_serial() const noexcept { return serial_; }
+    hand_emu::ObjectId object() const noexcept { return hand_.object(); }
+    const hand_emu::HandEmu& hand() const noexcept { return hand_; }
+    const can::EmuBus& bus() const noexcept { return bus_; }
+
+private:
+    can::EmuBus bus_;
+    can::EmuPort host_;
+    hand_emu::HandEmu hand_;
+    std::vector<hand_emu::ObjectId> objects_;
+    std::uint32_t serial_ = 0;
+    bool have_offset_ = false;
+    rt::Nanos offset_ = 0;
+};
+
+}  // namespace teleop::app

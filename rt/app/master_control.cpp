@@ -1,0 +1,167 @@
+#include "rt/app/master_control.hpp"
+
+#include <cmath>
+
+namespace teleop::app {
+
+MasterControl::MasterControl(const MasterControlConfig& cfg, link::Endpoint& link, GripRing& grip_in,
+                             ForceRing& force_out, OperatorScript* script, OperatorRing* operator_out) noexcept
+    : cfg_(cfg),
+      link_(link),
+      grip_in_(grip_in),
+      force_out_(force_out),
+      script_(script),
+      operator_out_(operator_out),
+      mapper_(cfg.control.mapping),
+      force_(cfg.control.force, cfg.control.mapping),
+      precontact_(cfg.control.precontact, cfg.control.force, cfg.control.mapping),
+      kp_(cfg.control.mapping, cfg.control.precontact.tick_rate_hz) {
+    kp_.request(cfg.control.mapping.kp_constant());
+    view_.k_p = kp_.tick(false);
+}
+
+control::ObjectStiffness MasterControl::reported_stiffness(const link::SlaveReport& r) const noexcept {
+    // The slave sends K_s only when its Eq. (6) mean has a converged finger behind it.
+    control::ObjectStiffness s;
+    s.valid = r.k_s > 0.0 && r.k_s_confidence > 0.0;
+    if (!s.valid) return s;
+    s.fingers = 0;
+    for (int i = 0; i < kFingers; ++i) s.fingers += (r.contact >> i) & 1;
+    s.ks_si = r.k_s;
+    s.ks_paper = cfg_.control.mapping.ks_to_paper(r.k_s);
+    const double q = 1.0 / r.k_s_confidence - 1.0;  // inverse of the slave's confidence law
+    s.rel_std = cfg_.control.estimator.converged_rel_std * std::sqrt(q > 0.0 ? q : 0.0);
+    return s;
+}
+
+control::GripInput MasterControl::grip_input() const noexcept {
+    control::GripInput g;
+    g.x = grip_.position[0];
+    g.y = grip_.position[1];
+    g.z = grip_.position[2];
+    for (std::size_t b = 0; b < 4; ++b) g.buttons[b] = (grip_.buttons & cfg_.button_of[b]) != 0;
+    return g;
+}
+
+void MasterControl::step(rt::Nanos now) noexcept {
+    ++counters_.ticks;
+    view_.t = now;
+    const link::SafetyDecision& d = link_.poll(now);
+    if (!latest(grip_in_, grip_)) ++counters_.stale_grip;
+    view_.homed = grip_.homed != 0;
+    view_.grip_valid = grip_.valid != 0;
+    view_.grip = grip_.position;
+    view_.link_up = d.state == link::LinkState::kUp;
+    view_.force_scale = d.force_scale;
+
+    if (script_ != nullptr) {
+        const OperatorScript::Output op = script_->tick(view_);
+        if (op.start_precontact) request_precontact();
+        if (operator_out_ != nullptr && !operator_out_->try_push(op.hand)) ++counters_.operator_dropped;
+        if (script_->finished()) script_done_.store(true, std::memory_order_relaxed);
+    }
+    if (grip_.fault != 0 && grip_.fault != static_cast<std::uint8_t>(falcon::Fault::not_started))
+        device_fault_.store(true, std::memory_order_relaxed);
+
+    const link::SlaveReport& r = link_.report();
+    if (d.resync) view_.ready = false;  // new session: wait for the slave's angles
+    if (view_.link_up && link_.fresh() && !view_.ready) {
+        mapper_.reset({r.angle[0], r.angle[1], r.angle[2]}, r.angle[3]);
+        view_.ready = true;
+    }
+    if (!view_.link_up) view_.ready = false;
+    for (int i = 0; i < kFingers; ++i) {
+        const auto u = static_cast<std::size_t>(i);
+        view_.contact[u] = (r.contact >> i) & 1u;
+        view_.finger_force[u] = r.force[u];
+    }
+    view_.slave_angle = r.angle;
+    view_.slave_state = r.state;
+    view_.ks_si = r.k_s;
+    view_.ks_confidence = r.k_s_confidence;
+    view_.ks_paper = cfg_.control.mapping.ks_to_paper(r.k_s);
+
+    if (precontact_request_.exchange(false, std::memory_order_relaxed)) {
+        precontact_.start();
+        ++counters_.precontacts;
+    }
+    control::PreContactInput in;
+    in.selected = mapper_.targets().selected;
+    in.in_contact = view_.contact;
+    in.finger_force_n = view_.finger_force;
+    in.stiffness = reported_stiffness(r);
+    const control::PreContactOutput pc = precontact_.tick(in);
+    view_.precontact = pc.state;
+    view_.abort = pc.abort;
+    if (pc.kp_changed) {
+        // Eq. (9)/(14); the constant mapping keeps k_p = 400 deg/m whatever K_s says
+        kp_.request(cfg_.variable_mapping ? pc.kp_target : cfg_.control.mapping.kp_constant());
+        view_.precontact_ks_paper = pc.ks_paper;
+        ++counters_.kp_changes;
+    }
+    bool grasping = false;
+    for (bool c : view_.contact) grasping = grasping || c;
+    view_.k_p = kp_.tick(grasping);  // changes only between grasps, ramped
+
+    const bool tripped = tripped_.load(std::memory_order_relaxed);
+    const bool active = view_.ready && view_.homed && view_.grip_valid && !tripped;
+    if (active) {
+        const control::Coordination co = control::coordinate(mapper_.targets().selected, view_.contact);
+        const control::FingerTargets& t = mapper_.tick(grip_input(), view_.k_p, view_.finger_force,
+                                                       co.may_close, pc.force_cap_n);  // Eq. (11)
+        for (int i = 0; i < kFingers; ++i) view_.target[static_cast<std::size_t>(i)] = t.finger[static_cast<std::size_t>(i)];
+        view_.target[3] = t.spread;
+        view_.selected = t.selected;
+    }
+    const bool precontact_on = pc.state == control::PreContactState::approach || pc.estimating;
+    view_.mode = !active ? link::Mode::kIdle : precontact_on ? link::Mode::kPreContact : link::Mode::kGrasp;
+
+    const control::FalconForce f = force_.tick(view_.finger_force);  // Eq. (12)
+    const double scale = view_.homed && !tripped ? d.force_scale : 0.0;
+    view_.f_m = f.f_m * scale;
+    ForceCommand fc;
+    fc.force = {f.fx * scale, f.fy * scale, f.fz * scale};
+    if (!force_out_.try_push(fc)) ++counters_.force_dropped;
+
+    link::MasterCommand c;
+    c.mode = view_.mode;
+    c.command = link::CommandKind::kTargets;
+    for (int i = 0; i < kFingers; ++i)
+        if (view_.selected[static_cast<std::size_t>(i)]) c.select |= static_cast<std::uint8_t>(1u << i);
+    if (mapper_.targets().spread_selected) c.select |= 0x08;
+    c.finger = view_.target;
+    c.k_p = view_.k_p;
+    link_.send(now, c);
+    publish(now);
+}
+
+void MasterControl::publish(rt::Nanos now) noexcept {
+    if (tm_control_ != nullptr) {
+        MasterSample t{};
+        t.t_ns = now;
+        t.mode = static_cast<std::uint8_t>(view_.mode);
+        t.precontact = static_cast<std::uint8_t>(view_.precontact);
+        t.abort = static_cast<std::uint8_t>(view_.abort);
+        for (int i = 0; i < kFingers; ++i) {
+            const auto u = static_cast<std::size_t>(i);
+            if (view_.selected[u]) t.selected |= static_cast<std::uint8_t>(1u << i);
+            if (view_.contact[u]) t.contact |= static_cast<std::uint8_t>(1u << i);
+        }
+        t.homed = view_.homed;
+        t.link_up = view_.link_up;
+        t.slave_state = static_cast<std::uint8_t>(view_.slave_state);
+        t.grip_x = view_.grip[0]; t.grip_y = view_.grip[1]; t.grip_z = view_.grip[2];
+        t.target1 = view_.target[0]; t.target2 = view_.target[1]; t.target3 = view_.target[2];
+        t.target_spread = view_.target[3];
+        t.f1 = view_.finger_force[0]; t.f2 = view_.finger_force[1]; t.f3 = view_.finger_force[2];
+        t.f_m = view_.f_m;
+        t.force_scale = view_.force_scale;
+        t.k_p_deg_per_m = view_.k_p / control::kRadPerDeg;
+        t.ks_paper = view_.ks_paper;
+        t.ks_confidence = view_.ks_confidence;
+        tm_control_->write_as(t);
+    }
+    if (tm_link_ != nullptr && counters_.ticks % 100 == 0) tm_link_->write_as(link_sample(now, link_));
+}
+
+}  // namespace teleop::app

@@ -1,0 +1,89 @@
+// What the loops of one box hand each other through SPSC rings. Plain, trivially copyable values
+// in SI units; each type names its producer and consumer loop.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "rt/time.hpp"
+
+namespace teleop::app {
+
+inline constexpr int kFingers = 3;  // F1 F2 F3
+inline constexpr int kAxes = 4;     // F1 F2 F3 spread
+
+// Slave: hand I/O loop -> control loop, every tick.
+struct HandSample {
+    rt::Nanos t = 0;
+    std::array<double, kAxes> angle{};       // rad
+    std::array<double, kFingers> torque{};   // N·m, strain gauge through the calibration
+    std::uint8_t torque_valid = 0;           // bit i: finger i's torque is a measurement
+    std::uint8_t hand_state = 0;             // barrett::HandState
+    std::uint8_t fault = 0;                  // non-zero: the driver reported a fault
+    // Emulated world only (zeros on the rig): the physics' ground truth, for telemetry and scoring.
+    std::uint32_t object = 0;                // hand_emu::ObjectId in the hand
+    std::array<double, kFingers> true_torque{};
+};
+
+enum class HandAction : std::uint8_t { kFollow, kHold, kIdle };
+
+// Slave: control loop -> hand I/O loop, every tick.
+struct HandSetpoint {
+    HandAction action = HandAction::kHold;
+    std::array<double, kAxes> target{};      // rad, used with kFollow
+    std::uint32_t object_serial = 0;         // emulated world: a change places the next object
+};
+
+// Slave: control loop -> estimator loop, every tick (the estimator needs every 1 kHz sample).
+struct EstimatorSample {
+    std::array<double, kFingers> angle{};
+    std::array<double, kFingers> torque{};
+    std::array<double, kFingers> contact_angle{};
+    std::uint8_t in_contact = 0;             // bit i
+    std::uint8_t estimating = 0;             // the master's mode is pre-contact
+    std::uint32_t object_serial = 0;         // a change resets the estimators (new object)
+};
+
+// Slave: estimator loop -> control loop, when it changes.
+struct StiffnessReport {
+    std::uint32_t object_serial = 0;
+    std::uint8_t valid = 0;
+    std::uint8_t fingers = 0;                // N of Eq. (6)
+    double ks_si = 0.0;
+    double ks_paper = 0.0;
+    double rel_std = 1e9;
+    double confidence = 0.0;                 // [0, 1], 0.5 at the converged threshold
+    std::array<double, kFingers> k{};        // per finger, the configured measure
+    std::array<double, kFingers> n{};
+};
+
+// Master: Falcon I/O loop -> control loop, every tick.
+struct GripSample {
+    rt::Nanos t = 0;
+    std::array<double, 3> position{};        // m, Falcon frame
+    std::uint8_t buttons = 0;                // kButton* mask
+    std::uint8_t homed = 0;
+    std::uint8_t valid = 0;                  // FK converged, no fault
+    std::uint8_t fault = 0;
+};
+
+// Master: control loop -> Falcon I/O loop, every tick.
+struct ForceCommand {
+    std::array<double, 3> force{};           // N, Falcon frame
+};
+
+// Master, emulated world only: the scripted operator (control loop) -> the emulated Falcon's hand.
+struct OperatorCommand {
+    std::array<double, 3> reference{};       // m, where the operator's hand wants the grip
+    std::uint8_t buttons = 0;
+};
+
+// Drains a ring and keeps the newest item: loops that only need the latest value use this.
+template <class Ring, class T>
+bool latest(Ring& ring, T& out) noexcept {
+    bool got = false;
+    while (ring.try_pop(out)) got = true;
+    return got;
+}
+
+}  // namespace teleop::app

@@ -1,0 +1,66 @@
+// The slave box: BarrettHand (real on SocketCAN, or emulated with the paper's objects), the link to
+// the master, and three loops: hand I/O (1 kHz), control + link (1 kHz), estimator (1 kHz feed,
+// 10 ms RLS step). Built from the config at start-up; nothing in the loops allocates.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "drivers/barrett/hand.hpp"
+#include "drivers/hand_emu/objects.hpp"
+#include "rt/app/emulated_hand.hpp"
+#include "rt/app/estimator_loop.hpp"
+#include "rt/app/hand_io.hpp"
+#include "rt/app/link_setup.hpp"
+#include "rt/app/loop_spec.hpp"
+#include "rt/app/slave_control.hpp"
+#include "rt/config/config.hpp"
+
+namespace teleop::app {
+
+struct SlaveOptions {
+    link::Datagram* datagram = nullptr;       // nullptr: the UDP socket of the config's link section
+    std::uint64_t nonce_seed = 0;             // 0: nonces from the system RNG; else deterministic
+};
+
+class SlaveApp {
+public:
+    // Start-up: opens the CAN bus (or builds the emulated hand), reads the key, opens the socket.
+    static std::unique_ptr<SlaveApp> create(const config::TeleopConfig& cfg, SlaveOptions opt, std::string* error);
+    ~SlaveApp();
+
+    std::string start();  // the hand's start-up sequence (blocking); "" or what failed
+    std::vector<LoopSpec> loops();
+    // After the loops stopped: fingers hold, then idle (the worm drives keep them where they are).
+    // t0: loop time of the last tick; real_time: sleep to each tick (teleopd), else virtual time.
+    void shutdown(rt::Nanos t0, bool real_time) noexcept;
+
+    SlaveControl& control() noexcept { return *control_; }
+    const SlaveControl& control() const noexcept { return *control_; }
+    // Writes buffered CAN log lines (the ring is SPSC: one thread, outside the loops' hot path).
+    void flush_log() noexcept { hand_->flush_log(); }
+    const EstimatorLoop& estimator() const noexcept { return *estimator_; }
+    const HandIo& hand_io() const noexcept { return *hand_io_; }
+    const barrett::Hand& hand() const noexcept { return *hand_; }
+    const link::Endpoint& link() const noexcept { return *link_.endpoint; }
+    const EmulatedHand* emulated() const noexcept { return emulated_.get(); }
+
+private:
+    SlaveApp() = default;
+
+    config::TeleopConfig cfg_;
+    std::unique_ptr<can::Bus> can_;            // SocketCAN on the rig
+    std::unique_ptr<EmulatedHand> emulated_;  // or the emulated hand
+    std::unique_ptr<barrett::Hand> hand_;
+    LinkParts link_;
+    HandSampleRing hand_samples_;
+    HandSetpointRing setpoints_;
+    EstimatorSampleRing estimator_samples_;
+    StiffnessRing stiffness_;
+    std::unique_ptr<HandIo> hand_io_;
+    std::unique_ptr<SlaveControl> control_;
+    std::unique_ptr<EstimatorLoop> estimator_;
+};
+
+}  // namespace teleop::app

@@ -1,0 +1,145 @@
+#include "rt/app/slave_control.hpp"
+
+namespace teleop::app {
+
+SlaveControl::SlaveControl(const SlaveControlConfig& cfg, link::Endpoint& link, HandSampleRing& hand_in,
+                           HandSetpointRing& hand_out, EstimatorSampleRing& est_out,
+                           StiffnessRing& est_in) noexcept
+    : cfg_(cfg),
+      link_(link),
+      hand_in_(hand_in),
+      hand_out_(hand_out),
+      est_out_(est_out),
+      est_in_(est_in),
+      contact_{control::ContactDetector(cfg.control.contact), control::ContactDetector(cfg.control.contact),
+               control::ContactDetector(cfg.control.contact)} {}
+
+void SlaveControl::follow(const link::MasterCommand& cmd) noexcept {
+    if (cmd.mode == link::Mode::kPreContact && prev_mode_ != link::Mode::kPreContact) {
+        ++serial_;  // a new pre-contact is a new object: the estimators start again
+        ++counters_.trials;
+    }
+    prev_mode_ = cmd.mode;
+    view_.mode = cmd.mode;
+    view_.k_p = cmd.k_p;
+
+    const control::ForceConfig& f = cfg_.control.force;
+    const double cap = cmd.mode == link::Mode::kPreContact ? f.precontact_cap_n : f.grasp_cap_n;
+    std::array<bool, kFingers> selected{};
+    for (int i = 0; i < kFingers; ++i) selected[static_cast<std::size_t>(i)] = (cmd.select >> i) & 1u;
+    const control::Coordination co = control::coordinate(selected, view_.contact);  // §3.3
+
+    for (int i = 0; i < kFingers; ++i) {
+        const auto u = static_cast<std::size_t>(i);
+        double t = cmd.finger[u];
+        if (t > view_.applied[u]) {  // closing
+            if (!(view_.force[u] < cap)) {
+                t = view_.applied[u];
+                ++counters_.capped;
+            } else if (!co.may_close[u]) {
+                t = view_.applied[u];
+                ++counters_.coordinated;
+            }
+        }
+        view_.applied[u] = t;
+    }
+    view_.applied[3] = cmd.finger[3];  // spread: no contact, no cap
+    setpoint_.action = HandAction::kFollow;
+    setpoint_.target = view_.applied;
+
+    if (cmd.mode == link::Mode::kPreContact) view_.state = link::SlaveState::kPreContact;
+    else if (co.all_touching) view_.state = link::SlaveState::kGrasping;
+    else view_.state = link::SlaveState::kFollowing;
+}
+
+void SlaveControl::step(rt::Nanos now) noexcept {
+    ++counters_.ticks;
+    const link::SafetyDecision& d = link_.poll(now);
+
+    if (latest(hand_in_, sample_)) have_sample_ = true;
+    else ++counters_.stale_hand;
+
+    for (int i = 0; i < kFingers; ++i) {
+        const auto u = static_cast<std::size_t>(i);
+        if ((sample_.torque_valid >> i) & 1u) contact_[u].update(sample_.torque[u], sample_.angle[u]);
+        view_.contact[u] = contact_[u].in_contact();
+        // filtered torque: one raw strain sample carries ±0.4 N of noise at the fingertip
+        view_.force[u] = contact_[u].filtered_torque() / cfg_.finger_lever_m;
+    }
+    if (have_sample_ && !have_applied_) {
+        view_.applied = sample_.angle;
+        have_applied_ = true;
+    }
+
+    if (tripped_.load(std::memory_order_relaxed)) {
+        view_.state = link::SlaveState::kFault;  // a loop missed its deadlines: hold for good
+        setpoint_.action = HandAction::kHold;
+    } else if (sample_.fault) {
+        device_fault_.store(true, std::memory_order_relaxed);
+        view_.state = link::SlaveState::kFault;  // the driver has put the hand in its safe state
+        setpoint_.action = HandAction::kHold;
+    } else if (d.follow && have_applied_ && link_.command().mode != link::Mode::kIdle) {
+        if (d.resync) view_.applied = sample_.angle;  // new session: start from where we are
+        follow(link_.command());
+    } else {
+        ++counters_.hold_ticks;
+        setpoint_.action = HandAction::kHold;
+        view_.state = link_.epoch() > 0 ? link::SlaveState::kHolding : link::SlaveState::kIdle;
+    }
+    setpoint_.object_serial = serial_;
+    if (!hand_out_.try_push(setpoint_)) ++counters_.setpoint_dropped;
+
+    EstimatorSample e;
+    e.object_serial = serial_;
+    e.estimating = d.follow && prev_mode_ == link::Mode::kPreContact ? 1 : 0;
+    for (int i = 0; i < kFingers; ++i) {
+        const auto u = static_cast<std::size_t>(i);
+        e.angle[u] = sample_.angle[u];
+        e.torque[u] = sample_.torque[u];
+        e.contact_angle[u] = contact_[u].contact_angle();
+        if (view_.contact[u]) e.in_contact |= static_cast<std::uint8_t>(1u << i);
+    }
+    if (!est_out_.try_push(e)) ++counters_.estimator_dropped;
+    latest(est_in_, view_.stiffness);
+
+    link::SlaveReport r;
+    r.state = view_.state;
+    for (int i = 0; i < kFingers; ++i) {
+        const auto u = static_cast<std::size_t>(i);
+        r.force[u] = view_.force[u];
+        if (view_.contact[u]) r.contact |= static_cast<std::uint8_t>(1u << i);
+    }
+    r.angle = sample_.angle;
+    const bool current = view_.stiffness.object_serial == serial_ && view_.stiffness.valid;
+    r.k_s = current ? view_.stiffness.ks_si : 0.0;
+    r.k_s_confidence = current ? view_.stiffness.confidence : 0.0;
+    link_.send(now, r);
+    publish(now, e.estimating != 0);
+}
+
+void SlaveControl::publish(rt::Nanos now, bool estimating) noexcept {
+    if (tm_control_ != nullptr) {
+        SlaveSample t{};
+        t.t_ns = now;
+        t.state = static_cast<std::uint8_t>(view_.state);
+        t.mode = static_cast<std::uint8_t>(view_.mode);
+        for (int i = 0; i < kFingers; ++i)
+            if (view_.contact[static_cast<std::size_t>(i)]) t.contact |= static_cast<std::uint8_t>(1u << i);
+        t.estimating = estimating ? 1 : 0;
+        t.object = sample_.object;
+        t.q1 = sample_.angle[0]; t.q2 = sample_.angle[1]; t.q3 = sample_.angle[2]; t.q_spread = sample_.angle[3];
+        t.tau1 = sample_.torque[0]; t.tau2 = sample_.torque[1]; t.tau3 = sample_.torque[2];
+        t.f1 = view_.force[0]; t.f2 = view_.force[1]; t.f3 = view_.force[2];
+        t.target1 = view_.applied[0]; t.target2 = view_.applied[1]; t.target3 = view_.applied[2];
+        t.target_spread = view_.applied[3];
+        t.ks_si = view_.stiffness.ks_si;
+        t.ks_paper = view_.stiffness.ks_paper;
+        t.ks_confidence = view_.stiffness.confidence;
+        t.k_p = view_.k_p;
+        t.true_tau1 = sample_.true_torque[0]; t.true_tau2 = sample_.true_torque[1]; t.true_tau3 = sample_.true_torque[2];
+        tm_control_->write_as(t);
+    }
+    if (tm_link_ != nullptr && counters_.ticks % 100 == 0) tm_link_->write_as(link_sample(now, link_));
+}
+
+}  // namespace teleop::app

@@ -1,0 +1,92 @@
+// The slave's control loop (link priority): the master's newest command becomes finger set-points,
+// guarded here, next to the hand, by the two rules that must hold even if the master is wrong or
+// late: a finger stops closing at the force cap (7 N grasping, 2 N in pre-contact, paper §2.2/§3.1),
+// and a finger in contact waits until every selected finger touches (§3.3). Contact by strain-gauge
+// threshold with hysteresis; every sample goes on to the estimator loop; K_s and the readings go
+// back to the master. Without a live link (handshake pending, or lost) the fingers hold.
+#pragma once
+
+#include <array>
+#include <atomic>
+
+#include "control/config.hpp"
+#include "control/contact.hpp"
+#include "ipc/link/endpoint.hpp"
+#include "rt/app/estimator_loop.hpp"
+#include "rt/app/hand_io.hpp"
+#include "rt/app/telemetry.hpp"
+#include "rt/step.hpp"
+
+namespace teleop::app {
+
+struct SlaveControlConfig {
+    control::ControlConfig control;
+    double finger_lever_m = 0.05;  // joint torque -> fingertip force F_si = tau / lever
+};
+
+struct SlaveControlCounters {
+    std::uint64_t ticks = 0;
+    std::uint64_t stale_hand = 0;      // no new hand sample this tick
+    std::uint64_t capped = 0;          // finger-ticks a closing target was held at the force cap
+    std::uint64_t coordinated = 0;     // finger-ticks a closing target waited for the others
+    std::uint64_t hold_ticks = 0;      // ticks without a live link
+    std::uint64_t estimator_dropped = 0;
+    std::uint64_t setpoint_dropped = 0;
+    std::uint64_t trials = 0;          // pre-contacts started (objects placed)
+};
+
+// What the loop shows the telemetry (one writer: this loop).
+struct SlaveView {
+    link::SlaveState state = link::SlaveState::kIdle;
+    link::Mode mode = link::Mode::kIdle;
+    std::array<double, kFingers> force{};
+    std::array<bool, kFingers> contact{};
+    std::array<double, kAxes> applied{};
+    StiffnessReport stiffness{};
+    double k_p = 0.0;
+};
+
+class SlaveControl final : public rt::Step {
+public:
+    SlaveControl(const SlaveControlConfig& cfg, link::Endpoint& link, HandSampleRing& hand_in,
+                 HandSetpointRing& hand_out, EstimatorSampleRing& est_out, StiffnessRing& est_in) noexcept;
+
+    void step(rt::Nanos now) noexcept override;
+    // Start-up: where the loop publishes (either may be null).
+    void attach_telemetry(ipc::ChannelWriter* control, ipc::ChannelWriter* link) noexcept {
+        tm_control_ = control;
+        tm_link_ = link;
+    }
+    // From any thread (the rate supervisor): hold the fingers from the next tick on, for good.
+    void trip() noexcept { tripped_.store(true, std::memory_order_relaxed); }
+    bool device_fault() const noexcept { return device_fault_.load(std::memory_order_relaxed); }
+    const SlaveView& view() const noexcept { return view_; }
+    const SlaveControlCounters& counters() const noexcept { return counters_; }
+    const HandSample& hand() const noexcept { return sample_; }
+
+private:
+    void follow(const link::MasterCommand& cmd) noexcept;
+    void publish(rt::Nanos now, bool estimating) noexcept;
+
+    SlaveControlConfig cfg_;
+    link::Endpoint& link_;
+    HandSampleRing& hand_in_;
+    HandSetpointRing& hand_out_;
+    EstimatorSampleRing& est_out_;
+    StiffnessRing& est_in_;
+    std::array<control::ContactDetector, kFingers> contact_;
+    HandSample sample_{};
+    bool have_sample_ = false;
+    bool have_applied_ = false;
+    link::Mode prev_mode_ = link::Mode::kIdle;
+    std::uint32_t serial_ = 0;
+    HandSetpoint setpoint_{};
+    SlaveView view_{};
+    SlaveControlCounters counters_;
+    ipc::ChannelWriter* tm_control_ = nullptr;
+    ipc::ChannelWriter* tm_link_ = nullptr;
+    std::atomic<bool> tripped_{false};
+    std::atomic<bool> device_fault_{false};
+};
+
+}  // namespace teleop::app

@@ -1,0 +1,49 @@
+// One teleopd box at run time: the application (master or slave) built from the config, its
+// telemetry segment, and the hooks main() needs to run it on the real-time runner without
+// knowing which role it is.
+#pragma once
+
+#include <atomic>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ipc/telemetry_writer.hpp"
+#include "rt/app/loop_spec.hpp"
+#include "rt/app/master_app.hpp"
+#include "rt/app/slave_app.hpp"
+#include "rt/config/config.hpp"
+
+namespace teleop::teleopd {
+
+class Box {
+public:
+    // Start-up: builds the app, starts its devices, creates the telemetry segment. On failure
+    // *exit_code is one of exit_codes.hpp and *error says what to fix.
+    static std::unique_ptr<Box> create(const config::TeleopConfig& cfg, std::string* error, int* exit_code);
+
+    std::vector<app::LoopSpec> loops() { return master_ ? master_->loops() : slave_->loops(); }
+    void trip() noexcept;
+    void request_precontact() noexcept { if (master_) master_->request_precontact(); }
+    // Polled by the main thread (relaxed atomics only).
+    bool script_done() const noexcept;
+    bool device_fault() const noexcept;
+    const link::Endpoint& link() const noexcept { return master_ ? master_->link() : slave_->link(); }
+    ipc::ChannelWriter& loops_channel() noexcept { return loops_tm_; }
+    // After the loops stopped.
+    void shutdown(rt::Nanos last_tick) noexcept;
+    void print_summary(std::FILE* out) const;
+    // Master with the scripted operator: one CSV row per trial.
+    bool write_results(const std::string& path, std::string* error) const;
+    void flush_logs() noexcept;
+
+private:
+    config::TeleopConfig cfg_;
+    std::unique_ptr<app::MasterApp> master_;
+    std::unique_ptr<app::SlaveApp> slave_;
+    std::unique_ptr<ipc::Segment> segment_;
+    ipc::ChannelWriter control_tm_, link_tm_, loops_tm_;
+};
+
+}  // namespace teleop::teleopd

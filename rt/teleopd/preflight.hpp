@@ -1,0 +1,12 @@
+// `teleopd --check`: the pre-flight. Validates the config (already loaded) and reports the
+// real-time environment and the devices, one line each: "ok" or what to fix.
+#pragma once
+
+#include "rt/config/config.hpp"
+
+namespace teleop::teleopd {
+
+// Prints the report to stdout; returns the number of lines that need fixing.
+int preflight(const config::TeleopConfig& cfg);
+
+}  // namespace teleop::teleopd
