@@ -72,8 +72,10 @@ using Clock = std::chrono::steady_clock;
 template <class Q>
 double throughput(Q* q, std::size_t capacity, std::uint64_t items, int cpu_producer, int cpu_consumer) {
     warm(*q, capacity);
-    std::atomic<int> ready{0};
-    std::thread producer([&] {
+    // Own cache line for the start flag; the producer gets q and items by value, so its loop
+    // never reads the consumer's stack (a harness-made false sharing that would skew one queue).
+    alignas(64) std::atomic<int> ready{0};
+    std::thread producer([q, items, cpu_producer, &ready] {
         pin_or_count(cpu_producer);
         ready.fetch_add(1);
         while (ready.load() != 2) {
@@ -106,7 +108,7 @@ double throughput(Q* q, std::size_t capacity, std::uint64_t items, int cpu_produ
 // Nanoseconds per round trip over two queues.
 template <class Q>
 double round_trip(Q* ping, Q* pong, std::uint64_t trips, int cpu_a, int cpu_b) {
-    std::thread echo([&] {
+    std::thread echo([ping, pong, trips, cpu_b] {
         pin_or_count(cpu_b);
         Item v = 0;
         for (std::uint64_t i = 0; i < trips; ++i) {
@@ -153,8 +155,16 @@ double median(std::vector<double> v) {
 
 struct Options {
     int cpu_a = 0, cpu_b = 1;
-    std::uint64_t runs = 15, items = 1'000'000, trips = 20'000, capacity = 1024;
+    std::uint64_t runs = 15, items = 0, trips = 20'000, capacity = 0;  // 0: the default passes
+    bool verbose = false;
 };
+
+// The reference pass is the rigtorp benchmark's setting: as many items as the ring holds, so the
+// producer never waits for space (a big ring). The small-ring pass is the size teleop uses, where
+// both sides keep meeting at the full/empty edges.
+constexpr std::uint64_t kReferenceCapacity = 1u << 22;
+constexpr std::uint64_t kSmallCapacity = 1024;
+constexpr std::uint64_t kSmallItems = 1'000'000;
 
 struct Samples {
     std::vector<double> ours_tp, boost_tp, ours_rtt, boost_rtt;
@@ -201,11 +211,15 @@ std::vector<double> ratios(const std::vector<double>& a, const std::vector<doubl
 void usage() {
     std::fprintf(stderr,
                  "usage: bench-ring [--cpus A,B] [--runs R] [--items N] [--trips N] [--capacity C]\n"
+                 "  default: a reference pass (capacity 4194304, 4194304 items: the producer never\n"
+                 "  waits, as in the rigtorp benchmark; its figures are the ring_*_ratio_vs_boost keys)\n"
+                 "  and a small-ring pass (capacity 1024, 1000000 items; keys prefixed small_ring_)\n"
                  "  --cpus A,B     producer/ping CPU and consumer/echo CPU (default 0,1)\n"
                  "  --runs R       runs per queue and measurement, median reported (default 15)\n"
-                 "  --items N      items per throughput run (default 1000000)\n"
+                 "  --items N      items per throughput run (with --capacity; default min(C, 1000000))\n"
                  "  --trips N      round trips per latency run (default 20000)\n"
-                 "  --capacity C   1024 (default), 65536 or 1048576 items, the same for both queues\n");
+                 "  --verbose      also print every run's figures\n"
+                 "  --capacity C   one pass at 1024, 65536, 1048576 or 4194304 items, same for both queues\n");
 }
 
 bool parse_u64(const char* s, std::uint64_t& out) {
@@ -215,6 +229,43 @@ bool parse_u64(const char* s, std::uint64_t& out) {
     if (errno != 0 || end == s || *end != '\0' || v == 0) return false;
     out = v;
     return true;
+}
+
+Samples run_pass(const Options& o) {
+    switch (o.capacity) {
+        case 1024: return measure<1024>(o);
+        case 65536: return measure<65536>(o);
+        case 1048576: return measure<1048576>(o);
+        default: return measure<kReferenceCapacity>(o);
+    }
+}
+
+void report(const char* prefix, const Options& o, const Samples& s) {
+    const double tp_ours = median(s.ours_tp), tp_boost = median(s.boost_tp);
+    const double rtt_ours = median(s.ours_rtt), rtt_boost = median(s.boost_rtt);
+    std::printf("%scapacity: %llu\n", prefix, static_cast<unsigned long long>(o.capacity));
+    std::printf("%sitems_per_run: %llu\n", prefix, static_cast<unsigned long long>(o.items));
+    std::printf("%sring_throughput_items_per_s: %.4g\n", prefix, tp_ours);
+    std::printf("%sboost_throughput_items_per_s: %.4g\n", prefix, tp_boost);
+    std::printf("%sring_rtt_ns: %.1f\n", prefix, rtt_ours);
+    std::printf("%sboost_rtt_ns: %.1f\n", prefix, rtt_boost);
+    // Median of the per-run ratios (each run's pair measured back to back): less sensitive to
+    // slow phases of a shared machine than the ratio of the medians, printed for comparison.
+    std::printf("%spaired_throughput_ratio_median: %.3f\n", prefix, median(ratios(s.ours_tp, s.boost_tp)));
+    std::printf("%spaired_rtt_ratio_median: %.3f\n", prefix, median(ratios(s.ours_rtt, s.boost_rtt)));
+    if (o.verbose) {
+        const auto list = [prefix](const char* key, const std::vector<double>& v) {
+            std::printf("%s%s:", prefix, key);
+            for (double x : v) std::printf(" %.3g", x);
+            std::printf("\n");
+        };
+        list("runs_ring_throughput", s.ours_tp);
+        list("runs_boost_throughput", s.boost_tp);
+        list("runs_ring_rtt_ns", s.ours_rtt);
+        list("runs_boost_rtt_ns", s.boost_rtt);
+    }
+    std::printf("%sring_throughput_ratio_vs_boost: %.3f\n", prefix, tp_ours / tp_boost);
+    std::printf("%sring_rtt_ratio_vs_boost: %.3f\n", prefix, rtt_ours / rtt_boost);
 }
 
 }  // namespace
@@ -233,9 +284,12 @@ int main(int argc, char** argv) {
             ok = parse_u64(val, o.items);
         } else if (arg == "--trips" && ok) {
             ok = parse_u64(val, o.trips) && o.trips >= 2;
+        } else if (arg == "--verbose") {
+            o.verbose = true;
+            continue;
         } else if (arg == "--capacity" && ok) {
-            ok = parse_u64(val, o.capacity) &&
-                 (o.capacity == 1024 || o.capacity == 65536 || o.capacity == 1048576);
+            ok = parse_u64(val, o.capacity) && (o.capacity == 1024 || o.capacity == 65536 ||
+                                                o.capacity == 1048576 || o.capacity == kReferenceCapacity);
         } else {
             ok = false;
         }
@@ -247,30 +301,27 @@ int main(int argc, char** argv) {
         ++i;
     }
     const double load_before = load_average();
-    const Samples s = o.capacity == 1024    ? measure<1024>(o)
-                      : o.capacity == 65536 ? measure<65536>(o)
-                                            : measure<1048576>(o);
-    const double tp_ours = median(s.ours_tp), tp_boost = median(s.boost_tp);
-    const double rtt_ours = median(s.ours_rtt), rtt_boost = median(s.boost_rtt);
     std::printf("bench: ring\n");
     std::printf("item_type: uint64\n");
-    std::printf("capacity: %llu\n", static_cast<unsigned long long>(o.capacity));
     std::printf("cpus: %d,%d\n", o.cpu_a, o.cpu_b);
-    std::printf("pinned: %s\n", g_pin_failures.load() == 0 ? "yes" : "no (pthread_setaffinity_np failed)");
     std::printf("hardware_threads: %u\n", std::thread::hardware_concurrency());
-    std::printf("load_average_before_after: %.2f %.2f\n", load_before, load_average());
     std::printf("runs: %llu\n", static_cast<unsigned long long>(o.runs));
-    std::printf("items_per_run: %llu\n", static_cast<unsigned long long>(o.items));
     std::printf("trips_per_run: %llu\n", static_cast<unsigned long long>(o.trips));
-    std::printf("ring_throughput_items_per_s: %.4g\n", tp_ours);
-    std::printf("boost_throughput_items_per_s: %.4g\n", tp_boost);
-    std::printf("ring_rtt_ns: %.1f\n", rtt_ours);
-    std::printf("boost_rtt_ns: %.1f\n", rtt_boost);
-    // Median of the per-run ratios (each run's pair measured back to back): less sensitive to
-    // slow phases of a shared machine than the ratio of the medians, printed for comparison.
-    std::printf("paired_throughput_ratio_median: %.3f\n", median(ratios(s.ours_tp, s.boost_tp)));
-    std::printf("paired_rtt_ratio_median: %.3f\n", median(ratios(s.ours_rtt, s.boost_rtt)));
-    std::printf("ring_throughput_ratio_vs_boost: %.3f\n", tp_ours / tp_boost);
-    std::printf("ring_rtt_ratio_vs_boost: %.3f\n", rtt_ours / rtt_boost);
+    if (o.capacity != 0) {
+        if (o.items == 0) o.items = std::min<std::uint64_t>(o.capacity, kSmallItems);
+        report("", o, run_pass(o));
+    } else {
+        Options ref = o, small = o;
+        ref.capacity = kReferenceCapacity;
+        ref.items = o.items != 0 ? o.items : kReferenceCapacity;
+        small.capacity = kSmallCapacity;
+        small.items = o.items != 0 ? o.items : kSmallItems;
+        const Samples s_ref = run_pass(ref);
+        const Samples s_small = run_pass(small);
+        report("small_ring_", small, s_small);
+        report("", ref, s_ref);  // last: the two ratio keys the issue asks for
+    }
+    std::printf("pinned: %s\n", g_pin_failures.load() == 0 ? "yes" : "no (pthread_setaffinity_np failed)");
+    std::printf("load_average_before_after: %.2f %.2f\n", load_before, load_average());
     return 0;
 }
