@@ -71,11 +71,13 @@ void PreContact::cancel() noexcept {
 }
 
 PreContactOutput PreContact::tick(const PreContactInput& in) noexcept {
-    bool touching = false, over = false;
+    bool touching = false, all_touching = true, any_selected = false, over = false;
     for (int i = 0; i < kFingers; ++i) {
         const auto u = static_cast<std::size_t>(i);
         if (!in.selected[u]) continue;
+        any_selected = true;
         touching = touching || in.in_contact[u];
+        all_touching = all_touching && in.in_contact[u];
         over = over || !(in.finger_force_n[u] <= abort_force_n_);  // NaN force is over
     }
     ++ticks_;
@@ -86,7 +88,9 @@ PreContactOutput PreContact::tick(const PreContactInput& in) noexcept {
             break;
         case PreContactState::approach:
             if (over) fail(PreContactAbort::force_over_cap);
-            else if (touching) enter(PreContactState::contact);
+            // The hold starts when every selected finger touches: until then coordination (§3.3)
+            // keeps the first fingers still, and a still finger teaches the estimator nothing.
+            else if (any_selected && all_touching) enter(PreContactState::contact);
             else if (ticks_ >= approach_ticks_) fail(PreContactAbort::no_contact_timeout);
             break;
         case PreContactState::contact:

@@ -19,7 +19,7 @@ struct DemoOperatorConfig {
     int squeezes = 3;
     std::array<std::uint8_t, 4> button_of{0x08, 0x04, 0x02, 0x01};
     double z_back = 0.090, z_front = 0.165, z_rest = 0.110;  // m, the usable workspace along z
-    double v_approach = 0.06, v_press = 0.015, v_release = 0.05, v_squeeze = 0.03;  // m/s
+    double v_approach = 0.08, v_press = 0.015, v_release = 0.08, v_squeeze = 0.05;  // m/s
     double press_room = 0.025;    // m of travel kept in front for the pre-contact press
     double f_squeeze = 1.8;       // N felt: the squeeze turns back here
     double f_fit_min = 0.2;       // N: K_m is fitted over [f_fit_min, f_squeeze]

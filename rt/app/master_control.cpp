@@ -82,6 +82,8 @@ void MasterControl::step(rt::Nanos now) noexcept {
     view_.ks_paper = cfg_.control.mapping.ks_to_paper(r.k_s);
 
     if (precontact_request_.exchange(false, std::memory_order_relaxed)) {
+        // a new object: back to the constant mapping (ramped) until its K_s is known
+        kp_.request(cfg_.control.mapping.kp_constant());
         precontact_.start();
         ++counters_.precontacts;
     }

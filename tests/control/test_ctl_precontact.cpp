@@ -38,11 +38,11 @@ void expect(const PreContactOutput& o, S s, A a = A::none) {
                  to_string(a));
 }
 
-// Drive to `release` with one finger touching.
+// Drive to `release`: all three touch, then one finger keeps touching.
 PreContactOutput to_release(PreContact& m) {
     m.start();
     expect(m.tick(in()), S::approach);
-    PreContactOutput o = m.tick(in({true, false, false}, {1.0, 0, 0}));
+    PreContactOutput o = m.tick(in({true, true, true}, {1.0, 1.0, 1.0}));
     expect(o, S::contact);
     for (int i = 1; i < 1000; ++i) o = m.tick(in({true, false, false}, {1.8, 0, 0}));
     expect(o, S::release);
@@ -59,6 +59,9 @@ void happy_path(void**) {
     expect(o, S::approach);
     assert_true(o.force_cap_n == 2.0 && !o.estimating);
     o = m.tick(in({false, true, false}, {0.5, 0.5, 0}));
+    expect(o, S::approach);  // the first finger waits for the others (§3.3): the hold has not begun
+    assert_true(o.force_cap_n == 2.0 && !o.estimating);
+    o = m.tick(in({true, true, true}, {0.5, 0.5, 0.4}));
     expect(o, S::contact);
     assert_true(o.estimating && o.force_cap_n == 2.0);
     for (int i = 1; i < 999; ++i) expect(m.tick(in({true, true, true}, {1.9, 1.9, 1.9})), S::contact);
@@ -97,7 +100,7 @@ void abort_force_over_cap_in_each_phase(void**) {
     {
         PreContact m = machine();
         m.start();
-        m.tick(in({true, false, false}, {1, 0, 0}));
+        m.tick(in({true, true, true}, {1, 1, 1}));
         expect(m.tick(in({true, false, false}, {1, 0, 0})), S::contact);
         expect(m.tick(in({true, false, false}, {3.5, 0, 0})), S::aborted, A::force_over_cap);  // contact
     }
@@ -121,7 +124,7 @@ void abort_force_over_cap_in_each_phase(void**) {
 void abort_contact_lost(void**) {
     PreContact m = machine();
     m.start();
-    m.tick(in({true, false, false}, {1, 0, 0}));
+    m.tick(in({true, true, true}, {1, 1, 1}));
     for (int i = 0; i < 300; ++i) m.tick(in({true, false, false}, {1, 0, 0}));
     for (int i = 0; i < 30; ++i) expect(m.tick(in()), S::contact);  // a 30 ms drop-out is forgiven
     m.tick(in({true, false, false}, {1, 0, 0}));
@@ -165,7 +168,11 @@ void cancel_and_restart(void**) {
 // angle hinted by the detector, refined by the onset bank), Eq. (6), Eq. (14), ramped k_p.
 void whole_precontact(void**) {
     using namespace teleop::control::testdata;
-    const ControlConfig cfg;
+    // The generated runs press for a fixed 0.8-1.2 s each, not waiting for the machine to say
+    // "release" as the operator does; the hold counts from the last finger's touch, so a shorter
+    // hold keeps it inside every finger's contact.
+    ControlConfig cfg;
+    cfg.precontact.hold_s = 0.6;
     PreContact m{cfg.precontact, cfg.force, cfg.mapping};
     KpScheduler kp{cfg.mapping, 1000.0};
     std::array<HcEstimator, kFingers> est{HcEstimator{cfg.estimator}, HcEstimator{cfg.estimator},
