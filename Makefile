@@ -47,6 +47,7 @@ deps.tools/bench-can     := drivers/hand_emu drivers/barrett drivers/can rt
 build/tests/test_rt_latency_format build/asan/tests/test_rt_latency_format: | build/bin/teleop-latency
 deps.tools/bench-ring    :=
 deps.tools/teleop-telemetry := ipc
+build/tests/test_ipc_telemetry_tool build/asan/tests/test_ipc_telemetry_tool: | build/bin/teleop-telemetry
 deps.tools/bench-link    := ipc/link rt
 deps.tools/udp-relay     := ipc/link rt
 deps.tools/teleop-keygen := ipc/link rt

@@ -71,9 +71,14 @@ ChannelSpec& ChannelSpec::sample_size(std::uint32_t bytes) {
 
 std::uint32_t ChannelSpec::effective_sample_bytes() const noexcept {
     if (sample_bytes != 0) return sample_bytes;
-    std::uint64_t end = 0;
-    for (const FieldSpec& f : fields) end = std::max<std::uint64_t>(end, std::uint64_t{f.offset} + field_type_size(f.type));
-    end = (end + 7) / 8 * 8;
+    // Like a C struct of the same fields: the extent rounded up to the largest field's alignment,
+    // so a struct declared in field order has exactly this size.
+    std::uint64_t end = 0, align = 1;
+    for (const FieldSpec& f : fields) {
+        end = std::max<std::uint64_t>(end, std::uint64_t{f.offset} + field_type_size(f.type));
+        align = std::max<std::uint64_t>(align, field_type_size(f.type));
+    }
+    end = (end + align - 1) / align * align;
     return end > kMaxSampleBytes ? static_cast<std::uint32_t>(kMaxSampleBytes + 1) : static_cast<std::uint32_t>(end);
 }
 

@@ -75,7 +75,8 @@ struct ChannelSpec {
     // Fixes the sample size (e.g. sizeof the struct written); must cover every field.
     ChannelSpec& sample_size(std::uint32_t bytes);
 
-    // The sample size a segment uses: sample_bytes, or the fields' extent rounded to 8.
+    // The sample size a segment uses: sample_bytes, or the fields' extent rounded up to the
+    // largest field's alignment (the sizeof of a C struct declaring the fields in order).
     std::uint32_t effective_sample_bytes() const noexcept;
     const FieldSpec* find(std::string_view field_name) const noexcept;
     bool operator==(const ChannelSpec&) const = default;

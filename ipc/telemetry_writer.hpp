@@ -44,7 +44,7 @@ public:
     ChannelWriter(ChannelWriter&& other) noexcept { *this = std::move(other); }
     ChannelWriter& operator=(ChannelWriter&& other) noexcept;
 
-    // Publishes one sample of sample_bytes() bytes. Overwrites the oldest slot when the ring is
+    // Publishes one sample: reads exactly sample_bytes() bytes from `sample`. Overwrites the oldest slot when the ring is
     // full (readers that fell behind count it as lost). Wait-free: a fixed number of stores.
     void write(const void* sample) noexcept;
 
