@@ -42,6 +42,7 @@ deps.rt/config           := control rt
 deps.tests/support       :=
 deps.tools/teleop-latency := rt
 deps.tools/teleop-plot    :=
+deps.tools/teleop-demo    := rt/config control drivers/hand_emu ipc/link ipc rt
 deps.tools/bench-latency := rt
 deps.tools/bench-can     := drivers/hand_emu drivers/barrett drivers/can rt
 build/tests/test_rt_latency_format build/asan/tests/test_rt_latency_format: | build/bin/teleop-latency

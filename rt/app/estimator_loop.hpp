@@ -14,7 +14,7 @@
 
 namespace teleop::app {
 
-using EstimatorSampleRing = ipc::SpscRing<EstimatorSample, 256>;
+using EstimatorSampleRing = ipc::SpscRing<EstimatorSample, 512>;
 using StiffnessRing = ipc::SpscRing<StiffnessReport, 16>;
 
 struct EstimatorLoopCounters {

@@ -11,7 +11,7 @@
 
 namespace teleop::app {
 
-using HandSampleRing = ipc::SpscRing<HandSample, 64>;
+using HandSampleRing = ipc::SpscRing<HandSample, 256>;  // 256 ms: rides out a stalled control loop
 using HandSetpointRing = ipc::SpscRing<HandSetpoint, 64>;
 
 struct HandIoCounters {

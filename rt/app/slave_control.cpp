@@ -15,11 +15,6 @@ SlaveControl::SlaveControl(const SlaveControlConfig& cfg, link::Endpoint& link, 
                control::ContactDetector(cfg.control.contact)} {}
 
 void SlaveControl::follow(const link::MasterCommand& cmd) noexcept {
-    if (cmd.mode == link::Mode::kPreContact && prev_mode_ != link::Mode::kPreContact) {
-        ++serial_;  // a new pre-contact is a new object: the estimators start again
-        ++counters_.trials;
-    }
-    prev_mode_ = cmd.mode;
     view_.mode = cmd.mode;
     view_.k_p = cmd.k_p;
 
@@ -52,20 +47,48 @@ void SlaveControl::follow(const link::MasterCommand& cmd) noexcept {
     else view_.state = link::SlaveState::kFollowing;
 }
 
-void SlaveControl::step(rt::Nanos now) noexcept {
-    ++counters_.ticks;
-    const link::SafetyDecision& d = link_.poll(now);
-
-    if (latest(hand_in_, sample_)) have_sample_ = true;
-    else ++counters_.stale_hand;
-
+void SlaveControl::observe(const HandSample& h, bool estimating) noexcept {
+    sample_ = h;
+    have_sample_ = true;
+    EstimatorSample e;
+    e.object_serial = serial_;
+    e.estimating = estimating ? 1 : 0;
     for (int i = 0; i < kFingers; ++i) {
         const auto u = static_cast<std::size_t>(i);
-        if ((sample_.torque_valid >> i) & 1u) contact_[u].update(sample_.torque[u], sample_.angle[u]);
+        if ((h.torque_valid >> i) & 1u) contact_[u].update(h.torque[u], h.angle[u]);
         view_.contact[u] = contact_[u].in_contact();
         // filtered torque: one raw strain sample carries ±0.4 N of noise at the fingertip
         view_.force[u] = contact_[u].filtered_torque() / cfg_.finger_lever_m;
+        e.angle[u] = h.angle[u];
+        e.torque[u] = h.torque[u];
+        e.contact_angle[u] = contact_[u].contact_angle();
+        if (view_.contact[u]) e.in_contact |= static_cast<std::uint8_t>(1u << i);
     }
+    if (!est_out_.try_push(e)) ++counters_.estimator_dropped;
+}
+
+void SlaveControl::step(rt::Nanos now) noexcept {
+    ++counters_.ticks;
+    const link::SafetyDecision& d = link_.poll(now);
+    const bool live = d.follow && link_.command().mode != link::Mode::kIdle;
+    if (live) {
+        const link::Mode mode = link_.command().mode;
+        if (mode == link::Mode::kPreContact && prev_mode_ != link::Mode::kPreContact) {
+            ++serial_;  // a new pre-contact is a new object: the estimators start again
+            ++counters_.trials;
+        }
+        prev_mode_ = mode;
+    }
+    // Every hand tick's sample, in order, exactly once: the contact filter and the estimator's
+    // velocity assume the 1 kHz sequence, however this loop's wake-ups jitter against the hand's.
+    const bool estimating = live && prev_mode_ == link::Mode::kPreContact;
+    HandSample h;
+    bool got = false;
+    while (hand_in_.try_pop(h)) {
+        observe(h, estimating);
+        got = true;
+    }
+    if (!got) ++counters_.stale_hand;
     if (have_sample_ && !have_applied_) {
         view_.applied = sample_.angle;
         have_applied_ = true;
@@ -78,7 +101,7 @@ void SlaveControl::step(rt::Nanos now) noexcept {
         device_fault_.store(true, std::memory_order_relaxed);
         view_.state = link::SlaveState::kFault;  // the driver has put the hand in its safe state
         setpoint_.action = HandAction::kHold;
-    } else if (d.follow && have_applied_ && link_.command().mode != link::Mode::kIdle) {
+    } else if (live && have_applied_) {
         if (d.resync) view_.applied = sample_.angle;  // new session: start from where we are
         follow(link_.command());
     } else {
@@ -89,17 +112,6 @@ void SlaveControl::step(rt::Nanos now) noexcept {
     setpoint_.object_serial = serial_;
     if (!hand_out_.try_push(setpoint_)) ++counters_.setpoint_dropped;
 
-    EstimatorSample e;
-    e.object_serial = serial_;
-    e.estimating = d.follow && prev_mode_ == link::Mode::kPreContact ? 1 : 0;
-    for (int i = 0; i < kFingers; ++i) {
-        const auto u = static_cast<std::size_t>(i);
-        e.angle[u] = sample_.angle[u];
-        e.torque[u] = sample_.torque[u];
-        e.contact_angle[u] = contact_[u].contact_angle();
-        if (view_.contact[u]) e.in_contact |= static_cast<std::uint8_t>(1u << i);
-    }
-    if (!est_out_.try_push(e)) ++counters_.estimator_dropped;
     latest(est_in_, view_.stiffness);
 
     link::SlaveReport r;
@@ -114,7 +126,7 @@ void SlaveControl::step(rt::Nanos now) noexcept {
     r.k_s = current ? view_.stiffness.ks_si : 0.0;
     r.k_s_confidence = current ? view_.stiffness.confidence : 0.0;
     link_.send(now, r);
-    publish(now, e.estimating != 0);
+    publish(now, estimating);
 }
 
 void SlaveControl::publish(rt::Nanos now, bool estimating) noexcept {

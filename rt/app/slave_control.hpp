@@ -66,6 +66,7 @@ public:
 
 private:
     void follow(const link::MasterCommand& cmd) noexcept;
+    void observe(const HandSample& h, bool estimating) noexcept;
     void publish(rt::Nanos now, bool estimating) noexcept;
 
     SlaveControlConfig cfg_;

@@ -78,7 +78,7 @@ struct TeleopConfig {
     FalconDevice falcon;
     LinkSettings link;
     RtSettings rt;
-    std::string telemetry_name;  // shared-memory segment name; default "teleop-<role>"
+    std::string telemetry_name;  // segment /dev/shm/teleop-NAME; default: the role
     std::string can_log_file;    // "" = no CAN log
     Mapping mapping = Mapping::kVariable;
     control::ControlConfig control;

@@ -81,7 +81,7 @@ public:
             std::string why = s.required_role >= 0 ? std::string(" (needed by a ") + to_string(c_.role) + ")" : "";
             errors_.push_back(source_ + ": missing required key '" + s.path + "'" + why);
         }
-        if (c_.telemetry_name.empty()) c_.telemetry_name = std::string("teleop-") + to_string(c_.role);
+        if (c_.telemetry_name.empty()) c_.telemetry_name = to_string(c_.role);
         if (!c_.link.peer.empty() && c_.link.peer == c_.link.bind && c_.link.peer_port == c_.link.bind_port)
             error("link.peer_port", "equals link.bind_port on the same address: the box would talk to itself",
                   std::to_string(c_.link.peer_port));

@@ -43,8 +43,7 @@ std::unique_ptr<Box> Box::create(const config::TeleopConfig& cfg, std::string* e
         return nullptr;
     }
     *exit_code = kTelemetry;
-    const std::string name = cfg.telemetry_name.empty() ? std::string("teleop-") + config::to_string(cfg.role)
-                                                        : cfg.telemetry_name;
+    const std::string name = cfg.telemetry_name.empty() ? config::to_string(cfg.role) : cfg.telemetry_name;
     auto seg = ipc::Segment::create(name, master ? app::master_schema() : app::slave_schema());
     if (!seg) {
         *error = seg.error();

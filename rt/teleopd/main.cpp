@@ -10,6 +10,7 @@
 #include <ctime>
 
 #include "ipc/link/drop_log.hpp"
+#include "ipc/telemetry_writer.hpp"
 #include "rt/app/telemetry.hpp"
 #include "rt/clocks.hpp"
 #include "rt/periodic_runner.hpp"
@@ -180,7 +181,7 @@ int main(int argc, char** argv) {
     }
     std::printf("teleopd: %s running (%s), telemetry segment %s\n", config::to_string(cfg.role),
                 plan.fifo ? "SCHED_FIFO" : "SCHED_OTHER",
-                (cfg.telemetry_name.empty() ? std::string("teleop-") + config::to_string(cfg.role) : cfg.telemetry_name).c_str());
+                ipc::segment_path(cfg.telemetry_name).c_str());
     std::fflush(stdout);
 
     const rt::Nanos t0 = rt::monotonic_now();

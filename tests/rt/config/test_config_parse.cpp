@@ -53,7 +53,7 @@ static void minimal_master_gets_defaults(void**) {
     assert_int_equal(c.link.peer_port, 47801);
     assert_int_equal(c.link.lost_after, 20);
     assert_int_equal(c.link.replay_window, 64);
-    assert_string_equal(c.telemetry_name.c_str(), "teleop-master");
+    assert_string_equal(c.telemetry_name.c_str(), "master");  // segment /dev/shm/teleop-master
     assert_int_equal(c.rt.policy, RtPolicy::kEnforce);
     assert_int_equal(c.mapping, Mapping::kVariable);
     // The paper's defaults, and their one conversion to SI (control/config.hpp).

@@ -1,0 +1,118 @@
+// teleop-demo (`make demo`): the simulated rig as on the two rig computers. The slave (emulated
+// BarrettHand holding the paper's Exp. 2 objects) and the master (emulated Falcon, its grip moved
+// by the scripted operator) run as two teleopd processes over UDP on 127.0.0.1; teleop-telemetry
+// records both segments as CSV. For each object: pre-contact, K_s, k_p (Eq. 14), three squeezes.
+// Prints the table and the link and loop statistics, writes CSV, CAN log and PNG plots under
+// build/demo/, and exits 0 only if every stage worked.
+#include <climits>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <string>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <vector>
+
+#include "ipc/link/auth.hpp"
+#include "rt/config/config.hpp"
+#include "tools/teleop-demo/process.hpp"
+#include "tools/teleop-demo/report.hpp"
+
+using namespace teleop;
+
+namespace {
+
+std::string g_root;  // the checkout: build/bin/teleop-demo -> ../..
+
+std::string path(const std::string& rel) { return g_root + "/" + rel; }
+
+int failures = 0;
+void stage(bool ok, const std::string& what) {
+    std::printf("%s %s\n", ok ? "ok  " : "FAIL", what.c_str());
+    if (!ok) ++failures;
+}
+
+std::size_t lines_of(const std::string& file) {
+    std::ifstream in(file);
+    std::size_t n = 0;
+    for (std::string l; std::getline(in, l);) ++n;
+    return n;
+}
+
+void print_matching(const std::string& file, const char* prefix_a, const char* prefix_b) {
+    std::ifstream in(file);
+    for (std::string l; std::getline(in, l);)
+        if (l.rfind(prefix_a, 0) == 0 || l.rfind(prefix_b, 0) == 0) std::printf("  %s\n", l.c_str());
+}
+
+bool plot(const std::string& csv, const std::string& png, const std::string& y, const std::string& y2,
+          const std::string& title) {
+    std::string err;
+    std::vector<std::string> a = {path("build/bin/teleop-plot"), "--csv", csv, "--out", png, "--y", y, "--title", title};
+    if (!y2.empty()) { a.push_back("--y2"); a.push_back(y2); }
+    demo::Child c = demo::spawn("teleop-plot", a, path("build/demo/plot.log"), &err);
+    return c.pid > 0 && demo::wait_for(c, 30) && c.status == 0 && lines_of(png) > 0;
+}
+
+}  // namespace
+
+int main() {
+    char exe[PATH_MAX] = {};
+    const ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+    g_root = std::string(exe, n > 0 ? static_cast<std::size_t>(n) : 0);
+    for (int i = 0; i < 3; ++i) g_root = g_root.substr(0, g_root.rfind('/'));  // bin, build, checkout
+    const std::string out = path("build/demo");
+    mkdir(out.c_str(), 0755);
+    for (const char* f : {"can.log", "trials.csv", "slave.csv", "master.csv"}) unlink((out + "/" + f).c_str());
+
+    std::string err;
+    const std::string key = out + "/link.key";
+    struct stat st{};
+    if (stat(key.c_str(), &st) != 0 && !link::write_key_file(key, &err)) { std::fprintf(stderr, "%s\n", err.c_str()); return 1; }
+    config::TeleopConfig sc, mc;
+    const std::string scfg = path("tools/deploy/demo-slave.toml"), mcfg = path("tools/deploy/demo-master.toml");
+    stage(config::load_config(scfg, &sc, &err) && config::load_config(mcfg, &mc, &err), "configs " + scfg + ", " + mcfg + (err.empty() ? "" : ": " + err));
+    if (failures) return 1;
+
+    const std::string teleopd = path("build/bin/teleopd"), tele = path("build/bin/teleop-telemetry");
+    demo::Child slave = demo::spawn("slave", {teleopd, "--config", scfg, "--duration", "90"}, out + "/slave.log", &err);
+    stage(slave.pid > 0 && demo::wait_for_segment(sc.telemetry_name, 20, slave), "slave teleopd up (emulated hand homed, streaming)");
+    demo::Child rec_s = demo::spawn("recorder", {tele, "--csv", sc.telemetry_name, "--channel", "slave", "--from-oldest"},
+                                    out + "/slave.csv", &err);
+    demo::Child master = demo::spawn("master", {teleopd, "--config", mcfg, "--duration", "90", "--results", out + "/trials.csv"},
+                                     out + "/master.log", &err);
+    stage(master.pid > 0 && demo::wait_for_segment(mc.telemetry_name, 20, master), "master teleopd up (emulated Falcon)");
+    demo::Child rec_m = demo::spawn("recorder", {tele, "--csv", mc.telemetry_name, "--channel", "master", "--from-oldest"},
+                                    out + "/master.csv", &err);
+    std::printf("     running the scripted operator over %zu objects ...\n", sc.emulation.objects.size());
+    std::fflush(stdout);
+
+    const bool master_done = demo::wait_for(master, 100);
+    if (!master_done) { demo::signal(master, SIGINT); demo::wait_for(master, 5); }
+    stage(master_done && master.status == 0, "master finished the trials (exit " + std::to_string(master.status) + ")");
+    demo::signal(slave, SIGINT);
+    const bool slave_done = demo::wait_for(slave, 10);
+    stage(slave_done && slave.status == 0, "slave stopped safely on SIGINT (exit " + std::to_string(slave.status) + ")");
+    for (demo::Child* r : {&rec_s, &rec_m}) { demo::signal(*r, SIGINT); demo::wait_for(*r, 5); }
+
+    std::vector<demo::TrialRow> rows;
+    const bool have = demo::read_trials(out + "/trials.csv", &rows, &err);
+    stage(have && rows.size() == static_cast<std::size_t>(mc.emulation.trials), "trial results " + out + "/trials.csv" + (have ? "" : ": " + err));
+    if (have) stage(demo::print_table(stdout, sc, mc, rows, 0.10) == 0, "every trial: pre-contact set k_p, 3 squeezes, K_s within 10%");
+
+    std::printf("\nslave:\n");
+    print_matching(out + "/slave.log", "loop ", "link");
+    std::printf("master:\n");
+    print_matching(out + "/master.log", "loop ", "link");
+    std::printf("\n");
+    stage(lines_of(out + "/slave.csv") > 1000 && lines_of(out + "/master.csv") > 1000,
+          "telemetry recorded: " + out + "/slave.csv, " + out + "/master.csv");
+    stage(lines_of(out + "/can.log") > 1000, "CAN log " + out + "/can.log (" + std::to_string(lines_of(out + "/can.log")) + " frames)");
+    bool plots = plot(out + "/slave.csv", out + "/slave_forces.png", "f1,f2,f3", "ks_paper", "slave: finger forces F_si [N], K_s (paper scale)");
+    plots = plot(out + "/slave.csv", out + "/slave_angles.png", "q1,q2,q3,target1,target2,target3", "", "slave: joint angles and set-points [rad]") && plots;
+    plots = plot(out + "/master.csv", out + "/master_grip.png", "grip_z", "f_m", "master: grip z [m], feedback force F_m [N]") && plots;
+    plots = plot(out + "/master.csv", out + "/master_kp.png", "k_p_deg_per_m", "ks_paper", "master: k_p [deg/m], K_s (paper scale)") && plots;
+    stage(plots, "plots " + out + "/{slave_forces,slave_angles,master_grip,master_kp}.png");
+    std::printf("%s\n", failures == 0 ? "demo: every stage worked" : "demo: FAILED");
+    return failures == 0 ? 0 : 1;
+}

@@ -1,0 +1,96 @@
+#include "tools/teleop-demo/report.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "drivers/hand_emu/objects.hpp"
+
+namespace teleop::demo {
+namespace {
+
+// The object's true stiffness in the estimator's configured measure (SI), from the library.
+double true_ks_si(const hand_emu::HuntCrossley& o, const control::EstimatorConfig& e) {
+    if (e.measure == control::StiffnessMeasure::hc_k) return o.k;
+    const double x = std::pow(e.secant_torque / o.k, 1.0 / o.n);  // penetration where tau = tau_ref
+    return e.secant_torque / x;
+}
+
+std::string pct(double a, double b) {  // relative change from b to a
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%+.0f%%", 100.0 * (a - b) / b);
+    return buf;
+}
+
+}  // namespace
+
+bool read_trials(const std::string& path, std::vector<TrialRow>* rows, std::string* error) {
+    std::ifstream in(path);
+    std::string line;
+    if (!in || !std::getline(in, line)) {
+        *error = "no trial results in " + path;
+        return false;
+    }
+    while (std::getline(in, line)) {
+        std::vector<std::string> f;
+        std::stringstream ss(line);
+        std::string item;
+        while (std::getline(ss, item, ',')) f.push_back(item);
+        if (f.size() < 12) {
+            *error = path + ": malformed row '" + line + "'";
+            return false;
+        }
+        TrialRow r;
+        r.trial = std::stoi(f[0]);
+        r.done = f[1] == "1";
+        r.precontact = f[2];
+        r.abort = f[3];
+        r.ks_si = std::stod(f[4]);
+        r.ks_paper = std::stod(f[5]);
+        r.confidence = std::stod(f[6]);
+        r.kp_deg = std::stod(f[7]);
+        r.km_felt = std::stod(f[8]);
+        r.squeezes = std::stoi(f[9]);
+        r.max_force = std::stod(f[10]);
+        r.max_fm = std::stod(f[11]);
+        rows->push_back(r);
+    }
+    return true;
+}
+
+int print_table(std::FILE* out, const config::TeleopConfig& slave, const config::TeleopConfig& master,
+                const std::vector<TrialRow>& rows, double max_error) {
+    const control::MappingConfig& m = master.control.mapping;
+    const double k_f = master.control.force.k_f;
+    std::fprintf(out,
+                 "\n%-16s %9s %9s %7s %8s %10s %10s %8s %8s %9s %s\n", "object", "true K_s", "est K_s", "error",
+                 "k_p", "K_m var", "K_m const", "dK_m var", "dK_m con", "felt K_m", "pre-contact");
+    std::fprintf(out, "%-16s %9s %9s %7s %8s %10s %10s %8s %8s %9s\n", "", "(paper)", "(paper)", "", "(deg/m)",
+                 "k_f*k_p*K_s", "(k_p=400)", "to prev", "to prev", "(N/m)");
+    int bad = 0;
+    double prev_var = 0, prev_const = 0;
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+        const TrialRow& r = rows[i];
+        const int id = i < slave.emulation.objects.size() ? slave.emulation.objects[i] : 0;
+        const hand_emu::HuntCrossley* o = hand_emu::find_object(static_cast<hand_emu::ObjectId>(id));
+        const double truth = o ? m.ks_to_paper(true_ks_si(*o, slave.control.estimator)) : 0.0;
+        const double err = truth > 0 ? (r.ks_paper - truth) / truth : 0.0;
+        // Eq. (12): F_m = k_f * F_s, so K_m = k_f * k_p * K_s (docs/mapping.md); the paper-scale product
+        const double km_var = k_f * r.kp_deg * r.ks_paper;
+        const double km_const = k_f * m.kp_constant_deg_per_m * r.ks_paper;
+        const bool ok = r.done && r.precontact == "kp_set" && r.squeezes >= 3 && o && std::fabs(err) <= max_error;
+        bad += ok ? 0 : 1;
+        std::fprintf(out, "%-16s %9.1f %9.1f %6.1f%% %8.0f %10.0f %10.0f %8s %8s %9.1f %s%s%s\n",
+                     o ? o->name : "?", truth, r.ks_paper, 100.0 * err, r.kp_deg, km_var, km_const,
+                     i ? pct(km_var, prev_var).c_str() : "", i ? pct(km_const, prev_const).c_str() : "", r.km_felt,
+                     r.precontact.c_str(), r.abort == "none" ? "" : (": " + r.abort).c_str(), ok ? "" : "  <- FAILED");
+        prev_var = km_var;
+        prev_const = km_const;
+    }
+    std::fprintf(out, "K_s in the paper's scale (Eq. 14 median = 400; %.2f per SI unit of the estimator's measure).\n"
+                      "dK_m: relative change of K_m from the previous (softer) object; Exp. 1 found 70%% detectable.\n",
+                 m.ks_paper_per_si);
+    return bad;
+}
+
+}  // namespace teleop::demo
