@@ -1,14 +1,14 @@
 # teleop firmware: one non-recursive Makefile.
 #
 # Conventions (nothing below needs editing when a file is added):
-#   library module  every directory under rt/ drivers/ control/ ipc/ tests/support/ that holds .cpp
+#   library module  every directory (rt/ drivers/ control/ ipc/ tools/common/ tests/support/) that holds .cpp
 #                   files and no main.cpp; its .cpp files become build/<variant>/lib/<module>.a
 #   program         every directory under rt/ tools/ that holds main.cpp; all .cpp files in it become
 #                   build/bin/<dirname> (sanitizer variants: build/<variant>/bin/<dirname>)
 #   test suite      tests/**/test_*.cpp, one CMocka binary each: build/tests/<name>
 #                   suites named test_*_mt.cpp are concurrency suites and also run under TSan
 #   link deps       a program or suite links the modules named in deps.<its dir> (table below),
-#                   default: every library module. Order matters (static archives): users first.
+#                   default: every library module. Archives link as one group: order is free.
 #
 # Variants: default (-O2), asan (ASan+UBSan), tsan (TSan). `make test` runs all three.
 
@@ -42,10 +42,11 @@ deps.rt/config           := control rt
 deps.tests/support       :=
 deps.tools/teleop-latency := rt
 deps.tools/teleop-plot    :=
-deps.tools/teleop-demo    := rt/config control drivers/hand_emu ipc/link ipc rt
+deps.tools/teleop-demo    := tools/common rt/config control drivers/hand_emu ipc/link ipc rt
 deps.tools/bench-latency := rt
 deps.tools/bench-can     := drivers/hand_emu drivers/barrett drivers/can rt
 build/tests/test_rt_latency_format build/asan/tests/test_rt_latency_format: | build/bin/teleop-latency
+build/tests/test_sys_teleopd build/asan/tests/test_sys_teleopd: | build/bin/teleopd
 deps.tools/bench-ring    :=
 deps.tools/teleop-telemetry := ipc
 build/tests/test_ipc_telemetry_tool build/asan/tests/test_ipc_telemetry_tool: | build/bin/teleop-telemetry
@@ -68,7 +69,7 @@ ALL_CPP     := $(shell find $(SRC_ROOTS) -name '*.cpp' 2>/dev/null | sort)
 MAIN_CPP    := $(filter %/main.cpp,$(ALL_CPP))
 PROG_DIRS   := $(patsubst %/,%,$(dir $(MAIN_CPP)))
 TEST_CPP    := $(shell find tests -name 'test_*.cpp' 2>/dev/null | sort)
-LIB_CPP     := $(filter-out $(TEST_CPP) tools/% $(addsuffix /%,$(PROG_DIRS)),$(ALL_CPP))
+LIB_CPP     := $(filter-out $(TEST_CPP) $(addsuffix /%,$(PROG_DIRS)),$(ALL_CPP))
 LIB_MODULES := $(sort $(patsubst %/,%,$(dir $(LIB_CPP))))
 PROGS       := $(notdir $(PROG_DIRS))
 SUITES      := $(basename $(notdir $(TEST_CPP)))

@@ -70,12 +70,39 @@ struct Rig {
         for (auto& l : slave->loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
         for (auto& l : master->loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
         runner.add(wire_step_, rt::kMillisecond, 0, 100, "wire");
+        monitor.rig = this;
+        runner.add(monitor, rt::kMillisecond, 0, -2, "monitor");
         if (std::getenv("SYS_TRACE") != nullptr) {
             trace_.rig = this;
             runner.add(trace_, 20 * rt::kMillisecond, 0, -1, "trace");
         }
         return true;
     }
+
+    // Every tick, after both boxes: the safety invariants of shared/DESIGN.md, as far as the
+    // applications' views show them. Violations are counted, the worst values kept.
+    struct Monitor final : rt::Step {
+        Rig* rig = nullptr;
+        double max_finger_force = 0.0, max_precontact_force = 0.0, max_f_m = 0.0, max_true_torque = 0.0;
+        double max_true_precontact_force = 0.0;  // from the physics' joint torque, same lever
+        std::uint64_t ticks = 0;
+        void step(rt::Nanos) noexcept override {
+            ++ticks;
+            const app::SlaveView& s = rig->slave->control().view();
+            const app::MasterView& m = rig->master->control().view();
+            for (double f : s.force) {
+                max_finger_force = f > max_finger_force ? f : max_finger_force;
+                if (s.mode == link::Mode::kPreContact && f > max_precontact_force) max_precontact_force = f;
+            }
+            for (int d = 0; d < 3; ++d) {
+                const double t = rig->slave->emulated()->hand().truth(d).torque;
+                max_true_torque = t > max_true_torque ? t : max_true_torque;
+                const double f = t / 0.05;
+                if (s.mode == link::Mode::kPreContact && f > max_true_precontact_force) max_true_precontact_force = f;
+            }
+            max_f_m = m.f_m > max_f_m ? m.f_m : max_f_m;
+        }
+    } monitor;
 
     // Runs until the operator is done or `limit` of virtual time passed; true if done.
     bool run(rt::Nanos limit) {

@@ -3,6 +3,9 @@
 #include <cmath>
 #include <cstdio>
 
+#include "control/config.hpp"
+#include "drivers/hand_emu/objects.hpp"
+
 #include "tests/system/sys_rig.hpp"
 #include "tests/support/cmocka.hpp"
 
@@ -29,6 +32,28 @@ static void exp2_four_objects(void**) {
                     r.max_finger_force, r.max_f_m, r.t_start, r.t_end);
     }
     assert_true(done);
+    assert_int_equal(op.trials_done(), 4);
+    // truth in the estimator's measure (hc_k, n fixed at the library's 1.5) and the paper scale
+    const hand_emu::ObjectId ids[] = {ObjectId::kPlushDoll, ObjectId::kOceanBall, ObjectId::kTennisBall, ObjectId::kToyEgg};
+    const control::MappingConfig mapping;
+    for (int i = 0; i < 4; ++i) {
+        const app::TrialResult& r = op.result(i);
+        const double truth = mapping.ks_to_paper(hand_emu::find_object(ids[i])->k);
+        std::printf("trial %d: K_s %.1f, truth %.1f, error %+.1f%%\n", i, r.ks_paper, truth, 100 * (r.ks_paper - truth) / truth);
+        assert_true(r.done);
+        assert_true(r.precontact == control::PreContactState::kp_set);
+        assert_int_equal(r.squeezes, 3);
+        assert_true(std::fabs(r.ks_paper - truth) < 0.10 * truth);
+        if (i > 0) assert_true(r.k_p > op.result(i - 1).k_p);  // Eq. (14): stiffer object, larger k_p
+    }
+    const auto& m = rig.monitor;
+    std::printf("max finger force %.2f N (pre-contact %.2f N measured, %.2f N true), max F_m %.2f N, max true joint torque %.3f N*m\n",
+                m.max_finger_force, m.max_precontact_force, m.max_true_precontact_force, m.max_f_m, m.max_true_torque);
+    // the caps (§2.2, §3.1) with the filtered force's noise and one tick of closing as margin
+    assert_true(m.max_finger_force < 7.0 + 0.5);
+    assert_true(m.max_precontact_force < 3.0);       // the pre-contact's abort level: never reached
+    assert_true(m.max_true_precontact_force < 2.5);  // the physics: the 2 N cap, 0.35 N servo lag seen
+    assert_true(m.max_f_m <= 8.9);
 }
 
 int main() {

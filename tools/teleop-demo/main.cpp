@@ -15,7 +15,7 @@
 
 #include "ipc/link/auth.hpp"
 #include "rt/config/config.hpp"
-#include "tools/teleop-demo/process.hpp"
+#include "tools/common/child.hpp"
 #include "tools/teleop-demo/report.hpp"
 
 using namespace teleop;
@@ -50,8 +50,8 @@ bool plot(const std::string& csv, const std::string& png, const std::string& y, 
     std::string err;
     std::vector<std::string> a = {path("build/bin/teleop-plot"), "--csv", csv, "--out", png, "--y", y, "--title", title};
     if (!y2.empty()) { a.push_back("--y2"); a.push_back(y2); }
-    demo::Child c = demo::spawn("teleop-plot", a, path("build/demo/plot.log"), &err);
-    return c.pid > 0 && demo::wait_for(c, 30) && c.status == 0 && lines_of(png) > 0;
+    tools::Child c = tools::spawn("teleop-plot", a, path("build/demo/plot.log"), &err);
+    return c.pid > 0 && tools::wait_for(c, 30) && c.status == 0 && lines_of(png) > 0;
 }
 
 }  // namespace
@@ -75,25 +75,25 @@ int main() {
     if (failures) return 1;
 
     const std::string teleopd = path("build/bin/teleopd"), tele = path("build/bin/teleop-telemetry");
-    demo::Child slave = demo::spawn("slave", {teleopd, "--config", scfg, "--duration", "90"}, out + "/slave.log", &err);
-    stage(slave.pid > 0 && demo::wait_for_segment(sc.telemetry_name, 20, slave), "slave teleopd up (emulated hand homed, streaming)");
-    demo::Child rec_s = demo::spawn("recorder", {tele, "--csv", sc.telemetry_name, "--channel", "slave", "--from-oldest"},
+    tools::Child slave = tools::spawn("slave", {teleopd, "--config", scfg, "--duration", "90"}, out + "/slave.log", &err);
+    stage(slave.pid > 0 && tools::wait_for_segment(sc.telemetry_name, 20, slave), "slave teleopd up (emulated hand homed, streaming)");
+    tools::Child rec_s = tools::spawn("recorder", {tele, "--csv", sc.telemetry_name, "--channel", "slave", "--from-oldest"},
                                     out + "/slave.csv", &err);
-    demo::Child master = demo::spawn("master", {teleopd, "--config", mcfg, "--duration", "90", "--results", out + "/trials.csv"},
+    tools::Child master = tools::spawn("master", {teleopd, "--config", mcfg, "--duration", "90", "--results", out + "/trials.csv"},
                                      out + "/master.log", &err);
-    stage(master.pid > 0 && demo::wait_for_segment(mc.telemetry_name, 20, master), "master teleopd up (emulated Falcon)");
-    demo::Child rec_m = demo::spawn("recorder", {tele, "--csv", mc.telemetry_name, "--channel", "master", "--from-oldest"},
+    stage(master.pid > 0 && tools::wait_for_segment(mc.telemetry_name, 20, master), "master teleopd up (emulated Falcon)");
+    tools::Child rec_m = tools::spawn("recorder", {tele, "--csv", mc.telemetry_name, "--channel", "master", "--from-oldest"},
                                     out + "/master.csv", &err);
     std::printf("     running the scripted operator over %zu objects ...\n", sc.emulation.objects.size());
     std::fflush(stdout);
 
-    const bool master_done = demo::wait_for(master, 100);
-    if (!master_done) { demo::signal(master, SIGINT); demo::wait_for(master, 5); }
+    const bool master_done = tools::wait_for(master, 100);
+    if (!master_done) { tools::signal(master, SIGINT); tools::wait_for(master, 5); }
     stage(master_done && master.status == 0, "master finished the trials (exit " + std::to_string(master.status) + ")");
-    demo::signal(slave, SIGINT);
-    const bool slave_done = demo::wait_for(slave, 10);
+    tools::signal(slave, SIGINT);
+    const bool slave_done = tools::wait_for(slave, 10);
     stage(slave_done && slave.status == 0, "slave stopped safely on SIGINT (exit " + std::to_string(slave.status) + ")");
-    for (demo::Child* r : {&rec_s, &rec_m}) { demo::signal(*r, SIGINT); demo::wait_for(*r, 5); }
+    for (tools::Child* r : {&rec_s, &rec_m}) { tools::signal(*r, SIGINT); tools::wait_for(*r, 5); }
 
     std::vector<demo::TrialRow> rows;
     const bool have = demo::read_trials(out + "/trials.csv", &rows, &err);

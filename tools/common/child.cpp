@@ -1,4 +1,4 @@
-#include "tools/teleop-demo/process.hpp"
+#include "tools/common/child.hpp"
 
 #include <cerrno>
 #include <csignal>
@@ -14,7 +14,7 @@
 
 extern char** environ;
 
-namespace teleop::demo {
+namespace teleop::tools {
 namespace {
 
 double now_s() {
@@ -85,4 +85,4 @@ bool wait_for_segment(const std::string& segment, double timeout_s, const Child&
     return false;
 }
 
-}  // namespace teleop::demo
+}  // namespace teleop::tools

@@ -1,11 +1,11 @@
-// Child processes for the demo: spawn with stdout and stderr to a file, signal, wait with a timeout.
+// Child processes for the tools and the system tests: spawn with stdout and stderr to a file, signal, wait with a timeout.
 #pragma once
 
 #include <string>
 #include <sys/types.h>
 #include <vector>
 
-namespace teleop::demo {
+namespace teleop::tools {
 
 struct Child {
     pid_t pid = -1;
@@ -21,4 +21,4 @@ void signal(Child& c, int sig);
 // Polls until the telemetry segment exists (teleopd has created its telemetry); false on timeout.
 bool wait_for_segment(const std::string& segment, double timeout_s, const Child& owner);
 
-}  // namespace teleop::demo
+}  // namespace teleop::tools

@@ -1,0 +1,159 @@
+// teleopd as a program: bad configs of every kind get their specific message and exit code, and
+// master and slave as two processes run a pre-contact and a grasp over UDP on loopback and, with
+// two real network stacks, across a veth pair between two network namespaces.
+#include <csignal>
+#include <cstring>
+#include <fstream>
+#include <vector>
+#include <cstdio>
+#include <string>
+
+#include "rt/teleopd/exit_codes.hpp"
+#include "tests/system/sys_files.hpp"
+#include "tools/common/child.hpp"
+#include "tests/support/cmocka.hpp"  // last: it defines fail()
+
+using namespace teleop;
+using sys_test::Scratch;
+
+namespace {
+
+// Runs teleopd with `args`, returns its exit code and output.
+int run_teleopd(const Scratch& s, const std::vector<std::string>& args, std::string* out, double timeout = 20) {
+    std::vector<std::string> argv{sys_test::bin("teleopd")};
+    for (const std::string& a : args) argv.push_back(a);
+    std::string err;
+    tools::Child c = tools::spawn("teleopd", argv, s.dir + "/out.log", &err);
+    if (c.pid < 0) fail_msg("%s", err.c_str());
+    if (!tools::wait_for(c, timeout)) {
+        tools::signal(c, SIGKILL);
+        tools::wait_for(c, 5);
+        fail_msg("teleopd %s did not exit", args.back().c_str());
+    }
+    *out = s.read("out.log");
+    return c.status;
+}
+
+void expect_config_error(const Scratch& s, const std::string& text, const std::string& message) {
+    const std::string path = s.write("bad.toml", text);
+    std::string out;
+    const int code = run_teleopd(s, {"--config", path}, &out);
+    if (code != teleopd::kConfig || out.find(message) == std::string::npos)
+        fail_msg("config:\n%s\nexit %d (want %d), output:\n%s\nwanted: %s", text.c_str(), code, teleopd::kConfig,
+                 out.c_str(), message.c_str());
+}
+
+const char* kGood = "role = \"slave\"\n[devices]\nhand = \"emulated\"\n[link]\npeer = \"127.0.0.1\"\nkey_file = \"link.key\"\n";
+
+}  // namespace
+
+static void bad_configs_exit_2_with_their_message(void**) {
+    Scratch s;
+    std::string out;
+    assert_int_equal(run_teleopd(s, {"--config", s.dir + "/missing.toml"}, &out), teleopd::kConfig);
+    assert_non_null(strstr(out.c_str(), "cannot read config"));
+    expect_config_error(s, "role = \"slave\"\n[devices\n", "TOML syntax error");
+    expect_config_error(s, std::string(kGood) + "[link2]\nx = 1\n", "unknown table 'link2'");
+    expect_config_error(s, std::string(kGood) + "[control.force]\nk_ff = 0.7\n", "unknown key 'control.force.k_ff' (did you mean 'control.force.k_f'?)");
+    expect_config_error(s, "role = \"slave\"\n[devices]\nhand = \"emulated\"\n[link]\npeer = \"127.0.0.1\"\n", "key 'link.key_file'");
+    expect_config_error(s, std::string(kGood) + "[control.force]\ngrasp_cap_n = \"seven\"\n", "bad.toml:8: key 'control.force.grasp_cap_n'");
+    expect_config_error(s, "role = \"slave\"\n[devices]\nhand = \"socketcan:\"\n[link]\npeer = \"127.0.0.1\"\nkey_file = \"link.key\"\n",
+                        "key 'devices.hand': needs an interface name");
+    expect_config_error(s, std::string(kGood) + "lost_after = 0\n", "key 'link.lost_after': must be an integer from 1 to 1000, got 0");
+    expect_config_error(s, std::string(kGood) + "[emulation]\nobjects = [\"rubber_duck\"]\n", "key 'emulation.objects': names an unknown object");
+    expect_config_error(s, std::string(kGood) + "[rt]\nio = { priority = 120 }\n", "key 'rt.io.priority'");
+    // a config that parses but names a key file that is not one: the link, exit 5
+    const std::string p = s.write("nokey.toml", "role = \"slave\"\n[devices]\nhand = \"emulated\"\n[link]\npeer = \"127.0.0.1\"\nkey_file = \"nokey\"\n[rt]\npolicy = \"best_effort\"\n");
+    assert_int_equal(run_teleopd(s, {"--config", p}, &out), teleopd::kLink);
+    assert_non_null(strstr(out.c_str(), "nokey"));
+    // and the command line
+    assert_int_equal(run_teleopd(s, {"--bogus"}, &out), teleopd::kUsage);
+    // enforce on a kernel without PREEMPT_RT (this machine): refused, exit 3, saying what is missing
+    const std::string e = s.write("enforce.toml", std::string(kGood) + "[rt]\npolicy = \"enforce\"\n");
+    const int code = run_teleopd(s, {"--config", e}, &out);
+    std::ifstream rt_flag("/sys/kernel/realtime");
+    int realtime = 0;
+    if (!(rt_flag >> realtime) || realtime != 1) {  // on a PREEMPT_RT kernel enforce may well start
+        assert_int_equal(code, teleopd::kRealtime);
+        assert_non_null(strstr(out.c_str(), "PREEMPT_RT"));
+    }
+}
+
+static void preflight_reports_every_line(void**) {
+    Scratch s;
+    const std::string p = s.write("slave.toml", std::string(kGood) + "[rt]\npolicy = \"best_effort\"\n");
+    std::string out;
+    const int code = run_teleopd(s, {"--check", "--config", p}, &out);
+    std::printf("%s", out.c_str());
+    for (const char* line : {"PREEMPT_RT", "RLIMIT_RTPRIO", "RLIMIT_MEMLOCK", "CPU isolation", "cpu_dma_latency",
+                             "link.key_file", "hand"})
+        assert_non_null(strstr(out.c_str(), line));
+    assert_true(code == teleopd::kOk || code == teleopd::kCheckFailed);
+    // enforce on this kernel (no PREEMPT_RT here): the pre-flight says what to fix
+    const std::string q = s.write("enforce.toml", std::string(kGood) + "[rt]\npolicy = \"enforce\"\n");
+    if (run_teleopd(s, {"--check", "--config", q}, &out) == teleopd::kCheckFailed)
+        assert_non_null(strstr(out.c_str(), "FIX"));
+}
+
+// One object, pre-contact and three squeezes, as two processes; `prefix_m`/`prefix_s` run a box in
+// a network namespace ("ip netns exec NS").
+void two_boxes(const Scratch& s, const std::string& m_addr, const std::string& s_addr, int port,
+               std::vector<std::string> prefix_m, std::vector<std::string> prefix_s) {
+    const std::string tag = std::to_string(getpid());
+    const std::string sc = s.write("slave.toml", sys_test::box_config("slave", s_addr, port + 1, m_addr, port, "sys-s-" + tag,
+                                                                     "objects = [\"tennis_ball\"]"));
+    const std::string mc = s.write("master.toml", sys_test::box_config("master", m_addr, port, s_addr, port + 1, "sys-m-" + tag,
+                                                                      "operator = \"exp2\"\ntrials = 1"));
+    std::string err;
+    prefix_s.insert(prefix_s.end(), {sys_test::bin("teleopd"), "--config", sc, "--duration", "60"});
+    prefix_m.insert(prefix_m.end(), {sys_test::bin("teleopd"), "--config", mc, "--duration", "60", "--results", s.dir + "/trials.csv"});
+    tools::Child slave = tools::spawn("slave", prefix_s, s.dir + "/slave.log", &err);
+    assert_true(tools::wait_for_segment("sys-s-" + tag, 20, slave));
+    tools::Child master = tools::spawn("master", prefix_m, s.dir + "/master.log", &err);
+    const bool done = tools::wait_for(master, 60);
+    tools::signal(slave, SIGINT);
+    const bool stopped = tools::wait_for(slave, 10);
+    if (!done) { tools::signal(master, SIGKILL); tools::wait_for(master, 5); }
+    std::printf("master:\n%s\nslave:\n%s\ntrials:\n%s\n", s.read("master.log").c_str(), s.read("slave.log").c_str(),
+                s.read("trials.csv").c_str());
+    assert_true(done && master.status == 0);
+    assert_true(stopped && slave.status == 0);
+    const std::string trials = s.read("trials.csv");
+    assert_non_null(strstr(trials.c_str(), "\n1,1,kp_set,none,"));
+}
+
+static void two_processes_over_loopback(void**) {
+    Scratch s;
+    two_boxes(s, "127.0.0.1", "127.0.0.1", 47900, {}, {});
+}
+
+static void two_network_namespaces_over_veth(void**) {
+    // Two real network stacks, as two boxes: ns M (10.213.0.1) -- veth -- ns S (10.213.0.2).
+    const std::string tag = std::to_string(getpid() % 100000);
+    const std::string nm = "teleop-m" + tag, ns = "teleop-s" + tag;
+    const std::string setup = "ip netns add " + nm + " && ip netns add " + ns + " && ip link add vm" + tag +
+                              " type veth peer name vs" + tag + " && ip link set vm" + tag + " netns " + nm +
+                              " && ip link set vs" + tag + " netns " + ns + " && ip -n " + nm + " addr add 10.213.0.1/24 dev vm" +
+                              tag + " && ip -n " + ns + " addr add 10.213.0.2/24 dev vs" + tag + " && ip -n " + nm +
+                              " link set vm" + tag + " up && ip -n " + ns + " link set vs" + tag + " up && ip -n " + nm +
+                              " link set lo up && ip -n " + ns + " link set lo up";
+    const std::string teardown = "ip netns del " + nm + " 2>/dev/null; ip netns del " + ns + " 2>/dev/null";
+    if (std::system(setup.c_str()) != 0) {
+        std::system(teardown.c_str());
+        fail_msg("cannot make two network namespaces joined by a veth pair (needs root and iproute2): %s", setup.c_str());
+    }
+    Scratch s;
+    two_boxes(s, "10.213.0.1", "10.213.0.2", 47910, {"/usr/sbin/ip", "netns", "exec", nm},
+              {"/usr/sbin/ip", "netns", "exec", ns});
+    std::system(teardown.c_str());
+}
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(bad_configs_exit_2_with_their_message),
+        cmocka_unit_test(preflight_reports_every_line),
+        cmocka_unit_test(two_processes_over_loopback),
+        cmocka_unit_test(two_network_namespaces_over_veth),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
