@@ -135,7 +135,7 @@ TSAN_TESTS  := $(addprefix build/tsan/tests/,$(MT_SUITES))
 -include $(shell find build -name '*.d' 2>/dev/null)
 
 # ---- goals ------------------------------------------------------------------------------------
-.PHONY: all deps test test-default test-asan test-tsan bench latency demo clean install list
+.PHONY: all deps test test-default test-asan test-tsan bench latency demo clean install list suite
 
 all: $(BINS) $(TESTS)
 
@@ -167,6 +167,29 @@ bench: deps $(BENCHES)
 
 latency: deps build/bin/teleop-latency
 	build/bin/teleop-latency -D 10 -m -q
+
+# The simulated rig: slave and master teleopd over UDP on 127.0.0.1 (tools/teleop-demo/main.cpp).
+DEMO_BINS := build/bin/teleopd build/bin/teleop-telemetry build/bin/teleop-plot build/bin/teleop-demo
+demo: deps
+	@$(MAKE) --no-print-directory $(DEMO_BINS)
+	@build/bin/teleop-demo
+
+# Install for the rig (docs/deploy.md): PREFIX for programs and docs, DESTDIR for staging.
+PREFIX  ?= /usr/local
+DESTDIR ?=
+INSTALL_BINS := teleopd teleop-telemetry teleop-keygen teleop-latency teleop-plot
+install: $(addprefix build/bin/,$(INSTALL_BINS))
+	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/sbin $(DESTDIR)$(PREFIX)/share/doc/teleop \
+	           $(DESTDIR)/etc/systemd/system $(DESTDIR)/etc/udev/rules.d $(DESTDIR)/usr/lib/tmpfiles.d $(DESTDIR)/etc/teleop
+	install -m 0755 $(addprefix build/bin/,$(INSTALL_BINS)) $(DESTDIR)$(PREFIX)/bin/
+	install -m 0755 tools/deploy/teleop-can-setup $(DESTDIR)$(PREFIX)/sbin/
+	for u in teleopd-master.service teleopd-slave.service teleop-can@.service; do \
+	  sed 's|/usr/local|$(PREFIX)|g' tools/deploy/$$u > $(DESTDIR)/etc/systemd/system/$$u && \
+	  chmod 0644 $(DESTDIR)/etc/systemd/system/$$u; done
+	install -m 0644 tools/deploy/99-novint-falcon.rules $(DESTDIR)/etc/udev/rules.d/
+	install -m 0644 tools/deploy/teleop.conf.tmpfiles $(DESTDIR)/usr/lib/tmpfiles.d/teleop.conf
+	for c in master.toml slave.toml; do [ -e $(DESTDIR)/etc/teleop/$$c ] || install -m 0640 tools/deploy/$$c $(DESTDIR)/etc/teleop/; done
+	install -m 0644 docs/*.md $(DESTDIR)$(PREFIX)/share/doc/teleop/
 
 list:
 	@echo "modules: $(LIB_MODULES)"; echo "programs: $(PROGS)"; echo "suites: $(SUITES)"
