@@ -50,7 +50,6 @@ build/tests/test_sys_teleopd build/asan/tests/test_sys_teleopd: | build/bin/tele
 deps.tools/bench-ring    :=
 deps.tools/teleop-telemetry := ipc
 build/tests/test_ipc_telemetry_tool build/asan/tests/test_ipc_telemetry_tool: | build/bin/teleop-telemetry
-deps.tools/bench-link    := ipc/link rt
 deps.tools/udp-relay     := ipc/link rt
 deps.tools/teleop-keygen := ipc/link rt
 # suites: a test directory links its own module and that module's deps, plus tests/support

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "ipc/link/auth.hpp"
+#include "tools/bench-link/app_ticks.hpp"
 #include "ipc/link/endpoint.hpp"
 #include "ipc/link/replay.hpp"
 #include "ipc/link/udp.hpp"
@@ -218,6 +219,12 @@ int main(int argc, char** argv) {
         step_m.push_back(sm);
         step_s.push_back(ss);
     }
+    // the applications' ticks: the demo's scenario for 40 s of virtual time (homing, four objects)
+    teleop::bench::AppTicks at;
+    if (!teleop::bench::app_ticks(40.0, &at, &err)) {
+        std::fprintf(stderr, "bench-link: %s\n", err.c_str());
+        return 1;
+    }
     const double raw_rtt = median(raw_med), link_rtt = median(link_med);
     std::printf("packet_bytes: %zu\n", kPacketSize);
     std::printf("runs: %d\n", runs);
@@ -231,5 +238,13 @@ int main(int argc, char** argv) {
     std::printf("link_slave_step_us: %.3f\n", median(step_s));
     std::printf("link_rejected_packets: %llu\n", static_cast<unsigned long long>(bad));
     std::printf("udp_rtt_ratio_vs_raw: %.3f\n", raw_rtt > 0 ? link_rtt / raw_rtt : 0.0);
+    std::printf("app_ticks: %zu\n", at.master_us.size());
+    std::printf("master_tick_cpu_us: %.2f\n", median(at.master_us));
+    std::printf("master_tick_p99_us: %.2f\n", percentile(at.master_us, 0.99));
+    std::printf("master_device_loop_us: %.2f\n", median(at.master_device_us));
+    std::printf("slave_tick_cpu_us: %.2f\n", median(at.slave_us));
+    std::printf("slave_tick_p99_us: %.2f\n", percentile(at.slave_us, 0.99));
+    std::printf("slave_device_loop_us: %.2f\n", median(at.slave_device_us));
+    std::printf("tick_note: a tick is the sum of a box's loops for 1 ms; the device loops include the emulated devices' physics\n");
     return bad == 0 ? 0 : 1;
 }
