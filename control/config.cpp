@@ -147,6 +147,10 @@ std::string validate(const PreContactConfig& c) {
     if (!(std::isfinite(c.contact_lost_grace_s) && c.contact_lost_grace_s >= 0.0 &&
           c.contact_lost_grace_s < c.hold_s))
         return bad("precontact.contact_lost_grace_s", c.contact_lost_grace_s, "must be in [0, hold_s) s");
+    if (!(std::isfinite(c.cap_ramp_s) && c.cap_ramp_s >= 0.0 && c.cap_ramp_s <= c.hold_s))
+        return bad("precontact.cap_ramp_s", c.cap_ramp_s, "must be in [0, hold_s] s");
+    if (!(std::isfinite(c.ramp_from_n) && c.ramp_from_n >= 0.0))
+        return bad("precontact.ramp_from_n", c.ramp_from_n, "must be >= 0 N");
     return {};
 }
 

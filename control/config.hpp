@@ -68,9 +68,12 @@ struct EstimatorConfig {
 };
 
 struct ContactConfig {
-    int filter_window = 8;               // ticks averaged before the threshold (noise sigma / sqrt(8))
+    int filter_window = 20;              // ticks averaged before the threshold: the strain gauges are
+                                         // fresh every 2nd tick (docs/can-schedule.md), so 10 samples,
+                                         // sigma/sqrt(10); at 8 the rig saw false touches (docs/teleopd.md)
     double on_torque = 0.04;             // N*m: contact when the filtered torque rises above this
-    double off_torque = 0.02;            // N*m: contact lost when it falls below this (hysteresis)
+    double off_torque = 0.01;            // N*m: contact lost when it falls below this (hysteresis; at
+                                         // 0.02 a finger held by the coordination flickered out)
 };
 
 // Eq. (9) k_p = alpha*K_s + C, defaults Eq. (14): k_p = 1.5*(K_s - 400) + 400 = 1.5*K_s - 200.
@@ -115,7 +118,12 @@ struct PreContactConfig {
     double hold_s = 1.0;                 // "about 1 s" of contact (§4.2.2)
     double abort_force_n = 3.0;          // finger force above this during pre-contact: abort
     double release_timeout_s = 5.0;      // contact still held this long after the hold: abort
-    double contact_lost_grace_s = 0.05;  // no finger in contact for longer than this = contact lost
+    double contact_lost_grace_s = 0.15;  // no finger in contact for longer than this = contact lost
+    // Beyond the paper: during the hold the cap rises from ramp_from_n to the 2 N cap over
+    // cap_ramp_s, so every object is loaded over most of the second, not only until it reaches
+    // 2 N (a stiff object got there in 0.5 s and the estimator then saw a still finger). 0 = off.
+    double cap_ramp_s = 0.8;
+    double ramp_from_n = 0.5;
 };
 
 struct ControlConfig {

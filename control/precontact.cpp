@@ -39,7 +39,8 @@ PreContact::PreContact(const PreContactConfig& pc, const ForceConfig& force, con
       abort_force_n_(pc.abort_force_n), approach_ticks_(to_ticks(pc.approach_timeout_s, pc.tick_rate_hz)),
       hold_ticks_(to_ticks(pc.hold_s, pc.tick_rate_hz)),
       release_ticks_(to_ticks(pc.release_timeout_s, pc.tick_rate_hz)),
-      grace_ticks_(to_ticks(pc.contact_lost_grace_s, pc.tick_rate_hz)), kp_target_(law_.constant()) {}
+      grace_ticks_(to_ticks(pc.contact_lost_grace_s, pc.tick_rate_hz)),
+      ramp_ticks_(to_ticks(pc.cap_ramp_s, pc.tick_rate_hz)), ramp_from_n_(pc.ramp_from_n), kp_target_(law_.constant()) {}
 
 void PreContact::enter(PreContactState s) noexcept {
     state_ = s;
@@ -122,6 +123,10 @@ PreContactOutput PreContact::tick(const PreContactInput& in) noexcept {
     out.estimating = state_ == PreContactState::contact || state_ == PreContactState::release;
     const bool capped = state_ == PreContactState::approach || out.estimating;
     out.force_cap_n = capped ? precontact_cap_n_ : grasp_cap_n_;
+    if (state_ == PreContactState::contact && ramp_ticks_ > 0 && ticks_ < ramp_ticks_) {
+        const double from = ramp_from_n_ < precontact_cap_n_ ? ramp_from_n_ : precontact_cap_n_;
+        out.force_cap_n = from + (precontact_cap_n_ - from) * static_cast<double>(ticks_) / static_cast<double>(ramp_ticks_);
+    }
     out.kp_changed = decided_;
     out.kp_target = kp_target_;
     out.ks_paper = ks_paper_;

@@ -60,6 +60,8 @@ private:
     KpLaw law_;
     double precontact_cap_n_, grasp_cap_n_, abort_force_n_;
     long approach_ticks_, hold_ticks_, release_ticks_, grace_ticks_;
+    long ramp_ticks_;
+    double ramp_from_n_;
     PreContactState state_ = PreContactState::idle;
     PreContactAbort abort_ = PreContactAbort::none;
     long ticks_ = 0;         // in the current state

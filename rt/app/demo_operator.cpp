@@ -8,7 +8,7 @@ namespace {
 
 using control::PreContactState;
 
-constexpr int kPressTicks = 30;  // a button press, and the pause after it (ticks = ms)
+constexpr int kPressTicks = 20;  // a button press, and the pause after it (ticks = ms)
 
 // The homing gesture (drivers/falcon_emu: an axis homes when pulled out, then pushed in).
 double homing_z(double t, double z_rest, double z_back) noexcept {
@@ -27,6 +27,10 @@ double homing_z(double t, double z_rest, double z_back) noexcept {
 
 double mean_angle(const MasterView& v) noexcept {
     return (v.slave_angle[0] + v.slave_angle[1] + v.slave_angle[2]) / 3.0;
+}
+
+double max_angle(const MasterView& v) noexcept {
+    return std::max({v.slave_angle[0], v.slave_angle[1], v.slave_angle[2]});
 }
 
 bool any(const std::array<bool, kFingers>& a) noexcept { return a[0] || a[1] || a[2]; }
@@ -75,6 +79,15 @@ void DemoOperator::clutch(Phase resume, double z_to, const MasterView& v) noexce
     enter(Phase::kClutch, v);
 }
 
+// A squeeze needs travel in front: with less than squeeze_room left, clutch back first, so the
+// soft objects' low k_p still has the travel for the squeeze.
+void DemoOperator::squeeze_from_back(const MasterView& v) noexcept {
+    const int s = squeeze_;
+    if (cfg_.z_front - z_ < cfg_.squeeze_room) clutch(Phase::kSqueezeIn, cfg_.z_back, v);
+    else enter(Phase::kSqueezeIn, v);
+    squeeze_ = s;
+}
+
 void DemoOperator::move(double velocity, double dt) noexcept {
     z_ = std::clamp(z_ + velocity * dt, cfg_.z_back, cfg_.z_front);
 }
@@ -87,9 +100,10 @@ void DemoOperator::fit_point(double z, double f) noexcept {
 void DemoOperator::fit_end() noexcept {
     const double n = n_fit_;
     const double den = n * szz_ - sz_ * sz_;
-    if (n_fit_ >= 20 && den > 0.0) {
+    ++results_[static_cast<std::size_t>(trial_)].squeezes;
+    if (n_fit_ >= 10 && den > 0.0) {
         km_sum_ += (n * szf_ - sz_ * sf_) / den;  // K_m = dF_m/dz, least squares
-        ++results_[static_cast<std::size_t>(trial_)].squeezes;
+        ++results_[static_cast<std::size_t>(trial_)].fitted;
     }
     sz_ = sf_ = szz_ = szf_ = 0.0;
     n_fit_ = 0;
@@ -100,7 +114,7 @@ void DemoOperator::finish_trial(const MasterView& v, bool timed_out) noexcept {
     r.done = !timed_out;
     r.timed_out = timed_out;
     r.k_p = v.k_p;
-    r.k_m = r.squeezes > 0 ? km_sum_ / r.squeezes : 0.0;
+    r.k_m = r.fitted > 0 ? km_sum_ / r.fitted : 0.0;
     r.t_end = t_;
     km_sum_ = 0.0;
     ++trial_;
@@ -134,6 +148,7 @@ OperatorScript::Output DemoOperator::tick(const MasterView& v) noexcept {
                 if (trial_ >= cfg_.trials) { enter(Phase::kDone, v); break; }
                 t_trial_ = t_;
                 results_[static_cast<std::size_t>(trial_)].t_start = t_;
+                results_[static_cast<std::size_t>(trial_)].attempts = 1;
                 enter(Phase::kSelect, v);
             }
             break;
@@ -167,8 +182,13 @@ OperatorScript::Output DemoOperator::tick(const MasterView& v) noexcept {
             move(cfg_.v_press, dt);
             if (v.precontact != PreContactState::contact) enter(Phase::kRelease, v);
             break;
-        case Phase::kRelease:
-            move(-cfg_.v_release, dt);
+        case Phase::kRelease:  // lift off until nothing is felt, 1 cm more to be clear, then keep still
+            if (any(v.contact) || v.f_m > 0.1) {
+                move(-cfg_.v_release, dt);
+                clear_z_ = z_ - 0.01;
+            } else if (z_ > clear_z_) {
+                move(-cfg_.v_release, dt);
+            }
             if (v.precontact == PreContactState::kp_set || v.precontact == PreContactState::aborted ||
                 v.precontact == PreContactState::estimate_ready) {
                 TrialResult& r = results_[static_cast<std::size_t>(trial_)];
@@ -185,27 +205,33 @@ OperatorScript::Output DemoOperator::tick(const MasterView& v) noexcept {
                 r.ks_si = v.ks_si;
                 r.ks_confidence = v.ks_confidence;
             }
-            if (t_phase_ > cfg_.kp_settle_s && v.precontact != PreContactState::estimate_ready) {
+            if (v.precontact == PreContactState::aborted && r.attempts < cfg_.precontact_attempts) {
+                // a person tries the light touch again on the same object (the hand stays closed
+                // around it, so the experimenter does not swap it)
+                ++r.attempts;
+                enter(Phase::kStartPreContact, v);
+            } else if (t_phase_ > cfg_.kp_settle_s && v.precontact != PreContactState::estimate_ready) {
                 squeeze_ = 0;
-                enter(Phase::kSqueezeIn, v);
+                squeeze_from_back(v);
             }
             break;
         }
-        case Phase::kSqueezeIn:
-            move(cfg_.v_squeeze, dt);
+        case Phase::kSqueezeIn: {
+            // slows down as the felt force builds, as a hand does on a hard object
+            const double slow = 1.0 - v.f_m / cfg_.f_squeeze;
+            move(cfg_.v_squeeze * (slow > 0.2 ? slow : 0.2), dt);
             if (all(v.contact) && v.f_m >= cfg_.f_fit_min) fit_point(z_, v.f_m);
             if (v.f_m >= cfg_.f_squeeze || z_ >= cfg_.z_front) {
                 fit_end();
                 enter(Phase::kSqueezeOut, v);
             }
             break;
+        }
         case Phase::kSqueezeOut:
             move(-cfg_.v_squeeze, dt);
             if (!any(v.contact) && v.f_m < 0.05) {
                 if (++squeeze_ < cfg_.squeezes) {
-                    const int s = squeeze_;
-                    enter(Phase::kSqueezeIn, v);
-                    squeeze_ = s;
+                    squeeze_from_back(v);
                 } else {
                     finish_trial(v, false);
                     enter(Phase::kOpen, v);
@@ -216,7 +242,7 @@ OperatorScript::Output DemoOperator::tick(const MasterView& v) noexcept {
             break;
         case Phase::kOpen: {
             move(-cfg_.v_release, dt);
-            if (mean_angle(v) <= cfg_.open_angle) {
+            if (max_angle(v) <= cfg_.open_angle) {  // every finger clear: the object can be swapped
                 enter(Phase::kWaitReady, v);
             } else if (z_ <= cfg_.z_back) {
                 clutch(Phase::kOpen, cfg_.z_front, v);

@@ -19,13 +19,15 @@ struct DemoOperatorConfig {
     int squeezes = 3;
     std::array<std::uint8_t, 4> button_of{0x08, 0x04, 0x02, 0x01};
     double z_back = 0.090, z_front = 0.165, z_rest = 0.110;  // m, the usable workspace along z
-    double v_approach = 0.08, v_press = 0.015, v_release = 0.08, v_squeeze = 0.05;  // m/s
+    double v_approach = 0.10, v_press = 0.015, v_release = 0.10, v_squeeze = 0.06;  // m/s
     double press_room = 0.025;    // m of travel kept in front for the pre-contact press
+    double squeeze_room = 0.05;   // m of travel a squeeze needs in front (plush doll at 150 deg/m)
     double f_squeeze = 1.8;       // N felt: the squeeze turns back here
     double f_fit_min = 0.2;       // N: K_m is fitted over [f_fit_min, f_squeeze]
     double open_angle = 0.35;     // rad: the hand is open again (objects touch from 0.45 rad)
-    double kp_settle_s = 0.7;     // wait after k_p is decided (the ramp is 0.5 s)
+    double kp_settle_s = 0.6;     // wait after k_p is decided (the ramp is 0.5 s)
     double timeout_s = 40.0;      // per trial: give up, record it as failed
+    int precontact_attempts = 3;  // an aborted pre-contact is tried again, up to this many in all
 };
 
 struct TrialResult {
@@ -34,8 +36,10 @@ struct TrialResult {
     control::PreContactAbort abort = control::PreContactAbort::none;
     double ks_paper = 0.0, ks_si = 0.0, ks_confidence = 0.0;
     double k_p = 0.0;             // rad/m after the ramp
-    double k_m = 0.0;             // N/m, felt, mean over the squeezes
-    int squeezes = 0;             // squeezes whose fit had enough points
+    double k_m = 0.0;             // N/m, felt, mean over the fitted squeezes
+    int squeezes = 0;             // squeezes done
+    int fitted = 0;               // squeezes whose K_m fit had enough points (>= 10 with all in contact)
+    int attempts = 0;             // pre-contacts tried on this object
     double max_finger_force = 0.0, max_f_m = 0.0;
     double t_start = 0.0, t_end = 0.0;  // s
 };
@@ -62,13 +66,14 @@ private:
     bool toggle_fingers(const MasterView& v, bool want_selected) noexcept;  // true when done
     void clutch(Phase resume, double z_to, const MasterView& v) noexcept;
     void move(double velocity, double dt) noexcept;
+    void squeeze_from_back(const MasterView& v) noexcept;
     void finish_trial(const MasterView& v, bool timed_out) noexcept;
     void fit_point(double z, double f) noexcept;
     void fit_end() noexcept;
 
     DemoOperatorConfig cfg_;
     Phase phase_ = Phase::kHoming, resume_ = Phase::kDone;
-    double z_, clutch_to_ = 0.0, t_ = 0.0, t_phase_ = 0.0, t_trial_ = 0.0;
+    double z_, clutch_to_ = 0.0, clear_z_ = 0.0, t_ = 0.0, t_phase_ = 0.0, t_trial_ = 0.0;
     bool started_ = false, clutch_released_ = false;
     std::uint8_t buttons_ = 0;
     int press_ticks_ = 0, finger_ = 0;

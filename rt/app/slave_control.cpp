@@ -50,6 +50,10 @@ void SlaveControl::follow(const link::MasterCommand& cmd) noexcept {
 void SlaveControl::observe(const HandSample& h, bool estimating) noexcept {
     sample_ = h;
     have_sample_ = true;
+    // open between pre-contacts (not during one: the approach itself starts open)
+    if (prev_mode_ != link::Mode::kPreContact && h.angle[0] < kOpenAngle && h.angle[1] < kOpenAngle &&
+        h.angle[2] < kOpenAngle)
+        opened_ = true;
     EstimatorSample e;
     e.object_serial = serial_;
     e.estimating = estimating ? 1 : 0;
@@ -74,8 +78,15 @@ void SlaveControl::step(rt::Nanos now) noexcept {
     if (live) {
         const link::Mode mode = link_.command().mode;
         if (mode == link::Mode::kPreContact && prev_mode_ != link::Mode::kPreContact) {
-            ++serial_;  // a new pre-contact is a new object: the estimators start again
-            ++counters_.trials;
+            ++serial_;  // a new pre-contact: the estimators start again
+            ++counters_.precontacts;
+            // The experimenter can only swap the object while the hand is open: a new pre-contact
+            // after the fingers opened is a new object, one without is a retry on the same one.
+            if (opened_) {
+                ++placed_;
+                ++counters_.trials;
+                opened_ = false;
+            }
         }
         prev_mode_ = mode;
     }
@@ -109,10 +120,13 @@ void SlaveControl::step(rt::Nanos now) noexcept {
         setpoint_.action = HandAction::kHold;
         view_.state = link_.epoch() > 0 ? link::SlaveState::kHolding : link::SlaveState::kIdle;
     }
-    setpoint_.object_serial = serial_;
+    setpoint_.object_serial = placed_;
     if (!hand_out_.try_push(setpoint_)) ++counters_.setpoint_dropped;
 
     latest(est_in_, view_.stiffness);
+    // The converged flag can drop for an update or two as data arrives (its threshold is a band on
+    // the running std); the last converged K_s of this object stands until a newer one.
+    if (view_.stiffness.valid && view_.stiffness.object_serial == serial_) reported_ = view_.stiffness;
 
     link::SlaveReport r;
     r.state = view_.state;
@@ -122,9 +136,9 @@ void SlaveControl::step(rt::Nanos now) noexcept {
         if (view_.contact[u]) r.contact |= static_cast<std::uint8_t>(1u << i);
     }
     r.angle = sample_.angle;
-    const bool current = view_.stiffness.object_serial == serial_ && view_.stiffness.valid;
-    r.k_s = current ? view_.stiffness.ks_si : 0.0;
-    r.k_s_confidence = current ? view_.stiffness.confidence : 0.0;
+    const bool current = reported_.object_serial == serial_ && reported_.valid;
+    r.k_s = current ? reported_.ks_si : 0.0;
+    r.k_s_confidence = current ? reported_.confidence : 0.0;
     link_.send(now, r);
     publish(now, estimating);
 }

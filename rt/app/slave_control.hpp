@@ -32,7 +32,8 @@ struct SlaveControlCounters {
     std::uint64_t hold_ticks = 0;      // ticks without a live link
     std::uint64_t estimator_dropped = 0;
     std::uint64_t setpoint_dropped = 0;
-    std::uint64_t trials = 0;          // pre-contacts started (objects placed)
+    std::uint64_t precontacts = 0;     // pre-contacts started (each resets the estimators)
+    std::uint64_t trials = 0;          // those that began with the hand open: a new object
 };
 
 // What the loop shows the telemetry (one writer: this loop).
@@ -80,8 +81,13 @@ private:
     bool have_sample_ = false;
     bool have_applied_ = false;
     link::Mode prev_mode_ = link::Mode::kIdle;
-    std::uint32_t serial_ = 0;
+    std::uint32_t serial_ = 0;   // pre-contacts: the estimators' object
+    std::uint32_t placed_ = 0;   // objects placed (the emulated experimenter's trial list)
+    bool opened_ = true;         // the fingers were open since the last placement
+    // Open enough to take an object out: below every object's contact angle (docs/objects.md).
+    static constexpr double kOpenAngle = 0.40;
     HandSetpoint setpoint_{};
+    StiffnessReport reported_{};  // the K_s sent to the master: this object's last converged one
     SlaveView view_{};
     SlaveControlCounters counters_;
     ipc::ChannelWriter* tm_control_ = nullptr;

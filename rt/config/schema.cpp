@@ -99,6 +99,8 @@ std::vector<Spec> schema(TeleopConfig& c) {
         dbl("control.precontact.abort_force_n", &p.abort_force_n),
         dbl("control.precontact.release_timeout_s", &p.release_timeout_s),
         dbl("control.precontact.contact_lost_grace_s", &p.contact_lost_grace_s),
+        dbl("control.precontact.cap_ramp_s", &p.cap_ramp_s),
+        dbl("control.precontact.ramp_from_n", &p.ramp_from_n),
 
         integer("control.estimator.update_period_ticks", &e.update_period_ticks, -kInf, kInf, "an integer"),
         Spec{"control.estimator.average_within_step", Type::kBool, &e.average_within_step},

@@ -14,6 +14,8 @@ namespace {
 void hysteresis(void**) {
     ContactConfig cfg;
     cfg.filter_window = 1;  // raw thresholds: on 0.04, off 0.02 N*m
+    cfg.on_torque = 0.04;
+    cfg.off_torque = 0.02;
     ContactDetector d(cfg);
     assert_true(d.update(0.03, 0.10) == Edge::none);
     assert_false(d.in_contact());
@@ -32,6 +34,8 @@ void hysteresis(void**) {
 void contact_angle_is_last_quiet_angle(void**) {
     ContactConfig cfg;
     cfg.filter_window = 1;
+    cfg.on_torque = 0.04;
+    cfg.off_torque = 0.02;
     ContactDetector d(cfg);
     d.update(0.0, 0.50);
     d.update(0.01, 0.51);   // still below off_torque: candidate
@@ -41,7 +45,7 @@ void contact_angle_is_last_quiet_angle(void**) {
 }
 
 // Noise of the strain gauge alone (sigma 0.02 N*m, no load) must not look like contact: with the
-// default 8-tick filter a false touch is a > 5.6-sigma event.
+// default 20-tick filter (10 fresh strain samples) a false touch is a > 6-sigma event.
 void noise_alone_is_not_contact(void**) {
     ContactDetector d{ContactConfig{}};
     std::mt19937_64 rng(11);

@@ -19,7 +19,12 @@ using A = PreContactAbort;
 
 namespace {
 
-PreContact machine() { return PreContact{PreContactConfig{}, ForceConfig{}, MappingConfig{}}; }
+// The tick counts below are written for a 50 ms contact-lost grace (the default is 150 ms).
+PreContact machine() {
+    PreContactConfig pc;
+    pc.contact_lost_grace_s = 0.05;
+    return PreContact{pc, ForceConfig{}, MappingConfig{}};
+}
 
 PreContactInput in(std::array<bool, kFingers> contact = {}, std::array<double, kFingers> force = {},
                    bool valid = false, double ks_paper = 0.0) {
@@ -63,8 +68,17 @@ void happy_path(void**) {
     assert_true(o.force_cap_n == 2.0 && !o.estimating);
     o = m.tick(in({true, true, true}, {0.5, 0.5, 0.4}));
     expect(o, S::contact);
-    assert_true(o.estimating && o.force_cap_n == 2.0);
-    for (int i = 1; i < 999; ++i) expect(m.tick(in({true, true, true}, {1.9, 1.9, 1.9})), S::contact);
+    // the cap ramps from 0.5 N to 2 N over the first 0.8 s of the hold, then stands at 2 N
+    assert_true(o.estimating && std::fabs(o.force_cap_n - (0.5 + 1.5 / 800.0)) < 1e-12);
+    double last_cap = o.force_cap_n;
+    for (int i = 1; i < 999; ++i) {
+        o = m.tick(in({true, true, true}, {1.9, 1.9, 1.9}));
+        expect(o, S::contact);
+        assert_true(o.force_cap_n >= last_cap && o.force_cap_n <= 2.0);
+        last_cap = o.force_cap_n;
+        if (i == 399) assert_true(std::fabs(o.force_cap_n - 1.25) < 1e-12);
+    }
+    assert_true(last_cap == 2.0);
     o = m.tick(in({true, true, true}, {2.0, 2.0, 2.0}));  // hold of 1 s complete
     expect(o, S::release);
     assert_true(o.estimating);

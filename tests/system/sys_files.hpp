@@ -54,7 +54,6 @@ inline std::string box_config(const char* role, const std::string& self, int sel
                     "\nkey_file = \"link.key\"\nlost_after = 250\n[rt]\npolicy = \"best_effort\"\n"
                     "io = { priority = 60, cpu = -1 }\nlink = { priority = 55, cpu = -1 }\n"
                     "estimator = { priority = 50, cpu = -1 }\n[telemetry]\nname = \"" + segment + "\"\n";
-    t += "[control.contact]\nfilter_window = 20\noff_torque = 0.01\n[control.precontact]\ncontact_lost_grace_s = 0.15\n";
     return t + "[emulation]\n" + emulation + "\n";
 }
 

@@ -1,75 +1,44 @@
-// Both boxes in one process, in virtual time: master and slave applications built from real
-// config text, joined by the in-memory faulty link, every loop on one LockstepRunner. The same
-// steps teleopd runs on the real-time runner; here thousands of ticks take milliseconds.
+// The system suites' rig: both boxes (rt/app/lockstep_rig.hpp) on one LockstepRunner, with a
+// monitor of the safety invariants and, with SYS_TRACE set, a 50 Hz trace of both views.
 #pragma once
 
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
 #include <string>
-#include <unistd.h>
 
-#include "ipc/link/auth.hpp"
-#include "ipc/link/memory_link.hpp"
-#include "rt/app/master_app.hpp"
-#include "rt/app/slave_app.hpp"
-#include "rt/config/config.hpp"
+#include "rt/app/lockstep_rig.hpp"
 #include "rt/lockstep_runner.hpp"
 
 namespace sys_test {
 
 using namespace teleop;
 
-inline std::string temp_key() {
-    char dir[] = "/tmp/teleop-sys-XXXXXX";
-    if (mkdtemp(dir) == nullptr) return "";
-    const std::string path = std::string(dir) + "/link.key";
-    std::string err;
-    if (!link::write_key_file(path, &err)) std::fprintf(stderr, "key: %s\n", err.c_str());
-    return path;
-}
-
-inline std::string config_text(const char* role, const std::string& key, const char* extra) {
-    std::string t = std::string("role = \"") + role + "\"\n";
-    t += std::string("[devices]\n") + (role[0] == 'm' ? "falcon" : "hand") + " = \"emulated\"\n";
-    t += "[link]\npeer = \"127.0.0.1\"\npeer_port = " + std::string(role[0] == 'm' ? "2" : "1") +
-         "\nbind = \"127.0.0.1\"\nbind_port = " + (role[0] == 'm' ? "1" : "2") + "\nkey_file = \"" + key + "\"\n";
-    t += "[rt]\npolicy = \"best_effort\"\n";
-    t += extra;
-    return t;
-}
-
 struct Rig {
-    std::string key = temp_key();
-    link::MemoryLink wire{7, link::PeerAddr{0x7F000001, 1}, link::PeerAddr{0x7F000001, 2}};
-    std::unique_ptr<app::MasterApp> master;
-    std::unique_ptr<app::SlaveApp> slave;
+    app::LockstepRig boxes;
+    link::MemoryLink& wire = boxes.wire();
+    app::MasterApp* master = nullptr;
+    app::SlaveApp* slave = nullptr;
     rt::LockstepRunner runner{42};
     std::string error;
 
     // objects: the slave's [emulation] objects array; trials: how many the scripted operator runs.
-    bool build(const char* objects, int trials, const char* master_extra = "", const char* slave_extra = "") {
-        config::TeleopConfig mc, sc;
-        const std::string me = std::string(master_extra) + "[emulation]\noperator = \"exp2\"\ntrials = " +
-                               std::to_string(trials) + "\n";
-        const std::string se = std::string(slave_extra) + "[emulation]\nobjects = " + objects + "\n";
-        if (!config::parse_config(config_text("master", key, me.c_str()), "master.toml", &mc, &error)) return false;
-        if (!config::parse_config(config_text("slave", key, se.c_str()), "slave.toml", &sc, &error)) return false;
-        app::MasterOptions mo;
-        mo.datagram = &wire.a();
-        mo.nonce_seed = 11;
-        app::SlaveOptions so;
-        so.datagram = &wire.b();
-        so.nonce_seed = 22;
-        master = app::MasterApp::create(mc, mo, &error);
-        if (!master) return false;
-        slave = app::SlaveApp::create(sc, so, &error);
-        if (!slave) return false;
-        if (error = slave->start(); !error.empty()) return false;
-        if (error = master->start(); !error.empty()) return false;
+    bool build(const char* objects, int trials, const char* master_extra = "", const char* slave_extra = "",
+               unsigned seed = 1) {
+        app::RigSpec spec;
+        spec.seed = seed;
+        if (const char* s = std::getenv("SYS_SEED")) spec.seed = static_cast<unsigned>(std::atoi(s));
+        spec.objects = objects;
+        spec.trials = trials;
+        spec.master_extra = master_extra;
+        spec.slave_extra = slave_extra;
+        if (!boxes.build(spec, &error)) return false;
+        master = &boxes.master();
+        slave = &boxes.slave();
+        const app::LoopSpec w = boxes.wire_loop();
+        runner.add(*w.step, w.period, 0, w.priority, w.name);
         for (auto& l : slave->loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
         for (auto& l : master->loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
-        runner.add(wire_step_, rt::kMillisecond, 0, 100, "wire");
         monitor.rig = this;
         runner.add(monitor, rt::kMillisecond, 0, -2, "monitor");
         if (std::getenv("SYS_TRACE") != nullptr) {
@@ -114,11 +83,6 @@ struct Rig {
     }
 
 private:
-    struct WireStep final : rt::Step {
-        link::MemoryLink* w;
-        explicit WireStep(link::MemoryLink* l) : w(l) {}
-        void step(rt::Nanos now) noexcept override { w->advance(now); }
-    } wire_step_{&wire};
     struct TraceStep final : rt::Step {
         Rig* rig = nullptr;
         void step(rt::Nanos now) noexcept override {

@@ -12,9 +12,6 @@ using namespace teleop;
 
 namespace {
 
-const char* kControl = "[control.contact]\nfilter_window = 20\noff_torque = 0.01\n"
-                       "[control.precontact]\ncontact_lost_grace_s = 0.15\n";
-
 // Runs in 1 ms steps until `pred` holds or `limit` passes; true if it held.
 template <class P>
 bool run_until(sys_test::Rig& rig, rt::Nanos limit, P pred) {
@@ -29,7 +26,7 @@ bool run_until(sys_test::Rig& rig, rt::Nanos limit, P pred) {
 
 static void link_cut_mid_squeeze(void**) {
     sys_test::Rig rig;
-    assert_true(rig.build(R"(["tennis_ball"])", 1, kControl, kControl));
+    assert_true(rig.build(R"(["tennis_ball"])", 1));
     const app::DemoOperator& op = *rig.master->demo();
     const app::MasterView& m = rig.master->control().view();
     const app::SlaveView& s = rig.slave->control().view();
@@ -66,7 +63,7 @@ static void link_cut_mid_squeeze(void**) {
 
 static void lossy_link_keeps_the_caps(void**) {
     sys_test::Rig rig;
-    assert_true(rig.build(R"(["ocean_ball", "toy_egg"])", 2, kControl, kControl));
+    assert_true(rig.build(R"(["ocean_ball", "toy_egg"])", 2));
     link::LinkFaults f;
     f.loss = 0.05;
     f.burst_start = 0.002;

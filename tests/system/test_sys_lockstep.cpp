@@ -14,9 +14,7 @@ using hand_emu::ObjectId;
 
 static void exp2_four_objects(void**) {
     sys_test::Rig rig;
-    const char* control = "[control.contact]\nfilter_window = 20\noff_torque = 0.01\n"
-                          "[control.precontact]\ncontact_lost_grace_s = 0.15\n";
-    const bool built = rig.build(R"(["plush_doll", "ocean_ball", "tennis_ball", "toy_egg"])", 4, control, control);
+    const bool built = rig.build(R"(["plush_doll", "ocean_ball", "tennis_ball", "toy_egg"])", 4);
     if (!built) std::fprintf(stderr, "build: %s\n", rig.error.c_str());
     assert_true(built);
     const bool done = rig.run(200 * rt::kSecond);
@@ -26,9 +24,9 @@ static void exp2_four_objects(void**) {
     for (int i = 0; i < op.trials_done(); ++i) {
         const app::TrialResult& r = op.result(i);
         std::printf("trial %d: %s pc=%s abort=%s K_s=%.1f (si %.3f conf %.2f) k_p=%.0f deg/m K_m=%.1f N/m "
-                    "squeezes=%d maxF=%.2f N maxFm=%.2f N  %.1f-%.1f s\n",
+                    "attempts=%d squeezes=%d (%d fitted) maxF=%.2f N maxFm=%.2f N  %.1f-%.1f s\n",
                     i, r.done ? "done" : "TIMEOUT", control::to_string(r.precontact), control::to_string(r.abort),
-                    r.ks_paper, r.ks_si, r.ks_confidence, r.k_p / control::kRadPerDeg, r.k_m, r.squeezes,
+                    r.ks_paper, r.ks_si, r.ks_confidence, r.k_p / control::kRadPerDeg, r.k_m, r.attempts, r.squeezes, r.fitted,
                     r.max_finger_force, r.max_f_m, r.t_start, r.t_end);
     }
     assert_true(done);
@@ -43,6 +41,7 @@ static void exp2_four_objects(void**) {
         assert_true(r.done);
         assert_true(r.precontact == control::PreContactState::kp_set);
         assert_int_equal(r.squeezes, 3);
+        assert_true(r.fitted >= 2);  // the felt K_m needs a clean loading run; a hard object can overshoot one
         assert_true(std::fabs(r.ks_paper - truth) < 0.10 * truth);
         if (i > 0) assert_true(r.k_p > op.result(i - 1).k_p);  // Eq. (14): stiffer object, larger k_p
     }

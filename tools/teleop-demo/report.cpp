@@ -36,7 +36,7 @@ bool read_trials(const std::string& path, std::vector<TrialRow>* rows, std::stri
         std::stringstream ss(line);
         std::string item;
         while (std::getline(ss, item, ',')) f.push_back(item);
-        if (f.size() < 12) {
+        if (f.size() < 14) {
             *error = path + ": malformed row '" + line + "'";
             return false;
         }
@@ -51,8 +51,10 @@ bool read_trials(const std::string& path, std::vector<TrialRow>* rows, std::stri
         r.kp_deg = std::stod(f[7]);
         r.km_felt = std::stod(f[8]);
         r.squeezes = std::stoi(f[9]);
-        r.max_force = std::stod(f[10]);
-        r.max_fm = std::stod(f[11]);
+        r.fitted = std::stoi(f[10]);
+        r.attempts = std::stoi(f[11]);
+        r.max_force = std::stod(f[12]);
+        r.max_fm = std::stod(f[13]);
         rows->push_back(r);
     }
     return true;
@@ -78,12 +80,15 @@ int print_table(std::FILE* out, const config::TeleopConfig& slave, const config:
         // Eq. (12): F_m = k_f * F_s, so K_m = k_f * k_p * K_s (docs/mapping.md); the paper-scale product
         const double km_var = k_f * r.kp_deg * r.ks_paper;
         const double km_const = k_f * m.kp_constant_deg_per_m * r.ks_paper;
-        const bool ok = r.done && r.precontact == "kp_set" && r.squeezes >= 3 && o && std::fabs(err) <= max_error;
+        const bool ok = r.done && r.precontact == "kp_set" && r.squeezes >= 3 && r.fitted >= 1 && o &&
+                        std::fabs(err) <= max_error;
         bad += ok ? 0 : 1;
-        std::fprintf(out, "%-16s %9.1f %9.1f %6.1f%% %8.0f %10.0f %10.0f %8s %8s %9.1f %s%s%s\n",
+        const std::string tries = r.attempts > 1 ? " (attempt " + std::to_string(r.attempts) + ")" : "";
+        std::fprintf(out, "%-16s %9.1f %9.1f %6.1f%% %8.0f %10.0f %10.0f %8s %8s %9.1f %s%s%s%s\n",
                      o ? o->name : "?", truth, r.ks_paper, 100.0 * err, r.kp_deg, km_var, km_const,
                      i ? pct(km_var, prev_var).c_str() : "", i ? pct(km_const, prev_const).c_str() : "", r.km_felt,
-                     r.precontact.c_str(), r.abort == "none" ? "" : (": " + r.abort).c_str(), ok ? "" : "  <- FAILED");
+                     r.precontact.c_str(), tries.c_str(), r.abort == "none" ? "" : (": " + r.abort).c_str(),
+                     ok ? "" : "  <- FAILED");
         prev_var = km_var;
         prev_const = km_const;
     }

@@ -1,0 +1,56 @@
+#include "rt/app/lockstep_rig.hpp"
+
+#include <cstdlib>
+#include <unistd.h>
+
+#include "ipc/link/auth.hpp"
+#include "rt/config/config.hpp"
+
+namespace teleop::app {
+
+LockstepRig::LockstepRig() : wire_(7, link::PeerAddr{0x7F000001, 1}, link::PeerAddr{0x7F000001, 2}) {}
+
+LockstepRig::~LockstepRig() {
+    if (!key_.empty()) unlink(key_.c_str());
+    if (!dir_.empty()) rmdir(dir_.c_str());
+}
+
+std::string LockstepRig::config_text(const char* role, const std::string& key, const std::string& extra) {
+    const bool m = role[0] == 'm';
+    return std::string("role = \"") + role + "\"\n[devices]\n" + (m ? "falcon" : "hand") +
+           " = \"emulated\"\n[link]\npeer = \"127.0.0.1\"\npeer_port = " + (m ? "2" : "1") +
+           "\nbind = \"127.0.0.1\"\nbind_port = " + (m ? "1" : "2") + "\nkey_file = \"" + key +
+           "\"\n[rt]\npolicy = \"best_effort\"\n" + extra;
+}
+
+bool LockstepRig::build(const RigSpec& spec, std::string* error) {
+    char dir[] = "/tmp/teleop-rig-XXXXXX";
+    if (mkdtemp(dir) == nullptr) {
+        *error = "cannot make a scratch directory in /tmp";
+        return false;
+    }
+    dir_ = dir;
+    key_ = dir_ + "/link.key";
+    if (!link::write_key_file(key_, error)) return false;
+    config::TeleopConfig mc, sc;
+    const std::string seed = "seed = " + std::to_string(spec.seed) + "\n";
+    const std::string me = spec.master_extra + "\n[emulation]\noperator = \"exp2\"\ntrials = " + std::to_string(spec.trials) + "\n" + seed;
+    const std::string se = spec.slave_extra + "\n[emulation]\nobjects = " + spec.objects + "\n" + seed;
+    if (!config::parse_config(config_text("master", key_, me), "master.toml", &mc, error)) return false;
+    if (!config::parse_config(config_text("slave", key_, se), "slave.toml", &sc, error)) return false;
+    MasterOptions mo;
+    mo.datagram = &wire_.a();
+    mo.nonce_seed = 11;
+    SlaveOptions so;
+    so.datagram = &wire_.b();
+    so.nonce_seed = 22;
+    master_ = MasterApp::create(mc, mo, error);
+    if (!master_) return false;
+    slave_ = SlaveApp::create(sc, so, error);
+    if (!slave_) return false;
+    if (*error = slave_->start(); !error->empty()) return false;
+    if (*error = master_->start(); !error->empty()) return false;
+    return true;
+}
+
+}  // namespace teleop::app

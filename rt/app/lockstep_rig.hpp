@@ -1,0 +1,56 @@
+// Both boxes in one process, in virtual time: master and slave applications built from real
+// config text (emulated devices, the scripted operator), joined by the in-memory faulty link. The
+// system suites and the benchmarks give its loops to a LockstepRunner: the same steps teleopd runs
+// on the real-time runner, thousands of ticks in milliseconds.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ipc/link/memory_link.hpp"
+#include "rt/app/loop_spec.hpp"
+#include "rt/app/master_app.hpp"
+#include "rt/app/slave_app.hpp"
+
+namespace teleop::app {
+
+struct RigSpec {
+    std::string objects = R"(["tennis_ball"])";  // the slave's emulation.objects
+    int trials = 1;                              // the scripted operator's emulation.trials
+    std::string master_extra, slave_extra;       // more TOML for each box's config
+    unsigned seed = 1;                           // emulation.seed of both boxes (sensor noise)
+};
+
+class LockstepRig {
+public:
+    LockstepRig();
+    ~LockstepRig();
+    // Start-up: a key in a scratch directory, both configs, both apps and their devices.
+    bool build(const RigSpec& spec, std::string* error);
+
+    std::vector<LoopSpec> slave_loops() { return slave_->loops(); }
+    std::vector<LoopSpec> master_loops() { return master_->loops(); }
+    LoopSpec wire_loop() { return {&wire_step_, "wire", rt::kMillisecond, 100, -1}; }  // before the boxes
+
+    link::MemoryLink& wire() noexcept { return wire_; }
+    MasterApp& master() noexcept { return *master_; }
+    SlaveApp& slave() noexcept { return *slave_; }
+
+    // One box's config for the rig (the in-memory link's addresses, best-effort RT, emulated devices).
+    static std::string config_text(const char* role, const std::string& key, const std::string& extra);
+
+private:
+    struct WireStep final : rt::Step {
+        link::MemoryLink* w;
+        explicit WireStep(link::MemoryLink* l) : w(l) {}
+        void step(rt::Nanos now) noexcept override { w->advance(now); }
+    };
+    std::string dir_, key_;
+    link::MemoryLink wire_;
+    WireStep wire_step_{&wire_};
+    std::unique_ptr<MasterApp> master_;
+    std::unique_ptr<SlaveApp> slave_;
+};
+
+}  // namespace teleop::app
