@@ -46,7 +46,7 @@ deps.tools/teleop-demo    := tools/common rt/config control drivers/hand_emu ipc
 deps.tools/bench-latency := rt
 deps.tools/bench-can     := drivers/hand_emu drivers/barrett drivers/can rt
 build/tests/test_rt_latency_format build/asan/tests/test_rt_latency_format: | build/bin/teleop-latency
-build/tests/test_sys_teleopd build/asan/tests/test_sys_teleopd: | build/bin/teleopd
+build/tests/test_sys_teleopd build/asan/tests/test_sys_teleopd: | build/bin/teleopd build/bin/udp-relay
 deps.tools/bench-ring    :=
 deps.tools/teleop-telemetry := ipc
 build/tests/test_ipc_telemetry_tool build/asan/tests/test_ipc_telemetry_tool: | build/bin/teleop-telemetry

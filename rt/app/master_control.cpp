@@ -121,6 +121,7 @@ void MasterControl::step(rt::Nanos now) noexcept {
     const control::FalconForce f = force_.tick(view_.finger_force);  // Eq. (12)
     const double scale = view_.homed && !tripped ? d.force_scale : 0.0;
     view_.f_m = f.f_m * scale;
+    if (view_.f_m > counters_.max_f_m) counters_.max_f_m = view_.f_m;
     ForceCommand fc;
     fc.force = {f.fx * scale, f.fy * scale, f.fz * scale};
     if (!force_out_.try_push(fc)) ++counters_.force_dropped;

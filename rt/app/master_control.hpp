@@ -64,6 +64,7 @@ public:
 struct MasterControlCounters {
     std::uint64_t ticks = 0, stale_grip = 0, force_dropped = 0, operator_dropped = 0;
     std::uint64_t precontacts = 0, kp_changes = 0;
+    double max_f_m = 0.0;  // N, the largest force feedback commanded
 };
 
 class MasterControl final : public rt::Step {

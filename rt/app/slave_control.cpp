@@ -63,6 +63,8 @@ void SlaveControl::observe(const HandSample& h, bool estimating) noexcept {
         view_.contact[u] = contact_[u].in_contact();
         // filtered torque: one raw strain sample carries ±0.4 N of noise at the fingertip
         view_.force[u] = contact_[u].filtered_torque() / cfg_.finger_lever_m;
+        if (view_.force[u] > counters_.max_force) counters_.max_force = view_.force[u];
+        if (estimating && view_.force[u] > counters_.max_precontact_force) counters_.max_precontact_force = view_.force[u];
         e.angle[u] = h.angle[u];
         e.torque[u] = h.torque[u];
         e.contact_angle[u] = contact_[u].contact_angle();

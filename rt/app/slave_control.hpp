@@ -34,6 +34,8 @@ struct SlaveControlCounters {
     std::uint64_t setpoint_dropped = 0;
     std::uint64_t precontacts = 0;     // pre-contacts started (each resets the estimators)
     std::uint64_t trials = 0;          // those that began with the hand open: a new object
+    double max_force = 0.0;            // N, the largest filtered F_si seen (grasp cap check)
+    double max_precontact_force = 0.0; // N, the same while the master's mode was pre-contact
 };
 
 // What the loop shows the telemetry (one writer: this loop).

@@ -122,6 +122,54 @@ void two_boxes(const Scratch& s, const std::string& m_addr, const std::string& s
     assert_non_null(strstr(trials.c_str(), "\n1,1,kp_set,none,"));
 }
 
+// Master and slave as processes with the fault-injecting relay between them: loss, bursts,
+// duplicates, reordering, delay, corruption, and forged packets from another address, with another
+// key, and replays. The pre-contact and the grasp still run; every forgery is dropped and counted;
+// the caps hold (the boxes' own maxima in their summaries).
+static void two_processes_through_a_faulty_relay(void**) {
+    Scratch s;
+    const std::string tag = std::to_string(getpid());
+    std::string err;
+    std::string other_key = s.dir + "/other.key";
+    teleop::link::write_key_file(other_key, &err);
+    const std::string sc = s.write("slave.toml", sys_test::box_config("slave", "127.0.0.1", 47933, "127.0.0.1", 47932,
+                                                                     "rly-s-" + tag, "objects = [\"ocean_ball\"]"));
+    const std::string mc = s.write("master.toml", sys_test::box_config("master", "127.0.0.1", 47930, "127.0.0.1", 47931,
+                                                                      "rly-m-" + tag, "operator = \"exp2\"\ntrials = 1"));
+    tools::Child relay = tools::spawn(
+        "relay", {sys_test::bin("udp-relay"), "--listen-master", "47931", "--listen-slave", "47932", "--master",
+                  "127.0.0.1:47930", "--slave", "127.0.0.1:47933", "--seed", "5", "--duration", "70", "--drop", "0.03",
+                  "--burst", "0.002,0.3", "--reorder", "0.03", "--dup", "0.03", "--corrupt", "0.01", "--jitter", "1",
+                  "--forge-addr-every", "50", "--forge-key", other_key, "--forge-every", "40", "--replay-every", "30"},
+        s.dir + "/relay.log", &err);
+    assert_true(relay.pid > 0);
+    tools::Child slave = tools::spawn("slave", {sys_test::bin("teleopd"), "--config", sc, "--duration", "65"},
+                                      s.dir + "/slave.log", &err);
+    assert_true(tools::wait_for_segment("rly-s-" + tag, 20, slave));
+    tools::Child master = tools::spawn("master", {sys_test::bin("teleopd"), "--config", mc, "--duration", "65", "--results",
+                                                  s.dir + "/trials.csv"},
+                                       s.dir + "/master.log", &err);
+    const bool done = tools::wait_for(master, 70);
+    tools::signal(slave, SIGINT);
+    tools::wait_for(slave, 10);
+    tools::signal(relay, SIGINT);
+    tools::wait_for(relay, 5);
+    if (!done) { tools::signal(master, SIGKILL); tools::wait_for(master, 5); }
+    const std::string ml = s.read("master.log"), sl = s.read("slave.log");
+    std::printf("master:\n%s\nslave:\n%s\nrelay:\n%s\ntrials:\n%s\n", ml.c_str(), sl.c_str(), s.read("relay.log").c_str(),
+                s.read("trials.csv").c_str());
+    assert_true(done && master.status == 0 && slave.status == 0);
+    assert_non_null(strstr(s.read("trials.csv").c_str(), "\n1,1,kp_set,none,"));
+    // every kind of forgery was seen and dropped for its reason (the relay aims them at one side each)
+    const std::string both = ml + sl;
+    for (const char* reason : {"wrong_peer", "unauthenticated", "replayed"}) assert_non_null(strstr(both.c_str(), reason));
+    double max_force = 0, max_pre = 0, max_fm = 0;
+    assert_int_equal(std::sscanf(strstr(sl.c_str(), "hand: max finger force"), "hand: max finger force %lf N (pre-contact %lf N)",
+                                 &max_force, &max_pre), 2);
+    assert_int_equal(std::sscanf(strstr(ml.c_str(), "falcon: max force feedback"), "falcon: max force feedback %lf", &max_fm), 1);
+    assert_true(max_force < 7.5 && max_pre < 3.0 && max_fm <= 8.9);
+}
+
 static void two_processes_over_loopback(void**) {
     Scratch s;
     two_boxes(s, "127.0.0.1", "127.0.0.1", 47900, {}, {});
@@ -153,6 +201,7 @@ int main() {
         cmocka_unit_test(bad_configs_exit_2_with_their_message),
         cmocka_unit_test(preflight_reports_every_line),
         cmocka_unit_test(two_processes_over_loopback),
+        cmocka_unit_test(two_processes_through_a_faulty_relay),
         cmocka_unit_test(two_network_namespaces_over_veth),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);

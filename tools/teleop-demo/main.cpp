@@ -39,10 +39,11 @@ std::size_t lines_of(const std::string& file) {
     return n;
 }
 
-void print_matching(const std::string& file, const char* prefix_a, const char* prefix_b) {
+void print_matching(const std::string& file) {
     std::ifstream in(file);
     for (std::string l; std::getline(in, l);)
-        if (l.rfind(prefix_a, 0) == 0 || l.rfind(prefix_b, 0) == 0) std::printf("  %s\n", l.c_str());
+        for (const char* p : {"loop ", "link", "hand:", "falcon:"})
+            if (l.rfind(p, 0) == 0) std::printf("  %s\n", l.c_str());
 }
 
 bool plot(const std::string& csv, const std::string& png, const std::string& y, const std::string& y2,
@@ -101,9 +102,9 @@ int main() {
     if (have) stage(demo::print_table(stdout, sc, mc, rows, 0.10) == 0, "every trial: pre-contact set k_p, 3 squeezes, K_s within 10%");
 
     std::printf("\nslave:\n");
-    print_matching(out + "/slave.log", "loop ", "link");
+    print_matching(out + "/slave.log");
     std::printf("master:\n");
-    print_matching(out + "/master.log", "loop ", "link");
+    print_matching(out + "/master.log");
     std::printf("\n");
     stage(lines_of(out + "/slave.csv") > 1000 && lines_of(out + "/master.csv") > 1000,
           "telemetry recorded: " + out + "/slave.csv, " + out + "/master.csv");
