@@ -9,15 +9,6 @@ EmulatedHand::EmulatedHand(const hand_emu::HandEmuConfig& cfg, std::vector<hand_
     host_.add_filter(0x000, 0x3E0, true);  // replies only: FROM != 0 (the host's own id)
 }
 
-rt::Nanos EmulatedHand::bus_time(rt::Nanos now) noexcept {
-    if (!have_offset_) {
-        // the first loop tick lands on the next whole millisecond after start-up's bus time
-        offset_ = now - (bus_.now() / rt::kMillisecond + 1) * rt::kMillisecond;
-        have_offset_ = true;
-    }
-    return now - offset_;
-}
-
 void EmulatedHand::place(std::uint32_t serial) noexcept {
     if (serial == serial_) return;
     serial_ = serial;

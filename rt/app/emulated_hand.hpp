@@ -1,8 +1,6 @@
 // The slave's emulated world: the emulated CAN bus with the BarrettHand pucks on it, the host's
 // port the real driver talks through, and the experimenter who places the objects of a trial
-// list in the hand. The bus lives in virtual time; on the real-time runner this maps CLOCK_MONOTONIC
-// onto it with a fixed offset taken at the first tick, so the driver's start-up (which ran the bus
-// ahead on its own) and the 1 kHz loop share one time line.
+// list in the hand. The bus lives in its own virtual time, mapped onto loop time (DeviceTimeline).
 #pragma once
 
 #include <cstdint>
@@ -11,6 +9,7 @@
 #include "drivers/can/emu_bus.hpp"
 #include "drivers/can/emu_port.hpp"
 #include "drivers/hand_emu/hand_emu.hpp"
+#include "rt/app/device_timeline.hpp"
 #include "rt/time.hpp"
 
 namespace teleop::app {
@@ -21,7 +20,7 @@ public:
 
     can::Bus& host() noexcept { return host_; }
     // Bus time for loop time `now` (the offset is fixed on the first call).
-    rt::Nanos bus_time(rt::Nanos now) noexcept;
+    rt::Nanos bus_time(rt::Nanos now) noexcept { return timeline_.map(now, bus_.now()); }
     // Runs the bus and the pucks on it up to bus time t.
     void advance(rt::Nanos t) noexcept { bus_.advance_to(t); }
     // The experimenter: serial k (1, 2, ...) places objects[k-1]; past the end, no object.
@@ -37,8 +36,7 @@ private:
     hand_emu::HandEmu hand_;
     std::vector<hand_emu::ObjectId> objects_;
     std::uint32_t serial_ = 0;
-    bool have_offset_ = false;
-    rt::Nanos offset_ = 0;
+    DeviceTimeline timeline_;
 };
 
 }  // namespace teleop::app

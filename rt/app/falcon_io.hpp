@@ -7,6 +7,7 @@
 #include "drivers/falcon/falcon_driver.hpp"
 #include "drivers/falcon_emu/falcon_emulator.hpp"
 #include "ipc/spsc_ring.hpp"
+#include "rt/app/device_timeline.hpp"
 #include "rt/app/messages.hpp"
 #include "rt/step.hpp"
 
@@ -16,19 +17,12 @@ using GripRing = ipc::SpscRing<GripSample, 64>;
 using ForceRing = ipc::SpscRing<ForceCommand, 64>;
 using OperatorRing = ipc::SpscRing<OperatorCommand, 64>;
 
-// The emulated Falcon on its own virtual time line, mapped onto loop time like EmulatedHand.
+// The emulated Falcon on its own virtual time line, mapped onto loop time.
 struct EmulatedFalcon {
     falcon_emu::FalconEmulator device;
-    bool have_offset = false;
-    rt::Nanos offset = 0;
+    DeviceTimeline timeline;
     explicit EmulatedFalcon(const falcon_emu::EmulatorConfig& cfg) : device(cfg) {}
-    rt::Nanos device_time(rt::Nanos now) noexcept {
-        if (!have_offset) {
-            offset = now - (device.now() / rt::kMillisecond + 1) * rt::kMillisecond;
-            have_offset = true;
-        }
-        return now - offset;
-    }
+    rt::Nanos device_time(rt::Nanos now) noexcept { return timeline.map(now, device.now()); }
 };
 
 struct FalconIoCounters {
