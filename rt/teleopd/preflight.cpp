@@ -9,6 +9,8 @@
 #include "ipc/link/auth.hpp"
 #include "rt/process.hpp"
 
+#include <libusb-1.0/libusb.h>
+
 namespace teleop::teleopd {
 namespace {
 
@@ -19,11 +21,33 @@ void line(bool ok, const std::string& what, const std::string& fix) {
     if (!ok) ++g_bad;
 }
 
+// What enforce needs and best effort can do without: FIX under enforce, warn under best effort.
+void soft(bool ok, bool strict, const std::string& what, const std::string& text) {
+    if (ok || strict) return line(ok, what, text);
+    std::printf("%-4s %-22s %s\n", "warn", what.c_str(), text.c_str());
+}
+
 std::string read_first_line(const char* path) {
     std::ifstream f(path);
     std::string s;
     if (f) std::getline(f, s);
     return s;
+}
+
+// Novint Falcons (FTDI 0403:cb48) libusb sees, without opening any; -1 if libusb cannot start.
+int count_falcons() {
+    libusb_context* ctx = nullptr;
+    if (libusb_init(&ctx) != 0) return -1;
+    libusb_device** list = nullptr;
+    const ssize_t n = libusb_get_device_list(ctx, &list);
+    int found = n < 0 ? -1 : 0;
+    for (ssize_t i = 0; i < n; ++i) {
+        libusb_device_descriptor d{};
+        if (libusb_get_device_descriptor(list[i], &d) == 0 && d.idVendor == 0x0403 && d.idProduct == 0xcb48) ++found;
+    }
+    if (list != nullptr) libusb_free_device_list(list, 1);
+    libusb_exit(ctx);
+    return found;
 }
 
 std::string limit_text(std::uint64_t v) {
@@ -38,7 +62,7 @@ int preflight(const config::TeleopConfig& cfg) {
     line(true, "config", cfg.source + " (role " + config::to_string(cfg.role) + ", rt.policy " +
                              config::to_string(cfg.rt.policy) + ")");
     const rt::RtEnvironment env = rt::probe_environment();
-    line(env.preempt_rt || !strict, "PREEMPT_RT",
+    soft(env.preempt_rt, strict, "PREEMPT_RT",
          env.preempt_rt ? "kernel " + env.kernel
                         : "not a PREEMPT_RT kernel (/sys/kernel/realtime: " + env.realtime_file +
                               "); install linux-image-rt-amd64 and boot it");
@@ -55,7 +79,7 @@ int preflight(const config::TeleopConfig& cfg) {
          memlock_ok ? limit_text(env.memlock_limit) + (env.cap_ipc_lock ? " (CAP_IPC_LOCK)" : "")
                     : limit_text(env.memlock_limit) + " bytes; set LimitMEMLOCK=infinity in the unit");
     const std::string isolated = read_first_line("/sys/devices/system/cpu/isolated");
-    line(!isolated.empty() || !strict, "CPU isolation",
+    soft(!isolated.empty(), strict, "CPU isolation",
          isolated.empty() ? "no isolated CPUs; boot with isolcpus=/nohz_full= for the loops' CPUs"
                           : "isolated CPUs " + isolated);
     const long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
@@ -64,7 +88,7 @@ int preflight(const config::TeleopConfig& cfg) {
         if (l.cpu >= ncpu) line(false, name, "CPU " + std::to_string(l.cpu) + " does not exist (" +
                                                  std::to_string(ncpu) + " online)");
     }
-    line(env.cpu_dma_latency_writable || !strict, "cpu_dma_latency",
+    soft(env.cpu_dma_latency_writable, strict, "cpu_dma_latency",
          env.cpu_dma_latency_writable ? "/dev/cpu_dma_latency writable (held at 0 while running)"
                                       : "/dev/cpu_dma_latency: " + env.cpu_dma_latency_error +
                                             "; run as root or give the unit access to it");
@@ -86,9 +110,16 @@ int preflight(const config::TeleopConfig& cfg) {
                                              " up type can bitrate 1000000 restart-ms 100"
                                        : "present, " + state);
         }
+    } else if (cfg.falcon.emulated) {
+        line(true, "falcon", "emulated");
     } else {
-        line(true, "falcon", cfg.falcon.emulated ? "emulated" : "usb:" + std::to_string(cfg.falcon.usb_index) +
-                                                                    " (opened at start; udev rule 99-novint-falcon.rules)");
+        const int found = count_falcons();
+        line(found > cfg.falcon.usb_index, "falcon usb:" + std::to_string(cfg.falcon.usb_index),
+             found < 0 ? "libusb cannot enumerate USB devices (is /dev/bus/usb readable?)"
+             : found > cfg.falcon.usb_index
+                 ? std::to_string(found) + " Novint Falcon(s) 0403:cb48 on the bus"
+                 : std::to_string(found) + " Novint Falcon(s) 0403:cb48 on the bus; plug it in, check the cable and "
+                                           "tools/deploy/99-novint-falcon.rules");
     }
     std::printf("%s\n", g_bad == 0 ? "pre-flight: ok" : "pre-flight: fix the lines marked FIX");
     return g_bad;
