@@ -21,6 +21,7 @@
 
 #include "drivers/barrett/hand.hpp"
 #include "drivers/can/emu_bus.hpp"
+#include "drivers/can/fd_bridge.hpp"
 #include "drivers/can/emu_port.hpp"
 #include "drivers/can/socketcan.hpp"
 #include "drivers/hand_emu/hand_emu.hpp"
@@ -109,29 +110,6 @@ RunResult run(bool exact, int ticks, double overhead_ns) {
                      median(tick_ns), median(poll_ns)};
 }
 
-// The far end of a socketpair as a node on the emulated bus (as in test_bh_socketcan_mt).
-struct Bridge final : can::EmuNode {
-    can::EmuBus& bus;
-    int fd, port;
-    Bridge(can::EmuBus& b, int f) : bus(b), fd(f), port(b.attach(*this)) {}
-    void on_frame(const can::Frame& f, rt::Nanos) noexcept override {
-        can_frame cf{};
-        cf.can_id = f.id;
-        cf.can_dlc = f.dlc;
-        std::memcpy(cf.data, f.data, 8);
-        (void)::send(fd, &cf, sizeof cf, MSG_DONTWAIT | MSG_NOSIGNAL);
-    }
-    void pump() {
-        can_frame cf{};
-        while (::recv(fd, &cf, sizeof cf, MSG_DONTWAIT) == static_cast<ssize_t>(sizeof cf)) {
-            can::Frame f;
-            f.id = cf.can_id;
-            f.dlc = cf.can_dlc;
-            std::memcpy(f.data, cf.data, 8);
-            bus.transmit(port, f, bus.now());
-        }
-    }
-};
 
 struct SocketpairResult {
     double tick_ns = -1, raw_io_ns = -1;
@@ -148,7 +126,7 @@ SocketpairResult socketpair_tick_ns(int ticks, double overhead_ns) {
     hc.wake_silence = 5 * rt::kMillisecond;
     hc.hi_silence = 20 * rt::kMillisecond;
     hand_emu::HandEmu hand(bus, hc);
-    Bridge bridge(bus, sv[1]);
+    can::FdBridge bridge(bus, sv[1]);
     barrett::HandConfig dc;
     dc.probe_timeout = 20 * rt::kMillisecond;
     dc.wake_wait = 50 * rt::kMillisecond;

@@ -17,6 +17,7 @@
 
 #include "drivers/barrett/hand.hpp"
 #include "drivers/can/emu_bus.hpp"
+#include "drivers/can/fd_bridge.hpp"
 #include "drivers/can/socketcan.hpp"
 #include "drivers/hand_emu/hand_emu.hpp"
 #include "tests/support/cmocka.hpp"
@@ -31,30 +32,6 @@ rt::Nanos mono() {
     return static_cast<rt::Nanos>(ts.tv_sec) * rt::kSecond + ts.tv_nsec;
 }
 
-// The far end of the socketpair as a node on the emulated bus.
-struct Bridge final : can::EmuNode {
-    can::EmuBus& bus;
-    int fd;
-    int port;
-    Bridge(can::EmuBus& b, int f) : bus(b), fd(f), port(b.attach(*this)) {}
-    void on_frame(const can::Frame& f, rt::Nanos) noexcept override {
-        can_frame cf{};
-        cf.can_id = f.id;
-        cf.can_dlc = f.dlc;
-        std::memcpy(cf.data, f.data, 8);
-        (void)::send(fd, &cf, sizeof cf, MSG_DONTWAIT | MSG_NOSIGNAL);
-    }
-    void pump() {
-        can_frame cf{};
-        while (::recv(fd, &cf, sizeof cf, MSG_DONTWAIT) == static_cast<ssize_t>(sizeof cf)) {
-            can::Frame f;
-            f.id = cf.can_id;
-            f.dlc = cf.can_dlc;
-            std::memcpy(f.data, cf.data, 8);
-            bus.transmit(port, f, bus.now());
-        }
-    }
-};
 
 }  // namespace
 
@@ -71,7 +48,7 @@ static void hand_over_socketcan_backend(void**) {
     hc.wake_silence = 5 * rt::kMillisecond;
     hc.hi_silence = 20 * rt::kMillisecond;
     hand_emu::HandEmu hand(bus, hc);
-    Bridge bridge(bus, sv[1]);
+    can::FdBridge bridge(bus, sv[1]);
 
     barrett::HandConfig dc;
     dc.probe_timeout = 20 * rt::kMillisecond;
