@@ -37,7 +37,13 @@ void EstimatorLoop::feed(const EstimatorSample& s) noexcept {
 
 void EstimatorLoop::step(rt::Nanos) noexcept {
     EstimatorSample s;
-    while (in_.try_pop(s)) feed(s);
+    bool fed = false;
+    while (in_.try_pop(s)) {
+        feed(s);
+        fed = true;
+    }
+    // without new samples neither the updates nor the object changed: skip the three estimate()s
+    if (published_ && !fed) return;
 
     std::uint64_t updates = 0;
     std::array<control::HcEstimate, kFingers> e;
