@@ -99,4 +99,12 @@ const char* to_string(RtPolicy p);
 // Every key the parser accepts, dotted ("link.lost_after"), for the docs check.
 std::string all_keys();
 
+// What docs/config.md must say of each key, from the schema (rt/config/schema.cpp), the one home
+// of the ranges: its range column ("[0.1, 2]", "[10, 5000], ≥ kp_min_deg_per_m"; "" for a key that
+// is not a number) and, for a number, its default as the docs write it.
+struct KeyDoc {
+    std::string key, range, default_value;
+};
+std::vector<KeyDoc> key_docs();
+
 }  // namespace teleop::config

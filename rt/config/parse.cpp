@@ -5,6 +5,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 #include <toml++/toml.h>
 
@@ -17,17 +18,11 @@ namespace {
 using detail::Spec;
 using detail::Type;
 
-std::string fmt_number(double v) {
-    std::ostringstream o;
-    o << v;
-    return o.str();
-}
-
 // How a value reads in "got ..." (TOML spelling, plus its type when the type is the problem).
 std::string describe(const toml::node& n) {
     if (auto s = n.value_exact<std::string>()) return "\"" + *s + "\" (a string)";
     if (auto i = n.value_exact<std::int64_t>()) return std::to_string(*i);
-    if (auto d = n.value_exact<double>()) return fmt_number(*d);
+    if (auto d = n.value_exact<double>()) return detail::number_text(*d);
     if (auto b = n.value_exact<bool>()) return *b ? "true" : "false";
     if (n.is_table()) return "a table";
     if (n.is_array()) return "an array";
@@ -85,6 +80,7 @@ public:
         if (!c_.link.peer.empty() && c_.link.peer == c_.link.bind && c_.link.peer_port == c_.link.bind_port)
             error("link.peer_port", "equals link.bind_port on the same address: the box would talk to itself",
                   std::to_string(c_.link.peer_port));
+        relation_checks();
         if (errors_.empty()) control_checks();
     }
 
@@ -129,8 +125,49 @@ private:
         errors_.push_back(where + ": key '" + path + "': " + what + (got.empty() ? "" : ", got " + got));
     }
     void bad(const Spec& s, const std::string& path, const std::string& what, const toml::node& n) {
-        (void)s;
+        failed_.insert(s.path);
         error(path, what, describe(n));
+    }
+    // "FILE:LINE: key 'a.b': 70 is outside [0.1, 2]", and why the range ends there if it is the hardware's.
+    void outside(const Spec& s, const std::string& got, const std::string& range, const std::string& why) {
+        failed_.insert(s.path);
+        auto it = lines_.find(s.path);
+        const std::string where = it == lines_.end() ? source_ : source_ + ":" + std::to_string(it->second);
+        errors_.push_back(where + ": key '" + s.path + "': " + got + " is outside " + range + (why.empty() ? "" : ": " + why));
+    }
+    static std::string range_of(const Spec& s) { return detail::interval(s.lo, s.lo_open, s.hi, s.hi_open); }
+    static bool inside(double v, double lo, bool lo_open, double hi, bool hi_open) {
+        return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+    }
+
+    // The rules between keys, on the keys whose own range held: each key's range narrowed by
+    // every relation it has, the message saying which.
+    void relation_checks() {
+        for (const Spec& s : specs_) {
+            double lo = s.lo, hi = s.hi;
+            bool lo_open = s.lo_open, hi_open = s.hi_open;
+            std::string rules;
+            bool skip = failed_.count(s.path) != 0;
+            for (const detail::Relation& r : detail::relations()) {
+                if (std::strcmp(r.key, s.path) != 0) continue;
+                const Spec* o = find(r.other);
+                if (o == nullptr || failed_.count(r.other)) { skip = true; break; }
+                const double b = r.scale * *static_cast<const double*>(o->field);
+                const bool open = r.side == detail::Side::kAbove || r.side == detail::Side::kBelow;
+                if (r.side == detail::Side::kAtLeast || r.side == detail::Side::kAbove) {
+                    if (b > lo || (b == lo && open)) { lo = b; lo_open = open; }
+                } else if (b < hi || (b == hi && open)) {
+                    hi = b;
+                    hi_open = open;
+                }
+                rules += std::string(rules.empty() ? "must be " : " and ") + detail::relation_text(r) + " = " + detail::number_text(b);
+            }
+            if (skip || rules.empty()) continue;
+            const double v = *static_cast<const double*>(s.field);
+            if (inside(v, lo, lo_open, hi, hi_open)) continue;
+            const std::string got = detail::number_text(v) + (lines_.count(s.path) ? "" : " (the default)");
+            outside(s, got, detail::interval(lo, lo_open, hi, hi_open) + " (" + rules + ")", "");
+        }
     }
 
     std::string resolve(const std::string& p) const {
@@ -146,15 +183,16 @@ private:
         case Type::kDouble: {
             std::optional<double> v = n.value_exact<double>();
             if (auto i = n.value_exact<std::int64_t>()) v = static_cast<double>(*i);
-            if (!v || !std::isfinite(*v)) return bad(s, path, std::string("must be ") + (v ? "a finite number" : s.range), n);
-            if (*v < s.lo || *v > s.hi) return bad(s, path, std::string("must be ") + s.range, n);
+            if (!v) return bad(s, path, "must be a number in " + range_of(s), n);
+            if (!std::isfinite(*v)) return bad(s, path, "must be a finite number", n);
+            if (!inside(*v, s.lo, s.lo_open, s.hi, s.hi_open)) return outside(s, describe(n), range_of(s), s.why);
             *static_cast<double*>(s.field) = *v;
             return;
         }
         case Type::kInt: case Type::kUint32: case Type::kPort: {
             const auto v = n.value_exact<std::int64_t>();
-            if (!v || static_cast<double>(*v) < s.lo || static_cast<double>(*v) > s.hi)
-                return bad(s, path, std::string("must be ") + s.range, n);
+            if (!v) return bad(s, path, "must be an integer in " + range_of(s), n);
+            if (!inside(static_cast<double>(*v), s.lo, false, s.hi, false)) return outside(s, describe(n), range_of(s), s.why);
             if (s.type == Type::kInt) *static_cast<int*>(s.field) = static_cast<int>(*v);
             else if (s.type == Type::kUint32) *static_cast<std::uint32_t*>(s.field) = static_cast<std::uint32_t>(*v);
             else *static_cast<std::uint16_t*>(s.field) = static_cast<std::uint16_t>(*v);
@@ -264,6 +302,7 @@ private:
     std::string source_;
     std::vector<Spec> specs_;
     std::map<std::string, int> lines_;
+    std::set<std::string> failed_;  // keys whose value was refused (their relations are not checked)
 };
 
 }  // namespace
@@ -275,6 +314,23 @@ std::string all_keys() {
     TeleopConfig c;
     std::string out;
     for (const Spec& s : detail::schema(c)) out += std::string(s.path) + "\n";
+    return out;
+}
+
+std::vector<KeyDoc> key_docs() {
+    TeleopConfig c;
+    std::vector<KeyDoc> out;
+    for (const Spec& s : detail::schema(c)) {
+        KeyDoc d{s.path, detail::range_text(s), ""};
+        switch (s.type) {
+        case Type::kDouble: d.default_value = detail::number_text(*static_cast<const double*>(s.field)); break;
+        case Type::kInt: d.default_value = std::to_string(*static_cast<const int*>(s.field)); break;
+        case Type::kUint32: d.default_value = std::to_string(*static_cast<const std::uint32_t*>(s.field)); break;
+        case Type::kPort: d.default_value = std::to_string(*static_cast<const std::uint16_t*>(s.field)); break;
+        default: break;
+        }
+        out.push_back(d);
+    }
     return out;
 }
 
