@@ -74,8 +74,16 @@ bool load_key_file(const std::string& path, Key* key, std::string* error) {
             if (n <= 0) break;
             got += static_cast<std::size_t>(n);
         }
-        if (got != kKeySize) *error = "key file " + path + ": short read: " + errno_text();
-        else ok = true;
+        if (got != kKeySize) {
+            *error = "key file " + path + ": short read: " + errno_text();
+        } else if (sodium_is_zero(key->data(), kKeySize)) {
+            // A placeholder (`truncate -s 32`, `head -c 32 /dev/zero`) is a key everyone knows.
+            *error = "key file " + path + ": all " + std::to_string(kKeySize) +
+                     " bytes are zero, which is no secret; make a key with teleop-keygen (it refuses to "
+                     "overwrite: remove this file first)";
+        } else {
+            ok = true;
+        }
     }
     ::close(fd);
     return ok;

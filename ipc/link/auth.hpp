@@ -39,8 +39,8 @@ private:
 // Calls sodium_init once; false (with *error set) if libsodium cannot start.
 bool crypto_ready(std::string* error);
 
-// Reads a key file: a regular file, exactly 32 bytes, not accessible by group or others, owned by
-// the current user or root. Every failure says what is wrong and how to fix it.
+// Reads a key file: a regular file, exactly 32 bytes, not all zero, not accessible by group or
+// others, owned by the current user or root. Every failure says what is wrong and how to fix it.
 bool load_key_file(const std::string& path, Key* key, std::string* error);
 
 // Writes 32 random bytes to a new file with mode 0600 (refuses to overwrite).
