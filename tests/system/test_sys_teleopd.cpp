@@ -7,6 +7,7 @@
 #include <vector>
 #include <cstdio>
 #include <string>
+#include <sys/stat.h>
 
 #include "rt/teleopd/exit_codes.hpp"
 #include "tests/system/sys_files.hpp"
@@ -34,10 +35,10 @@ int run_teleopd(const Scratch& s, const std::vector<std::string>& args, std::str
     return c.status;
 }
 
-void expect_config_error(const Scratch& s, const std::string& text, const std::string& message) {
+void expect_config_error(const Scratch& s, const std::string& text, const std::string& message, bool check = false) {
     const std::string path = s.write("bad.toml", text);
     std::string out;
-    const int code = run_teleopd(s, {"--config", path}, &out);
+    const int code = check ? run_teleopd(s, {"--check", "--config", path}, &out) : run_teleopd(s, {"--config", path}, &out);
     if (code != teleopd::kConfig || out.find(message) == std::string::npos)
         fail_msg("config:\n%s\nexit %d (want %d), output:\n%s\nwanted: %s", text.c_str(), code, teleopd::kConfig,
                  out.c_str(), message.c_str());
@@ -59,13 +60,31 @@ static void bad_configs_exit_2_with_their_message(void**) {
     expect_config_error(s, std::string(kGood) + "[control.force]\ngrasp_cap_n = \"seven\"\n", "bad.toml:8: key 'control.force.grasp_cap_n'");
     expect_config_error(s, "role = \"slave\"\n[devices]\nhand = \"socketcan:\"\n[link]\npeer = \"127.0.0.1\"\nkey_file = \"link.key\"\n",
                         "key 'devices.hand': needs an interface name");
-    expect_config_error(s, std::string(kGood) + "lost_after = 0\n", "key 'link.lost_after': must be an integer from 1 to 1000, got 0");
+    expect_config_error(s, std::string(kGood) + "lost_after = 0\n", "bad.toml:7: key 'link.lost_after': 0 is outside [1, 1000]");
+    expect_config_error(s, std::string(kGood) + "bind_port = 0\n", "bad.toml:7: key 'link.bind_port': 0 is outside [1, 65535]");
+    // the master config that passed --check and drove a finger to 14.7 N: refused by both
+    const std::string gains = "role = \"master\"\n[devices]\nfalcon = \"emulated\"\n[link]\npeer = \"127.0.0.1\"\nkey_file = \"link.key\"\n"
+                              "[control.mapping]\nalpha_deg_per_m = 1000\nkp_max_deg_per_m = 1e6\n";
+    for (bool check : {false, true}) {
+        expect_config_error(s, gains, "bad.toml:8: key 'control.mapping.alpha_deg_per_m': 1000 is outside [0, 10]", check);
+        expect_config_error(s, gains, "bad.toml:9: key 'control.mapping.kp_max_deg_per_m': 1e6 is outside [10, 5000]", check);
+    }
     expect_config_error(s, std::string(kGood) + "[emulation]\nobjects = [\"rubber_duck\"]\n", "key 'emulation.objects': names an unknown object");
     expect_config_error(s, std::string(kGood) + "[rt]\nio = { priority = 120 }\n", "key 'rt.io.priority'");
     // a config that parses but names a key file that is not one: the link, exit 5
     const std::string p = s.write("nokey.toml", "role = \"slave\"\n[devices]\nhand = \"emulated\"\n[link]\npeer = \"127.0.0.1\"\nkey_file = \"nokey\"\n[rt]\npolicy = \"best_effort\"\n");
     assert_int_equal(run_teleopd(s, {"--config", p}, &out), teleopd::kLink);
     assert_non_null(strstr(out.c_str(), "nokey"));
+    // an all-zero key: refused at start (the link, exit 5) and by --check, naming the file
+    const std::string zero = s.dir + "/zero.key";
+    std::ofstream(zero) << std::string(32, '\0');
+    chmod(zero.c_str(), 0600);
+    const std::string z = s.write("zero.toml", "role = \"slave\"\n[devices]\nhand = \"emulated\"\n[link]\npeer = \"127.0.0.1\"\nkey_file = \"zero.key\"\n[rt]\npolicy = \"best_effort\"\n");
+    const std::string zero_msg = "key file " + zero + ": all 32 bytes are zero";
+    assert_int_equal(run_teleopd(s, {"--config", z}, &out), teleopd::kLink);
+    if (out.find(zero_msg) == std::string::npos) fail_msg("start with an all-zero key:\n%s", out.c_str());
+    assert_int_equal(run_teleopd(s, {"--check", "--config", z}, &out), teleopd::kCheckFailed);
+    if (out.find(zero_msg) == std::string::npos) fail_msg("--check with an all-zero key:\n%s", out.c_str());
     // and the command line
     assert_int_equal(run_teleopd(s, {"--bogus"}, &out), teleopd::kUsage);
     // enforce on a kernel without PREEMPT_RT (this machine): refused, exit 3, saying what is missing
