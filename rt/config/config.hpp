@@ -1,7 +1,8 @@
 // teleopd's configuration: one TOML file per box (docs/config.md documents every key with its unit
 // and default). Parsing is start-up code: it allocates and reports every problem it finds, each as
-// "FILE:LINE: key 'a.b': what is wrong, got X". Unknown keys are errors, so a typo never silently
-// leaves a default in place.
+// "FILE:LINE: key 'a.b': what is wrong, got X", or for a number outside its range (every number key
+// has one, rt/config/schema.cpp) "FILE:LINE: key 'a.b': 70 is outside [0.1, 2]". Unknown keys are
+// errors, so a typo never silently leaves a default in place.
 //
 // Control parameters land in control::ControlConfig unchanged, in the units its fields are named
 // for (k_p in deg/m, K_s in the paper's scale); control/config.hpp's accessors are the one place
@@ -96,12 +97,10 @@ bool parse_config(std::string_view text, const std::string& source_name, TeleopC
 const char* to_string(Role r);
 const char* to_string(RtPolicy p);
 
-// Every key the parser accepts, dotted ("link.lost_after"), for the docs check.
-std::string all_keys();
-
-// What docs/config.md must say of each key, from the schema (rt/config/schema.cpp), the one home
-// of the ranges: its range column ("[0.1, 2]", "[10, 5000], ≥ kp_min_deg_per_m"; "" for a key that
-// is not a number) and, for a number, its default as the docs write it.
+// What docs/config.md must say of each key the parser accepts ("link.lost_after"), from the schema
+// (rt/config/schema.cpp), the one home of the ranges: its range column ("[0.1, 2]",
+// "[10, 5000], ≥ kp_min_deg_per_m"; "" for a key that is not a number) and, for a number, its
+// default as the docs write it.
 struct KeyDoc {
     std::string key, range, default_value;
 };

@@ -310,30 +310,6 @@ private:
 const char* to_string(Role r) { return r == Role::kMaster ? "master" : "slave"; }
 const char* to_string(RtPolicy p) { return p == RtPolicy::kEnforce ? "enforce" : "best_effort"; }
 
-std::string all_keys() {
-    TeleopConfig c;
-    std::string out;
-    for (const Spec& s : detail::schema(c)) out += std::string(s.path) + "\n";
-    return out;
-}
-
-std::vector<KeyDoc> key_docs() {
-    TeleopConfig c;
-    std::vector<KeyDoc> out;
-    for (const Spec& s : detail::schema(c)) {
-        KeyDoc d{s.path, detail::range_text(s), ""};
-        switch (s.type) {
-        case Type::kDouble: d.default_value = detail::number_text(*static_cast<const double*>(s.field)); break;
-        case Type::kInt: d.default_value = std::to_string(*static_cast<const int*>(s.field)); break;
-        case Type::kUint32: d.default_value = std::to_string(*static_cast<const std::uint32_t*>(s.field)); break;
-        case Type::kPort: d.default_value = std::to_string(*static_cast<const std::uint16_t*>(s.field)); break;
-        default: break;
-        }
-        out.push_back(d);
-    }
-    return out;
-}
-
 bool parse_config(std::string_view text, const std::string& source_name, TeleopConfig* out, std::string* error) {
     TeleopConfig c;
     c.source = source_name;

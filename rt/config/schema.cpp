@@ -209,3 +209,24 @@ std::string range_text(const Spec& s) {
 }
 
 }  // namespace teleop::config::detail
+
+namespace teleop::config {
+
+std::vector<KeyDoc> key_docs() {
+    TeleopConfig c;
+    std::vector<KeyDoc> out;
+    for (const detail::Spec& s : detail::schema(c)) {
+        KeyDoc d{s.path, detail::range_text(s), ""};
+        switch (s.type) {
+        case detail::Type::kDouble: d.default_value = detail::number_text(*static_cast<const double*>(s.field)); break;
+        case detail::Type::kInt: d.default_value = std::to_string(*static_cast<const int*>(s.field)); break;
+        case detail::Type::kUint32: d.default_value = std::to_string(*static_cast<const std::uint32_t*>(s.field)); break;
+        case detail::Type::kPort: d.default_value = std::to_string(*static_cast<const std::uint16_t*>(s.field)); break;
+        default: break;
+        }
+        out.push_back(d);
+    }
+    return out;
+}
+
+}  // namespace teleop::config
