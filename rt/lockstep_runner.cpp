@@ -30,13 +30,14 @@ std::uint64_t LockstepRunner::next_random() noexcept {
 }
 
 void LockstepRunner::run_until(Nanos t_end) noexcept {
+    const auto wake_of = [this](const Loop& l) { return std::max(l.next(), resume_at_); };
     for (;;) {
         Nanos t = t_end;
-        for (const auto& l : loops_) t = std::min(t, l->next());
+        for (const auto& l : loops_) t = std::min(t, wake_of(*l));
         if (t >= t_end) break;
         due_.clear();
         for (const auto& l : loops_) {
-            if (l->next() == t) due_.push_back(l.get());
+            if (wake_of(*l) == t) due_.push_back(l.get());
         }
         // Seeded shuffle first, then a stable insertion sort by priority (std::stable_sort may
         // allocate a buffer): ties keep the shuffled order.
@@ -50,9 +51,14 @@ void LockstepRunner::run_until(Nanos t_end) noexcept {
         }
         clock_.advance_to(t);
         for (Loop* l : due_) {
-            l->step->step(t);
-            ++l->k;
-            l->counters.on_tick(0, false, 0);
+            const Nanos release = l->next();
+            l->step->step(release);
+            // Steps take no virtual time, so only a freeze makes a tick late; it then skips ahead.
+            const Nanos next = release + l->period;
+            const bool overran = t > next;
+            const std::uint64_t skipped = overran ? static_cast<std::uint64_t>((t - next) / l->period) + 1 : 0;
+            l->k += 1 + skipped;
+            l->counters.on_tick(t - release, overran, skipped, t);
         }
     }
     clock_.advance_to(t_end);

@@ -4,8 +4,14 @@
 // priority order (higher first, as SCHED_FIFO on one CPU would run them); loops of equal priority
 // due together run in an order drawn from the seed, so a test can explore interleavings and still
 // replay any one of them exactly. Same seed, same steps: the same sequence of step calls.
+//
+// freeze(d) simulates the whole process stopped for d (SIGSTOP, a VM pause): nothing runs until
+// the clock reaches the end of the freeze; then every loop that was due wakes there, late, calls
+// its step with the overdue release as `now` and skips the releases already passed, exactly as
+// PeriodicRunner's skip-ahead does after a real freeze (one overrun, the rest missed_releases).
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -28,6 +34,7 @@ public:
     // Runs every release strictly before t_end, then leaves the clock at t_end. Allocation-free.
     void run_until(Nanos t_end) noexcept;
     void run_for(Nanos duration) noexcept { run_until(clock_.now() + duration); }
+    void freeze(Nanos duration) noexcept { resume_at_ = std::max(resume_at_, clock_.now() + duration); }
 
     VirtualClock& clock() { return clock_; }
     const VirtualClock& clock() const { return clock_; }
@@ -53,6 +60,7 @@ private:
     std::uint64_t rng_state_;
     Nanos start_;
     VirtualClock clock_;
+    Nanos resume_at_ = 0;  // no loop wakes before this (freeze)
     std::vector<std::unique_ptr<Loop>> loops_;
     std::vector<Loop*> due_;  // scratch, sized in add()
 };

@@ -24,11 +24,18 @@ struct LoopCounters {
     std::atomic<Nanos> min_latency{0};
     std::atomic<Nanos> max_latency{0};
     std::atomic<Nanos> latency_sum{0};
+    // Time between consecutive wake-ups (ns): about one period when healthy. A frozen process
+    // (SIGSTOP, a VM pause, a step blocked in I/O) shows here after it resumes, even when the
+    // supervisor, frozen too, never saw a moment without ticks.
+    std::atomic<Nanos> last_wake{0};
+    std::atomic<Nanos> longest_gap{0};
 
-    // Writer side: one tick's outcome.
-    void on_tick(Nanos latency, bool overran, std::uint64_t skipped) noexcept {
+    // Writer side: one tick's outcome; `wake` is the clock when the tick started.
+    void on_tick(Nanos latency, bool overran, std::uint64_t skipped, Nanos wake) noexcept {
         constexpr auto r = std::memory_order_relaxed;
         const std::uint64_t n = ticks.load(r);
+        if (n != 0 && wake - last_wake.load(r) > longest_gap.load(r)) longest_gap.store(wake - last_wake.load(r), r);
+        last_wake.store(wake, r);
         if (n == 0 || latency < min_latency.load(r)) min_latency.store(latency, r);
         if (n == 0 || latency > max_latency.load(r)) max_latency.store(latency, r);
         last_latency.store(latency, r);

@@ -81,7 +81,7 @@ void PeriodicRunner::Loop::run() noexcept {
             skipped = static_cast<std::uint64_t>((end - next) / period) + 1;
             next += static_cast<Nanos>(skipped) * period;
         }
-        counters.on_tick(lat, overran, skipped);
+        counters.on_tick(lat, overran, skipped, wake);
         release = next;
         if (++cycle == config.max_ticks) {
             if (config.ends_run) runner.stop_.store(true, std::memory_order_relaxed);

@@ -49,12 +49,14 @@ void RateSupervisor::step(Nanos now) noexcept {
         if (config_.trip_after_misses > 0 && streak >= config_.trip_after_misses) {
             fire(TripReason::kDeadlineMisses, i, now, streak);
         }
+        const Nanos gap = w.counters->longest_gap.load(std::memory_order_relaxed);
         if (ticks != w.last_ticks) {
             w.last_ticks = ticks;
             w.last_progress = now;
         } else if (now - w.last_progress >= config_.stall_timeout) {
             fire(TripReason::kStall, i, now, static_cast<std::uint64_t>(now - w.last_progress));
         }
+        if (gap >= config_.stall_timeout) fire(TripReason::kStall, i, now, static_cast<std::uint64_t>(gap));
         if (window_done) {
             LoopHealth& h = w.health;
             h.last_window_ticks = ticks - w.window_start_ticks;

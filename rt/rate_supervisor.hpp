@@ -1,7 +1,10 @@
 // Rate supervisor, after Crazyflie's: every window (1 s) it checks that each watched loop really
 // ticked at its rate (1 kHz: 997..1003 ticks, tolerance 0.3 %), and it trips once, latched, when a
 // loop misses `trip_after_misses` deadlines in a row (libfranka stops after 20 lost cycles) or
-// stops ticking for `stall_timeout` (Crazyflie asserts after a 2 s block). The supervisor is
+// stalls for `stall_timeout` (Crazyflie asserts after a 2 s block). A stall is seen two ways: the
+// loop stops ticking while the supervisor runs, or the loop's LoopCounters show a gap between two
+// ticks that long. The second catches a frozen process (SIGSTOP, a VM pause): the supervisor was
+// frozen too, and on resume the loops tick again before it looks. The supervisor is
 // itself a Step: the real-time runner drives it in its own lower-priority loop, the lockstep
 // runner in virtual time. It reads the loops' LoopCounters only; it never touches their threads.
 #pragma once
@@ -20,7 +23,7 @@ struct SupervisorConfig {
     Nanos window = kSecond;
     double rate_tolerance = 0.003;
     std::uint32_t trip_after_misses = 20;
-    Nanos stall_timeout = 2 * kSecond;
+    Nanos stall_timeout = 2 * kSecond;  // teleopd: rt.stall_trip_ms
 };
 
 enum class TripReason { kDeadlineMisses, kStall };
@@ -30,7 +33,7 @@ struct Trip {
     std::size_t loop;
     const char* loop_name;
     Nanos at;              // supervisor time of detection
-    std::uint64_t value;   // consecutive misses, or ns without a tick
+    std::uint64_t value;   // consecutive misses, or the stall's length (ns)
 };
 
 class TripHandler {

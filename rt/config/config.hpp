@@ -46,6 +46,7 @@ struct RtSettings {
     LoopRt link{80, 3};
     LoopRt estimator{70, 3};
     LoopRt telemetry{0, -1};
+    std::uint32_t stall_trip_ms = 500;  // the rate supervisor trips on a gap between ticks this long
 };
 
 struct LinkSettings {

@@ -61,6 +61,7 @@ std::vector<Spec> schema(TeleopConfig& c) {
         loop("rt.estimator.cpu", &c.rt.estimator.cpu, true),
         loop("rt.telemetry.priority", &c.rt.telemetry.priority, false),
         loop("rt.telemetry.cpu", &c.rt.telemetry.cpu, true),
+        Spec{"rt.stall_trip_ms", Type::kUint32, &c.rt.stall_trip_ms, 20, 60000, "a number of ms from 20 to 60000"},
 
         Spec{"telemetry.name", Type::kString, &c.telemetry_name},
         Spec{"can.log_file", Type::kPath, &c.can_log_file},

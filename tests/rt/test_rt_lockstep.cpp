@@ -134,6 +134,31 @@ static void loops_start_at_runner_start_plus_phase(void**) {
     assert_int_equal(r.clock().now(), 5 * kSecond + 6 * kMillisecond);
 }
 
+// A freeze (SIGSTOP, then SIGCONT): nothing runs while frozen; each loop then wakes once, late, with
+// its overdue release as `now`, and skips ahead as PeriodicRunner does: one overrun, the passed
+// releases counted as missed, the wake-up gap recorded.
+static void a_freeze_wakes_each_loop_once_late_then_skips_ahead(void**) {
+    std::vector<Call> trace;
+    LockstepRunner r(3);
+    TraceStep s(0, trace, r.clock());
+    const std::size_t i = r.add(s, kMillisecond);
+    r.run_for(10 * kMillisecond);  // releases 0..9 ms
+    r.freeze(2500 * kMicrosecond);  // frozen from 10 ms to 12.5 ms
+    r.run_until(15 * kMillisecond);
+    // 10 ms runs late at 12.5 ms; 11 and 12 ms are skipped; 13 and 14 ms on time
+    assert_int_equal(trace.size(), 13);
+    assert_int_equal(trace[10].now, 10 * kMillisecond);
+    assert_int_equal(trace[11].now, 13 * kMillisecond);
+    assert_int_equal(trace[12].now, 14 * kMillisecond);
+    assert_int_equal(s.clock_mismatches, 1);  // only the late tick: woken at 12.5 ms for 10 ms
+    const LoopCounters& c = r.counters(i);
+    assert_int_equal(c.ticks.load(), 13);
+    assert_int_equal(c.overruns.load(), 1);
+    assert_int_equal(c.missed_releases.load(), 2);
+    assert_int_equal(c.max_latency.load(), 2500 * kMicrosecond);
+    assert_int_equal(c.longest_gap.load(), 3500 * kMicrosecond);  // woke at 9 ms, then at 12.5 ms
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(multi_rate_releases_are_exact),
@@ -141,6 +166,7 @@ int main() {
         cmocka_unit_test(same_seed_replays_exactly),
         cmocka_unit_test(different_seeds_order_ties_differently),
         cmocka_unit_test(loops_start_at_runner_start_plus_phase),
+        cmocka_unit_test(a_freeze_wakes_each_loop_once_late_then_skips_ahead),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

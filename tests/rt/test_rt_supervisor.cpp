@@ -1,5 +1,6 @@
 // The rate supervisor in virtual time: the 997..1003 band at 1 kHz, rate faults, the latched trip
-// after N consecutive deadline misses (and not after N-1), and the stall trip.
+// after N consecutive deadline misses (and not after N-1), the stall trip, and the trip after the
+// whole process (supervisor included) was frozen.
 #include <cstdint>
 
 #include "rt/lockstep_runner.hpp"
@@ -23,8 +24,9 @@ struct Recorder final : TripHandler {
 // A fake loop: the test decides per window how many ticks happen and whether they overran.
 struct FakeLoop {
     LoopCounters counters;
+    Nanos t = 0;  // wake-up times 1 ms apart: no gap ever looks like a stall
     void ticks(int n, bool overran = false) {
-        for (int i = 0; i < n; ++i) counters.on_tick(1000, overran, overran ? 1 : 0);
+        for (int i = 0; i < n; ++i) counters.on_tick(1000, overran, overran ? 1 : 0, t += kMillisecond);
     }
 };
 
@@ -133,12 +135,46 @@ static void trips_when_a_loop_stops_ticking(void**) {
     assert_int_equal(sup.health(0).rate_faults, 0);
 }
 
+// SIGSTOP for 2 s then SIGCONT, in virtual time: the supervisor is frozen with the loops, and on
+// resume the loops (higher priority) tick before it looks, so "no tick for stall_timeout" never
+// holds. The gap the loops' counters recorded is what shows the stall.
+static void trips_when_the_whole_process_was_frozen(void**) {
+    LockstepRunner r(5);
+    Nop io, link;
+    const std::size_t a = r.add(io, kMillisecond, 0, 90, "io");
+    const std::size_t b = r.add(link, kMillisecond, 0, 80, "link");
+    Recorder rec;
+    SupervisorConfig cfg;
+    cfg.stall_timeout = 500 * kMillisecond;
+    RateSupervisor sup(cfg, rec);
+    sup.watch("io", r.counters(a), kMillisecond);
+    sup.watch("link", r.counters(b), kMillisecond);
+    r.add(sup, 10 * kMillisecond, 0, 10, "supervisor");
+    r.run_for(kSecond);
+    r.freeze(400 * kMillisecond);  // shorter than the stall length: seen, not tripped
+    r.run_for(kSecond);
+    assert_false(sup.tripped());
+    assert_int_equal(r.counters(a).longest_gap.load(), 401 * kMillisecond);
+    r.freeze(2 * kSecond);
+    r.run_for(2 * kSecond + 20 * kMillisecond);
+    assert_true(sup.tripped());
+    assert_int_equal(rec.calls, 1);
+    assert_int_equal(static_cast<int>(rec.last.reason), static_cast<int>(TripReason::kStall));
+    assert_int_equal(rec.last.loop, 0);
+    assert_int_equal(rec.last.value, 2001 * kMillisecond);  // last wake 1 ms before the freeze
+    assert_int_equal(rec.last.at, 2 * kSecond);             // its own overdue release: it was frozen too
+    // what the runner itself counted, as PeriodicRunner does: one overrun each freeze, never 20 in a row
+    assert_int_equal(r.counters(a).overruns.load(), 2);
+    assert_int_equal(r.counters(a).longest_miss_streak.load(), 1);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(healthy_1khz_loop_passes_every_window),
         cmocka_unit_test(rate_band_edges),
         cmocka_unit_test(trips_after_n_consecutive_misses_once),
         cmocka_unit_test(trips_when_a_loop_stops_ticking),
+        cmocka_unit_test(trips_when_the_whole_process_was_frozen),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
