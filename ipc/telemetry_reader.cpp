@@ -28,6 +28,19 @@ const char* writer_state_name(WriterState s) noexcept {
     return "?";
 }
 
+namespace {
+
+const char* file_kind(mode_t m) {
+    if (S_ISDIR(m)) return "a directory";
+    if (S_ISFIFO(m)) return "a FIFO";
+    if (S_ISSOCK(m)) return "a socket";
+    if (S_ISCHR(m)) return "a character device";
+    if (S_ISBLK(m)) return "a block device";
+    return "a special file";
+}
+
+}  // namespace
+
 std::uint64_t ChannelCursor::written() const noexcept { return load_acquire(written_); }
 
 // The seqlock read (docs/ipc.md). s1 (acquire) must say "sample n complete"; the payload words
@@ -73,7 +86,8 @@ Result<SegmentReader> SegmentReader::open(std::string_view name) {
     if (!valid_name(name)) {
         return R::fail("telemetry segment name '" + std::string(name) + "' is invalid: 1..31 characters of [A-Za-z0-9_.-]");
     }
-    const int fd = shm_open(segment_shm_name(name).c_str(), O_RDONLY, 0);
+    // O_NONBLOCK: a FIFO under a segment's name must not hang the reader (it is refused below).
+    const int fd = shm_open(segment_shm_name(name).c_str(), O_RDONLY | O_NONBLOCK, 0);
     if (fd < 0) {
         const int e = errno;
         if (e == ENOENT) {
@@ -89,6 +103,10 @@ Result<SegmentReader> SegmentReader::open(std::string_view name) {
         const int e = errno;
         close(fd);
         return R::fail("cannot stat telemetry segment " + path + ": " + std::strerror(e));
+    }
+    if (!S_ISREG(st.st_mode)) {
+        close(fd);
+        return R::fail(path + " is " + file_kind(st.st_mode) + ", not a telemetry segment (a regular file)");
     }
     const auto file_bytes = static_cast<std::uint64_t>(st.st_size);
     if (file_bytes < sizeof(SegmentHeader)) {

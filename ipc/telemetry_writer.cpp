@@ -6,7 +6,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
+#include <cstdint>
 #include <cstring>
 #include <ctime>
 
@@ -70,12 +72,13 @@ void copy_name(char* dst, std::size_t cap, const std::string& src) {
 }
 
 // Who holds an existing segment file: its writer pid if the header is readable, else 0.
+// O_NONBLOCK: a FIFO planted under the name must not hang the writer's start-up.
 pid_t existing_writer(const std::string& shm_name) {
-    const int fd = shm_open(shm_name.c_str(), O_RDONLY, 0);
+    const int fd = shm_open(shm_name.c_str(), O_RDONLY | O_NONBLOCK, 0);
     if (fd < 0) return 0;
     pid_t pid = 0;
     struct stat st {};
-    if (fstat(fd, &st) == 0 && st.st_size >= static_cast<off_t>(sizeof(SegmentHeader))) {
+    if (fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size >= static_cast<off_t>(sizeof(SegmentHeader))) {
         SegmentHeader h{};
         if (pread(fd, &h, sizeof h, 0) == static_cast<ssize_t>(sizeof h) && h.magic == kMagic) pid = h.writer_pid;
     }
@@ -83,7 +86,64 @@ pid_t existing_writer(const std::string& shm_name) {
     return pid;
 }
 
+// The SIGBUS guard's table: fixed, so the handler reads it without allocation or locks.
+struct GuardSlot {
+    std::atomic<std::uintptr_t> base{0};
+    std::atomic<std::size_t> bytes{0};
+    std::atomic<bool> hit{false};
+};
+constexpr int kGuardSlots = 16;
+GuardSlot g_guard[kGuardSlots];
+struct sigaction g_previous_sigbus {};
+std::atomic<bool> g_guard_installed{false};
+
+int guard_register(void* base, std::size_t bytes) {
+    for (int i = 0; i < kGuardSlots; ++i) {
+        std::uintptr_t expected = 0;
+        if (g_guard[i].base.compare_exchange_strong(expected, reinterpret_cast<std::uintptr_t>(base))) {
+            g_guard[i].hit.store(false, std::memory_order_relaxed);
+            g_guard[i].bytes.store(bytes, std::memory_order_release);
+            return i;
+        }
+    }
+    return -1;
+}
+
+void on_sigbus(int sig, siginfo_t* info, void* context) {
+    const auto at = reinterpret_cast<std::uintptr_t>(info->si_addr);
+    for (GuardSlot& g : g_guard) {
+        const std::uintptr_t base = g.base.load(std::memory_order_acquire);
+        const std::size_t bytes = g.bytes.load(std::memory_order_acquire);
+        if (base == 0 || at < base || at >= base + bytes) continue;
+        // mmap is a plain system call: safe here. The store that faulted is retried on return.
+        void* m = mmap(reinterpret_cast<void*>(base), bytes, PROT_READ | PROT_WRITE,
+                       MAP_PRIVATE | MAP_ANONYMOUS | MAP_FIXED, -1, 0);
+        if (m != MAP_FAILED) {
+            g.hit.store(true, std::memory_order_release);
+            return;
+        }
+    }
+    // Not a segment of ours: what would have happened without the guard.
+    const struct sigaction& p = g_previous_sigbus;
+    if ((p.sa_flags & SA_SIGINFO) != 0 && p.sa_sigaction != nullptr) return p.sa_sigaction(sig, info, context);
+    if ((p.sa_flags & SA_SIGINFO) == 0 && p.sa_handler != SIG_DFL && p.sa_handler != SIG_IGN) return p.sa_handler(sig);
+    signal(SIGBUS, SIG_DFL);  // the fault repeats on return and ends the process with SIGBUS
+}
+
 }  // namespace
+
+void Segment::install_truncation_guard() {
+    if (g_guard_installed.exchange(true)) return;
+    struct sigaction sa {};
+    sa.sa_sigaction = on_sigbus;
+    sa.sa_flags = SA_SIGINFO;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGBUS, &sa, &g_previous_sigbus);
+}
+
+bool Segment::truncated() const noexcept {
+    return guard_slot_ >= 0 && g_guard[guard_slot_].hit.load(std::memory_order_acquire);
+}
 
 Result<std::unique_ptr<Segment>> Segment::create(std::string_view name, const Schema& schema) {
     using R = Result<std::unique_ptr<Segment>>;
@@ -149,6 +209,7 @@ Result<std::unique_ptr<Segment>> Segment::create(std::string_view name, const Sc
     seg->dev_ = st.st_dev;
     seg->ino_ = st.st_ino;
     seg->taken_.assign(chans.size(), false);
+    seg->guard_slot_ = guard_register(map, total);
     // Touch every page now (tmpfs allocates on first write) so the hot path never page-faults.
     std::memset(map, 0, total);
 
@@ -223,12 +284,16 @@ Segment::~Segment() {
     store_release(&h->state, static_cast<std::uint32_t>(State::closed));
     // Unlink only if the path still names our file (a later writer may have replaced it).
     const std::string shm = segment_shm_name(name_);
-    const int fd = shm_open(shm.c_str(), O_RDONLY, 0);
+    const int fd = shm_open(shm.c_str(), O_RDONLY | O_NONBLOCK, 0);
     if (fd >= 0) {
         struct stat st {};
         const bool ours = fstat(fd, &st) == 0 && st.st_dev == dev_ && st.st_ino == ino_;
         close(fd);
         if (ours) shm_unlink(shm.c_str());
+    }
+    if (guard_slot_ >= 0) {
+        g_guard[guard_slot_].bytes.store(0, std::memory_order_release);
+        g_guard[guard_slot_].base.store(0, std::memory_order_release);
     }
     munmap(base_, bytes_);
 }

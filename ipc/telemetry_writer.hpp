@@ -14,6 +14,13 @@
 // path still names our file). A writer that crashes leaves the file behind: readers then report
 // "writer pid N is not running" (SegmentReader::writer_state() == dead), `teleop-telemetry --list`
 // shows it as stale, and the next Segment::create() of the same name replaces it.
+//
+// Truncation: another process can shrink the file under the writer (`truncate -s 0`), and the next
+// store into the mapping would then kill the writer with SIGBUS, skipping its safe shutdown. After
+// install_truncation_guard(), a SIGBUS inside a live segment's mapping maps anonymous memory over
+// that mapping (the faulting store then completes, harmlessly, into private memory) and marks the
+// segment truncated(); the writer's owner polls that and stops safely. Any other SIGBUS goes to
+// the handler that was installed before (or the default: the process dies as it would have).
 #pragma once
 
 #include <sys/types.h>
@@ -94,6 +101,11 @@ public:
     const std::string& path() const noexcept { return path_; }
     std::size_t bytes() const noexcept { return bytes_; }
     const Schema& schema() const noexcept { return schema_; }
+    // The file was truncated under us: samples since go nowhere (see the header comment).
+    bool truncated() const noexcept;
+
+    // Process-wide, start-up only (sigaction); idempotent. Protects every segment created.
+    static void install_truncation_guard();
 
 private:
     Segment() = default;
@@ -104,6 +116,7 @@ private:
     dev_t dev_ = 0;
     ino_t ino_ = 0;
     std::vector<bool> taken_;
+    int guard_slot_ = -1;  // in the SIGBUS guard's table, -1 if it was full
 };
 
 }  // namespace teleop::ipc

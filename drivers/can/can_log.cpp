@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cstring>
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace teleop::can {
@@ -139,11 +140,20 @@ ParseStatus parse_line(const char* s, std::size_t len, LogEntry& out) noexcept {
 
 std::unique_ptr<LogWriter> LogWriter::open(const std::string& path, const std::string& ifname,
                                            std::string* err, std::size_t capacity) {
-    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+    // O_APPEND, never O_TRUNC: an existing log may be another process's live one (a second
+    // instance given the same file), and truncating it under that writer leaves NUL bytes.
+    // O_NONBLOCK: a FIFO in its place must not hang start-up (it is refused below).
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC | O_NOCTTY | O_NONBLOCK, 0644);
     if (fd < 0) {
         if (err)
             *err = "cannot open CAN log file '" + path + "' for writing: " + std::strerror(errno) +
                    "; check the directory exists and is writable, or leave can_log empty";
+        return nullptr;
+    }
+    struct stat st {};
+    if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+        ::close(fd);
+        if (err) *err = "CAN log file '" + path + "' is not a regular file; name a file, or leave can_log empty";
         return nullptr;
     }
     return std::make_unique<LogWriter>(fd, ifname, capacity);

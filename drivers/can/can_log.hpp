@@ -31,7 +31,7 @@ ParseStatus parse_line(const char* line, std::size_t len, LogEntry& out) noexcep
 
 class LogWriter {
 public:
-    // Start-up: creates or truncates `path`; nullptr with a message in *err on failure.
+    // Start-up: creates `path` or appends to it (never truncates); nullptr with a message in *err on failure.
     static std::unique_ptr<LogWriter> open(const std::string& path, const std::string& ifname,
                                            std::string* err, std::size_t capacity = 1 << 20);
     LogWriter(int fd, const std::string& ifname, std::size_t capacity);

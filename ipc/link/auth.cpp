@@ -44,7 +44,8 @@ bool crypto_ready(std::string* error) {
 
 bool load_key_file(const std::string& path, Key* key, std::string* error) {
     if (!crypto_ready(error)) return false;
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
+    // O_NONBLOCK: a FIFO here must not block start-up in open(); fstat below refuses it.
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW | O_NONBLOCK);
     if (fd < 0) {
         *error = "key file " + path + ": cannot open: " + errno_text() +
                  (errno == ELOOP ? " (symbolic links are refused; point at the file itself)"

@@ -3,6 +3,9 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -302,14 +305,27 @@ bool parse_config(std::string_view text, const std::string& source_name, TeleopC
 }
 
 bool load_config(const std::string& path, TeleopConfig* out, std::string* error) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) {
-        *error = "cannot read config " + path + ": " + std::strerror(errno);
+    // O_NONBLOCK and a regular file only: a FIFO (or a device) here would block start-up in open().
+    const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+    struct stat st {};
+    if (fd < 0 || ::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+        *error = "cannot read config " + path + ": " + (fd < 0 ? std::strerror(errno) : "not a regular file");
+        if (fd >= 0) ::close(fd);
         return false;
     }
-    std::ostringstream text;
-    text << in.rdbuf();
-    return parse_config(text.str(), path, out, error);
+    std::string text;
+    char buf[4096];
+    ssize_t n;
+    while ((n = ::read(fd, buf, sizeof buf)) > 0 || (n < 0 && errno == EINTR)) {
+        if (n > 0) text.append(buf, static_cast<std::size_t>(n));
+    }
+    const int e = errno;
+    ::close(fd);
+    if (n < 0) {
+        *error = "cannot read config " + path + ": " + std::strerror(e);
+        return false;
+    }
+    return parse_config(text, path, out, error);
 }
 
 }  // namespace teleop::config

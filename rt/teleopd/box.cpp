@@ -25,6 +25,10 @@ bool bind_channels(ipc::Segment& seg, const char* control, ipc::ChannelWriter* c
 
 }  // namespace
 
+std::string telemetry_name(const config::TeleopConfig& cfg) {
+    return cfg.telemetry_name.empty() ? config::to_string(cfg.role) : cfg.telemetry_name;
+}
+
 std::unique_ptr<Box> Box::create(const config::TeleopConfig& cfg, std::string* error, int* exit_code) {
     std::unique_ptr<Box> b(new Box());
     b->cfg_ = cfg;
@@ -43,8 +47,7 @@ std::unique_ptr<Box> Box::create(const config::TeleopConfig& cfg, std::string* e
         return nullptr;
     }
     *exit_code = kTelemetry;
-    const std::string name = cfg.telemetry_name.empty() ? config::to_string(cfg.role) : cfg.telemetry_name;
-    auto seg = ipc::Segment::create(name, master ? app::master_schema() : app::slave_schema());
+    auto seg = ipc::Segment::create(telemetry_name(cfg), master ? app::master_schema() : app::slave_schema());
     if (!seg) {
         *error = seg.error();
         return nullptr;

@@ -17,6 +17,9 @@
 
 namespace teleop::teleopd {
 
+// The telemetry segment's name: telemetry.name, or the role when it is empty.
+std::string telemetry_name(const config::TeleopConfig& cfg);
+
 class Box {
 public:
     // Start-up: builds the app, starts its devices, creates the telemetry segment. On failure
@@ -31,6 +34,8 @@ public:
     bool device_fault() const noexcept;
     const link::Endpoint& link() const noexcept { return master_ ? master_->link() : slave_->link(); }
     ipc::ChannelWriter& loops_channel() noexcept { return loops_tm_; }
+    // Another process truncated the segment under us (the SIGBUS guard caught it): stop safely.
+    bool telemetry_truncated() const noexcept { return segment_ && segment_->truncated(); }
     // After the loops stopped.
     void shutdown(rt::Nanos last_tick) noexcept;
     void print_summary(std::FILE* out) const;

@@ -12,7 +12,8 @@ enum Exit : int {
     kLink = 5,           // key file or socket could not be set up
     kTripped = 6,        // a loop missed its deadlines: the rate supervisor stopped the box
     kFault = 7,          // a device fault during the run (hand fault, Falcon disconnect)
-    kTelemetry = 8,      // the telemetry segment could not be created
+    kTelemetry = 8,      // the telemetry segment could not be created, or was truncated while running
+    kInUse = 9,          // another instance holds one of this box's devices or its telemetry name
     kUsage = 64,         // bad command line (EX_USAGE)
 };
 

@@ -6,13 +6,18 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <string>
 #include <ctime>
+#include <fcntl.h>
+#include <string>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <vector>
 
 #include "ipc/link/drop_log.hpp"
 #include "ipc/telemetry_writer.hpp"
 #include "rt/app/telemetry.hpp"
 #include "rt/clocks.hpp"
+#include "rt/instance_lock.hpp"
 #include "rt/periodic_runner.hpp"
 #include "rt/process.hpp"
 #include "rt/rate_supervisor.hpp"
@@ -24,6 +29,21 @@ using namespace teleop;
 using teleopd::Exit;
 
 namespace {
+
+// Until the chores loop takes SIGINT/SIGTERM with sigtimedwait, a handler notes them: start-up
+// then ends early and safely instead of dying with the devices half set up. No SA_RESTART, so a
+// start-up call that blocks returns EINTR.
+volatile sig_atomic_t g_stop_signal = 0;
+void on_start_signal(int sig) {
+    if (sig != SIGUSR1) g_stop_signal = sig;  // a pre-contact request before the loops run: dropped
+}
+void install_signal_handling() {
+    struct sigaction sa {};
+    sa.sa_handler = on_start_signal;
+    sigemptyset(&sa.sa_mask);
+    for (int s : {SIGINT, SIGTERM, SIGUSR1}) sigaction(s, &sa, nullptr);
+    ipc::Segment::install_truncation_guard();  // `truncate -s 0` of our segment: stop safely, not SIGBUS
+}
 
 struct Args {
     std::string config, results;
@@ -68,6 +88,52 @@ bool parse_args(int argc, char** argv, Args* a, const char** why) {
     return true;
 }
 
+// --results is written at exit; find an unusable path now, not after the run. Creates nothing.
+std::string results_problem(const std::string& path) {
+    struct stat st {};
+    if (::stat(path.c_str(), &st) == 0) {
+        if (!S_ISREG(st.st_mode)) return "--results " + path + ": not a regular file";
+        const int fd = ::open(path.c_str(), O_WRONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+        if (fd < 0) return "--results " + path + ": cannot write: " + std::strerror(errno);
+        ::close(fd);
+        return "";
+    }
+    if (errno != ENOENT) return "--results " + path + ": " + std::strerror(errno);
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    if (fd < 0) return "--results " + path + ": cannot create: " + std::strerror(errno);
+    ::close(fd);
+    ::unlink(path.c_str());
+    return "";
+}
+
+// One spelling per file for its lock: the real path of its directory, then its name.
+std::string canonical_file(const std::string& path) {
+    const std::size_t slash = path.rfind('/');
+    const std::string dir = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
+    char* real = ::realpath(dir.c_str(), nullptr);
+    if (real == nullptr) return path;  // the log's own open will say what is wrong with it
+    const std::string out = std::string(real) + "/" + path.substr(slash == std::string::npos ? 0 : slash + 1);
+    std::free(real);
+    return out;
+}
+
+// What this box must own alone (rt/instance_lock.hpp): its real devices, its CAN log, its
+// telemetry name. Emulated devices live in the process and need no lock.
+std::vector<rt::LockClaim> instance_claims(const config::TeleopConfig& cfg) {
+    std::vector<rt::LockClaim> c;
+    if (cfg.role == config::Role::kSlave && !cfg.hand.emulated)
+        c.push_back({"can-" + cfg.hand.can_interface, "the hand's CAN interface " + cfg.hand.can_interface});
+    if (cfg.role == config::Role::kMaster && !cfg.falcon.emulated) {
+        const std::string n = std::to_string(cfg.falcon.usb_index);
+        c.push_back({"falcon-usb" + n, "the Falcon usb:" + n});
+    }
+    if (cfg.role == config::Role::kSlave && !cfg.can_log_file.empty())
+        c.push_back({"canlog-" + canonical_file(cfg.can_log_file), "the CAN log " + cfg.can_log_file});
+    const std::string tm = teleopd::telemetry_name(cfg);
+    c.push_back({"telemetry-" + tm, "the telemetry segment " + ipc::segment_path(tm)});
+    return c;
+}
+
 struct Trip final : rt::TripHandler {
     teleopd::Box* box = nullptr;
     std::atomic<bool> tripped{false};
@@ -106,20 +172,28 @@ void print_loops(const rt::PeriodicRunner& runner) {
         const rt::Histogram& ex = runner.exec_time(i);
         const rt::LoopCounters& c = runner.counters(i);
         std::printf("loop %-12s prio %2d: %8llu ticks, wake-up latency p50 %5.1f p99 %6.1f max %8.1f us, "
-                    "exec p99 %6.1f us, overruns %llu\n",
+                    "exec p99 %6.1f us, overruns %llu, longest gap %.1f ms\n",
                     runner.config(i).name.c_str(), runner.priority(i),
                     static_cast<unsigned long long>(c.ticks.load()), 1e-3 * static_cast<double>(lat.quantile(0.5)),
                     1e-3 * static_cast<double>(lat.quantile(0.99)), 1e-3 * static_cast<double>(lat.max()),
-                    1e-3 * static_cast<double>(ex.quantile(0.99)), static_cast<unsigned long long>(c.overruns.load()));
+                    1e-3 * static_cast<double>(ex.quantile(0.99)), static_cast<unsigned long long>(c.overruns.load()),
+                    1e-6 * static_cast<double>(c.longest_gap.load()));
     }
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
+    install_signal_handling();
     Args args;
     const char* why = nullptr;
     if (!parse_args(argc, argv, &args, &why)) return usage(why);
+    if (!args.results.empty()) {
+        if (const std::string e = results_problem(args.results); !e.empty()) {
+            std::fprintf(stderr, "teleopd: %s\n", e.c_str());
+            return Exit::kUsage;
+        }
+    }
 
     config::TeleopConfig cfg;
     std::string error;
@@ -128,6 +202,14 @@ int main(int argc, char** argv) {
         return Exit::kConfig;
     }
     if (args.check) return teleopd::preflight(cfg) == 0 ? Exit::kOk : Exit::kCheckFailed;
+
+    // Before anything touches a device, the log or the segment: a second instance stops here.
+    pid_t holder = -1;
+    const auto lock = rt::InstanceLock::acquire(rt::InstanceLock::default_dir(), instance_claims(cfg), &error, &holder);
+    if (!lock) {
+        std::fprintf(stderr, "teleopd: %s\n", error.c_str());
+        return holder >= 0 ? Exit::kInUse : Exit::kConfig;
+    }
 
     const rt::RtPlan plan = realtime_plan(cfg);
     if (plan.refused) {
@@ -140,18 +222,26 @@ int main(int argc, char** argv) {
         return Exit::kRealtime;
     }
 
-    // Signals go to this thread only: block them before any loop thread exists.
-    sigset_t sigs;
-    sigemptyset(&sigs);
-    for (int s : {SIGINT, SIGTERM, SIGUSR1}) sigaddset(&sigs, s);
-    pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
-
     int code = Exit::kOk;
     auto box = teleopd::Box::create(cfg, &error, &code);
+    if (g_stop_signal != 0) {
+        std::printf("teleopd: %s during start-up, stopping safely\n", strsignal(g_stop_signal));
+        if (box) {
+            box->trip();
+            box->shutdown(rt::monotonic_now());
+        }
+        return Exit::kOk;
+    }
     if (!box) {
         std::fprintf(stderr, "teleopd: %s\n", error.c_str());
         return code;
     }
+
+    // From here signals go to this thread's sigtimedwait only: block them before any loop thread exists.
+    sigset_t sigs;
+    sigemptyset(&sigs);
+    for (int s : {SIGINT, SIGTERM, SIGUSR1}) sigaddset(&sigs, s);
+    pthread_sigmask(SIG_BLOCK, &sigs, nullptr);
 
     rt::PeriodicRunner runner(plan);
     int lowest = 99;
@@ -166,7 +256,9 @@ int main(int argc, char** argv) {
     }
     Trip trip;
     trip.box = box.get();
-    rt::RateSupervisor supervisor(rt::SupervisorConfig{}, trip);
+    rt::SupervisorConfig supervision;
+    supervision.stall_timeout = static_cast<rt::Nanos>(cfg.rt.stall_trip_ms) * rt::kMillisecond;
+    rt::RateSupervisor supervisor(supervision, trip);
     for (std::size_t i = 0; i < runner.size(); ++i)
         supervisor.watch(runner.config(i).name, runner.counters(i), runner.config(i).period);
     rt::LoopConfig sc;
@@ -181,7 +273,7 @@ int main(int argc, char** argv) {
     }
     std::printf("teleopd: %s running (%s), telemetry segment %s\n", config::to_string(cfg.role),
                 plan.fifo ? "SCHED_FIFO" : "SCHED_OTHER",
-                ipc::segment_path(cfg.telemetry_name).c_str());
+                ipc::segment_path(teleopd::telemetry_name(cfg)).c_str());
     std::fflush(stdout);
 
     const rt::Nanos t0 = rt::monotonic_now();
@@ -190,8 +282,8 @@ int main(int argc, char** argv) {
     for (;;) {
         const int sig = sigtimedwait(&sigs, nullptr, &poll);
         const rt::Nanos now = rt::monotonic_now();
-        if (sig == SIGINT || sig == SIGTERM) {
-            std::printf("teleopd: %s, stopping safely\n", strsignal(sig));
+        if (sig == SIGINT || sig == SIGTERM || g_stop_signal != 0) {
+            std::printf("teleopd: %s, stopping safely\n", strsignal(sig > 0 ? sig : g_stop_signal));
             break;
         }
         if (sig == SIGUSR1) box->request_precontact();
@@ -200,9 +292,19 @@ int main(int argc, char** argv) {
         publish_loops(*box, runner, now);
         if (trip.tripped.load()) {
             const rt::Trip& t = supervisor.trip();
-            std::fprintf(stderr, "teleopd: loop %s %s: safe state, stopping\n", t.loop_name,
-                         t.reason == rt::TripReason::kStall ? "stalled" : "missed its deadlines repeatedly");
+            if (t.reason == rt::TripReason::kStall)
+                std::fprintf(stderr, "teleopd: loop %s stalled for %.0f ms (rt.stall_trip_ms = %u): safe state, stopping\n",
+                             t.loop_name, 1e-6 * static_cast<double>(t.value), cfg.rt.stall_trip_ms);
+            else
+                std::fprintf(stderr, "teleopd: loop %s missed %llu deadlines in a row: safe state, stopping\n", t.loop_name,
+                             static_cast<unsigned long long>(t.value));
             code = Exit::kTripped;
+            break;
+        }
+        if (box->telemetry_truncated()) {
+            std::fprintf(stderr, "teleopd: telemetry segment %s was truncated by another process: safe state, stopping\n",
+                         ipc::segment_path(teleopd::telemetry_name(cfg)).c_str());
+            code = Exit::kTelemetry;
             break;
         }
         if (box->device_fault()) {

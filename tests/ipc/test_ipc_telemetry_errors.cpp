@@ -1,6 +1,8 @@
 // Telemetry reader against bad segments made by hand (other version, truncated, foreign, corrupt)
-// and against crashed or stopped readers: clear errors, never a crash, writer unaffected.
+// and against crashed or stopped readers: clear errors, never a crash, writer unaffected; a FIFO or
+// a directory under a segment's name (no hang, its real name); a segment truncated under its writer.
 #include <signal.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -235,6 +237,51 @@ static void crashed_and_stopped_readers_do_not_affect_writer(void**) {
     waitpid(kids[1], &status, 0);
 }
 
+// A FIFO named like a segment: the reader says so at once (it used to block in open()), and a
+// writer of that name replaces it instead of blocking; a directory is a directory, not "truncated".
+static void fifo_or_directory_named_like_a_segment(void**) {
+    alarm(20);  // a regression blocks in open(): end the suite with SIGALRM instead of hanging
+    const std::string name = unique_name("fifo");
+    remove_segment(name);
+    assert_int_equal(mkfifo(segment_path(name).c_str(), 0640), 0);
+    auto r = SegmentReader::open(name);
+    assert_false(static_cast<bool>(r));
+    expect_error(r.error(), "is a FIFO, not a telemetry segment");
+    auto w = Segment::create(name, small_schema());
+    assert_true(static_cast<bool>(w));
+    assert_true(static_cast<bool>(SegmentReader::open(name)));
+    w.value().reset();
+
+    const std::string dir = unique_name("dir");
+    assert_int_equal(mkdir(segment_path(dir).c_str(), 0750), 0);
+    r = SegmentReader::open(dir);
+    rmdir(segment_path(dir).c_str());
+    assert_false(static_cast<bool>(r));
+    expect_error(r.error(), "is a directory, not a telemetry segment");
+    assert_null(strstr(r.error().c_str(), "truncated"));
+    alarm(0);
+}
+
+// `truncate -s 0` of a live segment: the writer's next store would raise SIGBUS and kill the
+// process. With the guard the store lands in private memory, the process lives, and the segment
+// says it was truncated so its owner can stop safely.
+static void truncated_under_the_writer_is_survived_and_reported(void**) {
+    Segment::install_truncation_guard();
+    const std::string name = unique_name("trunc");
+    auto seg = Segment::create(name, small_schema());
+    assert_true(static_cast<bool>(seg));
+    auto w = std::move(seg.value()->writer("state")).value();
+    const std::uint64_t sample[2] = {1, 2};
+    w.write(sample);
+    assert_false(seg.value()->truncated());
+    assert_int_equal(truncate(segment_path(name).c_str(), 0), 0);
+    for (int i = 0; i < 100; ++i) w.write(sample);  // every slot: each store after the fault too
+    assert_true(seg.value()->truncated());
+    assert_int_equal(w.written(), 101);
+    seg.value().reset();  // removes the file as usual
+    assert_false(segment_exists(name));
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(good_image_opens),
@@ -246,6 +293,8 @@ int main() {
         cmocka_unit_test(random_header_damage_never_crashes),
         cmocka_unit_test(reader_maps_read_only),
         cmocka_unit_test(crashed_and_stopped_readers_do_not_affect_writer),
+        cmocka_unit_test(fifo_or_directory_named_like_a_segment),
+        cmocka_unit_test(truncated_under_the_writer_is_survived_and_reported),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

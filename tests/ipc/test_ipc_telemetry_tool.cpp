@@ -1,6 +1,8 @@
 // teleop-telemetry against live segments of this process: --list, --csv (wide and long rows,
-// exact values, lost-sample report), and the errors for a missing or truncated segment.
+// exact values, lost-sample report), and the errors for a missing or truncated segment, a FIFO or
+// a directory under a segment's name.
 // Runs build/bin/teleop-telemetry (the Makefile builds it before this suite).
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -25,7 +27,8 @@ struct Run {
 
 Run tool(const std::string& args) {
     Run r;
-    const std::string cmd = "build/bin/teleop-telemetry " + args + " 2>&1";
+    // `timeout`: a tool that blocks (in open() on a FIFO, say) fails the test instead of hanging it
+    const std::string cmd = "timeout 20 build/bin/teleop-telemetry " + args + " 2>&1";
     FILE* p = popen(cmd.c_str(), "r");
     if (p == nullptr) return r;
     char buf[4096];
@@ -101,6 +104,22 @@ static void clear_errors(void**) {
     test::remove_segment(bad);
     assert_int_equal(r.status, 1);
     expect_in(r, "truncated: the file is 40 bytes, smaller than the 128-byte header");
+
+    // a FIFO under a segment's name: named, at once (it used to block in open() for ever)
+    const std::string fifo = test::unique_name("fifo");
+    test::remove_segment(fifo);
+    assert_int_equal(mkfifo(segment_path(fifo).c_str(), 0640), 0);
+    r = tool("--csv " + fifo + " --samples 1");
+    test::remove_segment(fifo);
+    assert_int_equal(r.status, 1);
+    expect_in(r, "is a FIFO, not a telemetry segment");
+    // a directory is a directory, not "truncated"
+    const std::string dir = test::unique_name("dir");
+    assert_int_equal(mkdir(segment_path(dir).c_str(), 0750), 0);
+    r = tool("--watch " + dir + " --duration 0.1");
+    rmdir(segment_path(dir).c_str());
+    assert_int_equal(r.status, 1);
+    expect_in(r, "is a directory, not a telemetry segment");
 
     r = tool("--csv");
     assert_int_equal(r.status, 2);

@@ -1,13 +1,23 @@
 // teleopd as a program: bad configs of every kind get their specific message and exit code, and
 // master and slave as two processes run a pre-contact and a grasp over UDP on loopback and, with
-// two real network stacks, across a veth pair between two network namespaces.
+// two real network stacks, across a veth pair between two network namespaces. Faults on one box:
+// frozen (SIGSTOP/SIGCONT), a second instance on the same devices, a FIFO as its config or key, an
+// unwritable --results, its telemetry segment truncated under it.
+#include <chrono>
 #include <csignal>
 #include <cstring>
+#include <sys/stat.h>
+#include <thread>
 #include <fstream>
+#include <sstream>
 #include <vector>
 #include <cstdio>
 #include <string>
 
+#include "ipc/telemetry_layout.hpp"
+#include "ipc/telemetry_reader.hpp"
+#include "ipc/telemetry_writer.hpp"
+#include "rt/app/telemetry.hpp"
 #include "rt/teleopd/exit_codes.hpp"
 #include "tests/system/sys_files.hpp"
 #include "tools/common/child.hpp"
@@ -41,6 +51,46 @@ void expect_config_error(const Scratch& s, const std::string& text, const std::s
     if (code != teleopd::kConfig || out.find(message) == std::string::npos)
         fail_msg("config:\n%s\nexit %d (want %d), output:\n%s\nwanted: %s", text.c_str(), code, teleopd::kConfig,
                  out.c_str(), message.c_str());
+}
+
+// Readiness by telemetry: polls the box's "loops" channel until its first loop has ticked `ticks`
+// times (the loops run, start-up is over); false if the box exits or the bound passes.
+bool wait_for_ticks(const std::string& segment, std::uint64_t ticks, const tools::Child& owner, double timeout_s = 20) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    if (!tools::wait_for_segment(segment, timeout_s, owner)) return false;
+    while (std::chrono::steady_clock::now() < end) {
+        auto r = ipc::SegmentReader::open(segment);
+        if (r) {
+            auto c = r.value().cursor("loops", ipc::ChannelCursor::Start::oldest);
+            app::LoopsSample s{};
+            while (c && c.value().next(&s) == ipc::ChannelCursor::Poll::sample)
+                if (s.ticks[0] >= ticks) return true;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return false;
+}
+
+std::string segment_bytes(const std::string& segment) {
+    std::ifstream in(ipc::segment_path(segment), std::ios::binary);
+    std::ostringstream bytes;
+    bytes << in.rdbuf();
+    return bytes.str();
+}
+
+std::size_t count(const std::string& text, const std::string& what) {
+    std::size_t n = 0;
+    for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+    return n;
+}
+
+// A slave alone (its master never comes): emulated hand, its own segment, options added to [rt].
+std::string lone_slave(const Scratch& s, const std::string& file, int port, const std::string& segment,
+                       const std::string& rt_extra = "", const std::string& tail = "") {
+    std::string t = sys_test::box_config("slave", "127.0.0.1", port, "127.0.0.1", port + 1, segment, "");
+    const std::string rt = "[rt]\npolicy = \"best_effort\"\n";
+    t.replace(t.find(rt), rt.size(), rt + rt_extra);
+    return s.write(file, t + tail);
 }
 
 const char* kGood = "role = \"slave\"\n[devices]\nhand = \"emulated\"\n[link]\npeer = \"127.0.0.1\"\nkey_file = \"link.key\"\n";
@@ -196,10 +246,134 @@ static void two_network_namespaces_over_veth(void**) {
     std::system(teardown.c_str());
 }
 
+// SIGSTOP for 1 s, then SIGCONT: the supervisor, frozen with the loops, still sees the gap and
+// trips (safe state, exit 6) with a line naming the loop and the stall's length.
+static void a_frozen_box_trips_the_supervisor(void**) {
+    Scratch s;
+    const std::string seg = "stl-" + std::to_string(getpid());
+    const std::string cfg = lone_slave(s, "slave.toml", 47940, seg, "stall_trip_ms = 300\n");
+    std::string err;
+    tools::Child c = tools::spawn("slave", {sys_test::bin("teleopd"), "--config", cfg, "--duration", "30"},
+                                  s.dir + "/slave.log", &err);
+    assert_true(wait_for_ticks(seg, 500, c));
+    tools::signal(c, SIGSTOP);
+    std::this_thread::sleep_for(std::chrono::seconds(1));  // the fault itself: a 1 s freeze
+    tools::signal(c, SIGCONT);
+    const bool exited = tools::wait_for(c, 20);
+    if (!exited) { tools::signal(c, SIGKILL); tools::wait_for(c, 5); }
+    const std::string out = s.read("slave.log");
+    std::printf("%s", out.c_str());
+    assert_true(exited);
+    assert_int_equal(c.status, teleopd::kTripped);
+    assert_non_null(strstr(out.c_str(), "stalled for"));
+    assert_non_null(strstr(out.c_str(), "(rt.stall_trip_ms = 300): safe state, stopping"));
+    assert_non_null(strstr(out.c_str(), "hand: max finger force"));  // the safe shutdown ran to its summary
+}
+
+// A second slave with another port but the same devices (CAN log, telemetry name) stops before it
+// touches anything, naming the first one's pid; the first one's CAN log and segment are unharmed
+// byte for byte and its hand was started once (the log's enumeration frame "001#05" once).
+static void a_second_instance_never_harms_the_running_one(void**) {
+    Scratch s;
+    const std::string seg = "dup-" + std::to_string(getpid());
+    const std::string can = "[can]\nlog_file = \"can.log\"\n";
+    const std::string first = lone_slave(s, "first.toml", 47950, seg, "", can);
+    const std::string second = lone_slave(s, "second.toml", 47960, seg, "", can);
+    std::string err;
+    tools::Child a = tools::spawn("first", {sys_test::bin("teleopd"), "--config", first, "--duration", "60"},
+                                  s.dir + "/first.log", &err);
+    assert_true(wait_for_ticks(seg, 300, a));
+    std::string log_before;
+    for (int i = 0; i < 200 && count(log_before = s.read("can.log"), " 001#05\n") == 0; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    assert_int_equal(count(log_before, " 001#05\n"), 1);
+    const std::string seg_before = segment_bytes(seg);
+    assert_true(seg_before.size() >= sizeof(ipc::layout::SegmentHeader));
+
+    std::string out;
+    const int code = run_teleopd(s, {"--config", second, "--duration", "20"}, &out);
+    std::printf("second:\n%s", out.c_str());
+    assert_int_equal(code, teleopd::kInUse);
+    assert_non_null(strstr(out.c_str(), ("in use by pid " + std::to_string(a.pid)).c_str()));
+
+    assert_false(tools::wait_for(a, 0));  // the first is still running
+    const std::string log_after = s.read("can.log");
+    assert_true(log_after.size() >= log_before.size());
+    assert_true(log_after.compare(0, log_before.size(), log_before) == 0);
+    assert_true(log_after.find('\0') == std::string::npos);
+    assert_int_equal(count(log_after, " 001#05\n"), 1);
+    const std::string seg_after = segment_bytes(seg);
+    const auto* h = reinterpret_cast<const ipc::layout::SegmentHeader*>(seg_before.data());
+    assert_true(seg_after.size() == seg_before.size());
+    assert_memory_equal(seg_after.data(), seg_before.data(), h->header_bytes);  // header and layout
+    assert_int_equal(h->writer_pid, a.pid);
+    assert_true(wait_for_ticks(seg, 1500, a));  // and its loops carry on
+
+    tools::signal(a, SIGINT);
+    assert_true(tools::wait_for(a, 10));
+    assert_int_equal(a.status, 0);
+}
+
+// A FIFO as the config or as the key file is refused at once (open() used to block for ever, with
+// SIGTERM blocked), and so is an unusable --results, before anything starts.
+static void special_files_are_refused_at_start(void**) {
+    Scratch s;
+    std::string out;
+    const std::string fifo_cfg = s.dir + "/fifo.toml";
+    assert_int_equal(mkfifo(fifo_cfg.c_str(), 0600), 0);
+    assert_int_equal(run_teleopd(s, {"--config", fifo_cfg}, &out, 10), teleopd::kConfig);
+    assert_non_null(strstr(out.c_str(), "fifo.toml: not a regular file"));
+
+    assert_int_equal(mkfifo((s.dir + "/fifo.key").c_str(), 0600), 0);
+    const std::string seg = "fifo-" + std::to_string(getpid());
+    std::string t = sys_test::box_config("slave", "127.0.0.1", 47970, "127.0.0.1", 47971, seg, "");
+    t.replace(t.find("link.key"), 8, "fifo.key");
+    const std::string cfg = s.write("fifokey.toml", t);
+    assert_int_equal(run_teleopd(s, {"--config", cfg, "--duration", "5"}, &out, 10), teleopd::kLink);
+    assert_non_null(strstr(out.c_str(), "fifo.key: not a regular file"));
+
+    const std::string good = lone_slave(s, "slave.toml", 47980, "res-" + std::to_string(getpid()));
+    for (const std::string& bad : {s.dir + "/no-such-dir/trials.csv", s.dir, fifo_cfg}) {
+        assert_int_equal(run_teleopd(s, {"--config", good, "--duration", "5", "--results", bad}, &out, 10),
+                         teleopd::kUsage);
+        assert_non_null(strstr(out.c_str(), ("--results " + bad + ": ").c_str()));
+        assert_null(strstr(out.c_str(), "running"));  // refused before start-up
+    }
+}
+
+// `truncate -s 0` of the live segment: the slave is not killed by SIGBUS; it says what happened,
+// runs its safe shutdown (to its summary) and exits 8.
+static void a_truncated_segment_stops_the_slave_safely(void**) {
+    Scratch s;
+    const std::string seg = "trn-" + std::to_string(getpid());
+    const std::string cfg = lone_slave(s, "slave.toml", 47990, seg);
+    std::string err;
+    tools::Child c = tools::spawn("slave", {sys_test::bin("teleopd"), "--config", cfg, "--duration", "30"},
+                                  s.dir + "/slave.log", &err);
+    assert_true(wait_for_ticks(seg, 300, c));
+    assert_int_equal(truncate(ipc::segment_path(seg).c_str(), 0), 0);
+    const bool exited = tools::wait_for(c, 20);
+    if (!exited) { tools::signal(c, SIGKILL); tools::wait_for(c, 5); }
+    const std::string out = s.read("slave.log");
+    std::printf("%s", out.c_str());
+    assert_true(exited);
+    assert_int_equal(c.status, teleopd::kTelemetry);
+    assert_non_null(strstr(out.c_str(), "was truncated by another process: safe state, stopping"));
+    assert_non_null(strstr(out.c_str(), "hand: max finger force"));
+}
+
 int main() {
+    // The boxes' instance locks in a directory of this run (not /run/teleop, where every run's
+    // pid-named segments would leave a lock file): the default's logic is the same.
+    char locks[] = "/tmp/teleop-locks-test-XXXXXX";
+    if (mkdtemp(locks) != nullptr) setenv("TELEOP_LOCK_DIR", locks, 1);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(bad_configs_exit_2_with_their_message),
         cmocka_unit_test(preflight_reports_every_line),
+        cmocka_unit_test(a_frozen_box_trips_the_supervisor),
+        cmocka_unit_test(a_second_instance_never_harms_the_running_one),
+        cmocka_unit_test(special_files_are_refused_at_start),
+        cmocka_unit_test(a_truncated_segment_stops_the_slave_safely),
         cmocka_unit_test(two_processes_over_loopback),
         cmocka_unit_test(two_processes_through_a_faulty_relay),
         cmocka_unit_test(two_network_namespaces_over_veth),
