@@ -5,6 +5,7 @@
 // unwritable --results, its telemetry segment truncated under it.
 #include <chrono>
 #include <csignal>
+#include <filesystem>
 #include <cstring>
 #include <sys/stat.h>
 #include <thread>
@@ -366,7 +367,8 @@ int main() {
     // The boxes' instance locks in a directory of this run (not /run/teleop, where every run's
     // pid-named segments would leave a lock file): the default's logic is the same.
     char locks[] = "/tmp/teleop-locks-test-XXXXXX";
-    if (mkdtemp(locks) != nullptr) setenv("TELEOP_LOCK_DIR", locks, 1);
+    const bool own_locks = mkdtemp(locks) != nullptr;
+    if (own_locks) setenv("TELEOP_LOCK_DIR", locks, 1);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(bad_configs_exit_2_with_their_message),
         cmocka_unit_test(preflight_reports_every_line),
@@ -378,5 +380,8 @@ int main() {
         cmocka_unit_test(two_processes_through_a_faulty_relay),
         cmocka_unit_test(two_network_namespaces_over_veth),
     };
-    return cmocka_run_group_tests(tests, nullptr, nullptr);
+    const int failed = cmocka_run_group_tests(tests, nullptr, nullptr);
+    std::error_code ignored;
+    if (own_locks) std::filesystem::remove_all(locks, ignored);
+    return failed;
 }
