@@ -55,7 +55,7 @@ deps.tools/teleop-keygen := ipc/link rt
 # suites: a test directory links its own module and that module's deps, plus tests/support
 deps.tests/rt            := tests/support rt
 deps.tests/ipc           := tests/support ipc
-deps.tests/control       := tests/support control
+deps.tests/control       := tests/support control drivers/hand_emu
 deps.tests/drivers/can   := tests/support drivers/can rt
 deps.tests/drivers/barrett := tests/support drivers/hand_emu drivers/barrett drivers/can rt
 deps.tests/drivers/falcon  := tests/support drivers/falcon_emu drivers/falcon drivers/usb rt
@@ -187,7 +187,7 @@ install: $(addprefix build/bin/,$(INSTALL_BINS))
 	  chmod 0644 $(DESTDIR)/etc/systemd/system/$$u; done
 	install -m 0644 tools/deploy/99-novint-falcon.rules $(DESTDIR)/etc/udev/rules.d/
 	install -m 0644 tools/deploy/teleop.conf.tmpfiles $(DESTDIR)/usr/lib/tmpfiles.d/teleop.conf
-	for c in master.toml slave.toml; do [ -e $(DESTDIR)/etc/teleop/$$c ] || install -m 0640 tools/deploy/$$c $(DESTDIR)/etc/teleop/; done
+	for c in master.toml slave.toml objects.toml; do [ -e $(DESTDIR)/etc/teleop/$$c ] || install -m 0640 tools/deploy/$$c $(DESTDIR)/etc/teleop/; done
 	install -m 0644 docs/*.md $(DESTDIR)$(PREFIX)/share/doc/teleop/
 
 list:

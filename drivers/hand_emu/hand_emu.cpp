@@ -37,9 +37,8 @@ HandEmu::HandEmu(can::EmuBus& bus, const HandEmuConfig& cfg) {
 
 HandEmu::~HandEmu() = default;
 
-void HandEmu::place_object(ObjectId id) noexcept {
-    object_ = id;
-    const HuntCrossley* o = find_object(id);
+void HandEmu::place_object(const HuntCrossley* o) noexcept {
+    object_ = o;
     for (int d = 0; d < 3; ++d)
         if (pucks_[static_cast<std::size_t>(d)])
             pucks_[static_cast<std::size_t>(d)]->set_object(o, o ? o->contact_angle[d] : 0.0);

@@ -29,7 +29,7 @@ struct HandEmuConfig {
     rt::Nanos auto_wake = 0;
     double drive_stiffness = 15.0;   // N·m/rad
     double breakaway_torque = 1.5;   // N·m
-    ObjectId object = ObjectId::kNone;
+    const HuntCrossley* object = nullptr;  // from an ObjectTable that outlives the hand
     std::uint64_t seed = 1;
 };
 
@@ -49,12 +49,12 @@ public:
     PuckEmu* puck(int d) noexcept { return pucks_[static_cast<std::size_t>(d)].get(); }
     const PuckEmu* puck(int d) const noexcept { return pucks_[static_cast<std::size_t>(d)].get(); }
     DigitTruth truth(int d) const noexcept;
-    void place_object(ObjectId id) noexcept;  // between ticks; kNone removes it
-    ObjectId object() const noexcept { return object_; }
+    void place_object(const HuntCrossley* o) noexcept;  // between ticks; nullptr removes it
+    const HuntCrossley* object() const noexcept { return object_; }
 
 private:
     std::array<std::unique_ptr<PuckEmu>, 4> pucks_;
-    ObjectId object_ = ObjectId::kNone;
+    const HuntCrossley* object_ = nullptr;
 };
 
 }  // namespace teleop::hand_emu

@@ -3,22 +3,6 @@
 #include <cmath>
 
 namespace teleop::hand_emu {
-namespace {
-
-// n = 1.5 for all: Hertzian contact of a rounded fingertip on a curved surface. k follows the
-// paper's order (plush doll < ocean ball < tennis ball < plastic toy egg, §4.2.1) in a scale where
-// the paper's K_s = 100·k, so Eq. (14)'s median 400 falls between ocean ball and tennis ball; the
-// neighbour ratios make doll/ocean and tennis/egg hard to tell apart at constant mapping (< 70 %,
-// §4.2.3) and every pair > 70 % apart with Eq. (14). docs/objects.md has the arithmetic.
-constexpr HuntCrossley kObjects[] = {
-    {"plush doll", 2.5, 0.75, 1.5, {0.45, 0.45, 0.50}},
-    {"ocean ball", 3.2, 0.16, 1.5, {0.75, 0.75, 0.80}},
-    {"tennis ball", 5.6, 0.45, 1.5, {0.80, 0.80, 0.85}},
-    {"plastic toy egg", 7.3, 0.15, 1.5, {0.90, 0.90, 0.95}},
-    {"water-filled bottle", 9.0, 1.35, 1.5, {0.70, 0.70, 0.75}},
-};
-
-}  // namespace
 
 double contact_torque(const HuntCrossley& o, double x, double xdot) noexcept {
     if (!(x > 0.0)) return 0.0;
@@ -27,21 +11,26 @@ double contact_torque(const HuntCrossley& o, double x, double xdot) noexcept {
     return tau > 0.0 ? tau : 0.0;
 }
 
-const HuntCrossley* find_object(ObjectId id) noexcept {
-    switch (id) {
-        case ObjectId::kNone: return nullptr;
-        case ObjectId::kPlushDoll: return &kObjects[0];
-        case ObjectId::kOceanBall: return &kObjects[1];
-        case ObjectId::kTennisBall: return &kObjects[2];
-        case ObjectId::kToyEgg: return &kObjects[3];
-        case ObjectId::kWaterBottle: return &kObjects[4];
-    }
+const HuntCrossley* ObjectTable::find(std::string_view name) const noexcept {
+    for (const HuntCrossley& o : objects_)
+        if (o.name == name) return &o;
     return nullptr;
 }
 
-const char* object_name(ObjectId id) noexcept {
-    const HuntCrossley* o = find_object(id);
-    return o ? o->name : "none";
+const HuntCrossley* ObjectTable::by_id(std::uint32_t id) const noexcept {
+    return id >= 1 && id <= objects_.size() ? &objects_[id - 1] : nullptr;
+}
+
+std::uint32_t ObjectTable::id_of(const HuntCrossley* o) const noexcept {
+    for (std::size_t i = 0; i < objects_.size(); ++i)
+        if (o == &objects_[i]) return static_cast<std::uint32_t>(i + 1);
+    return 0;
+}
+
+std::string ObjectTable::names() const {
+    std::string s;
+    for (const HuntCrossley& o : objects_) s += (s.empty() ? "" : ", ") + o.name;
+    return s;
 }
 
 }  // namespace teleop::hand_emu

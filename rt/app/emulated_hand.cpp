@@ -4,16 +4,34 @@
 
 namespace teleop::app {
 
-EmulatedHand::EmulatedHand(const hand_emu::HandEmuConfig& cfg, std::vector<hand_emu::ObjectId> objects)
-    : bus_(), host_(bus_), hand_(bus_, cfg), objects_(std::move(objects)) {
+bool load_world_objects(const config::TeleopConfig& cfg, hand_emu::ObjectTable* table,
+                        std::vector<std::uint32_t>* trials, std::string* error) {
+    if (!hand_emu::load_objects(cfg.emulation.objects_file, table, error)) return false;
+    trials->clear();
+    for (const std::string& name : cfg.emulation.objects) {
+        const hand_emu::HuntCrossley* o = table->find(name);
+        if (o == nullptr) {
+            *error = cfg.source + ": key 'emulation.objects': names an unknown object \"" + name + "\"; " +
+                     table->source() + " has: " + table->names();
+            return false;
+        }
+        trials->push_back(table->id_of(o));
+    }
+    return true;
+}
+
+EmulatedHand::EmulatedHand(const hand_emu::HandEmuConfig& cfg, hand_emu::ObjectTable objects,
+                           std::vector<std::uint32_t> trials)
+    : objects_(std::move(objects)), bus_(), host_(bus_), hand_(bus_, cfg), trials_(std::move(trials)) {
     host_.add_filter(0x000, 0x3E0, true);  // replies only: FROM != 0 (the host's own id)
 }
 
 void EmulatedHand::place(std::uint32_t serial) noexcept {
     if (serial == serial_) return;
     serial_ = serial;
-    const std::size_t i = serial == 0 ? objects_.size() : serial - 1;
-    hand_.place_object(i < objects_.size() ? objects_[i] : hand_emu::ObjectId::kNone);
+    const std::size_t i = serial == 0 ? trials_.size() : serial - 1;
+    object_ = i < trials_.size() ? trials_[i] : 0;
+    hand_.place_object(objects_.by_id(object_));
 }
 
 }  // namespace teleop::app

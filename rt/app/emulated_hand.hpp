@@ -4,19 +4,27 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include "drivers/can/emu_bus.hpp"
 #include "drivers/can/emu_port.hpp"
 #include "drivers/hand_emu/hand_emu.hpp"
 #include "rt/app/device_timeline.hpp"
+#include "rt/config/config.hpp"
 #include "rt/time.hpp"
 
 namespace teleop::app {
 
+// Start-up: the config's emulation.objects_file loaded and its emulation.objects resolved to
+// object ids (1-based positions in the file); false with *error naming the file and the key.
+bool load_world_objects(const config::TeleopConfig& cfg, hand_emu::ObjectTable* table,
+                        std::vector<std::uint32_t>* trials, std::string* error);
+
 class EmulatedHand {
 public:
-    EmulatedHand(const hand_emu::HandEmuConfig& cfg, std::vector<hand_emu::ObjectId> objects);
+    // trials: object ids in `objects`, one per pre-contact, in order.
+    EmulatedHand(const hand_emu::HandEmuConfig& cfg, hand_emu::ObjectTable objects, std::vector<std::uint32_t> trials);
 
     can::Bus& host() noexcept { return host_; }
     // Bus time for loop time `now` (the offset is fixed on the first call).
@@ -26,16 +34,19 @@ public:
     // The experimenter: serial k (1, 2, ...) places objects[k-1]; past the end, no object.
     void place(std::uint32_t serial) noexcept;
     std::uint32_t placed_serial() const noexcept { return serial_; }
-    hand_emu::ObjectId object() const noexcept { return hand_.object(); }
+    std::uint32_t object() const noexcept { return object_; }  // id of the object in the hand, 0 = none
+    const hand_emu::ObjectTable& objects() const noexcept { return objects_; }
     const hand_emu::HandEmu& hand() const noexcept { return hand_; }
     const can::EmuBus& bus() const noexcept { return bus_; }
 
 private:
+    hand_emu::ObjectTable objects_;  // before hand_: the hand points into it
     can::EmuBus bus_;
     can::EmuPort host_;
     hand_emu::HandEmu hand_;
-    std::vector<hand_emu::ObjectId> objects_;
+    std::vector<std::uint32_t> trials_;
     std::uint32_t serial_ = 0;
+    std::uint32_t object_ = 0;
     DeviceTimeline timeline_;
 };
 

@@ -50,7 +50,7 @@ void HandIo::step(rt::Nanos now) noexcept {
     s.hand_state = static_cast<std::uint8_t>(hand_.state());
     s.fault = hand_.state() == barrett::HandState::kFault ? 1 : 0;
     if (emulated_ != nullptr) {
-        s.object = static_cast<std::uint32_t>(emulated_->object());
+        s.object = emulated_->object();
         for (int d = 0; d < kFingers; ++d) s.true_torque[static_cast<std::size_t>(d)] = emulated_->hand().truth(d).torque;
     }
     if (!out_.try_push(s)) ++counters_.samples_dropped;

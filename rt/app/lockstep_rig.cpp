@@ -35,7 +35,8 @@ bool LockstepRig::build(const RigSpec& spec, std::string* error) {
     config::TeleopConfig mc, sc;
     const std::string seed = "seed = " + std::to_string(spec.seed) + "\n";
     const std::string me = spec.master_extra + "\n[emulation]\noperator = \"exp2\"\ntrials = " + std::to_string(spec.trials) + "\n" + seed;
-    const std::string se = spec.slave_extra + "\n[emulation]\nobjects = " + spec.objects + "\n" + seed;
+    const std::string se = spec.slave_extra + "\n[emulation]\nobjects = " + spec.objects + "\nobjects_file = \"" +
+                           spec.objects_file + "\"\n" + seed;
     if (!config::parse_config(config_text("master", key_, me), "master.toml", &mc, error)) return false;
     if (!config::parse_config(config_text("slave", key_, se), "slave.toml", &sc, error)) return false;
     MasterOptions mo;

@@ -16,7 +16,8 @@
 namespace teleop::app {
 
 struct RigSpec {
-    std::string objects = R"(["tennis_ball"])";  // the slave's emulation.objects
+    std::string objects = R"(["tennis-ball"])";  // the slave's emulation.objects
+    std::string objects_file;                    // its emulation.objects_file (tests: test::objects_file())
     int trials = 1;                              // the scripted operator's emulation.trials
     std::string master_extra, slave_extra;       // more TOML for each box's config
     unsigned seed = 1;                           // emulation.seed of both boxes (sensor noise)

@@ -21,7 +21,7 @@ struct HandSample {
     std::uint8_t hand_state = 0;             // barrett::HandState
     std::uint8_t fault = 0;                  // non-zero: the driver reported a fault
     // Emulated world only (zeros on the rig): the physics' ground truth, for telemetry and scoring.
-    std::uint32_t object = 0;                // hand_emu::ObjectId in the hand
+    std::uint32_t object = 0;                // object id in the hand: 1-based position in the objects file
     std::array<double, kFingers> true_torque{};
 };
 

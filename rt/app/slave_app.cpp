@@ -22,14 +22,12 @@ std::unique_ptr<SlaveApp> SlaveApp::create(const config::TeleopConfig& cfg, Slav
     hc.can_log_path = cfg.can_log_file;
     can::Bus* bus = nullptr;
     if (cfg.hand.emulated) {
-        static_assert(static_cast<int>(hand_emu::ObjectId::kPlushDoll) == 1 &&
-                          static_cast<int>(hand_emu::ObjectId::kWaterBottle) == 5,
-                      "config::kObjectNames follows hand_emu::ObjectId");
         hand_emu::HandEmuConfig ec;
         ec.seed = cfg.emulation.seed;
-        std::vector<hand_emu::ObjectId> objects;
-        for (int id : cfg.emulation.objects) objects.push_back(static_cast<hand_emu::ObjectId>(id));
-        app->emulated_ = std::make_unique<EmulatedHand>(ec, std::move(objects));
+        hand_emu::ObjectTable objects;
+        std::vector<std::uint32_t> trials;
+        if (!load_world_objects(cfg, &objects, &trials, error)) return nullptr;
+        app->emulated_ = std::make_unique<EmulatedHand>(ec, std::move(objects), std::move(trials));
         bus = &app->emulated_->host();
     } else {
         auto sc = can::SocketCanBus::open(cfg.hand.can_interface, error);

@@ -8,7 +8,6 @@
 #include <vector>
 
 #include "drivers/barrett/hand.hpp"
-#include "drivers/hand_emu/objects.hpp"
 #include "rt/app/emulated_hand.hpp"
 #include "rt/app/estimator_loop.hpp"
 #include "rt/app/hand_io.hpp"

@@ -17,7 +17,7 @@ namespace teleop::app {
 struct SlaveSample {
     std::int64_t t_ns;
     std::uint8_t state, mode, contact, estimating;
-    std::uint32_t object;  // emulated world: hand_emu::ObjectId in the hand (0 on the rig)
+    std::uint32_t object;  // emulated world: object id in the hand, its 1-based position in the objects file (0 on the rig)
     double q1, q2, q3, q_spread;        // rad
     double tau1, tau2, tau3;            // N·m, strain gauges
     double f1, f2, f3;                  // N, F_si (filtered)

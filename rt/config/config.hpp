@@ -61,11 +61,10 @@ struct LinkSettings {
 };
 
 // The emulated world of the demo and the system tests (ignored with real devices).
-inline constexpr const char* kObjectNames[] = {"plush_doll", "ocean_ball", "tennis_ball", "toy_egg",
-                                               "water_bottle"};  // ids 1..5, as hand_emu::ObjectId
 enum class Operator : std::uint8_t { kNone, kExp2 };
 struct Emulation {
-    std::vector<int> objects;     // slave: object id per pre-contact (trial), in order
+    std::vector<std::string> objects;  // slave: object name per pre-contact (trial), in order
+    std::string objects_file;     // slave: the objects' file; default objects.toml beside the config
     Operator op = Operator::kNone;  // master: who holds the emulated Falcon's grip
     int trials = 4;               // master, exp2: trials the scripted operator runs
     std::uint32_t seed = 1;       // sensor noise of the emulated devices

@@ -82,6 +82,7 @@ public:
             errors_.push_back(source_ + ": missing required key '" + s.path + "'" + why);
         }
         if (c_.telemetry_name.empty()) c_.telemetry_name = to_string(c_.role);
+        if (c_.emulation.objects_file.empty()) c_.emulation.objects_file = resolve("objects.toml");
         if (!c_.link.peer.empty() && c_.link.peer == c_.link.bind && c_.link.peer_port == c_.link.bind_port)
             error("link.peer_port", "equals link.bind_port on the same address: the box would talk to itself",
                   std::to_string(c_.link.peer_port));
@@ -207,21 +208,20 @@ private:
             return bad(s, path, "must be \"socketcan:IFNAME\" or \"emulated\"", n);
         }
         case Type::kObjectList: {
+            // Names only: which exist is the objects file's business (emulation.objects_file),
+            // checked when the emulated world is built.
             const toml::array* a = n.as_array();
-            std::string names;
-            for (const char* o : kObjectNames) names += std::string(names.empty() ? "" : ", ") + "\"" + o + "\"";
-            if (a == nullptr || a->empty() || a->size() > 16)
-                return bad(s, path, "must be an array of 1 to 16 object names (" + names + ")", n);
-            std::vector<int> ids;
+            const char* what = "must be an array of 1 to 16 object names, kebab-case ids from emulation.objects_file "
+                               "(\"tennis-ball\")";
+            if (a == nullptr || a->empty() || a->size() > 16) return bad(s, path, what, n);
+            std::vector<std::string> names;
             for (const toml::node& e : *a) {
                 const auto name = e.value_exact<std::string>();
-                int id = 0;
-                for (int i = 0; name && i < static_cast<int>(std::size(kObjectNames)); ++i)
-                    if (*name == kObjectNames[i]) id = i + 1;
-                if (id == 0) return bad(s, path, "names an unknown object; known: " + names, e);
-                ids.push_back(id);
+                if (!name || name->empty() || name->find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789-") != std::string::npos)
+                    return bad(s, path, what, e);
+                names.push_back(*name);
             }
-            *static_cast<std::vector<int>*>(s.field) = ids;
+            *static_cast<std::vector<std::string>*>(s.field) = names;
             return;
         }
         case Type::kFalcon: {

@@ -66,6 +66,7 @@ std::vector<Spec> schema(TeleopConfig& c) {
         Spec{"can.log_file", Type::kPath, &c.can_log_file},
 
         Spec{"emulation.objects", Type::kObjectList, &c.emulation.objects},
+        Spec{"emulation.objects_file", Type::kPath, &c.emulation.objects_file},
         choice("emulation.operator", &c.emulation.op, {{"none", 0}, {"exp2", 1}}),
         integer("emulation.trials", &c.emulation.trials, 1, 16, "an integer from 1 to 16"),
         Spec{"emulation.seed", Type::kUint32, &c.emulation.seed, 1, 4294967295.0, "an integer from 1 to 4294967295"},

@@ -34,6 +34,11 @@ std::unique_ptr<Box> Box::create(const config::TeleopConfig& cfg, std::string* e
         b->master_ = app::MasterApp::create(cfg, {}, error);
         if (!b->master_) return nullptr;
     } else {
+        hand_emu::ObjectTable objects;  // the emulated world's objects file and names are config (exit 2)
+        std::vector<std::uint32_t> trials;
+        *exit_code = kConfig;
+        if (cfg.hand.emulated && !app::load_world_objects(cfg, &objects, &trials, error)) return nullptr;
+        *exit_code = kLink;
         b->slave_ = app::SlaveApp::create(cfg, {}, error);
         if (!b->slave_) return nullptr;
     }

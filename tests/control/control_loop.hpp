@@ -13,7 +13,7 @@
 #include "control/motion_map.hpp"
 #include "control/precontact.hpp"
 #include "control/stiffness.hpp"
-#include "tests/control/hc_data.hpp"
+#include "tests/control/precontact_run.hpp"
 
 namespace teleop::control::testdata {
 

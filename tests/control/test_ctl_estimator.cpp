@@ -7,7 +7,7 @@
 
 #include "control/contact.hpp"
 #include "control/hc_estimator.hpp"
-#include "tests/control/hc_data.hpp"
+#include "tests/control/precontact_run.hpp"
 #include "tests/support/cmocka.hpp"
 
 using namespace teleop::control;
@@ -23,7 +23,7 @@ struct Stats {
     int converged = 0;
 };
 
-double secant_truth(const HcObject& o, double tau) { return tau / std::pow(tau / o.k, 1.0 / o.n); }
+double secant_truth(const HuntCrossley& o, double tau) { return tau / std::pow(tau / o.k, 1.0 / o.n); }
 
 double p95(std::vector<double> v) {
     std::sort(v.begin(), v.end());
@@ -52,7 +52,7 @@ HcEstimate run_once(HcEstimator& est, ContactDetector& det, PreContactRun& run, 
     return est.estimate();
 }
 
-Stats run_case(const char* label, const HcObject& o, const EstimatorConfig& cfg, bool detector_angle = false) {
+Stats run_case(const char* label, const HuntCrossley& o, const EstimatorConfig& cfg, bool detector_angle = false) {
     assert_true(validate(cfg).empty());
     HcEstimator est(cfg);
     ContactDetector det{ContactConfig{}};
@@ -80,7 +80,7 @@ Stats run_case(const char* label, const HcObject& o, const EstimatorConfig& cfg,
     std::printf("estimator: case=%-22s object=%-15s runs=%d k_err_mean=%.4f k_err_p95=%.4f "
                 "secant_err_mean=%.4f secant_err_p95=%.4f n_abs_err=%.3f converged=%d/%d "
                 "cover_k=%.2f cover_secant=%.2f\n",
-                label, o.name, kRuns, st.k_mean, st.k_p95, st.ks_mean, st.ks_p95, st.n_mean_abs,
+                label, o.label.c_str(), kRuns, st.k_mean, st.k_p95, st.ks_mean, st.ks_p95, st.n_mean_abs,
                 st.converged, kRuns, st.k_cover, st.ks_cover);
     return st;
 }
@@ -106,13 +106,13 @@ EstimatorConfig estimated_n() {
     return c;
 }
 
-const HcObject kEmu[] = {kDoll, kOceanBall, kTennisBall, kToyEgg, kWaterBottle};
-const HcObject kVaried[] = {kSoftN2, kSoftN17, kHardN12, kHardN11};
+const HuntCrossley kEmu[] = {kDoll, kOceanBall, kTennisBall, kToyEgg, kWaterBottle};
+const HuntCrossley kVaried[] = {kSoftN2, kSoftN17, kHardN12, kHardN11};
 
 // The paper read literally: one sample per 10 ms step. At sigma = 0.02 N*m on a 0.1 N*m
 // pre-contact it does not reach 5 % at p95 for any object: this is the figure that proves it.
 void paper_step_misses_5_percent(void**) {
-    for (const HcObject& o : kEmu) {
+    for (const HuntCrossley& o : kEmu) {
         const Stats s = run_case("paper_10ms_one_sample", o, fixed_n(1.5, 10, false));
         assert_true(s.k_p95 > 0.05);
         assert_true(s.converged < 50);  // and the confidence says so
@@ -123,7 +123,7 @@ void paper_step_misses_5_percent(void**) {
 void default_10ms_averaged_reaches_5_percent(void**) {
     const EstimatorConfig def;
     assert_true(def.update_period_ticks == 10 && def.average_within_step);
-    for (const HcObject& o : kEmu) {
+    for (const HuntCrossley& o : kEmu) {
         const Stats s = run_case("10ms_averaged", o, fixed_n(1.5, 10, true));
         assert_true(s.k_p95 < 0.05);
         assert_true(s.k_mean < 0.025);
@@ -133,7 +133,7 @@ void default_10ms_averaged_reaches_5_percent(void**) {
 
 // The other fix: Eq. (5) on every 1 kHz sample.
 void every_sample_reaches_5_percent(void**) {
-    for (const HcObject& o : {kDoll, kToyEgg}) {
+    for (const HuntCrossley& o : {kDoll, kToyEgg}) {
         const Stats s = run_case("1ms_every_sample", o, fixed_n(1.5, 1, true));
         assert_true(s.k_p95 < 0.05);
     }
@@ -142,12 +142,12 @@ void every_sample_reaches_5_percent(void**) {
 // A wrong assumed n ruins k however good the filter: the error is bias, not noise, and the
 // covariance does not see it.
 void wrong_assumed_n_biases_k(void**) {
-    for (const HcObject& o : {kDoll, kToyEgg}) {
+    for (const HuntCrossley& o : {kDoll, kToyEgg}) {
         const Stats s = run_case("assumed_n=1.2", o, fixed_n(1.2, 10, true));
         assert_true(s.k_mean > 0.2);
         assert_true(s.k_cover < 0.1);
     }
-    for (const HcObject& o : {kSoftN2, kHardN11}) {
+    for (const HuntCrossley& o : {kSoftN2, kHardN11}) {
         const Stats s = run_case("assumed_n=1.5", o, fixed_n(1.5, 10, true));
         assert_true(s.k_mean > 0.2);
         assert_true(s.k_cover < 0.1);
@@ -158,7 +158,7 @@ void wrong_assumed_n_biases_k(void**) {
 // raw k (its value at x = 1 rad, far outside the data) is not, and its reported standard deviation
 // says so honestly (coverage near 95 %).
 void estimated_n_secant_within_5_percent(void**) {
-    for (const HcObject& o : kVaried) {
+    for (const HuntCrossley& o : kVaried) {
         const Stats s = run_case("estimated_n", o, estimated_n());
         assert_true(s.ks_p95 < 0.05);
         assert_true(s.ks_mean < 0.02);
@@ -167,7 +167,7 @@ void estimated_n_secant_within_5_percent(void**) {
         assert_true(s.ks_cover >= 0.85);
         assert_true(s.k_cover >= 0.85);
     }
-    for (const HcObject& o : {kDoll, kToyEgg}) {
+    for (const HuntCrossley& o : {kDoll, kToyEgg}) {
         const Stats s = run_case("estimated_n", o, estimated_n());
         assert_true(s.ks_p95 < 0.05);
         assert_true(s.k_p95 > 0.05);  // k itself is not identifiable to 5 % with n free
@@ -177,7 +177,7 @@ void estimated_n_secant_within_5_percent(void**) {
 // Confidence: the reported 1-sigma covers the truth about 95 % of the time at 1.96 sigma, so
 // `converged` (sigma <= 2.5 %) means "within about 5 %".
 void confidence_is_calibrated(void**) {
-    for (const HcObject& o : {kOceanBall, kTennisBall}) {
+    for (const HuntCrossley& o : {kOceanBall, kTennisBall}) {
         const Stats s = run_case("calibration", o, fixed_n(1.5, 10, true));
         assert_true(s.k_cover >= 0.88 && s.k_cover <= 1.0);
     }
@@ -191,12 +191,12 @@ void confidence_is_calibrated(void**) {
 void detector_contact_angle(void**) {
     EstimatorConfig given;
     given.onset_mode = OnsetMode::given;
-    for (const HcObject& o : {kDoll, kToyEgg}) {
+    for (const HuntCrossley& o : {kDoll, kToyEgg}) {
         const Stats s = run_case("detector_angle_given", o, given, true);
         assert_true(s.k_mean > 0.5);
         assert_true(s.k_cover < 0.1);
     }
-    for (const HcObject& o : kEmu) {
+    for (const HuntCrossley& o : kEmu) {
         const Stats s = run_case("detector_angle_onset_bank", o, EstimatorConfig{}, true);
         assert_true(s.k_mean < 0.05);
         assert_true(s.k_p95 < 0.12);
@@ -295,7 +295,7 @@ void reset_per_object(void**) {
 // Noise-free Hunt-Crossley data with real damping: the bank recovers k, lambda and n.
 void noiseless_recovers_all_three(void**) {
     HcEstimator est{estimated_n()};
-    const HcObject o{"test", 1.7, 0.4, 1.63};
+    const HuntCrossley o{"test", "test", 1.7, 0.4, 1.63, {}, {}};
     est.begin_contact(0.3);
     for (int i = 1; i <= 800; ++i) {
         const double t = i * 1e-3;

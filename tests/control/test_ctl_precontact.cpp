@@ -10,7 +10,7 @@
 #include "control/hc_estimator.hpp"
 #include "control/kp.hpp"
 #include "control/precontact.hpp"
-#include "tests/control/hc_data.hpp"
+#include "tests/control/precontact_run.hpp"
 #include "tests/support/cmocka.hpp"
 
 using namespace teleop::control;
@@ -231,7 +231,6 @@ void whole_precontact(void**) {
                 o.ks_paper, ks_paper_true, o.kp_target / kRadPerDeg);
     // three fingers at ~4.5 % 1-sigma each (docs/estimator.md): the mean within 10 %
     assert_true(std::fabs(o.ks_paper - ks_paper_true) < 0.10 * ks_paper_true);
-    assert_true(std::fabs(ks_paper_true - 5.2 * 400.0 / 4.2) < 1e-9);  // the emulator's tennis ball
     for (int i = 0; i < 600; ++i) kp.tick(false);
     assert_true(std::fabs(kp.current() - o.kp_target) < 1e-12);
 }
@@ -241,7 +240,7 @@ void whole_precontact(void**) {
 void object_stiffness_over_seeded_runs(void**) {
     using namespace teleop::control::testdata;
     const ControlConfig cfg;
-    for (const HcObject& o : {kDoll, kOceanBall, kTennisBall, kToyEgg}) {
+    for (const HuntCrossley& o : {kDoll, kOceanBall, kTennisBall, kToyEgg}) {
         std::vector<double> err;
         for (int r = 0; r < 100; ++r) {
             std::array<HcEstimator, kFingers> est{HcEstimator{cfg.estimator}, HcEstimator{cfg.estimator},
@@ -272,7 +271,7 @@ void object_stiffness_over_seeded_runs(void**) {
         for (double v : err) mean += v / static_cast<double>(err.size());
         const double p95 = err[static_cast<std::size_t>(0.95 * static_cast<double>(err.size() - 1))];
         std::printf("precontact: object=%-15s K_s (Eq. 6, 3 fingers) valid=%zu/100 err_mean=%.4f err_p95=%.4f\n",
-                    o.name, err.size(), mean, p95);
+                    o.label.c_str(), err.size(), mean, p95);
         assert_true(err.size() >= 95);
         assert_true(mean < 0.03);
         assert_true(p95 < 0.06);

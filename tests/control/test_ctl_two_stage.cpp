@@ -9,7 +9,7 @@
 
 #include "control/contact.hpp"
 #include "control/hc_estimator.hpp"
-#include "tests/control/hc_data.hpp"
+#include "tests/control/precontact_run.hpp"
 #include "tests/control/two_stage_ref.hpp"
 #include "tests/support/cmocka.hpp"
 
@@ -32,7 +32,7 @@ struct Errors {
     std::vector<double> k, sec, n;
 };
 
-void compare(const HcObject& o, double n0, double& bank_sec_p95, double& ref_sec_p95, double& bank_n,
+void compare(const HuntCrossley& o, double n0, double& bank_sec_p95, double& ref_sec_p95, double& bank_n,
              double& ref_n) {
     EstimatorConfig cfg;
     cfg.exponent_mode = ExponentMode::estimated;
@@ -90,12 +90,12 @@ void compare(const HcObject& o, double n0, double& bank_sec_p95, double& ref_sec
     ref_n = mean(er.n);
     std::printf("two_stage: object=%-15s n0=%.1f bank: k_p95=%.3f secant_mean=%.4f secant_p95=%.4f n_abs=%.3f | "
                 "two-stage: k_p95=%.3f secant_mean=%.4f secant_p95=%.4f n_abs=%.3f\n",
-                o.name, n0, p95(eb.k), mean(eb.sec), bank_sec_p95, bank_n, p95(er.k), mean(er.sec), ref_sec_p95,
+                o.label.c_str(), n0, p95(eb.k), mean(eb.sec), bank_sec_p95, bank_n, p95(er.k), mean(er.sec), ref_sec_p95,
                 ref_n);
 }
 
 void bank_beats_two_stage(void**) {
-    for (const HcObject& o : {kSoftN2, kHardN11, kDoll, kToyEgg}) {
+    for (const HuntCrossley& o : {kSoftN2, kHardN11, kDoll, kToyEgg}) {
         for (double n0 : {1.0, 1.5, 2.0}) {
             double bs, rs, bn, rn;
             compare(o, n0, bs, rs, bn, rn);

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "ipc/link/auth.hpp"
+#include "tests/support/objects_file.hpp"
 
 namespace sys_test {
 
@@ -45,7 +46,8 @@ struct Scratch {
     }
 };
 
-// A box's config for a run of `trials` objects over UDP between two addresses.
+// A box's config for a run of `trials` objects over UDP between two addresses (a slave's
+// emulated world reads the source tree's objects file).
 inline std::string box_config(const char* role, const std::string& self, int self_port, const std::string& peer,
                               int peer_port, const std::string& segment, const std::string& emulation) {
     std::string t = std::string("role = \"") + role + "\"\n[devices]\n" + (role[0] == 'm' ? "falcon" : "hand") +
@@ -54,7 +56,8 @@ inline std::string box_config(const char* role, const std::string& self, int sel
                     "\nkey_file = \"link.key\"\nlost_after = 250\n[rt]\npolicy = \"best_effort\"\n"
                     "io = { priority = 60, cpu = -1 }\nlink = { priority = 55, cpu = -1 }\n"
                     "estimator = { priority = 50, cpu = -1 }\n[telemetry]\nname = \"" + segment + "\"\n";
-    return t + "[emulation]\n" + emulation + "\n";
+    const std::string objects = role[0] == 's' ? "objects_file = \"" + teleop::test::objects_file() + "\"\n" : "";
+    return t + "[emulation]\n" + objects + emulation + "\n";
 }
 
 }  // namespace sys_test

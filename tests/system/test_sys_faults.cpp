@@ -26,7 +26,7 @@ bool run_until(sys_test::Rig& rig, rt::Nanos limit, P pred) {
 
 static void link_cut_mid_squeeze(void**) {
     sys_test::Rig rig;
-    assert_true(rig.build(R"(["tennis_ball"])", 1));
+    assert_true(rig.build(R"(["tennis-ball"])", 1));
     const app::DemoOperator& op = *rig.master->demo();
     const app::MasterView& m = rig.master->control().view();
     const app::SlaveView& s = rig.slave->control().view();
@@ -63,7 +63,7 @@ static void link_cut_mid_squeeze(void**) {
 
 static void lossy_link_keeps_the_caps(void**) {
     sys_test::Rig rig;
-    assert_true(rig.build(R"(["ocean_ball", "toy_egg"])", 2));
+    assert_true(rig.build(R"(["ocean-ball", "toy-egg"])", 2));
     link::LinkFaults f;
     f.loss = 0.05;
     f.burst_start = 0.002;

@@ -4,17 +4,16 @@
 #include <cstdio>
 
 #include "control/config.hpp"
-#include "drivers/hand_emu/objects.hpp"
 
+#include "tests/support/objects_file.hpp"
 #include "tests/system/sys_rig.hpp"
 #include "tests/support/cmocka.hpp"
 
 using namespace teleop;
-using hand_emu::ObjectId;
 
 static void exp2_four_objects(void**) {
     sys_test::Rig rig;
-    const bool built = rig.build(R"(["plush_doll", "ocean_ball", "tennis_ball", "toy_egg"])", 4);
+    const bool built = rig.build(R"(["plush-doll", "ocean-ball", "tennis-ball", "toy-egg"])", 4);
     if (!built) std::fprintf(stderr, "build: %s\n", rig.error.c_str());
     assert_true(built);
     const bool done = rig.run(200 * rt::kSecond);
@@ -32,11 +31,11 @@ static void exp2_four_objects(void**) {
     assert_true(done);
     assert_int_equal(op.trials_done(), 4);
     // truth in the estimator's measure (hc_k, n fixed at the library's 1.5) and the paper scale
-    const hand_emu::ObjectId ids[] = {ObjectId::kPlushDoll, ObjectId::kOceanBall, ObjectId::kTennisBall, ObjectId::kToyEgg};
+    const char* names[] = {"plush-doll", "ocean-ball", "tennis-ball", "toy-egg"};
     const control::MappingConfig mapping;
     for (int i = 0; i < 4; ++i) {
         const app::TrialResult& r = op.result(i);
-        const double truth = mapping.ks_to_paper(hand_emu::find_object(ids[i])->k);
+        const double truth = mapping.ks_to_paper(test::object(names[i]).k);
         std::printf("trial %d: K_s %.1f, truth %.1f, error %+.1f%%\n", i, r.ks_paper, truth, 100 * (r.ks_paper - truth) / truth);
         assert_true(r.done);
         assert_true(r.precontact == control::PreContactState::kp_set);

@@ -60,7 +60,15 @@ static void bad_configs_exit_2_with_their_message(void**) {
     expect_config_error(s, "role = \"slave\"\n[devices]\nhand = \"socketcan:\"\n[link]\npeer = \"127.0.0.1\"\nkey_file = \"link.key\"\n",
                         "key 'devices.hand': needs an interface name");
     expect_config_error(s, std::string(kGood) + "lost_after = 0\n", "key 'link.lost_after': must be an integer from 1 to 1000, got 0");
-    expect_config_error(s, std::string(kGood) + "[emulation]\nobjects = [\"rubber_duck\"]\n", "key 'emulation.objects': names an unknown object");
+    // the emulated world's objects: a name the objects file lacks, no objects file, a name that is no id
+    const std::string objects_file = "objects_file = \"" + teleop::test::objects_file() + "\"\n";
+    expect_config_error(s, std::string(kGood) + "[emulation]\nobjects = [\"rubber-duck\"]\n" + objects_file,
+                        "bad.toml: key 'emulation.objects': names an unknown object \"rubber-duck\"; " +
+                            teleop::test::objects_file() + " has: plush-doll, ocean-ball, tennis-ball, toy-egg, water-bottle");
+    expect_config_error(s, std::string(kGood) + "[emulation]\nobjects = [\"tennis-ball\"]\n",
+                        "cannot read object file " + s.dir + "/objects.toml");
+    expect_config_error(s, std::string(kGood) + "[emulation]\nobjects = [\"tennis_ball\"]\n",
+                        "bad.toml:8: key 'emulation.objects': must be an array of 1 to 16 object names, kebab-case ids");
     expect_config_error(s, std::string(kGood) + "[rt]\nio = { priority = 120 }\n", "key 'rt.io.priority'");
     // a config that parses but names a key file that is not one: the link, exit 5
     const std::string p = s.write("nokey.toml", "role = \"slave\"\n[devices]\nhand = \"emulated\"\n[link]\npeer = \"127.0.0.1\"\nkey_file = \"nokey\"\n[rt]\npolicy = \"best_effort\"\n");
@@ -101,7 +109,7 @@ void two_boxes(const Scratch& s, const std::string& m_addr, const std::string& s
                std::vector<std::string> prefix_m, std::vector<std::string> prefix_s) {
     const std::string tag = std::to_string(getpid());
     const std::string sc = s.write("slave.toml", sys_test::box_config("slave", s_addr, port + 1, m_addr, port, "sys-s-" + tag,
-                                                                     "objects = [\"tennis_ball\"]"));
+                                                                     "objects = [\"tennis-ball\"]"));
     const std::string mc = s.write("master.toml", sys_test::box_config("master", m_addr, port, s_addr, port + 1, "sys-m-" + tag,
                                                                       "operator = \"exp2\"\ntrials = 1"));
     std::string err;
@@ -133,7 +141,7 @@ static void two_processes_through_a_faulty_relay(void**) {
     std::string other_key = s.dir + "/other.key";
     teleop::link::write_key_file(other_key, &err);
     const std::string sc = s.write("slave.toml", sys_test::box_config("slave", "127.0.0.1", 47933, "127.0.0.1", 47932,
-                                                                     "rly-s-" + tag, "objects = [\"ocean_ball\"]"));
+                                                                     "rly-s-" + tag, "objects = [\"ocean-ball\"]"));
     const std::string mc = s.write("master.toml", sys_test::box_config("master", "127.0.0.1", 47930, "127.0.0.1", 47931,
                                                                       "rly-m-" + tag, "operator = \"exp2\"\ntrials = 1"));
     tools::Child relay = tools::spawn(

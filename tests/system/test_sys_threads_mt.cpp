@@ -26,7 +26,7 @@ static void both_boxes_threaded(void**) {
                                                           "operator = \"exp2\"\ntrials = 1"),
                                      s.dir + "/master.toml", &mc, &err));
     assert_true(config::parse_config(sys_test::box_config("slave", "127.0.0.1", 47921, "127.0.0.1", 47920, "thr-s-" + tag,
-                                                          "objects = [\"tennis_ball\"]"),
+                                                          "objects = [\"tennis-ball\"]"),
                                      s.dir + "/slave.toml", &sc, &err));
     auto master = app::MasterApp::create(mc, {}, &err);
     auto slave = app::SlaveApp::create(sc, {}, &err);

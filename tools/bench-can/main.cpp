@@ -25,6 +25,7 @@
 #include "drivers/can/emu_port.hpp"
 #include "drivers/can/socketcan.hpp"
 #include "drivers/hand_emu/hand_emu.hpp"
+#include "tests/support/objects_file.hpp"
 
 using namespace teleop;
 
@@ -55,7 +56,7 @@ RunResult run(bool exact, int ticks, double overhead_ns) {
     can::EmuPort host(bus);
     host.add_filter(0x000, 0x3E0, true);
     hand_emu::HandEmuConfig hc;
-    hc.object = hand_emu::ObjectId::kTennisBall;
+    hc.object = &teleop::test::object("tennis-ball");  // from the source tree's objects file
     hand_emu::HandEmu hand(bus, hc);
     barrett::Hand driver(host, barrett::HandConfig{});
     if (const std::string err = driver.start(); !err.empty()) {

@@ -24,7 +24,7 @@
 #include "control/precontact.hpp"
 #include "control/stiffness.hpp"
 #include "tests/control/control_loop.hpp"
-#include "tests/control/hc_data.hpp"
+#include "tests/control/precontact_run.hpp"
 
 using namespace teleop::control;
 using teleop::control::testdata::Core;
@@ -51,7 +51,7 @@ struct Recorded {
     std::vector<testdata::PreContactRun::Sample> s;
 };
 
-Recorded record(const testdata::HcObject& o, unsigned seed) {
+Recorded record(const testdata::HuntCrossley& o, unsigned seed) {
     testdata::PreContactRun run(o, seed);
     Recorded r;
     for (int i = 0; i < run.ticks(); ++i) r.s.push_back(run.sample(i));

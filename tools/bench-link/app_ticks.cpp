@@ -5,6 +5,7 @@
 
 #include "rt/app/lockstep_rig.hpp"
 #include "rt/lockstep_runner.hpp"
+#include "tests/support/objects_file.hpp"  // the objects file in the source tree, as the suites find it
 
 namespace teleop::bench {
 namespace {
@@ -35,7 +36,8 @@ struct Timed final : rt::Step {
 bool app_ticks(double seconds, AppTicks* out, std::string* error) {
     app::LockstepRig rig;
     app::RigSpec spec;
-    spec.objects = R"(["plush_doll", "ocean_ball", "tennis_ball", "toy_egg"])";
+    spec.objects = R"(["plush-doll", "ocean-ball", "tennis-ball", "toy-egg"])";
+    spec.objects_file = test::objects_file();
     spec.trials = 4;
     if (!rig.build(spec, error)) return false;
     double m_acc = 0, s_acc = 0, m_dev = 0, s_dev = 0;

@@ -64,6 +64,12 @@ int print_table(std::FILE* out, const config::TeleopConfig& slave, const config:
                 const std::vector<TrialRow>& rows, double max_error) {
     const control::MappingConfig& m = master.control.mapping;
     const double k_f = master.control.force.k_f;
+    hand_emu::ObjectTable objects;  // the slave's emulated world: the truth each trial is scored against
+    std::string error;
+    if (!hand_emu::load_objects(slave.emulation.objects_file, &objects, &error)) {
+        std::fprintf(out, "%s\n", error.c_str());
+        return rows.empty() ? 1 : static_cast<int>(rows.size());
+    }
     std::fprintf(out,
                  "\n%-16s %9s %9s %7s %8s %10s %10s %8s %8s %9s %s\n", "object", "true K_s", "est K_s", "error",
                  "k_p", "K_m var", "K_m const", "dK_m var", "dK_m con", "felt K_m", "pre-contact");
@@ -73,8 +79,8 @@ int print_table(std::FILE* out, const config::TeleopConfig& slave, const config:
     double prev_var = 0, prev_const = 0;
     for (std::size_t i = 0; i < rows.size(); ++i) {
         const TrialRow& r = rows[i];
-        const int id = i < slave.emulation.objects.size() ? slave.emulation.objects[i] : 0;
-        const hand_emu::HuntCrossley* o = hand_emu::find_object(static_cast<hand_emu::ObjectId>(id));
+        const hand_emu::HuntCrossley* o =
+            i < slave.emulation.objects.size() ? objects.find(slave.emulation.objects[i]) : nullptr;
         const double truth = o ? m.ks_to_paper(true_ks_si(*o, slave.control.estimator)) : 0.0;
         const double err = truth > 0 ? (r.ks_paper - truth) / truth : 0.0;
         // Eq. (12): F_m = k_f * F_s, so K_m = k_f * k_p * K_s (docs/mapping.md); the paper-scale product
@@ -85,7 +91,7 @@ int print_table(std::FILE* out, const config::TeleopConfig& slave, const config:
         bad += ok ? 0 : 1;
         const std::string tries = r.attempts > 1 ? " (attempt " + std::to_string(r.attempts) + ")" : "";
         std::fprintf(out, "%-16s %9.1f %9.1f %6.1f%% %8.0f %10.0f %10.0f %8s %8s %9.1f %s%s%s%s\n",
-                     o ? o->name : "?", truth, r.ks_paper, 100.0 * err, r.kp_deg, km_var, km_const,
+                     o ? o->label.c_str() : "?", truth, r.ks_paper, 100.0 * err, r.kp_deg, km_var, km_const,
                      i ? pct(km_var, prev_var).c_str() : "", i ? pct(km_const, prev_const).c_str() : "", r.km_felt,
                      r.precontact.c_str(), tries.c_str(), r.abort == "none" ? "" : (": " + r.abort).c_str(),
                      ok ? "" : "  <- FAILED");

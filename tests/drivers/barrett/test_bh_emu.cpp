@@ -12,6 +12,7 @@
 #include "drivers/can/emu_port.hpp"
 #include "drivers/hand_emu/hand_emu.hpp"
 #include "drivers/hand_emu/strain_gauge.hpp"
+#include "tests/support/objects_file.hpp"
 #include "tests/support/cmocka.hpp"
 
 using namespace teleop;
@@ -160,7 +161,7 @@ static void trapezoidal_close_open_and_hold(void**) {
 
 static void tstop_ends_a_stalled_move(void**) {
     HandEmuConfig c;
-    c.object = ObjectId::kWaterBottle;
+    c.object = &test::object("water-bottle");
     c.breakaway_torque = 50.0;  // no clutch: let the finger stall on the object
     Bench b(c);
     b.wake_all();
@@ -214,7 +215,7 @@ static void velocity_torque_and_limits(void**) {
 
 static void worm_drive_compliance_and_breakaway(void**) {
     HandEmuConfig c;
-    c.object = ObjectId::kToyEgg;
+    c.object = &test::object("toy-egg");
     Bench b(c);
     b.wake_all();
     b.home_all();
@@ -230,7 +231,7 @@ static void worm_drive_compliance_and_breakaway(void**) {
     assert_true(std::abs(b.hand.truth(0).torque - pressed.torque) < 1e-6);
     // a contact measures no stiffer than the finger's own drive: τ <= k_d·(q_drive − q_contact)
     const FingerState& s = b.hand.puck(0)->physics().state();
-    const double q_contact = find_object(ObjectId::kToyEgg)->contact_angle[0];
+    const double q_contact = test::object("toy-egg").contact_angle[0];
     assert_true(s.torque <= c.drive_stiffness * (s.q_drive - q_contact) + 1e-9);
     // closing further past the breakaway torque: the inner link stops, the motor keeps turning
     b.set(11, Prop::MODE, 3);
@@ -266,9 +267,8 @@ static void strain_gauge_model(void**) {
 
 static void object_library(void**) {
     double prev_k = 0;
-    for (ObjectId id : {ObjectId::kPlushDoll, ObjectId::kOceanBall, ObjectId::kTennisBall, ObjectId::kToyEgg}) {
-        const HuntCrossley* o = find_object(id);
-        assert_non_null(o);
+    for (const char* name : {"plush-doll", "ocean-ball", "tennis-ball", "toy-egg"}) {
+        const HuntCrossley* o = &test::object(name);
         assert_true(o->k > prev_k);  // the paper's order, softest to hardest
         prev_k = o->k;
         // Eq. (4): τ = k·xⁿ + λ·xⁿ·ẋ
@@ -277,25 +277,25 @@ static void object_library(void**) {
         assert_true(contact_torque(*o, -0.1, 1.0) == 0.0);
         assert_true(contact_torque(*o, 0.1, -1e6) == 0.0);  // never pulls
     }
-    assert_non_null(find_object(ObjectId::kWaterBottle));
-    assert_null(find_object(ObjectId::kNone));
-    assert_string_equal(object_name(ObjectId::kToyEgg), "plastic toy egg");
+    assert_non_null(test::objects().find("water-bottle"));
+    assert_null(test::objects().find("rubber-duck"));
+    assert_string_equal(test::object("toy-egg").label.c_str(), "plastic toy egg");
     // the emulated finger on the ocean ball reproduces k: τ/x^n at rest equals k
     HandEmuConfig c;
-    c.object = ObjectId::kOceanBall;
+    c.object = &test::object("ocean-ball");
     Bench b(c);
     b.wake_all();
     b.home_all();
     b.set(11, Prop::MODE, 3);
     b.host.send(encode_set(directed_id(0, 11), 48, static_cast<std::int32_t>(1.15 * kInnerCountsPerRad), 6));
     b.wait(2 * rt::kSecond);
-    const HuntCrossley* o = find_object(ObjectId::kOceanBall);
+    const HuntCrossley* o = &test::object("ocean-ball");
     const DigitTruth t = b.hand.truth(0);
     const double x = t.angle - o->contact_angle[0];
     assert_true(x > 0.1);
     assert_true(std::abs(t.torque / std::pow(x, o->n) - o->k) < 0.01 * o->k);
     // removing the object releases the finger
-    b.hand.place_object(ObjectId::kNone);
+    b.hand.place_object(nullptr);
     b.wait(50 * rt::kMillisecond);
     assert_false(b.hand.truth(0).in_contact);
     assert_true(b.hand.truth(0).torque < 1e-9);

@@ -8,6 +8,7 @@
 
 #include "drivers/barrett/puck.hpp"
 #include "tests/drivers/barrett/bh_fixture.hpp"
+#include "tests/support/objects_file.hpp"
 #include "tests/support/cmocka.hpp"
 
 using namespace teleop;
@@ -247,7 +248,7 @@ static void deterministic_from_the_seed(void**) {
     // two identical rigs with probabilistic faults and noisy strain gauges: identical runs
     auto run = [](std::uint64_t seed, HandCounters& c, double& torque, double& angle) {
         hand_emu::HandEmuConfig hc;
-        hc.object = hand_emu::ObjectId::kPlushDoll;
+        hc.object = &test::object("plush-doll");
         hc.seed = seed;
         Rig r(hc);
         can::FaultRule drop;

@@ -5,6 +5,7 @@
 
 #include "drivers/barrett/puck.hpp"
 #include "tests/drivers/barrett/bh_fixture.hpp"
+#include "tests/support/objects_file.hpp"
 #include "tests/support/cmocka.hpp"
 
 using namespace teleop;
@@ -101,7 +102,7 @@ static void spread_sg_reply_when_no_finger_group(void**) {
 
 static void strain_gauge_against_truth(void**) {
     hand_emu::HandEmuConfig hc;
-    hc.object = hand_emu::ObjectId::kTennisBall;
+    hc.object = &test::object("tennis-ball");
     Rig r(hc);
     assert_string_equal(r.driver.start().c_str(), "");
     rt::Nanos t = r.bus.now();
@@ -136,7 +137,7 @@ static void strain_gauge_against_truth(void**) {
 
 static void breakaway_detected(void**) {
     hand_emu::HandEmuConfig hc;
-    hc.object = hand_emu::ObjectId::kToyEgg;
+    hc.object = &test::object("toy-egg");
     Rig r(hc);
     assert_string_equal(r.driver.start().c_str(), "");
     rt::Nanos t = r.bus.now();

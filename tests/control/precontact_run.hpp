@@ -1,40 +1,35 @@
 // Hunt-Crossley pre-contact data for the control suites and bench-control: a finger approaches,
 // loads an object to about 2 N in ~0.6 s, holds, releases; torque with the strain-gauge noise of
 // the brief (sigma = 0.02 N*m = half the paper's 0.04 N*m accuracy, 12-bit over +-1 N*m), angle
-// quantised to the BH8-280 encoder. Seeded, never time-seeded.
+// quantised to the BH8-280 encoder. Seeded, never time-seeded. The objects come from the object
+// files (tests/support/objects_file.hpp): the emulator's tools/deploy/objects.toml and, for
+// exponents other than 1.5, tests/control/objects-exponents.toml.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 #include <random>
 
+#include "drivers/hand_emu/objects.hpp"
+#include "tests/support/objects_file.hpp"
+
 namespace teleop::control::testdata {
 
-struct HcObject {
-    const char* name;
-    double k;       // N*m/rad^n
-    double lambda;  // N*m*s/rad^(n+1)
-    double n;
-};
+using hand_emu::HuntCrossley;
 
-// The emulator's object library (drivers/hand_emu/objects.cpp, the ground truth of the emulated
-// world), mirrored here because the control suites link only control/. n = 1.5 for all; the
-// median of the four Exp. 2 objects' k is 4.2 N*m/rad^1.5 = 400 in the paper's scale. At the 2 N pre-contact
-// (0.1 N*m at a 5 cm lever) the penetration runs from 0.06 rad (egg) to 0.12 rad (doll).
-inline constexpr HcObject kDoll{"plush doll", 2.5, 0.75, 1.5};
-inline constexpr HcObject kOceanBall{"ocean ball", 3.2, 0.16, 1.5};
-inline constexpr HcObject kTennisBall{"tennis ball", 5.2, 0.42, 1.5};
-inline constexpr HcObject kToyEgg{"plastic toy egg", 6.8, 0.14, 1.5};
-inline constexpr HcObject kWaterBottle{"water bottle", 9.0, 1.35, 1.5};
-
-// Objects whose exponent is not 1.5, for the wrong-n and estimated-n cases (our choice, see
-// docs/estimator.md): secant stiffness at 0.08 N*m of 0.3125 .. 0.875 N*m/rad, penetration at
-// 0.1 N*m from 0.11 rad (n = 1.1) to 0.29 rad (n = 2.0). Their raw k do not order them: k is in
-// N*m/rad^n and n differs.
-inline constexpr HcObject kSoftN2{"soft n=2.0", 1.2207, 0.12207, 2.0};
-inline constexpr HcObject kSoftN17{"medium n=1.7", 1.0685 * 1.1, 0.11, 1.7};
-inline constexpr HcObject kHardN12{"hard n=1.2", 1.0685, 0.10685, 1.2};
-inline constexpr HcObject kHardN11{"hard n=1.1", 1.1115, 0.11115, 1.1};
+// The emulator's objects (n = 1.5 for all; at the 2 N pre-contact, 0.1 N*m at a 5 cm lever, the
+// penetration runs from 0.06 rad on the egg to 0.12 rad on the doll) ...
+inline const HuntCrossley& kDoll = test::object("plush-doll");
+inline const HuntCrossley& kOceanBall = test::object("ocean-ball");
+inline const HuntCrossley& kTennisBall = test::object("tennis-ball");
+inline const HuntCrossley& kToyEgg = test::object("toy-egg");
+inline const HuntCrossley& kWaterBottle = test::object("water-bottle");
+// ... and objects whose exponent is not 1.5, for the wrong-n and estimated-n cases.
+inline const hand_emu::ObjectTable kExponentSet = test::load_object_file("tests/control/objects-exponents.toml");
+inline const HuntCrossley& kSoftN2 = test::object("soft-n2", kExponentSet);
+inline const HuntCrossley& kSoftN17 = test::object("medium-n17", kExponentSet);
+inline const HuntCrossley& kHardN12 = test::object("hard-n12", kExponentSet);
+inline const HuntCrossley& kHardN11 = test::object("hard-n11", kExponentSet);
 
 inline constexpr double kSigmaTorque = 0.02;            // N*m, 2-sigma = 0.04 N*m accuracy (§3.1)
 inline constexpr double kTorqueLsb = 2.0 / 4096.0;      // 12 bits over +-1 N*m
@@ -47,18 +42,16 @@ inline double quantise_torque(double tau) {
     return static_cast<double>(counts - 2048) * kTorqueLsb;
 }
 
-inline double hc_torque(const HcObject& o, double x, double x_dot) {
-    if (x <= 0.0) return 0.0;
-    const double xn = std::pow(x, o.n);
-    return std::max(0.0, o.k * xn + o.lambda * xn * x_dot);  // Eq. (4), clipped at 0
+inline double hc_torque(const HuntCrossley& o, double x, double x_dot) {
+    return hand_emu::contact_torque(o, x, x_dot);  // Eq. (4), clipped at 0
 }
 
 // One pre-contact: ticks at 1 kHz, sample(i) gives angle, true torque and measured torque.
 class PreContactRun {
 public:
-    PreContactRun(const HcObject& obj, unsigned long seed, double peak_force_n = -1.0,
+    PreContactRun(const HuntCrossley& obj, unsigned long seed, double peak_force_n = -1.0,
                   double sigma = kSigmaTorque)
-        : obj_(obj), rng_(seed), noise_(0.0, sigma) {
+        : obj_(&obj), rng_(seed), noise_(0.0, sigma) {
         std::uniform_real_distribution<double> u(0.0, 1.0);
         contact_angle_ = 0.6 + 0.4 * u(rng_);
         const double force = peak_force_n > 0.0 ? peak_force_n : 1.7 + 0.3 * u(rng_);
@@ -100,14 +93,14 @@ public:
         s.x = x;
         s.x_dot = xd;
         s.angle = std::round((contact_angle_ + x) / kEncoderLsb) * kEncoderLsb;
-        s.torque_true = hc_torque(obj_, x, xd);
+        s.torque_true = hc_torque(*obj_, x, xd);
         s.torque = quantise_torque(s.torque_true + noise_(rng_));
         return s;
     }
 
 private:
     static constexpr double kPiD = 3.14159265358979323846;
-    HcObject obj_;
+    const HuntCrossley* obj_;  // in an ObjectTable that outlives the run
     std::mt19937_64 rng_;
     std::normal_distribution<double> noise_;
     double contact_angle_, x_peak_, v_approach_;
