@@ -60,18 +60,21 @@ static void bad_configs_exit_2_with_their_message(void**) {
     expect_config_error(s, "role = \"slave\"\n[devices]\nhand = \"socketcan:\"\n[link]\npeer = \"127.0.0.1\"\nkey_file = \"link.key\"\n",
                         "key 'devices.hand': needs an interface name");
     expect_config_error(s, std::string(kGood) + "lost_after = 0\n", "key 'link.lost_after': must be an integer from 1 to 1000, got 0");
-    // the emulated world's objects: a name the objects file lacks, no objects file, a name that is no id
+    // the emulated world's objects: a name the objects file lacks, no objects file (both found when
+    // the world is built, after the real-time checks), a name that is no id (found by the parser)
     const std::string objects_file = "objects_file = \"" + teleop::test::objects_file() + "\"\n";
-    expect_config_error(s, std::string(kGood) + "[emulation]\nobjects = [\"rubber-duck\"]\n" + objects_file,
+    const std::string best_effort = "[rt]\npolicy = \"best_effort\"\n";
+    expect_config_error(s, std::string(kGood) + best_effort + "[emulation]\nobjects = [\"rubber-duck\"]\n" + objects_file,
                         "bad.toml: key 'emulation.objects': names an unknown object \"rubber-duck\"; " +
                             teleop::test::objects_file() + " has: plush-doll, ocean-ball, tennis-ball, toy-egg, water-bottle");
-    expect_config_error(s, std::string(kGood) + "[emulation]\nobjects = [\"tennis-ball\"]\n",
+    expect_config_error(s, std::string(kGood) + best_effort + "[emulation]\nobjects = [\"tennis-ball\"]\n",
                         "cannot read object file " + s.dir + "/objects.toml");
     expect_config_error(s, std::string(kGood) + "[emulation]\nobjects = [\"tennis_ball\"]\n",
                         "bad.toml:8: key 'emulation.objects': must be an array of 1 to 16 object names, kebab-case ids");
     expect_config_error(s, std::string(kGood) + "[rt]\nio = { priority = 120 }\n", "key 'rt.io.priority'");
     // a config that parses but names a key file that is not one: the link, exit 5
-    const std::string p = s.write("nokey.toml", "role = \"slave\"\n[devices]\nhand = \"emulated\"\n[link]\npeer = \"127.0.0.1\"\nkey_file = \"nokey\"\n[rt]\npolicy = \"best_effort\"\n");
+    const std::string p = s.write("nokey.toml", std::string("role = \"slave\"\n[devices]\nhand = \"emulated\"\n[link]\npeer = \"127.0.0.1\"\nkey_file = \"nokey\"\n[rt]\npolicy = \"best_effort\"\n") +
+                                              "[emulation]\n" + objects_file);
     assert_int_equal(run_teleopd(s, {"--config", p}, &out), teleopd::kLink);
     assert_non_null(strstr(out.c_str(), "nokey"));
     // and the command line
