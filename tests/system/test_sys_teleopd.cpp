@@ -120,17 +120,28 @@ static void bad_configs_exit_2_with_their_message(void**) {
         expect_config_error(s, gains, "bad.toml:8: key 'control.mapping.alpha_deg_per_m': 1000 is outside [0, 10]", check);
         expect_config_error(s, gains, "bad.toml:9: key 'control.mapping.kp_max_deg_per_m': 1e6 is outside [10, 5000]", check);
     }
-    expect_config_error(s, std::string(kGood) + "[emulation]\nobjects = [\"rubber_duck\"]\n", "key 'emulation.objects': names an unknown object");
+    // the emulated world's objects: a name the objects file lacks, no objects file (both found when
+    // the world is built, after the real-time checks), a name that is no id (found by the parser)
+    const std::string objects_file = "objects_file = \"" + teleop::test::objects_file() + "\"\n";
+    const std::string best_effort = "[rt]\npolicy = \"best_effort\"\n";
+    expect_config_error(s, std::string(kGood) + best_effort + "[emulation]\nobjects = [\"rubber-duck\"]\n" + objects_file,
+                        "bad.toml: key 'emulation.objects': names an unknown object \"rubber-duck\"; " +
+                            teleop::test::objects_file() + " has: plush-doll, ocean-ball, tennis-ball, toy-egg, water-bottle");
+    expect_config_error(s, std::string(kGood) + best_effort + "[emulation]\nobjects = [\"tennis-ball\"]\n",
+                        "cannot read object file " + s.dir + "/objects.toml");
+    expect_config_error(s, std::string(kGood) + "[emulation]\nobjects = [\"tennis_ball\"]\n",
+                        "bad.toml:8: key 'emulation.objects': must be an array of 1 to 16 object names, kebab-case ids");
     expect_config_error(s, std::string(kGood) + "[rt]\nio = { priority = 120 }\n", "key 'rt.io.priority'");
     // a config that parses but names a key file that is not one: the link, exit 5
-    const std::string p = s.write("nokey.toml", "role = \"slave\"\n[devices]\nhand = \"emulated\"\n[link]\npeer = \"127.0.0.1\"\nkey_file = \"nokey\"\n[rt]\npolicy = \"best_effort\"\n");
+    const std::string p = s.write("nokey.toml", std::string("role = \"slave\"\n[devices]\nhand = \"emulated\"\n[link]\npeer = \"127.0.0.1\"\nkey_file = \"nokey\"\n[rt]\npolicy = \"best_effort\"\n") +
+                                              "[emulation]\n" + objects_file);
     assert_int_equal(run_teleopd(s, {"--config", p}, &out), teleopd::kLink);
     assert_non_null(strstr(out.c_str(), "nokey"));
     // an all-zero key: refused at start (the link, exit 5) and by --check, naming the file
     const std::string zero = s.dir + "/zero.key";
     std::ofstream(zero) << std::string(32, '\0');
     chmod(zero.c_str(), 0600);
-    const std::string z = s.write("zero.toml", "role = \"slave\"\n[devices]\nhand = \"emulated\"\n[link]\npeer = \"127.0.0.1\"\nkey_file = \"zero.key\"\n[rt]\npolicy = \"best_effort\"\n");
+    const std::string z = s.write("zero.toml", "role = \"slave\"\n[devices]\nhand = \"emulated\"\n[link]\npeer = \"127.0.0.1\"\nkey_file = \"zero.key\"\n[rt]\npolicy = \"best_effort\"\n[emulation]\n" + objects_file);
     const std::string zero_msg = "key file " + zero + ": all 32 bytes are zero";
     assert_int_equal(run_teleopd(s, {"--config", z}, &out), teleopd::kLink);
     if (out.find(zero_msg) == std::string::npos) fail_msg("start with an all-zero key:\n%s", out.c_str());
@@ -171,7 +182,7 @@ void two_boxes(const Scratch& s, const std::string& m_addr, const std::string& s
                std::vector<std::string> prefix_m, std::vector<std::string> prefix_s) {
     const std::string tag = std::to_string(getpid());
     const std::string sc = s.write("slave.toml", sys_test::box_config("slave", s_addr, port + 1, m_addr, port, "sys-s-" + tag,
-                                                                     "objects = [\"tennis_ball\"]"));
+                                                                     "objects = [\"tennis-ball\"]"));
     const std::string mc = s.write("master.toml", sys_test::box_config("master", m_addr, port, s_addr, port + 1, "sys-m-" + tag,
                                                                       "operator = \"exp2\"\ntrials = 1"));
     std::string err;
@@ -203,7 +214,7 @@ static void two_processes_through_a_faulty_relay(void**) {
     std::string other_key = s.dir + "/other.key";
     teleop::link::write_key_file(other_key, &err);
     const std::string sc = s.write("slave.toml", sys_test::box_config("slave", "127.0.0.1", 47933, "127.0.0.1", 47932,
-                                                                     "rly-s-" + tag, "objects = [\"ocean_ball\"]"));
+                                                                     "rly-s-" + tag, "objects = [\"ocean-ball\"]"));
     const std::string mc = s.write("master.toml", sys_test::box_config("master", "127.0.0.1", 47930, "127.0.0.1", 47931,
                                                                       "rly-m-" + tag, "operator = \"exp2\"\ntrials = 1"));
     tools::Child relay = tools::spawn(
