@@ -29,6 +29,10 @@ public:
     // Receives one datagram (truncated to cap; *len is its full length so oversize shows).
     virtual IoStatus recv(std::uint8_t* buf, std::size_t cap, std::size_t* len,
                           PeerAddr* from) noexcept = 0;
+    // Once the peer is proven (a session is up), the endpoint asks the backend to take datagrams
+    // from that address only, if it can do so more cheaply than the endpoint's own source check
+    // (a UDP socket connect()s). Default: nothing; the endpoint checks the source of each anyway.
+    virtual void lock_to_peer(const PeerAddr&) noexcept {}
 };
 
 }  // namespace teleop::link

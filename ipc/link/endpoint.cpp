@@ -1,7 +1,5 @@
 #include "ipc/link/endpoint.hpp"
 
-#include <sodium.h>
-
 #include <algorithm>
 
 namespace teleop::link {
@@ -9,7 +7,12 @@ namespace {
 
 Role peer_role(Role r) { return r == Role::kMaster ? Role::kSlave : Role::kMaster; }
 
-bool same(const Nonce& a, const Nonce& b) { return sodium_memcmp(a.data(), b.data(), kNonceSize) == 0; }
+// How far ahead of the newest applied seq a data packet may claim to be. The peer sends one packet
+// per cycle, and more than lost_after cycles without one ends the session, so an authentic packet
+// is never much further ahead; anything beyond is junk and costs no tag check.
+std::uint64_t max_ahead(const EndpointConfig& c) {
+    return std::max<std::uint64_t>(64, 4 * std::uint64_t{c.lost_after});
+}
 
 }  // namespace
 
@@ -34,6 +37,7 @@ Endpoint::Endpoint(const EndpointConfig& config, const Key& psk, Datagram& io, N
       handshake_mac_(derive_handshake_key(psk)),
       io_(io),
       nonces_(nonces),
+      window_(static_cast<rt::Nanos>(std::max(config.lost_after, 1u)) * std::max<rt::Nanos>(config.period, 1)),
       replay_(config.replay_window),
       supervision_(config.lost_after),
       gate_(config.ramp_time) {
@@ -46,8 +50,20 @@ void Endpoint::drop(DropReason r, const PeerAddr& from) noexcept {
     counters_.last_source[i].store((std::uint64_t{from.ip} << 16) | from.port, std::memory_order_relaxed);
 }
 
+void Endpoint::lose(std::atomic<std::uint64_t>& cause) noexcept {
+    bump(counters_.losses);
+    if (&cause != &counters_.losses) bump(cause);
+    end_session();
+}
+
 const SafetyDecision& Endpoint::poll(rt::Nanos now) noexcept {
     fresh_this_cycle_ = false;
+    // Judged by elapsed time first: if this poll comes more than a loss window after the previous
+    // one, this box was frozen (SIGSTOP, a stall): whatever waits in the socket is stale, and the
+    // session is over before any of it is looked at.
+    if (established() && polled_ && now - last_poll_ > window_) lose(counters_.losses_gap);
+    polled_ = true;
+    last_poll_ = now;
     for (std::uint32_t i = 0; i < config_.max_recv_per_cycle; ++i) {
         std::size_t len = 0;
         PeerAddr from;
@@ -61,13 +77,44 @@ const SafetyDecision& Endpoint::poll(rt::Nanos now) noexcept {
     }
     if (established()) {
         supervision_.end_cycle(fresh_this_cycle_);
-        if (supervision_.lost()) {
-            bump(counters_.losses);
-            end_session();
-        }
+        if (supervision_.lost() || now - last_fresh_ > window_) lose(counters_.losses);
     }
+    if (established() && !locked_) {
+        // The peer is proven: from now on the socket takes only its datagrams, so a flood from any
+        // other address is dropped by the kernel and never competes with the real packets.
+        io_.lock_to_peer(config_.peer);
+        locked_ = true;
+    }
+    const LinkState before = gate_.state();
     decision_ = gate_.update(now, established(), supervision_.lost(), epoch_);
+    if (before == LinkState::kUp && decision_.state != LinkState::kUp) bump(counters_.safe_entered);
+    if (before != LinkState::kUp && decision_.state == LinkState::kUp) bump(counters_.safe_left);
+    decision_.peer_age = established() && have_fresh_ ? now - last_fresh_ : -1;
+    decision_.peer_current = decision_.peer_age >= 0 && decision_.peer_age <= window_;
     return decision_;
+}
+
+// Data checks that need no key, before the tag: our session or a pending one, and a sequence
+// number inside the window. Sets the key to verify with, and the pending handshake it would prove.
+bool Endpoint::prefilter_data(const std::uint8_t* p, const PeerAddr& from, const Mac** mac, Pending** proof) noexcept {
+    const std::uint64_t id = peek_session(p), seq = peek_seq(p);
+    if (established() && id == session_id_) {
+        const ReplayVerdict v = replay_.check(seq);
+        if (v == ReplayVerdict::kReplayed) return drop(DropReason::kReplayed, from), false;
+        const bool too_far = v == ReplayVerdict::kFresh && seq - replay_.highest() > max_ahead(config_);
+        if (v == ReplayVerdict::kStale || too_far) return drop(DropReason::kStale, from), false;
+        *mac = &session_mac_;
+        return true;
+    }
+    if (config_.role == Role::kSlave && id != 0)
+        for (Pending& pd : pending_)
+            if (pd.used && pd.session_id == id) {
+                if (seq == 0 || seq > max_ahead(config_)) return drop(DropReason::kStale, from), false;
+                *mac = &pd.mac;
+                *proof = &pd;
+                return true;
+            }
+    return drop(DropReason::kNoSession, from), false;
 }
 
 void Endpoint::handle(const std::uint8_t* p, std::size_t len, const PeerAddr& from, rt::Nanos now) noexcept {
@@ -80,24 +127,26 @@ void Endpoint::handle(const std::uint8_t* p, std::size_t len, const PeerAddr& fr
     if (peek_role(p) != peer_role(config_.role)) return drop(DropReason::kWrongRole, from);
     const Kind kind = peek_kind(p);
     if (kind == Kind::kData) {
-        if (session_id_ == 0 || peek_session(p) != session_id_) return drop(DropReason::kNoSession, from);
-        if (!session_mac_.verify(p)) return drop(DropReason::kUnauthenticated, from);
-        const ReplayVerdict v = replay_.check(peek_seq(p));
-        if (v == ReplayVerdict::kReplayed) return drop(DropReason::kReplayed, from);
-        if (v == ReplayVerdict::kStale) return drop(DropReason::kStale, from);
+        const Mac* mac = nullptr;
+        Pending* proof = nullptr;
+        if (!prefilter_data(p, from, &mac, &proof)) return;
+        bump(counters_.mac_checks);
+        if (!mac->verify(p)) return drop(DropReason::kUnauthenticated, from);
         if (decode(p, len, &in_) != DecodeStatus::kOk) return drop(DropReason::kMalformed, from);
-        return handle_data(p, now);
+        if (proof != nullptr) promote(*proof, now);  // authentic data under a pending key: proven fresh
+        return handle_data(now);
     }
     // Handshakes go one way each: hello master -> slave, ack slave -> master.
     const bool expected = (kind == Kind::kHello) == (config_.role == Role::kSlave);
     if (!expected) return drop(DropReason::kWrongRole, from);
+    bump(counters_.mac_checks);
     if (!handshake_mac_.verify(p)) return drop(DropReason::kUnauthenticated, from);
     if (decode(p, len, &in_) != DecodeStatus::kOk) return drop(DropReason::kMalformed, from);
     if (kind == Kind::kHello) handle_hello(in_, now);
     else handle_ack(in_, now);
 }
 
-void Endpoint::handle_data(const std::uint8_t*, rt::Nanos now) noexcept {
+void Endpoint::handle_data(rt::Nanos now) noexcept {
     const std::uint64_t seq = in_.header.seq;
     const std::uint64_t highest = replay_.highest();
     const ReplayVerdict v = replay_.accept(seq);
@@ -108,11 +157,6 @@ void Endpoint::handle_data(const std::uint8_t*, rt::Nanos now) noexcept {
         return;
     }
     if (highest != 0 && seq > highest + 1) supervision_.on_sequence_gap(seq - highest - 1);
-    if (!confirmed_) {  // slave: the first data packet under the new key completes the handshake
-        confirmed_ = true;
-        ++epoch_;
-        bump(counters_.sessions);
-    }
     if (in_.header.echo_seq != 0 && in_.header.echo_seq > last_rtt_echo_ && in_.header.echo_seq <= tx_seq_) {
         last_rtt_echo_ = in_.header.echo_seq;
         const rt::Nanos rtt = now - in_.header.echo_time - in_.header.echo_hold;
@@ -124,66 +168,9 @@ void Endpoint::handle_data(const std::uint8_t*, rt::Nanos now) noexcept {
     if (config_.role == Role::kSlave) peer_.command = in_.command;
     else peer_.report = in_.report;
     fresh_this_cycle_ = true;
+    last_fresh_ = now;
+    have_fresh_ = true;
     bump(counters_.fresh);
-}
-
-void Endpoint::handle_hello(const Packet& pk, rt::Nanos now) noexcept {
-    const Nonce& n = pk.hello.initiator;
-    if (session_id_ != 0 && same(n, initiator_)) {
-        if (confirmed_) return drop(DropReason::kReplayed, config_.peer);
-        // Our ack was lost or is still on its way: answer again with the same nonces.
-        hello_rx_seq_ = pk.header.seq;
-        hello_rx_time_ = pk.header.send_time;
-        hello_rx_arrival_ = now;
-        return send_ack(now);
-    }
-    for (const Nonce& s : seen_hellos_)
-        if (same(s, n)) return drop(DropReason::kReplayed, config_.peer);
-    seen_hellos_[seen_next_] = n;
-    seen_next_ = (seen_next_ + 1) % seen_hellos_.size();
-    // A new hello means the master started over: whatever session we had is finished.
-    end_session();
-    const Nonce mine = nonces_.next();
-    start_session(n, mine);
-    hello_rx_seq_ = pk.header.seq;
-    hello_rx_time_ = pk.header.send_time;
-    hello_rx_arrival_ = now;
-    send_ack(now);
-}
-
-void Endpoint::handle_ack(const Packet& pk, rt::Nanos now) noexcept {
-    if (session_id_ != 0 || !same(pk.ack.initiator, initiator_))
-        return drop(DropReason::kStale, config_.peer);
-    start_session(pk.ack.initiator, pk.ack.responder);
-    confirmed_ = true;
-    ++epoch_;
-    bump(counters_.sessions);
-    const rt::Nanos rtt = now - pk.header.echo_time - pk.header.echo_hold;
-    if (pk.header.echo_seq == hello_seq_ && rtt >= 0) supervision_.on_rtt(rtt);
-}
-
-void Endpoint::start_session(const Nonce& initiator, const Nonce& responder) noexcept {
-    initiator_ = initiator;
-    responder_ = responder;
-    Key session_key;
-    derive_session(psk_, initiator, responder, &session_key, &session_id_);
-    session_mac_ = Mac(session_key);
-    confirmed_ = false;
-    tx_seq_ = 0;
-    echo_seq_ = 0;
-    last_rtt_echo_ = 0;
-    replay_.reset();
-    supervision_.reset();
-}
-
-void Endpoint::end_session() noexcept {
-    session_mac_.wipe();
-    session_id_ = 0;
-    confirmed_ = false;
-    if (config_.role == Role::kMaster) {
-        initiator_ = nonces_.next();  // a fresh handshake, never the old one again
-        hello_countdown_ = 0;
-    }
 }
 
 void Endpoint::fill_header(Kind kind, std::uint64_t seq, rt::Nanos now) noexcept {
@@ -200,17 +187,6 @@ void Endpoint::transmit() noexcept {
     (out_.header.kind == Kind::kData ? session_mac_ : handshake_mac_).sign(tx_);
     if (io_.send(tx_.data(), tx_.size()) == IoStatus::kOk) bump(counters_.sent);
     else bump(counters_.send_failed);
-}
-
-void Endpoint::send_ack(rt::Nanos now) noexcept {
-    fill_header(Kind::kHelloAck, 1, now);
-    out_.header.echo_seq = hello_rx_seq_;
-    out_.header.echo_time = hello_rx_time_;
-    out_.header.echo_hold = std::max<rt::Nanos>(now - hello_rx_arrival_, 0);
-    out_.ack.initiator = initiator_;
-    out_.ack.responder = responder_;
-    transmit();
-    bump(counters_.acks_sent);
 }
 
 void Endpoint::send_data(rt::Nanos now) noexcept {

@@ -2,16 +2,21 @@
 // decision, over any Datagram. Called from the link step once per cycle:
 //
 //     const SafetyDecision& d = link.poll(now);   // drain the socket, judge this cycle
-//     ... use link.command() / link.report() if d.follow (slave) or scale force by d.force_scale
+//     ... use link.command() / link.report() if d.follow (slave) or scale force by d.force_scale,
+//     ... and render force only while d.peer_current (master)
 //     link.send(now, my_command_or_report);        // data when up, hello while handshaking
 //
 // The master initiates the handshake (hello with a fresh nonce, repeated every hello_every cycles),
-// the slave answers (hello-ack with its own nonce); both derive the session key and id from the
-// two nonces, and the slave's session is confirmed by the first data packet under the new key.
-// A lost link ends the session on both sides; only a new handshake starts another one.
+// the slave answers (hello-ack with its own fresh nonce, the challenge); both derive the session
+// key and id from the two nonces. A hello proves nothing (it may be a replay), so the slave only
+// keeps the answered handshake as *pending*: the first data packet under the new key proves that
+// the sender holds the key and saw this very challenge, and only that ends a running session and
+// starts the new one. A live session therefore ends only by the loss rule (time or cycles) or by a
+// handshake proven fresh; replayed hellos and acks never disturb it.
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <cstdint>
 
 #include "ipc/link/auth.hpp"
@@ -28,6 +33,7 @@ struct EndpointConfig {
     Role role = Role::kMaster;
     PeerAddr peer;                          // the only source accepted
     std::uint32_t lost_after = 20;          // consecutive cycles without a fresh packet
+    rt::Nanos period = rt::kMillisecond;    // the loop's period: loss window = lost_after x period
     std::uint32_t replay_window = 64;       // sequence numbers (1..ReplayWindow::kMaxSize)
     std::uint32_t hello_every = 10;         // cycles between hellos while handshaking
     std::uint32_t max_recv_per_cycle = 64;  // bounds the work a flood can cause in one cycle
@@ -38,6 +44,9 @@ class Endpoint {
 public:
     Endpoint(const EndpointConfig& config, const Key& psk, Datagram& io, NonceSource nonces);
 
+    // At most this many answered hellos wait for their proof at once (slave).
+    static constexpr std::size_t kPendingHandshakes = 4;
+
     const SafetyDecision& poll(rt::Nanos now) noexcept;
     void send(rt::Nanos now, const MasterCommand& command) noexcept;  // master
     void send(rt::Nanos now, const SlaveReport& report) noexcept;     // slave
@@ -46,24 +55,40 @@ public:
     const MasterCommand& command() const noexcept { return peer_.command; }
     const SlaveReport& report() const noexcept { return peer_.report; }
     bool fresh() const noexcept { return fresh_this_cycle_; }
+    // Age of the newest applied command/report of this session at the last poll (-1: none yet).
+    rt::Nanos peer_age() const noexcept { return decision_.peer_age; }
+    rt::Nanos loss_window() const noexcept { return window_; }
     std::uint64_t peer_seq() const noexcept { return replay_.highest(); }
 
     bool established() const noexcept { return session_id_ != 0 && confirmed_; }
     std::uint64_t epoch() const noexcept { return epoch_; }
+    std::uint64_t session_id() const noexcept { return established() ? session_id_ : 0; }  // on the wire anyway
     const SafetyDecision& decision() const noexcept { return decision_; }
     const Supervision& supervision() const noexcept { return supervision_; }
     const LinkCounters& counters() const noexcept { return counters_; }
     const EndpointConfig& config() const noexcept { return config_; }
 
 private:
+    struct Pending {  // slave: a hello answered, waiting for data under its key as proof
+        bool used = false;
+        Nonce initiator{}, responder{};
+        std::uint64_t session_id = 0;
+        Mac mac;
+        std::uint64_t hello_seq = 0;  // the hello being answered, for the ack's echo
+        rt::Nanos hello_time = 0, hello_arrival = 0;
+    };
+
     void handle(const std::uint8_t* p, std::size_t len, const PeerAddr& from, rt::Nanos now) noexcept;
+    bool prefilter_data(const std::uint8_t* p, const PeerAddr& from, const Mac** mac, Pending** proof) noexcept;
     void handle_hello(const Packet& pk, rt::Nanos now) noexcept;
     void handle_ack(const Packet& pk, rt::Nanos now) noexcept;
-    void handle_data(const std::uint8_t* p, rt::Nanos now) noexcept;
+    void handle_data(rt::Nanos now) noexcept;
     void drop(DropReason r, const PeerAddr& from) noexcept;
-    void start_session(const Nonce& initiator, const Nonce& responder) noexcept;
+    void start_session(const Nonce& initiator, const Nonce& responder, rt::Nanos now) noexcept;
+    void promote(Pending& p, rt::Nanos now) noexcept;
+    void lose(std::atomic<std::uint64_t>& cause) noexcept;
     void end_session() noexcept;
-    void send_ack(rt::Nanos now) noexcept;
+    void send_ack(rt::Nanos now, const Pending& p) noexcept;
     void send_data(rt::Nanos now) noexcept;
     void transmit() noexcept;
     void fill_header(Kind kind, std::uint64_t seq, rt::Nanos now) noexcept;
@@ -79,16 +104,19 @@ private:
     bool confirmed_ = false;        // slave: data seen under the new key; master: ack received
     Nonce initiator_{}, responder_{};
     std::uint32_t hello_countdown_ = 0;
-    std::array<Nonce, 8> seen_hellos_{};  // slave: recent initiator nonces, against hello replay
-    std::size_t seen_next_ = 0;
+    std::array<Pending, kPendingHandshakes> pending_{};
+    std::size_t pending_next_ = 0;
+    bool locked_ = false;  // the datagram was told to take only the peer's packets
+
+    // Supervision by elapsed time: the loss window, the last poll, the last fresh data packet.
+    rt::Nanos window_;
+    rt::Nanos last_poll_ = 0, last_fresh_ = 0;
+    bool polled_ = false, have_fresh_ = false;
 
     // What we echo back for the peer's round-trip measurement.
     std::uint64_t echo_seq_ = 0;
     rt::Nanos echo_time_ = 0, echo_arrival_ = 0;
     std::uint64_t last_rtt_echo_ = 0;
-    // Hello being answered (slave) for the ack's echo.
-    std::uint64_t hello_rx_seq_ = 0;
-    rt::Nanos hello_rx_time_ = 0, hello_rx_arrival_ = 0;
 
     ReplayWindow replay_;
     Supervision supervision_;

@@ -41,6 +41,10 @@ struct SafetyDecision {
     bool follow = false;      // slave: apply the master's commands; otherwise hold
     double force_scale = 0;   // master: multiply the force feedback by this
     bool resync = false;      // first cycle of a new session: re-reference, do not jump
+    // Set by the endpoint: the newest peer payload of this session is at most one loss window old.
+    // The master renders force only from such a report; nothing older is ever used.
+    bool peer_current = false;
+    rt::Nanos peer_age = -1;  // ns since that payload arrived; -1 when this session has none yet
 };
 
 class SafetyGate {

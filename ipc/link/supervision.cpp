@@ -51,7 +51,7 @@ void Supervision::end_cycle(bool got_packet) noexcept {
 }
 
 double Supervision::success_rate() const noexcept {
-    if (cycles_ == 0) return 1.0;
+    if (cycles_ == 0) return 0.0;
     const auto n = std::min<std::uint64_t>(cycles_, kWindow);
     return static_cast<double>(successes_) / static_cast<double>(n);
 }

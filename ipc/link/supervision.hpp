@@ -51,8 +51,10 @@ public:
     std::uint32_t consecutive_missing() const noexcept { return consecutive_missing_; }
     std::uint32_t max_consecutive_missing() const noexcept { return max_consecutive_missing_; }
     std::uint32_t lost_after() const noexcept { return lost_after_; }
-    // Share of the last min(cycles, 100) cycles that succeeded; 1.0 before the first cycle.
+    // Share of the last min(cycles, 100) cycles that succeeded. A link never up has no rate:
+    // rated() is false and success_rate() 0 (shown as "n/a"), never a reassuring 1.
     double success_rate() const noexcept;
+    bool rated() const noexcept { return cycles_ > 0; }
     std::uint64_t cycles() const noexcept { return cycles_; }
     std::uint64_t missed_cycles() const noexcept { return missed_cycles_; }
     // Sequence numbers never received (gaps minus late fills) since the session began.

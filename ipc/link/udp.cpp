@@ -12,6 +12,8 @@
 namespace teleop::link {
 namespace {
 
+constexpr int kReceiveBuffer = 1 << 20;
+
 sockaddr_in to_sockaddr(const PeerAddr& a) {
     sockaddr_in s{};
     s.sin_family = AF_INET;
@@ -55,6 +57,13 @@ bool UdpDatagram::open(const PeerAddr& local, const PeerAddr& peer, std::string*
     (void)::setsockopt(fd_, SOL_SOCKET, SO_PRIORITY, &prio, sizeof prio);
     int tos = IPTOS_LOWDELAY;
     (void)::setsockopt(fd_, IPPROTO_IP, IP_TOS, &tos, sizeof tos);
+    // Room for bursts: 1 MiB is ~6000 packets, 6 s of the peer's traffic. SO_RCVBUFFORCE goes past
+    // net.core.rmem_max with CAP_NET_ADMIN; without it the kernel caps SO_RCVBUF (best effort).
+    int want = kReceiveBuffer;
+    if (::setsockopt(fd_, SOL_SOCKET, SO_RCVBUFFORCE, &want, sizeof want) != 0)
+        (void)::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &want, sizeof want);
+    socklen_t ol = sizeof rcvbuf_;
+    (void)::getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &rcvbuf_, &ol);
     sockaddr_in s = to_sockaddr(local);
     if (::bind(fd_, reinterpret_cast<sockaddr*>(&s), sizeof s) != 0) {
         *error = "udp: cannot bind " + to_string(local) + ": " + std::strerror(errno) +
@@ -70,6 +79,14 @@ bool UdpDatagram::open(const PeerAddr& local, const PeerAddr& peer, std::string*
     local_ = PeerAddr{ntohl(s.sin_addr.s_addr), ntohs(s.sin_port)};
     peer_ = peer;
     return true;
+}
+
+void UdpDatagram::lock_to_peer(const PeerAddr& peer) noexcept {
+    if (fd_ < 0 || locked_ || !(peer == peer_)) return;
+    const sockaddr_in s = to_sockaddr(peer);
+    // connect() of a UDP socket only records the address (no packet is sent); failure leaves the
+    // socket as it was, filtered by the endpoint as before.
+    locked_ = ::connect(fd_, reinterpret_cast<const sockaddr*>(&s), sizeof s) == 0;
 }
 
 IoStatus UdpDatagram::send(const std::uint8_t* data, std::size_t len) noexcept {

@@ -1,7 +1,11 @@
 // UDP backend of the datagram seam: one non-blocking IPv4 socket bound to the local address,
-// sending to the configured peer. It is deliberately not connect()ed: a connected socket would
-// drop datagrams from other sources inside the kernel, unseen, and the link must count and report
-// them (wrong_peer). The endpoint filters on the source address instead.
+// sending to the configured peer, with a receive buffer sized for bursts. Until the first session
+// is up it is not connect()ed, so datagrams from other sources reach the endpoint and are counted
+// (wrong_peer: a misconfigured peer shows). Once the peer is proven the endpoint calls
+// lock_to_peer() and the socket is connect()ed to it for good: the kernel then drops every
+// datagram from another address before it takes room in the receive buffer, so a flood from a
+// foreign address can neither crowd out the real packets nor cost the link thread anything.
+// (It is never disconnected: after a bind to port 0 a disconnect would give up the port.)
 #pragma once
 
 #include <string>
@@ -24,10 +28,15 @@ public:
 
     IoStatus send(const std::uint8_t* data, std::size_t len) noexcept override;
     IoStatus recv(std::uint8_t* buf, std::size_t cap, std::size_t* len, PeerAddr* from) noexcept override;
+    void lock_to_peer(const PeerAddr& peer) noexcept override;
+    bool locked() const noexcept { return locked_; }
+    int receive_buffer() const noexcept { return rcvbuf_; }  // bytes, as the kernel granted
     void set_peer(const PeerAddr& peer) noexcept { peer_ = peer; }
 
 private:
     int fd_ = -1;
+    int rcvbuf_ = 0;
+    bool locked_ = false;
     PeerAddr local_, peer_;
 };
 

@@ -35,6 +35,7 @@ public:
     IoStatus recv(std::uint8_t* b, std::size_t c, std::size_t* n, PeerAddr* f) noexcept override {
         return inner_.recv(b, c, n, f);
     }
+    void lock_to_peer(const PeerAddr& p) noexcept override { inner_.lock_to_peer(p); }
     std::vector<Bytes> sent;
     bool recording = true;
 

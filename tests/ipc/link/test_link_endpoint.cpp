@@ -110,6 +110,7 @@ static void every_drop_reason_is_counted(void**) {
     assert_int_equal(mc.drops(DropReason::kWrongRole), 1);
 
     m = cmd;
+    m[16] += 1;   // the next seq, so it passes the window and reaches the tag
     m[100] ^= 1;  // k_p changed in flight
     deliver(r, true, m, kMasterAddr);
     assert_int_equal(sc.drops(DropReason::kUnauthenticated), 1);
@@ -182,9 +183,13 @@ static void link_loss_needs_fresh_handshake(void**) {
     deliver(r, false, old_report, kSlaveAddr);
     assert_int_equal(r.slave.counters().drops(DropReason::kNoSession), 1);
     assert_int_equal(r.master.counters().drops(DropReason::kNoSession), 1);
-    deliver(r, true, old_hello, kMasterAddr);  // nor does the old hello start anything
-    assert_int_equal(r.slave.counters().drops(DropReason::kReplayed), 1);
+    // Nor does the old hello start anything: it is answered (a challenge), and stays pending for
+    // want of data under the key of that challenge.
+    const std::uint64_t answered = r.slave.counters().hellos_answered.load();
+    deliver(r, true, old_hello, kMasterAddr);
+    assert_int_equal(r.slave.counters().hellos_answered.load(), answered + 1);
     assert_int_equal(r.sd.state, LinkState::kLost);
+    assert_int_equal(r.slave.epoch(), 1);
 
     r.link.set_faults_a_to_b({});
     r.link.set_faults_b_to_a({});
@@ -270,7 +275,8 @@ static void random_datagrams_never_apply(void**) {
     }
     r.run(100);  // drains the rest
     assert_int_equal(r.slave.counters().total_drops() - drops, 5000);
-    assert_true(r.slave.counters().drops(DropReason::kUnauthenticated) > 0);
+    // Random sequence numbers fall outside the window: judged before the tag, no HMAC spent on them.
+    assert_true(r.slave.counters().drops(DropReason::kStale) > 0);
     assert_true(r.slave.counters().drops(DropReason::kMalformed) > 0);
     assert_true(r.slave.established());
     assert_int_equal(r.slave.epoch(), 1);

@@ -151,7 +151,8 @@ static void faults_and_forgeries(void**) {
     assert_int_equal(r.out_of_order, 0);
     assert_int_equal(r.max_quiet_following, 0);
     assert_true(r.applied > 100);
-    assert_true(drops(r, DropReason::kWrongPeer) > 0);
+    // Datagrams forged from another address reach the endpoint (wrong_peer) only before the first
+    // session; after it the socket is connect()ed and the kernel drops them (test_link_udp).
     assert_true(drops(r, DropReason::kUnauthenticated) > 0);
     assert_true(drops(r, DropReason::kReplayed) + drops(r, DropReason::kStale) > 0);
 }

@@ -11,7 +11,8 @@ using teleop::rt::kMicrosecond;
 
 static void success_rate_over_last_100(void**) {
     Supervision s;
-    assert_true(s.success_rate() == 1.0);
+    assert_false(s.rated());              // never up: no rate, and never a reassuring 1.000
+    assert_true(s.success_rate() == 0.0);
     for (int i = 0; i < 10; ++i) s.end_cycle(i % 2 == 0);
     assert_true(s.success_rate() == 0.5);  // 5 of 10 so far
     for (int i = 0; i < 100; ++i) s.end_cycle(i % 4 != 0);

@@ -3,6 +3,7 @@
 #include <arpa/inet.h>
 #include <memory>
 #include <netinet/in.h>
+#include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -89,13 +90,16 @@ static void handshake_and_ordered_data(void**) {
 
 static void other_sources_and_oversize_are_dropped(void**) {
     UdpRig r;
-    for (int i = 0; i < 50; ++i) r.tick();
     UdpDatagram intruder;
     std::string err;
     assert_true(intruder.open(kLoopbackAny, r.su.local(), &err));
     Bytes junk{};
     junk[0] = 0x54;
-    intruder.send(junk.data(), junk.size());
+    intruder.send(junk.data(), junk.size());  // before any session: seen and counted
+    for (int i = 0; i < 50; ++i) r.tick();
+    assert_int_equal(r.slave->counters().drops(DropReason::kWrongPeer), 1);
+    assert_true(r.su.locked() && r.mu.locked());  // the session is up: connect()ed to the peer
+    intruder.send(junk.data(), junk.size());      // now dropped by the kernel, unseen
     std::uint8_t big[600] = {};
     send_from(r.mu.fd(), r.su.local(), big, sizeof big);  // from the master's own address
     send_from(r.mu.fd(), r.su.local(), big, 3);
@@ -103,6 +107,43 @@ static void other_sources_and_oversize_are_dropped(void**) {
     assert_int_equal(r.slave->counters().drops(DropReason::kWrongPeer), 1);
     assert_int_equal(r.slave->counters().drops(DropReason::kMalformed), 2);
     assert_int_equal(r.sd.state, LinkState::kUp);
+}
+
+// A flood from a foreign port, carrying the live session id, pre-loaded into the slave's socket
+// ahead of the master's real packet: the real one is applied in the very next poll, and the junk
+// costs no tag check (the kernel drops it: the socket is connect()ed to the peer).
+static void foreign_flood_never_reaches_the_link(void**) {
+    UdpRig r;
+    for (int i = 0; i < 50; ++i) r.tick();
+    assert_int_equal(r.sd.state, LinkState::kUp);
+    r.tick(false);  // the slave takes in what the master sent; nothing is in flight now
+    UdpDatagram intruder;
+    std::string err;
+    assert_true(intruder.open(kLoopbackAny, r.su.local(), &err));
+    Packet pk;
+    pk.header.kind = Kind::kData;
+    pk.header.role = Role::kMaster;
+    pk.header.session = r.slave->session_id();
+    Bytes junk{};
+    for (int i = 0; i < 5000; ++i) {
+        pk.header.seq = r.slave->peer_seq() + 1 + static_cast<std::uint64_t>(i % 50);
+        encode(pk, junk);
+        junk[kSignedSize] = static_cast<std::uint8_t>(i);
+        intruder.send(junk.data(), junk.size());
+    }
+    const std::uint64_t macs = r.slave->counters().mac_checks.load();
+    const std::uint64_t drops = r.slave->counters().total_drops();
+    MasterCommand c;
+    c.finger[0] = 12345.0;
+    r.master->send(r.now, c);
+    pollfd pfd{r.su.fd(), POLLIN, 0};
+    assert_int_equal(::poll(&pfd, 1, 2000), 1);  // the real one has arrived (readiness, no sleep)
+    r.now += kMillisecond;
+    r.sd = r.slave->poll(r.now);
+    assert_true(r.slave->fresh());
+    assert_true(r.slave->command().finger[0] == 12345.0);
+    assert_int_equal(r.slave->counters().mac_checks.load() - macs, 1);
+    assert_int_equal(r.slave->counters().total_drops() - drops, 0);
 }
 
 static void peer_gone_is_lost(void**) {
@@ -158,6 +199,7 @@ int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(handshake_and_ordered_data),
         cmocka_unit_test(other_sources_and_oversize_are_dropped),
+        cmocka_unit_test(foreign_flood_never_reaches_the_link),
         cmocka_unit_test(peer_gone_is_lost),
         cmocka_unit_test(udp_hot_path_does_not_allocate),
         cmocka_unit_test(bind_errors_are_specific),
