@@ -45,6 +45,7 @@ struct LinkCounters {
     std::atomic<std::uint64_t> mac_checks{0};   // tags computed on receive (the cost a flood causes)
     std::atomic<std::uint64_t> safe_entered{0}; // safety gate left kUp (hold / zero force)
     std::atomic<std::uint64_t> safe_left{0};    // safety gate entered kUp
+    std::atomic<std::uint64_t> peer{0};         // the configured peer, (ip << 16) | port, for the log
 
     std::uint64_t drops(DropReason r) const noexcept {
         return dropped[static_cast<std::size_t>(r)].load(std::memory_order_relaxed);

@@ -5,7 +5,7 @@
 namespace teleop::link {
 
 std::vector<std::string> DropReporter::poll(const LinkCounters& c, rt::Nanos now) {
-    std::vector<std::string> lines;
+    std::vector<std::string> lines = events_.poll(c, now);
     for (std::size_t i = 0; i < kDropReasons; ++i) {
         const std::uint64_t total = c.dropped[i].load(std::memory_order_relaxed);
         if (total == reported_[i]) continue;

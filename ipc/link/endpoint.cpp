@@ -42,6 +42,7 @@ Endpoint::Endpoint(const EndpointConfig& config, const Key& psk, Datagram& io, N
       supervision_(config.lost_after),
       gate_(config.ramp_time) {
     if (config_.role == Role::kMaster) initiator_ = nonces_.next();
+    counters_.peer.store((std::uint64_t{config_.peer.ip} << 16) | config_.peer.port, std::memory_order_relaxed);
 }
 
 void Endpoint::drop(DropReason r, const PeerAddr& from) noexcept {

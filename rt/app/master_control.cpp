@@ -119,7 +119,8 @@ void MasterControl::step(rt::Nanos now) noexcept {
     view_.mode = !active ? link::Mode::kIdle : precontact_on ? link::Mode::kPreContact : link::Mode::kGrasp;
 
     const control::FalconForce f = force_.tick(view_.finger_force);  // Eq. (12)
-    const double scale = view_.homed && !tripped ? d.force_scale : 0.0;
+    // Force only from a report of this session at most one loss window old (issue 9: never stale).
+    const double scale = view_.homed && !tripped && d.peer_current ? d.force_scale : 0.0;
     view_.f_m = f.f_m * scale;
     if (view_.f_m > counters_.max_f_m) counters_.max_f_m = view_.f_m;
     ForceCommand fc;

@@ -92,10 +92,12 @@ void Box::print_summary(std::FILE* out) const {
     const link::Endpoint& e = link();
     const link::Supervision& s = e.supervision();
     const link::LinkCounters& c = e.counters();
+    char rate[16] = "n/a";  // a link never up has no success rate (not 1.000)
+    if (s.rated()) std::snprintf(rate, sizeof rate, "%.3f", s.success_rate());
     std::fprintf(out,
-                 "link: state %s, sessions %" PRIu64 ", losses %" PRIu64 ", success rate %.3f, missed cycles %" PRIu64
+                 "link: state %s, sessions %" PRIu64 ", losses %" PRIu64 ", success rate %s, missed cycles %" PRIu64
                  ", packets missing %" PRIu64 ", dropped %" PRIu64 "\n",
-                 link::to_string(e.decision().state), c.sessions.load(), c.losses.load(), s.success_rate(),
+                 link::to_string(e.decision().state), c.sessions.load(), c.losses.load(), rate,
                  s.missed_cycles(), s.packets_missing(), c.total_drops());
     std::fprintf(out, "link rtt: n %" PRIu64 ", min %.1f us, mean %.1f us, p99 %.1f us, max %.1f us\n", s.rtt().count(),
                  1e-3 * static_cast<double>(s.rtt().min()), 1e-3 * static_cast<double>(s.rtt().mean()),

@@ -1,9 +1,12 @@
 // The safety invariants of shared/DESIGN.md with both boxes in lockstep and faults on the link:
 // on link loss the slave holds its fingers and the master ramps force to zero, and neither
 // resumes without a fresh handshake; a lossy, reordering, duplicating, corrupting link still
-// runs the pre-contact and the grasp, inside the caps.
+// runs the pre-contact and the grasp, inside the caps; a box frozen for 2 s (SIGSTOP) is lost at
+// its first poll after the freeze and renders nothing stale.
 #include <cmath>
 #include <cstdio>
+#include <memory>
+#include <vector>
 
 #include "tests/system/sys_rig.hpp"
 #include "tests/support/cmocka.hpp"
@@ -21,6 +24,49 @@ bool run_until(sys_test::Rig& rig, rt::Nanos limit, P pred) {
     }
     return false;
 }
+
+// Both boxes on one lockstep runner, with one box's loops behind a switch: frozen, they do not
+// run at all (as under SIGSTOP), while the other box, the wire and the emulated devices' time go on.
+struct FreezeRig {
+    struct Freezable final : rt::Step {
+        rt::Step* inner = nullptr;
+        const bool* frozen = nullptr;
+        void step(rt::Nanos now) noexcept override {
+            if (!*frozen) inner->step(now);
+        }
+    };
+    app::LockstepRig boxes;
+    rt::LockstepRunner runner{42};
+    std::vector<std::unique_ptr<Freezable>> wrapped;
+    bool master_frozen = false, slave_frozen = false;
+    std::string error;
+
+    bool build() {
+        app::RigSpec spec;
+        spec.seed = 1;
+        spec.objects = R"(["tennis_ball"])";
+        spec.trials = 1;
+        if (!boxes.build(spec, &error)) return false;
+        const app::LoopSpec w = boxes.wire_loop();
+        runner.add(*w.step, w.period, 0, w.priority, w.name);
+        add(boxes.slave().loops(), &slave_frozen);
+        add(boxes.master().loops(), &master_frozen);
+        return true;
+    }
+    void add(const std::vector<app::LoopSpec>& loops, const bool* frozen) {
+        for (const app::LoopSpec& l : loops) {
+            wrapped.push_back(std::make_unique<Freezable>());
+            wrapped.back()->inner = l.step;
+            wrapped.back()->frozen = frozen;
+            runner.add(*wrapped.back(), l.period, 0, l.priority, l.name);
+        }
+    }
+    // The force the emulated Falcon was last commanded (what it actually received over USB).
+    double falcon_command_n() {
+        const auto& d = boxes.master().emulated()->device;
+        return d.force_for(d.last_command().motor).norm();
+    }
+};
 
 }  // namespace
 
@@ -94,7 +140,86 @@ static void lossy_link_keeps_the_caps(void**) {
     assert_true(m.max_f_m <= 8.9);
 }
 
+// SIGSTOP of the master for 2 s mid-squeeze, then SIGCONT: the first poll after the freeze says
+// lost (the gap alone), and every command the Falcon receives from then on is zero force until a
+// new session brings a current report; the slave, which kept running, held its fingers.
+static void frozen_master_renders_nothing_stale(void**) {
+    FreezeRig rig;
+    assert_true(rig.build());
+    app::MasterApp& master = rig.boxes.master();
+    const app::MasterView& m = master.control().view();
+    const app::SlaveView& s = rig.boxes.slave().control().view();
+    const app::DemoOperator& op = *master.demo();
+    bool felt = false;
+    for (int t = 0; t < 30000 && !felt; ++t) {
+        rig.runner.run_for(rt::kMillisecond);
+        felt = std::string(op.phase_name()) == "squeeze-in" && m.f_m > 1.0 && rig.falcon_command_n() > 1.0;
+    }
+    assert_true(felt);
+    const std::uint64_t epoch = master.link().epoch();
+    const double held = rig.falcon_command_n();
+    rig.master_frozen = true;
+    rig.runner.run_for(2 * rt::kSecond);
+    assert_true(s.state == link::SlaveState::kHolding);  // the slave noticed, and holds
+    rig.master_frozen = false;
+
+    rig.runner.run_for(rt::kMillisecond);  // the first tick after the freeze
+    assert_int_equal(master.link().decision().state, link::LinkState::kLost);
+    assert_int_equal(master.link().counters().losses_gap.load(), 1);
+    assert_false(m.link_up);
+    assert_true(m.f_m == 0.0);
+    int ticks = 0, nonzero_stale = 0;
+    for (; ticks < 2000; ++ticks) {
+        const link::SafetyDecision& d = master.link().decision();
+        if (d.peer_current && master.link().epoch() > epoch) break;  // a new session's fresh report
+        // Tick 0 delivers the USB command already in flight when the box froze (rendered from a
+        // report of before the freeze); every command rendered after the freeze must be zero.
+        if (ticks == 0) std::printf("frozen master: held %.3f N, in flight %.3f N\n", held, rig.falcon_command_n());
+        else if (rig.falcon_command_n() != 0.0) ++nonzero_stale;
+        rig.runner.run_for(rt::kMillisecond);
+    }
+    std::printf("frozen master: %d ticks from the resume to a current report of session %llu, %d with force\n", ticks,
+                static_cast<unsigned long long>(master.link().epoch()), nonzero_stale);
+    assert_int_equal(nonzero_stale, 0);
+    assert_true(ticks < 2000);  // and it reconnects
+}
+
+// SIGSTOP of the slave for 2 s: its first poll after the freeze says lost and applies none of the
+// commands that waited in its socket; the hand's set-points do not move until a new session.
+static void frozen_slave_applies_nothing_stale(void**) {
+    FreezeRig rig;
+    assert_true(rig.build());
+    const app::MasterView& m = rig.boxes.master().control().view();
+    const app::SlaveView& s = rig.boxes.slave().control().view();
+    const app::DemoOperator& op = *rig.boxes.master().demo();
+    bool felt = false;
+    for (int t = 0; t < 30000 && !felt; ++t) {
+        rig.runner.run_for(rt::kMillisecond);
+        felt = std::string(op.phase_name()) == "squeeze-in" && m.f_m > 1.0;
+    }
+    assert_true(felt);
+    const std::uint64_t epoch = rig.boxes.slave().link().epoch();
+    const std::array<double, 4> before = s.applied;
+    rig.slave_frozen = true;
+    rig.runner.run_for(2 * rt::kSecond);
+    assert_false(m.link_up);
+    assert_true(m.f_m == 0.0);
+    rig.slave_frozen = false;
+    rig.runner.run_for(rt::kMillisecond);
+    assert_int_equal(rig.boxes.slave().link().decision().state, link::LinkState::kLost);
+    assert_int_equal(rig.boxes.slave().link().counters().losses_gap.load(), 1);
+    int moved = 0;
+    for (int t = 0; t < 2000 && rig.boxes.slave().link().epoch() == epoch; ++t) {
+        for (int i = 0; i < 3; ++i) moved += s.applied[static_cast<std::size_t>(i)] != before[static_cast<std::size_t>(i)];
+        rig.runner.run_for(rt::kMillisecond);
+    }
+    assert_int_equal(moved, 0);
+    assert_true(rig.boxes.slave().link().epoch() > epoch);
+}
+
 int main() {
-    const struct CMUnitTest tests[] = {cmocka_unit_test(link_cut_mid_squeeze), cmocka_unit_test(lossy_link_keeps_the_caps)};
+    const struct CMUnitTest tests[] = {cmocka_unit_test(link_cut_mid_squeeze), cmocka_unit_test(lossy_link_keeps_the_caps),
+                                       cmocka_unit_test(frozen_master_renders_nothing_stale),
+                                       cmocka_unit_test(frozen_slave_applies_nothing_stale)};
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
