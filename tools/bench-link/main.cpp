@@ -3,6 +3,7 @@
 // check + verify + replay window + decode, on both sides of every round trip. Both variants use
 // the same sockets and the same poll(2) wait, so the ratio is the protocol's cost, not the I/O's.
 // Prints `key: value` lines; figures are medians over runs of per-run medians.
+// `bench-link --flood [seconds]` measures the link under a 100 k/s flood instead (flood.hpp).
 #include <poll.h>
 
 #include <algorithm>
@@ -16,6 +17,7 @@
 
 #include "ipc/link/auth.hpp"
 #include "tools/bench-link/app_ticks.hpp"
+#include "tools/bench-link/flood.hpp"
 #include "ipc/link/endpoint.hpp"
 #include "ipc/link/replay.hpp"
 #include "ipc/link/udp.hpp"
@@ -194,6 +196,11 @@ void endpoint_steps(const Key& key, int ticks, double* master_us, double* slave_
 }  // namespace
 
 int main(int argc, char** argv) {
+    if (argc > 1 && std::string(argv[1]) == "--flood") {
+        std::string e;
+        if (!crypto_ready(&e)) return 1;
+        return teleop::bench::flood_main(argc > 2 ? std::atof(argv[2]) : 5.0);
+    }
     const int runs = argc > 1 ? std::atoi(argv[1]) : 7;
     const int n = argc > 2 ? std::atoi(argv[2]) : 3000;
     std::string err;
