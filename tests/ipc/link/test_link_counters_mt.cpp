@@ -33,6 +33,7 @@ static void reporter_reads_while_link_runs(void**) {
         teleop::rt::Nanos t = 0;
         const auto take = [&] {
             for (const std::string& line : rep.poll(r.slave.counters(), t += 1000)) {
+                if (line.find("dropped ") == std::string::npos) continue;  // a life event line
                 const auto at = line.find("dropped ") + 8;
                 reported += std::stoull(line.substr(at));
             }

@@ -25,6 +25,13 @@ void deliver(Rig& r, bool to_slave, const Bytes& b, PeerAddr from) {
     else r.md = r.master.poll(r.now);
 }
 
+std::vector<std::string> drop_lines(const std::vector<std::string>& lines) {
+    std::vector<std::string> out;
+    for (const std::string& l : lines)
+        if (l.find("link: dropped") == 0) out.push_back(l);
+    return out;
+}
+
 }  // namespace
 
 static void handshake_brings_both_up(void**) {
@@ -287,19 +294,20 @@ static void drop_reporter_is_rate_limited(void**) {
     r.run(10);
     const Bytes cmd = last_of(r.master_tap.sent, Kind::kData);
     DropReporter rep(teleop::rt::kSecond);
-    assert_true(rep.poll(r.slave.counters(), 0).empty());
+    // the first poll carries the life events (session up, safe state left) and no drop line
+    assert_true(drop_lines(rep.poll(r.slave.counters(), 0)).empty());
     for (int i = 0; i < 5; ++i) deliver(r, true, cmd, PeerAddr{0x7F000001, 4000});
-    auto lines = rep.poll(r.slave.counters(), 0);
+    auto lines = drop_lines(rep.poll(r.slave.counters(), 0));
     assert_int_equal(lines.size(), 1);
     assert_string_equal(lines[0].c_str(),
                         "link: dropped 5 packet(s): wrong_peer, last from 127.0.0.1:4000 (5 in total)");
     deliver(r, true, cmd, PeerAddr{0x7F000001, 4000});
-    assert_true(rep.poll(r.slave.counters(), teleop::rt::kSecond / 2).empty());  // within the period
-    lines = rep.poll(r.slave.counters(), teleop::rt::kSecond);
+    assert_true(drop_lines(rep.poll(r.slave.counters(), teleop::rt::kSecond / 2)).empty());  // within the period
+    lines = drop_lines(rep.poll(r.slave.counters(), teleop::rt::kSecond));
     assert_int_equal(lines.size(), 1);
     assert_true(lines[0].find("dropped 1 packet(s): wrong_peer") != std::string::npos);
     deliver(r, true, cmd, kMasterAddr);
-    lines = rep.poll(r.slave.counters(), teleop::rt::kSecond);  // another reason has its own budget
+    lines = drop_lines(rep.poll(r.slave.counters(), teleop::rt::kSecond));  // another reason has its own budget
     assert_int_equal(lines.size(), 1);
     assert_true(lines[0].find("replayed") != std::string::npos);
 }
