@@ -51,9 +51,9 @@ void Endpoint::drop(DropReason r, const PeerAddr& from) noexcept {
     counters_.last_source[i].store((std::uint64_t{from.ip} << 16) | from.port, std::memory_order_relaxed);
 }
 
-void Endpoint::lose(std::atomic<std::uint64_t>& cause) noexcept {
+void Endpoint::lose(LossCause cause) noexcept {
     bump(counters_.losses);
-    if (&cause != &counters_.losses) bump(cause);
+    if (cause == LossCause::kGap) bump(counters_.losses_gap);
     end_session();
 }
 
@@ -62,7 +62,7 @@ const SafetyDecision& Endpoint::poll(rt::Nanos now) noexcept {
     // Judged by elapsed time first: if this poll comes more than a loss window after the previous
     // one, this box was frozen (SIGSTOP, a stall): whatever waits in the socket is stale, and the
     // session is over before any of it is looked at.
-    if (established() && polled_ && now - last_poll_ > window_) lose(counters_.losses_gap);
+    if (established() && polled_ && now - last_poll_ > window_) lose(LossCause::kGap);
     polled_ = true;
     last_poll_ = now;
     for (std::uint32_t i = 0; i < config_.max_recv_per_cycle; ++i) {
@@ -78,7 +78,7 @@ const SafetyDecision& Endpoint::poll(rt::Nanos now) noexcept {
     }
     if (established()) {
         supervision_.end_cycle(fresh_this_cycle_);
-        if (supervision_.lost() || now - last_fresh_ > window_) lose(counters_.losses);
+        if (supervision_.lost() || now - last_fresh_ > window_) lose(LossCause::kTimeout);
     }
     if (established() && !locked_) {
         // The peer is proven: from now on the socket takes only its datagrams, so a flood from any

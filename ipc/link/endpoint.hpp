@@ -16,7 +16,6 @@
 #pragma once
 
 #include <array>
-#include <atomic>
 #include <cstdint>
 
 #include "ipc/link/auth.hpp"
@@ -86,7 +85,9 @@ private:
     void drop(DropReason r, const PeerAddr& from) noexcept;
     void start_session(const Nonce& initiator, const Nonce& responder, rt::Nanos now) noexcept;
     void promote(Pending& p, rt::Nanos now) noexcept;
-    void lose(std::atomic<std::uint64_t>& cause) noexcept;
+    // timeout: nothing fresh from the peer within the window; gap: we did not poll within it.
+    enum class LossCause : std::uint8_t { kTimeout, kGap };
+    void lose(LossCause cause) noexcept;
     void end_session() noexcept;
     void send_ack(rt::Nanos now, const Pending& p) noexcept;
     void send_data(rt::Nanos now) noexcept;
