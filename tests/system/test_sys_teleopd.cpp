@@ -160,9 +160,11 @@ static void two_processes_through_a_faulty_relay(void**) {
                 s.read("trials.csv").c_str());
     assert_true(done && master.status == 0 && slave.status == 0);
     assert_non_null(strstr(s.read("trials.csv").c_str(), "\n1,1,kp_set,none,"));
-    // every kind of forgery was seen and dropped for its reason (the relay aims them at one side each)
+    // every kind of forgery was seen and dropped for its reason (the relay aims them at one side each);
+    // packets forged from another address are dropped by the kernel once the session is up (the
+    // socket is connect()ed to the peer, docs/protocol.md), so wrong_peer is not expected here
     const std::string both = ml + sl;
-    for (const char* reason : {"wrong_peer", "unauthenticated", "replayed"}) assert_non_null(strstr(both.c_str(), reason));
+    for (const char* reason : {"unauthenticated", "replayed"}) assert_non_null(strstr(both.c_str(), reason));
     double max_force = 0, max_pre = 0, max_fm = 0;
     assert_int_equal(std::sscanf(strstr(sl.c_str(), "hand: max finger force"), "hand: max finger force %lf N (pre-contact %lf N)",
                                  &max_force, &max_pre), 2);
