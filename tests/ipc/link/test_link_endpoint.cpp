@@ -25,6 +25,13 @@ void deliver(Rig& r, bool to_slave, const Bytes& b, PeerAddr from) {
     else r.md = r.master.poll(r.now);
 }
 
+std::vector<std::string> drop_lines(const std::vector<std::string>& lines) {
+    std::vector<std::string> out;
+    for (const std::string& l : lines)
+        if (l.find("link: dropped") == 0) out.push_back(l);
+    return out;
+}
+
 }  // namespace
 
 static void handshake_brings_both_up(void**) {
@@ -110,6 +117,7 @@ static void every_drop_reason_is_counted(void**) {
     assert_int_equal(mc.drops(DropReason::kWrongRole), 1);
 
     m = cmd;
+    m[16] += 1;   // the next seq, so it passes the window and reaches the tag
     m[100] ^= 1;  // k_p changed in flight
     deliver(r, true, m, kMasterAddr);
     assert_int_equal(sc.drops(DropReason::kUnauthenticated), 1);
@@ -182,9 +190,13 @@ static void link_loss_needs_fresh_handshake(void**) {
     deliver(r, false, old_report, kSlaveAddr);
     assert_int_equal(r.slave.counters().drops(DropReason::kNoSession), 1);
     assert_int_equal(r.master.counters().drops(DropReason::kNoSession), 1);
-    deliver(r, true, old_hello, kMasterAddr);  // nor does the old hello start anything
-    assert_int_equal(r.slave.counters().drops(DropReason::kReplayed), 1);
+    // Nor does the old hello start anything: it is answered (a challenge), and stays pending for
+    // want of data under the key of that challenge.
+    const std::uint64_t answered = r.slave.counters().hellos_answered.load();
+    deliver(r, true, old_hello, kMasterAddr);
+    assert_int_equal(r.slave.counters().hellos_answered.load(), answered + 1);
     assert_int_equal(r.sd.state, LinkState::kLost);
+    assert_int_equal(r.slave.epoch(), 1);
 
     r.link.set_faults_a_to_b({});
     r.link.set_faults_b_to_a({});
@@ -270,7 +282,8 @@ static void random_datagrams_never_apply(void**) {
     }
     r.run(100);  // drains the rest
     assert_int_equal(r.slave.counters().total_drops() - drops, 5000);
-    assert_true(r.slave.counters().drops(DropReason::kUnauthenticated) > 0);
+    // Random sequence numbers fall outside the window: judged before the tag, no HMAC spent on them.
+    assert_true(r.slave.counters().drops(DropReason::kStale) > 0);
     assert_true(r.slave.counters().drops(DropReason::kMalformed) > 0);
     assert_true(r.slave.established());
     assert_int_equal(r.slave.epoch(), 1);
@@ -281,19 +294,20 @@ static void drop_reporter_is_rate_limited(void**) {
     r.run(10);
     const Bytes cmd = last_of(r.master_tap.sent, Kind::kData);
     DropReporter rep(teleop::rt::kSecond);
-    assert_true(rep.poll(r.slave.counters(), 0).empty());
+    // the first poll carries the life events (session up, safe state left) and no drop line
+    assert_true(drop_lines(rep.poll(r.slave.counters(), 0)).empty());
     for (int i = 0; i < 5; ++i) deliver(r, true, cmd, PeerAddr{0x7F000001, 4000});
-    auto lines = rep.poll(r.slave.counters(), 0);
+    auto lines = drop_lines(rep.poll(r.slave.counters(), 0));
     assert_int_equal(lines.size(), 1);
     assert_string_equal(lines[0].c_str(),
                         "link: dropped 5 packet(s): wrong_peer, last from 127.0.0.1:4000 (5 in total)");
     deliver(r, true, cmd, PeerAddr{0x7F000001, 4000});
-    assert_true(rep.poll(r.slave.counters(), teleop::rt::kSecond / 2).empty());  // within the period
-    lines = rep.poll(r.slave.counters(), teleop::rt::kSecond);
+    assert_true(drop_lines(rep.poll(r.slave.counters(), teleop::rt::kSecond / 2)).empty());  // within the period
+    lines = drop_lines(rep.poll(r.slave.counters(), teleop::rt::kSecond));
     assert_int_equal(lines.size(), 1);
     assert_true(lines[0].find("dropped 1 packet(s): wrong_peer") != std::string::npos);
     deliver(r, true, cmd, kMasterAddr);
-    lines = rep.poll(r.slave.counters(), teleop::rt::kSecond);  // another reason has its own budget
+    lines = drop_lines(rep.poll(r.slave.counters(), teleop::rt::kSecond));  // another reason has its own budget
     assert_int_equal(lines.size(), 1);
     assert_true(lines[0].find("replayed") != std::string::npos);
 }
