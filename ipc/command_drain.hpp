@@ -1,0 +1,63 @@
+// The box side of the command channel: each tick the loop that owns a command takes at most
+// command::kDrainPerTick records off the ring, hands each to its handler, and acknowledges every
+// one (accepted, or refused with a reason) in the box's telemetry, "command" channel.
+//
+// CommandedStep wraps a loop's step so the commands are handled on that loop's own thread, just
+// before its tick: the handler may then change the loop's state without atomics.
+#pragma once
+
+#include "ipc/command_layout.hpp"
+#include "ipc/command_ring.hpp"
+#include "ipc/telemetry_schema.hpp"
+#include "ipc/telemetry_writer.hpp"
+#include "rt/step.hpp"
+
+namespace teleop::ipc {
+
+// Adds the "command" channel (one CommandAck per record) to a box's telemetry schema.
+void add_command_channel(Schema& schema);
+
+class CommandHandler {
+public:
+    virtual ~CommandHandler() = default;
+    // Applies one well-formed record (any kind, known or not) or refuses it; fills the state
+    // fields of `ack` (k_p, mapping, pre-contact state, objects) either way. Real-time: no
+    // allocation, no blocking.
+    virtual command::Reason handle(const command::CommandRecord& r, command::CommandAck& ack) noexcept = 0;
+};
+
+struct CommandCounters {
+    std::uint64_t accepted = 0, refused = 0, malformed = 0;
+};
+
+class CommandDrain {
+public:
+    CommandDrain(CommandRing& ring, CommandHandler& handler, ChannelWriter* acks) noexcept
+        : ring_(ring), handler_(handler), acks_(acks) {}
+    // At most kDrainPerTick records; never blocks.
+    void drain(rt::Nanos now) noexcept;
+    const CommandCounters& counters() const noexcept { return counters_; }
+
+private:
+    CommandRing& ring_;
+    CommandHandler& handler_;
+    ChannelWriter* acks_;
+    CommandCounters counters_;
+};
+
+class CommandedStep final : public rt::Step {
+public:
+    CommandedStep(rt::Step& inner, CommandRing& ring, CommandHandler& handler, ChannelWriter* acks) noexcept
+        : inner_(inner), drain_(ring, handler, acks) {}
+    void step(rt::Nanos now) noexcept override {
+        drain_.drain(now);
+        inner_.step(now);
+    }
+    const CommandDrain& drain() const noexcept { return drain_; }
+
+private:
+    rt::Step& inner_;
+    CommandDrain drain_;
+};
+
+}  // namespace teleop::ipc
