@@ -261,7 +261,7 @@ Result<std::uint64_t> CommandWriter::submit(Kind kind, double value, std::string
     r.seq = h + 1;
     r.kind = static_cast<std::uint32_t>(kind);
     r.value = value;
-    std::memcpy(r.object, object.data(), object.size() < kObjectNameBytes - 1 ? object.size() : kObjectNameBytes - 1);
+    if (!object.empty()) std::memcpy(r.object, object.data(), object.size() < kObjectNameBytes ? object.size() : kObjectNameBytes - 1);
     r.check = record_check(r);
     std::memcpy(slot(base_, h), &r, sizeof r);
     store_release(head, h + 1);
