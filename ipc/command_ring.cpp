@@ -196,8 +196,11 @@ void CommandWriter::release() noexcept {
     fd_ = -1;
 }
 
-Result<CommandWriter> CommandWriter::open(std::string_view name) {
+Result<CommandWriter> CommandWriter::open(std::string_view name, OpenError* why) {
     using R = Result<CommandWriter>;
+    OpenError ignored;
+    OpenError& kind = why != nullptr ? *why : ignored;
+    kind = OpenError::layout;
     const std::string path = command_segment_path(name);
     if (!valid_name(name)) return R::fail("segment name '" + std::string(name) + "' is invalid: 1..31 characters of [A-Za-z0-9_.-]");
     CommandWriter w;
@@ -205,6 +208,7 @@ Result<CommandWriter> CommandWriter::open(std::string_view name) {
     w.fd_ = shm_open(command_shm_name(name).c_str(), O_RDWR, 0);
     if (w.fd_ < 0) {
         const int e = errno;
+        kind = e == ENOENT ? OpenError::missing : OpenError::system;
         if (e == ENOENT) return R::fail("no command segment " + path + ": is a teleopd with telemetry name '" + std::string(name) + "' running?");
         if (e == EACCES) return R::fail("cannot open command segment " + path + " for writing: permission denied (mode 0640: run as teleopd's user)");
         return R::fail("cannot open command segment " + path + ": " + std::strerror(e));
@@ -227,15 +231,18 @@ Result<CommandWriter> CommandWriter::open(std::string_view name) {
                        " bytes, capacity " + std::to_string(h.capacity) + ", file " + std::to_string(st.st_size) + " bytes)");
     }
     if (!pid_alive(h.owner_pid)) {
+        kind = OpenError::stale;
         return R::fail("command segment " + path + " is stale: its teleopd (pid " + std::to_string(h.owner_pid) + ") is not running");
     }
     w.owner_pid_ = h.owner_pid;
     void* map = mmap(nullptr, kSegmentBytes, PROT_READ | PROT_WRITE, MAP_SHARED, w.fd_, 0);
+    kind = OpenError::system;
     if (map == MAP_FAILED) return R::fail("cannot map command segment " + path + ": " + std::strerror(errno));
     w.base_ = static_cast<std::byte*>(map);
     if (flock(w.fd_, LOCK_EX | LOCK_NB) != 0) {
         const int e = errno;
         if (e == EWOULDBLOCK) {
+            kind = OpenError::busy;
             const std::int32_t holder = load_pid(&header(w.base_)->client_pid);
             return R::fail("the command channel " + path + " is held by another writer (pid " + std::to_string(holder) +
                            "): one writer at a time");
@@ -243,7 +250,13 @@ Result<CommandWriter> CommandWriter::open(std::string_view name) {
         return R::fail("cannot lock command segment " + path + ": " + std::strerror(e));
     }
     __atomic_store_n(&header(w.base_)->client_pid, static_cast<std::int32_t>(getpid()), __ATOMIC_RELEASE);
+    kind = OpenError::none;
     return R::ok(std::move(w));
+}
+
+std::uint32_t CommandWriter::pending() const noexcept {
+    const std::uint64_t t = load_acquire(tail_word(base_));
+    return static_cast<std::uint32_t>(load_acquire(head_word(base_)) - t);
 }
 
 // The producer half: tail with acquire (the loop's copy of the slot is done), the record with

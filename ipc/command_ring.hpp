@@ -62,10 +62,12 @@ private:
 
 class CommandWriter {
 public:
+    enum class OpenError { none, missing, stale, busy, layout, system };
     // Maps the segment read-write and takes its lock. Fails naming the reason: no such segment
     // (no teleopd running under that name), its teleopd is not running, another version or
     // layout, permission, or another writer holds it (with that writer's pid).
-    static Result<CommandWriter> open(std::string_view name);
+    // *why (optional) classifies the failure for a tool's exit code.
+    static Result<CommandWriter> open(std::string_view name, OpenError* why = nullptr);
     CommandWriter(CommandWriter&& other) noexcept { *this = std::move(other); }
     CommandWriter& operator=(CommandWriter&& other) noexcept;
     CommandWriter(const CommandWriter&) = delete;
@@ -75,6 +77,7 @@ public:
     // Publishes one record; its sequence number, or why not (the ring is full: the box's loop is
     // not draining). `object` is cut to 31 bytes.
     Result<std::uint64_t> submit(command::Kind kind, double value = 0.0, std::string_view object = {});
+    std::uint32_t pending() const noexcept;  // records published and not yet taken by the loop
 
     pid_t owner_pid() const noexcept { return owner_pid_; }
     const std::string& path() const noexcept { return path_; }
