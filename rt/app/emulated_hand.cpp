@@ -12,6 +12,11 @@ EmulatedHand::EmulatedHand(const hand_emu::HandEmuConfig& cfg, std::vector<hand_
 void EmulatedHand::place(std::uint32_t serial) noexcept {
     if (serial == serial_) return;
     serial_ = serial;
+    if (serial != 0 && next_ != hand_emu::ObjectId::kNone) {
+        hand_.place_object(next_);
+        next_ = hand_emu::ObjectId::kNone;
+        return;
+    }
     const std::size_t i = serial == 0 ? objects_.size() : serial - 1;
     hand_.place_object(i < objects_.size() ? objects_[i] : hand_emu::ObjectId::kNone);
 }

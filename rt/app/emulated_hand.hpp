@@ -23,8 +23,11 @@ public:
     rt::Nanos bus_time(rt::Nanos now) noexcept { return timeline_.map(now, bus_.now()); }
     // Runs the bus and the pucks on it up to bus time t.
     void advance(rt::Nanos t) noexcept { bus_.advance_to(t); }
-    // The experimenter: serial k (1, 2, ...) places objects[k-1]; past the end, no object.
+    // The experimenter: serial k (1, 2, ...) places objects[k-1]; past the end, no object. An
+    // object chosen by command (place_next) takes the place of the next one, once.
     void place(std::uint32_t serial) noexcept;
+    void place_next(hand_emu::ObjectId id) noexcept { next_ = id; }
+    hand_emu::ObjectId next_object() const noexcept { return next_; }
     std::uint32_t placed_serial() const noexcept { return serial_; }
     hand_emu::ObjectId object() const noexcept { return hand_.object(); }
     const hand_emu::HandEmu& hand() const noexcept { return hand_; }
@@ -36,6 +39,7 @@ private:
     hand_emu::HandEmu hand_;
     std::vector<hand_emu::ObjectId> objects_;
     std::uint32_t serial_ = 0;
+    hand_emu::ObjectId next_ = hand_emu::ObjectId::kNone;  // kNone: the list's
     DeviceTimeline timeline_;
 };
 

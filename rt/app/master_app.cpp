@@ -60,11 +60,17 @@ std::unique_ptr<MasterApp> MasterApp::create(const config::TeleopConfig& cfg, Ma
 
 std::string MasterApp::start() { return driver_->start(); }
 
+void MasterApp::attach_commands(ipc::CommandRing& ring, ipc::ChannelWriter* acks) {
+    commands_ = std::make_unique<MasterCommands>(*control_, cfg_.control.mapping);
+    commanded_control_ = std::make_unique<ipc::CommandedStep>(*control_, ring, *commands_, acks);
+}
+
 std::vector<LoopSpec> MasterApp::loops() {
     const config::RtSettings& r = cfg_.rt;
+    rt::Step* control = commanded_control_ ? static_cast<rt::Step*>(commanded_control_.get()) : control_.get();
     return {
         {falcon_io_.get(), "falcon-io", rt::kMillisecond, r.io.priority, r.io.cpu},
-        {control_.get(), "master-link", rt::kMillisecond, r.link.priority, r.link.cpu},
+        {control, "master-link", rt::kMillisecond, r.link.priority, r.link.cpu},
     };
 }
 

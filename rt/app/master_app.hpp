@@ -8,6 +8,8 @@
 
 #include "drivers/falcon/falcon_driver.hpp"
 #include "drivers/usb/device.hpp"
+#include "ipc/command_drain.hpp"
+#include "rt/app/box_commands.hpp"
 #include "rt/app/demo_operator.hpp"
 #include "rt/app/falcon_io.hpp"
 #include "rt/app/link_setup.hpp"
@@ -31,6 +33,10 @@ public:
     std::string start();  // opens the Falcon, probes / loads its firmware
     std::vector<LoopSpec> loops();
     void request_precontact() noexcept { control_->request_precontact(); }
+    // Start-up, before loops(): the control loop takes the experimenter's commands off `ring`
+    // before each tick and acknowledges them on `acks` (docs/commands.md).
+    void attach_commands(ipc::CommandRing& ring, ipc::ChannelWriter* acks);
+    bool stop_requested() const noexcept { return commands_ && commands_->stop_requested(); }
     // After the loops stopped: zero force on the Falcon, close it.
     void shutdown() noexcept;
 
@@ -56,6 +62,8 @@ private:
     std::unique_ptr<DemoOperator> operator_;
     std::unique_ptr<FalconIo> falcon_io_;
     std::unique_ptr<MasterControl> control_;
+    std::unique_ptr<MasterCommands> commands_;
+    std::unique_ptr<ipc::CommandedStep> commanded_control_;
 };
 
 }  // namespace teleop::app

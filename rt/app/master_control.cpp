@@ -15,9 +15,20 @@ MasterControl::MasterControl(const MasterControlConfig& cfg, link::Endpoint& lin
       mapper_(cfg.control.mapping),
       force_(cfg.control.force, cfg.control.mapping),
       precontact_(cfg.control.precontact, cfg.control.force, cfg.control.mapping),
-      kp_(cfg.control.mapping, cfg.control.precontact.tick_rate_hz) {
-    kp_.request(cfg.control.mapping.kp_constant());
+      kp_(cfg.control.mapping, cfg.control.precontact.tick_rate_hz),
+      constant_kp_(cfg.control.mapping.kp_constant()) {
+    kp_.request(constant_kp_);
     view_.k_p = kp_.tick(false);
+}
+
+void MasterControl::set_variable_mapping(bool variable) noexcept {
+    cfg_.variable_mapping = variable;
+    if (!variable) set_constant_kp(cfg_.control.mapping.kp_constant());
+}
+
+void MasterControl::set_constant_kp(double kp) noexcept {
+    constant_kp_ = kp;
+    if (!cfg_.variable_mapping) kp_.request(constant_kp_);
 }
 
 control::ObjectStiffness MasterControl::reported_stiffness(const link::SlaveReport& r) const noexcept {
@@ -83,7 +94,7 @@ void MasterControl::step(rt::Nanos now) noexcept {
 
     if (precontact_request_.exchange(false, std::memory_order_relaxed)) {
         // a new object: back to the constant mapping (ramped) until its K_s is known
-        kp_.request(cfg_.control.mapping.kp_constant());
+        kp_.request(cfg_.variable_mapping ? cfg_.control.mapping.kp_constant() : constant_kp_);
         precontact_.start();
         ++counters_.precontacts;
     }
@@ -96,8 +107,8 @@ void MasterControl::step(rt::Nanos now) noexcept {
     view_.precontact = pc.state;
     view_.abort = pc.abort;
     if (pc.kp_changed) {
-        // Eq. (9)/(14); the constant mapping keeps k_p = 400 deg/m whatever K_s says
-        kp_.request(cfg_.variable_mapping ? pc.kp_target : cfg_.control.mapping.kp_constant());
+        // Eq. (9)/(14); the constant mapping keeps its k_p (400 deg/m, or a command's) whatever K_s says
+        kp_.request(cfg_.variable_mapping ? pc.kp_target : constant_kp_);
         view_.precontact_ks_paper = pc.ks_paper;
         ++counters_.kp_changes;
     }

@@ -75,6 +75,13 @@ public:
     void step(rt::Nanos now) noexcept override;
     // From any thread (a signal handler, a tool): start a pre-contact on the next tick.
     void request_precontact() noexcept { precontact_request_.store(true, std::memory_order_relaxed); }
+    // From the loop's own thread (the command channel, before a tick). Constant: k_p goes back to
+    // the config's constant; variable: k_p stays until the next pre-contact's K_s sets it.
+    void set_variable_mapping(bool variable) noexcept;
+    // The constant mapping's k_p [rad/m] (Exp. 1's chosen values), ramped between grasps.
+    void set_constant_kp(double kp) noexcept;
+    bool variable_mapping() const noexcept { return cfg_.variable_mapping; }
+    double kp_target() const noexcept { return kp_.target(); }
     void attach_telemetry(ipc::ChannelWriter* control, ipc::ChannelWriter* link) noexcept {
         tm_control_ = control;
         tm_link_ = link;
@@ -103,6 +110,7 @@ private:
     control::ForceMapper force_;
     control::PreContact precontact_;
     control::KpScheduler kp_;
+    double constant_kp_;  // rad/m: what the constant mapping uses (config, or a command)
     GripSample grip_{};
     std::atomic<bool> precontact_request_{false};
     MasterView view_{};

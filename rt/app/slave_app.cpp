@@ -53,10 +53,16 @@ std::unique_ptr<SlaveApp> SlaveApp::create(const config::TeleopConfig& cfg, Slav
 
 std::string SlaveApp::start() { return hand_->start(); }
 
+void SlaveApp::attach_commands(ipc::CommandRing& ring, ipc::ChannelWriter* acks) {
+    commands_ = std::make_unique<SlaveCommands>(emulated_.get());
+    commanded_io_ = std::make_unique<ipc::CommandedStep>(*hand_io_, ring, *commands_, acks);
+}
+
 std::vector<LoopSpec> SlaveApp::loops() {
     const config::RtSettings& r = cfg_.rt;
+    rt::Step* io = commanded_io_ ? static_cast<rt::Step*>(commanded_io_.get()) : hand_io_.get();
     return {
-        {hand_io_.get(), "hand-io", rt::kMillisecond, r.io.priority, r.io.cpu},
+        {io, "hand-io", rt::kMillisecond, r.io.priority, r.io.cpu},
         {control_.get(), "slave-link", rt::kMillisecond, r.link.priority, r.link.cpu},
         {estimator_.get(), "estimator", rt::kMillisecond, r.estimator.priority, r.estimator.cpu},
     };

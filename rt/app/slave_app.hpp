@@ -9,6 +9,8 @@
 
 #include "drivers/barrett/hand.hpp"
 #include "drivers/hand_emu/objects.hpp"
+#include "ipc/command_drain.hpp"
+#include "rt/app/box_commands.hpp"
 #include "rt/app/emulated_hand.hpp"
 #include "rt/app/estimator_loop.hpp"
 #include "rt/app/hand_io.hpp"
@@ -32,6 +34,10 @@ public:
 
     std::string start();  // the hand's start-up sequence (blocking); "" or what failed
     std::vector<LoopSpec> loops();
+    // Start-up, before loops(): the hand-io loop, where the emulated world runs, takes the
+    // experimenter's commands off `ring` before each tick and acknowledges them on `acks`.
+    void attach_commands(ipc::CommandRing& ring, ipc::ChannelWriter* acks);
+    bool stop_requested() const noexcept { return commands_ && commands_->stop_requested(); }
     // After the loops stopped: fingers hold, then idle (the worm drives keep them where they are).
     // t0: loop time of the last tick; real_time: sleep to each tick (teleopd), else virtual time.
     void shutdown(rt::Nanos t0, bool real_time) noexcept;
@@ -61,6 +67,8 @@ private:
     std::unique_ptr<HandIo> hand_io_;
     std::unique_ptr<SlaveControl> control_;
     std::unique_ptr<EstimatorLoop> estimator_;
+    std::unique_ptr<SlaveCommands> commands_;
+    std::unique_ptr<ipc::CommandedStep> commanded_io_;
 };
 
 }  // namespace teleop::app

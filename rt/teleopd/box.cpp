@@ -4,6 +4,7 @@
 #include <fstream>
 
 #include "drivers/hand_emu/objects.hpp"
+#include "ipc/command_drain.hpp"
 #include "rt/app/telemetry.hpp"
 #include "rt/teleopd/exit_codes.hpp"
 
@@ -44,7 +45,9 @@ std::unique_ptr<Box> Box::create(const config::TeleopConfig& cfg, std::string* e
     }
     *exit_code = kTelemetry;
     const std::string name = cfg.telemetry_name.empty() ? config::to_string(cfg.role) : cfg.telemetry_name;
-    auto seg = ipc::Segment::create(name, master ? app::master_schema() : app::slave_schema());
+    ipc::Schema schema = master ? app::master_schema() : app::slave_schema();
+    ipc::add_command_channel(schema);
+    auto seg = ipc::Segment::create(name, schema);
     if (!seg) {
         *error = seg.error();
         return nullptr;
@@ -54,6 +57,16 @@ std::unique_ptr<Box> Box::create(const config::TeleopConfig& cfg, std::string* e
         return nullptr;
     if (master) b->master_->control().attach_telemetry(&b->control_tm_, &b->link_tm_);
     else b->slave_->control().attach_telemetry(&b->control_tm_, &b->link_tm_);
+    auto ring = ipc::CommandRing::create(name);
+    auto acks = b->segment_->writer("command");
+    if (!ring || !acks) {
+        *error = !ring ? ring.error() : acks.error();
+        return nullptr;
+    }
+    b->commands_ = std::move(ring).value();
+    b->command_tm_ = std::move(acks).value();
+    if (master) b->master_->attach_commands(*b->commands_, &b->command_tm_);
+    else b->slave_->attach_commands(*b->commands_, &b->command_tm_);
     *exit_code = kOk;
     return b;
 }

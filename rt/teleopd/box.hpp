@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "ipc/command_ring.hpp"
 #include "ipc/telemetry_writer.hpp"
 #include "rt/app/loop_spec.hpp"
 #include "rt/app/master_app.hpp"
@@ -29,6 +30,8 @@ public:
     // Polled by the main thread (relaxed atomics only).
     bool script_done() const noexcept;
     bool device_fault() const noexcept;
+    // A "stop" came in on the command channel: stop as on SIGTERM.
+    bool stop_requested() const noexcept { return master_ ? master_->stop_requested() : slave_->stop_requested(); }
     const link::Endpoint& link() const noexcept { return master_ ? master_->link() : slave_->link(); }
     ipc::ChannelWriter& loops_channel() noexcept { return loops_tm_; }
     // After the loops stopped.
@@ -43,7 +46,8 @@ private:
     std::unique_ptr<app::MasterApp> master_;
     std::unique_ptr<app::SlaveApp> slave_;
     std::unique_ptr<ipc::Segment> segment_;
-    ipc::ChannelWriter control_tm_, link_tm_, loops_tm_;
+    std::unique_ptr<ipc::CommandRing> commands_;  // the experimenter's, beside the segment
+    ipc::ChannelWriter control_tm_, link_tm_, loops_tm_, command_tm_;
 };
 
 }  // namespace teleop::teleopd

@@ -210,6 +210,10 @@ int main(int argc, char** argv) {
             code = Exit::kFault;
             break;
         }
+        if (box->stop_requested()) {
+            std::printf("teleopd: stop command, stopping safely\n");
+            break;
+        }
         if (box->script_done()) {
             std::printf("teleopd: the scripted operator finished\n");
             break;
