@@ -49,6 +49,8 @@ build/tests/test_rt_latency_format build/asan/tests/test_rt_latency_format: | bu
 build/tests/test_sys_teleopd build/asan/tests/test_sys_teleopd: | build/bin/teleopd build/bin/udp-relay
 deps.tools/bench-ring    :=
 deps.tools/teleop-telemetry := ipc
+deps.tools/teleop-ctl    := ipc control rt
+build/tests/test_sys_ctl build/asan/tests/test_sys_ctl: | build/bin/teleopd build/bin/teleop-ctl
 build/tests/test_ipc_telemetry_tool build/asan/tests/test_ipc_telemetry_tool: | build/bin/teleop-telemetry
 deps.tools/udp-relay     := ipc/link rt
 deps.tools/teleop-keygen := ipc/link rt

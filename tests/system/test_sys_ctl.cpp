@@ -1,0 +1,193 @@
+// teleop-ctl against a running teleopd pair on loopback: the experimenter's commands change what
+// the boxes publish (k_p, pre-contact state, the object the slave's world places), the refusals
+// (not this box, wrong state, out of range, unknown command or object, a second writer) change
+// nothing, and "stop" stops a box as SIGTERM does. Readiness by polling telemetry, ports ephemeral.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "ipc/command_ring.hpp"
+#include "ipc/telemetry_reader.hpp"
+#include "rt/app/telemetry.hpp"
+#include "tests/system/sys_files.hpp"
+#include "tools/common/child.hpp"
+#include "tests/support/cmocka.hpp"  // last: it defines fail()
+
+using namespace teleop;
+using sys_test::Scratch;
+
+namespace {
+
+// A UDP port the kernel just handed out (bind 0, read it back); free again when we return.
+int ephemeral_udp_port() {
+    const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t len = sizeof a;
+    if (fd < 0 || bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+        getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0)
+        fail_msg("cannot get an ephemeral UDP port");
+    close(fd);
+    return ntohs(a.sin_port);
+}
+
+struct Ctl {
+    int code = -1;
+    std::string out;
+};
+
+Ctl ctl(const Scratch& s, const std::string& segment, const std::vector<std::string>& args) {
+    std::vector<std::string> argv{sys_test::bin("teleop-ctl"), "--segment", segment, "--timeout", "10"};
+    argv.insert(argv.end(), args.begin(), args.end());
+    std::string err;
+    tools::Child c = tools::spawn("teleop-ctl", argv, s.dir + "/ctl.log", &err);
+    if (c.pid < 0) fail_msg("%s", err.c_str());
+    if (!tools::wait_for(c, 20)) {
+        tools::signal(c, SIGKILL);
+        tools::wait_for(c, 5);
+        fail_msg("teleop-ctl %s did not exit", args[0].c_str());
+    }
+    Ctl r{c.status, s.read("ctl.log")};
+    std::printf("$ teleop-ctl --segment %s", segment.c_str());
+    for (const std::string& a : args) std::printf(" %s", a.c_str());
+    std::printf("   -> exit %d\n%s", r.code, r.out.c_str());
+    return r;
+}
+
+void expect(const Ctl& r, int code, const char* text) {
+    if (r.code != code || r.out.find(text) == std::string::npos)
+        fail_msg("wanted exit %d and \"%s\", got exit %d:\n%s", code, text, r.code, r.out.c_str());
+}
+
+// Polls the master's 1 kHz channel until `want` holds for its newest sample (bounded: 30 s).
+bool master_shows(const std::string& segment, const std::function<bool(const app::MasterSample&)>& want) {
+    const timespec pause{0, 5'000'000};
+    auto r = ipc::SegmentReader::open(segment);
+    for (int i = 0; i < 2000 && !r; ++i) {  // the file exists before its header is complete
+        nanosleep(&pause, nullptr);
+        r = ipc::SegmentReader::open(segment);
+    }
+    if (!r) fail_msg("%s", r.error().c_str());
+    auto c = r.value().cursor("master");
+    if (!c) fail_msg("%s", c.error().c_str());
+    for (int i = 0; i < 6000; ++i) {
+        app::MasterSample m{}, last{};
+        bool got = false;
+        while (c.value().next(&m) == ipc::ChannelCursor::Poll::sample) {
+            last = m;
+            got = true;
+        }
+        if (got && want(last)) return true;
+        nanosleep(&pause, nullptr);
+    }
+    return false;
+}
+
+// Ready for commands: teleopd makes its command segment after its telemetry is complete.
+void wait_commands(const std::string& segment) {
+    const timespec pause{0, 5'000'000};
+    for (int i = 0; i < 4000; ++i) {
+        if (ipc::CommandWriter::open(segment)) return;  // the lock goes with it
+        nanosleep(&pause, nullptr);
+    }
+    fail_msg("no command segment for %s within 20 s", segment.c_str());
+}
+
+bool near(double a, double b) { return a > b - 1e-6 && a < b + 1e-6; }
+
+}  // namespace
+
+static void teleop_ctl_drives_a_running_pair(void**) {
+    Scratch s;
+    const std::string tag = std::to_string(getpid());
+    const std::string seg_s = "ctl-s-" + tag, seg_m = "ctl-m-" + tag;
+    const int port_m = ephemeral_udp_port(), port_s = ephemeral_udp_port();
+    const std::string sc = s.write("slave.toml", sys_test::box_config("slave", "127.0.0.1", port_s, "127.0.0.1", port_m,
+                                                                     seg_s, "objects = [\"ocean_ball\"]"));
+    std::string err;
+    tools::Child slave = tools::spawn("slave", {sys_test::bin("teleopd"), "--config", sc, "--duration", "120"},
+                                      s.dir + "/slave.log", &err);
+    assert_true(tools::wait_for_segment(seg_s, 20, slave));
+    wait_commands(seg_s);
+
+    // the slave box: the world takes the object; what is the master's is refused
+    expect(ctl(s, seg_s, {"object", "tennis-ball"}), 0, "placed next tennis_ball");
+    expect(ctl(s, seg_s, {"object", "rubber-duck"}), 1, "refused: unknown object");
+    expect(ctl(s, seg_s, {"precontact"}), 1, "refused: not this box");
+    expect(ctl(s, seg_s, {"status"}), 0, "placed next tennis_ball");  // the refusals changed nothing
+
+    // a master without a scripted operator: the experimenter's commands alone
+    const std::string mc = s.write("master.toml", sys_test::box_config("master", "127.0.0.1", port_m, "127.0.0.1", port_s,
+                                                                      seg_m, "seed = 1"));
+    tools::Child master = tools::spawn("master", {sys_test::bin("teleopd"), "--config", mc, "--duration", "120"},
+                                       s.dir + "/master.log", &err);
+    assert_true(tools::wait_for_segment(seg_m, 20, master));
+    wait_commands(seg_m);
+    assert_true(master_shows(seg_m, [](const app::MasterSample& m) { return m.link_up == 1; }));
+
+    expect(ctl(s, seg_m, {"object", "tennis-ball"}), 1, "refused: not this box");
+    expect(ctl(s, seg_m, {"kp", "440"}), 1, "send `mapping constant` first");  // variable mapping
+    expect(ctl(s, seg_m, {"mapping", "constant"}), 0, "constant mapping, k_p target 400 deg/m");
+    expect(ctl(s, seg_m, {"kp", "440"}), 0, "k_p target 440 deg/m");
+    assert_true(master_shows(seg_m, [](const app::MasterSample& m) { return near(m.k_p_deg_per_m, 440.0); }));
+    const Ctl big = ctl(s, seg_m, {"kp", "1e6"});
+    expect(big, 1, "refused: out of range: kp 1e+06 deg/m");
+    expect(big, 1, "k_p must be within the config's [100, 1200] deg/m");
+    expect(ctl(s, seg_m, {"status"}), 0, "k_p target 440 deg/m");
+    expect(ctl(s, seg_m, {"frobnicate"}), 64, "unknown command 'frobnicate'");
+
+    expect(ctl(s, seg_m, {"precontact"}), 0, "accepted precontact");
+    assert_true(master_shows(seg_m, [](const app::MasterSample& m) { return m.precontact == 1; }));  // approach
+    expect(ctl(s, seg_m, {"precontact"}), 1, "a pre-contact is already running (state approach)");
+    // the constant mapping's k_p stands through the pre-contact
+    assert_true(master_shows(seg_m, [](const app::MasterSample& m) { return near(m.k_p_deg_per_m, 440.0); }));
+
+    {  // a second writer: refused, naming the holder
+        auto held = ipc::CommandWriter::open(seg_m);
+        assert_true(static_cast<bool>(held));
+        expect(ctl(s, seg_m, {"status"}), 2, ("held by another writer (pid " + std::to_string(getpid()) + ")").c_str());
+    }
+    expect(ctl(s, seg_m, {"mapping", "variable"}), 0, "variable mapping");
+    expect(ctl(s, seg_m, {"mapping", "constant"}), 0, "k_p target 400 deg/m");
+    assert_true(master_shows(seg_m, [](const app::MasterSample& m) { return near(m.k_p_deg_per_m, 400.0); }));
+
+    // stop: the safe stop of SIGTERM, exit 0
+    expect(ctl(s, seg_m, {"stop"}), 0, "accepted stop");
+    assert_true(tools::wait_for(master, 20));
+    assert_int_equal(master.status, 0);
+    assert_non_null(strstr(s.read("master.log").c_str(), "teleopd: stop command, stopping safely"));
+    expect(ctl(s, seg_m, {"status"}), 3, "does not exist");  // no teleopd any more
+
+    // the object command at work: a scripted trial against the same slave; its world places the
+    // tennis ball, not the list's ocean ball
+    const std::string mc2 = s.write("master2.toml", sys_test::box_config("master", "127.0.0.1", port_m, "127.0.0.1", port_s,
+                                                                        seg_m, "operator = \"exp2\"\ntrials = 1"));
+    tools::Child trial = tools::spawn("master2", {sys_test::bin("teleopd"), "--config", mc2, "--duration", "90"},
+                                      s.dir + "/master2.log", &err);
+    const bool done = tools::wait_for(trial, 100);
+    if (!done) { tools::signal(trial, SIGKILL); tools::wait_for(trial, 5); }
+    std::printf("master2:\n%s\n", s.read("master2.log").c_str());
+    assert_true(done && trial.status == 0);
+    expect(ctl(s, seg_s, {"status"}), 0, "object in the hand tennis_ball, placed next (the trial list's)");
+    expect(ctl(s, seg_s, {"stop"}), 0, "accepted stop");
+    assert_true(tools::wait_for(slave, 20));
+    std::printf("slave:\n%s\nmaster:\n%s\n", s.read("slave.log").c_str(), s.read("master.log").c_str());
+    assert_int_equal(slave.status, 0);
+}
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(teleop_ctl_drives_a_running_pair),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
