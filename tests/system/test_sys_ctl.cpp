@@ -5,6 +5,7 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <csignal>
@@ -39,6 +40,30 @@ int ephemeral_udp_port() {
         fail_msg("cannot get an ephemeral UDP port");
     close(fd);
     return ntohs(a.sin_port);
+}
+
+// The boxes a test started: a failed assertion leaves the test by longjmp, so the teardown,
+// not a destructor, stops whatever still runs.
+std::vector<pid_t> g_boxes;
+
+tools::Child box(const Scratch& s, const char* name, const std::vector<std::string>& argv) {
+    std::string err;
+    tools::Child c = tools::spawn(name, argv, s.dir + "/" + name + ".log", &err);
+    if (c.pid < 0) fail_msg("%s", err.c_str());
+    g_boxes.push_back(c.pid);
+    return c;
+}
+
+int stop_boxes(void**) {
+    for (pid_t p : g_boxes) {
+        // 0: still running (ours, unreaped); a reaped one is ECHILD and is left alone
+        if (waitpid(p, nullptr, WNOHANG) == 0) {
+            kill(p, SIGKILL);
+            waitpid(p, nullptr, 0);
+        }
+    }
+    g_boxes.clear();
+    return 0;
 }
 
 struct Ctl {
@@ -114,9 +139,7 @@ static void teleop_ctl_drives_a_running_pair(void**) {
     const int port_m = ephemeral_udp_port(), port_s = ephemeral_udp_port();
     const std::string sc = s.write("slave.toml", sys_test::box_config("slave", "127.0.0.1", port_s, "127.0.0.1", port_m,
                                                                      seg_s, "objects = [\"ocean_ball\"]"));
-    std::string err;
-    tools::Child slave = tools::spawn("slave", {sys_test::bin("teleopd"), "--config", sc, "--duration", "120"},
-                                      s.dir + "/slave.log", &err);
+    tools::Child slave = box(s, "slave", {sys_test::bin("teleopd"), "--config", sc, "--duration", "120"});
     assert_true(tools::wait_for_segment(seg_s, 20, slave));
     wait_commands(seg_s);
 
@@ -129,8 +152,7 @@ static void teleop_ctl_drives_a_running_pair(void**) {
     // a master without a scripted operator: the experimenter's commands alone
     const std::string mc = s.write("master.toml", sys_test::box_config("master", "127.0.0.1", port_m, "127.0.0.1", port_s,
                                                                       seg_m, "seed = 1"));
-    tools::Child master = tools::spawn("master", {sys_test::bin("teleopd"), "--config", mc, "--duration", "120"},
-                                       s.dir + "/master.log", &err);
+    tools::Child master = box(s, "master", {sys_test::bin("teleopd"), "--config", mc, "--duration", "120"});
     assert_true(tools::wait_for_segment(seg_m, 20, master));
     wait_commands(seg_m);
     assert_true(master_shows(seg_m, [](const app::MasterSample& m) { return m.link_up == 1; }));
@@ -172,8 +194,7 @@ static void teleop_ctl_drives_a_running_pair(void**) {
     // tennis ball, not the list's ocean ball
     const std::string mc2 = s.write("master2.toml", sys_test::box_config("master", "127.0.0.1", port_m, "127.0.0.1", port_s,
                                                                         seg_m, "operator = \"exp2\"\ntrials = 1"));
-    tools::Child trial = tools::spawn("master2", {sys_test::bin("teleopd"), "--config", mc2, "--duration", "90"},
-                                      s.dir + "/master2.log", &err);
+    tools::Child trial = box(s, "master2", {sys_test::bin("teleopd"), "--config", mc2, "--duration", "90"});
     const bool done = tools::wait_for(trial, 100);
     if (!done) { tools::signal(trial, SIGKILL); tools::wait_for(trial, 5); }
     std::printf("master2:\n%s\n", s.read("master2.log").c_str());
@@ -187,7 +208,7 @@ static void teleop_ctl_drives_a_running_pair(void**) {
 
 int main() {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(teleop_ctl_drives_a_running_pair),
+        cmocka_unit_test_teardown(teleop_ctl_drives_a_running_pair, stop_boxes),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
