@@ -4,7 +4,7 @@
 namespace teleop::teleopd {
 
 enum Exit : int {
-    kOk = 0,             // stopped by SIGINT/SIGTERM, --duration, or the scripted operator finished
+    kOk = 0,             // stopped by SIGINT/SIGTERM, a stop command, --duration, or the scripted operator finished
     kCheckFailed = 1,    // --check found something to fix
     kConfig = 2,         // the config file is missing or invalid (units: RestartPreventExitStatus)
     kRealtime = 3,       // rt.policy = "enforce" and the machine cannot give what it asks (same)
@@ -12,7 +12,7 @@ enum Exit : int {
     kLink = 5,           // key file or socket could not be set up
     kTripped = 6,        // a loop missed its deadlines: the rate supervisor stopped the box
     kFault = 7,          // a device fault during the run (hand fault, Falcon disconnect)
-    kTelemetry = 8,      // the telemetry segment could not be created
+    kTelemetry = 8,      // the telemetry segment or the command segment could not be created
     kUsage = 64,         // bad command line (EX_USAGE)
 };
 
