@@ -1,9 +1,5 @@
 #include "rt/app/box_commands.hpp"
 
-#include <cmath>
-#include <cstring>
-
-#include "rt/config/config.hpp"
 
 namespace teleop::app {
 
@@ -75,29 +71,13 @@ Reason SlaveCommands::handle(const CommandRecord& r, CommandAck& ack) noexcept {
     if (why == kUndecided) {
         if (static_cast<Kind>(r.kind) != Kind::object) why = Reason::not_this_box;
         else if (world_ == nullptr) why = Reason::no_world;
-        else if (const hand_emu::ObjectId id = object_by_name(r.object); id == hand_emu::ObjectId::kNone)
-            why = Reason::unknown_object;
-        else {
-            world_->place_next(id);
-            why = Reason::accepted;
-        }
+        else why = world_->place_next(r.object) ? Reason::accepted : Reason::unknown_object;
     }
     if (world_ != nullptr) {
-        ack.placed_object = static_cast<std::uint8_t>(world_->object());
-        ack.next_object = static_cast<std::uint8_t>(world_->next_object());
+        ack.placed_object = world_->placed_object();
+        ack.next_object = world_->next_object();
     }
     return why;
-}
-
-hand_emu::ObjectId object_by_name(const char* name) noexcept {
-    for (std::size_t i = 0; i < std::size(config::kObjectNames); ++i) {
-        const char* want = config::kObjectNames[i];
-        std::size_t k = 0;
-        for (; want[k] != '\0' && name[k] != '\0'; ++k)
-            if (name[k] != want[k] && !(name[k] == '-' && want[k] == '_')) break;
-        if (want[k] == '\0' && name[k] == '\0') return static_cast<hand_emu::ObjectId>(i + 1);
-    }
-    return hand_emu::ObjectId::kNone;
 }
 
 }  // namespace teleop::app

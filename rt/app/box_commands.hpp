@@ -10,8 +10,8 @@
 #include <atomic>
 
 #include "ipc/command_drain.hpp"
-#include "rt/app/emulated_hand.hpp"
 #include "rt/app/master_control.hpp"
+#include "rt/app/object_world.hpp"
 
 namespace teleop::app {
 
@@ -44,15 +44,11 @@ private:
 
 class SlaveCommands final : public BoxCommands {
 public:
-    explicit SlaveCommands(EmulatedHand* world) noexcept : world_(world) {}  // nullptr on the rig
+    explicit SlaveCommands(ObjectWorld* world) noexcept : world_(world) {}  // nullptr on the rig
     ipc::command::Reason handle(const ipc::command::CommandRecord& r, ipc::command::CommandAck& ack) noexcept override;
 
 private:
-    EmulatedHand* world_;
+    ObjectWorld* world_;
 };
-
-// The emulated object named `name` ("tennis_ball" or "tennis-ball", as in emulation.objects), or
-// kNone.
-hand_emu::ObjectId object_by_name(const char* name) noexcept;
 
 }  // namespace teleop::app

@@ -10,11 +10,12 @@
 #include "drivers/can/emu_port.hpp"
 #include "drivers/hand_emu/hand_emu.hpp"
 #include "rt/app/device_timeline.hpp"
+#include "rt/app/object_world.hpp"
 #include "rt/time.hpp"
 
 namespace teleop::app {
 
-class EmulatedHand {
+class EmulatedHand final : public ObjectWorld {
 public:
     EmulatedHand(const hand_emu::HandEmuConfig& cfg, std::vector<hand_emu::ObjectId> objects);
 
@@ -26,8 +27,10 @@ public:
     // The experimenter: serial k (1, 2, ...) places objects[k-1]; past the end, no object. An
     // object chosen by command (place_next) takes the place of the next one, once.
     void place(std::uint32_t serial) noexcept;
-    void place_next(hand_emu::ObjectId id) noexcept { next_ = id; }
-    hand_emu::ObjectId next_object() const noexcept { return next_; }
+    // ObjectWorld: the experimenter's "object NAME" command (hand-io thread, like place()).
+    bool place_next(const char* name) noexcept override;
+    std::uint8_t placed_object() const noexcept override { return static_cast<std::uint8_t>(object()); }
+    std::uint8_t next_object() const noexcept override { return static_cast<std::uint8_t>(next_); }
     std::uint32_t placed_serial() const noexcept { return serial_; }
     hand_emu::ObjectId object() const noexcept { return hand_.object(); }
     const hand_emu::HandEmu& hand() const noexcept { return hand_; }
