@@ -18,6 +18,8 @@
 
 #include "ipc/command_ring.hpp"
 #include "ipc/telemetry_reader.hpp"
+#include "rt/app/box_commands.hpp"
+#include "rt/app/emulated_hand.hpp"
 #include "rt/app/telemetry.hpp"
 #include "tests/system/sys_files.hpp"
 #include "tools/common/child.hpp"
@@ -206,8 +208,45 @@ static void teleop_ctl_drives_a_running_pair(void**) {
     assert_int_equal(slave.status, 0);
 }
 
+// The same handlers in process: the rig's slave (no world) refuses objects, and a chosen object
+// takes the place of the list's next one only, the list going on after it.
+static void the_world_places_a_chosen_object_once(void**) {
+    using ipc::command::Kind;
+    using ipc::command::Reason;
+    ipc::command::CommandRecord r{};
+    ipc::command::CommandAck ack{};
+    app::SlaveCommands rig(nullptr);
+    r.kind = static_cast<std::uint32_t>(Kind::object);
+    std::strcpy(r.object, "tennis-ball");
+    assert_int_equal(static_cast<int>(rig.handle(r, ack)), static_cast<int>(Reason::no_world));
+    r.kind = static_cast<std::uint32_t>(Kind::kp);
+    assert_int_equal(static_cast<int>(rig.handle(r, ack)), static_cast<int>(Reason::not_this_box));
+    r.kind = static_cast<std::uint32_t>(Kind::stop);
+    assert_false(rig.stop_requested());
+    assert_int_equal(static_cast<int>(rig.handle(r, ack)), static_cast<int>(Reason::accepted));
+    assert_true(rig.stop_requested());
+
+    using hand_emu::ObjectId;
+    app::EmulatedHand world(hand_emu::HandEmuConfig{}, {ObjectId::kOceanBall, ObjectId::kToyEgg});
+    app::SlaveCommands slave(&world);
+    r.kind = static_cast<std::uint32_t>(Kind::object);
+    std::strcpy(r.object, "rubber_duck");
+    assert_int_equal(static_cast<int>(slave.handle(r, ack)), static_cast<int>(Reason::unknown_object));
+    assert_int_equal(ack.next_object, 0);
+    std::strcpy(r.object, "tennis-ball");
+    assert_int_equal(static_cast<int>(slave.handle(r, ack)), static_cast<int>(Reason::accepted));
+    assert_int_equal(ack.next_object, static_cast<int>(ObjectId::kTennisBall));
+    world.place(1);
+    assert_true(world.object() == ObjectId::kTennisBall);  // instead of the ocean ball
+    world.place(1);  // the same placement again changes nothing
+    assert_true(world.object() == ObjectId::kTennisBall);
+    world.place(2);
+    assert_true(world.object() == ObjectId::kToyEgg);  // the list goes on
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(the_world_places_a_chosen_object_once),
         cmocka_unit_test_teardown(teleop_ctl_drives_a_running_pair, stop_boxes),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
