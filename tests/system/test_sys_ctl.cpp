@@ -60,8 +60,13 @@ int stop_boxes(void**) {
     for (pid_t p : g_boxes) {
         // 0: still running (ours, unreaped); a reaped one is ECHILD and is left alone
         if (waitpid(p, nullptr, WNOHANG) == 0) {
-            kill(p, SIGKILL);
-            waitpid(p, nullptr, 0);
+            tools::Child c;
+            c.pid = p;
+            tools::signal(c, SIGINT);  // the safe stop removes its segments
+            if (!tools::wait_for(c, 10)) {
+                tools::signal(c, SIGKILL);
+                tools::wait_for(c, 5);
+            }
         }
     }
     g_boxes.clear();
