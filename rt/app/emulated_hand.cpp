@@ -2,6 +2,8 @@
 
 #include <utility>
 
+#include "rt/config/config.hpp"
+
 namespace teleop::app {
 
 bool load_world_objects(const config::TeleopConfig& cfg, hand_emu::ObjectTable* table,
@@ -29,9 +31,21 @@ EmulatedHand::EmulatedHand(const hand_emu::HandEmuConfig& cfg, hand_emu::ObjectT
 void EmulatedHand::place(std::uint32_t serial) noexcept {
     if (serial == serial_) return;
     serial_ = serial;
-    const std::size_t i = serial == 0 ? trials_.size() : serial - 1;
-    object_ = i < trials_.size() ? trials_[i] : 0;
+    if (serial != 0 && next_ != 0) {
+        object_ = next_;
+        next_ = 0;
+    } else {
+        const std::size_t i = serial == 0 ? trials_.size() : serial - 1;
+        object_ = i < trials_.size() ? trials_[i] : 0;
+    }
     hand_.place_object(objects_.by_id(object_));
+}
+
+bool EmulatedHand::place_next(const char* name) noexcept {
+    const hand_emu::HuntCrossley* o = objects_.find(name);
+    if (o == nullptr) return false;
+    next_ = objects_.id_of(o);
+    return true;
 }
 
 }  // namespace teleop::app

@@ -11,6 +11,7 @@
 #include "drivers/can/emu_port.hpp"
 #include "drivers/hand_emu/hand_emu.hpp"
 #include "rt/app/device_timeline.hpp"
+#include "rt/app/object_world.hpp"
 #include "rt/config/config.hpp"
 #include "rt/time.hpp"
 
@@ -21,7 +22,7 @@ namespace teleop::app {
 bool load_world_objects(const config::TeleopConfig& cfg, hand_emu::ObjectTable* table,
                         std::vector<std::uint32_t>* trials, std::string* error);
 
-class EmulatedHand {
+class EmulatedHand final : public ObjectWorld {
 public:
     // trials: object ids in `objects`, one per pre-contact, in order.
     EmulatedHand(const hand_emu::HandEmuConfig& cfg, hand_emu::ObjectTable objects, std::vector<std::uint32_t> trials);
@@ -31,8 +32,13 @@ public:
     rt::Nanos bus_time(rt::Nanos now) noexcept { return timeline_.map(now, bus_.now()); }
     // Runs the bus and the pucks on it up to bus time t.
     void advance(rt::Nanos t) noexcept { bus_.advance_to(t); }
-    // The experimenter: serial k (1, 2, ...) places objects[k-1]; past the end, no object.
+    // The experimenter: serial k (1, 2, ...) places objects[k-1]; past the end, no object. An
+    // object chosen by command (place_next) takes the place of the next one, once.
     void place(std::uint32_t serial) noexcept;
+    // ObjectWorld: the experimenter's "object NAME" command (hand-io thread, like place()).
+    bool place_next(const char* name) noexcept override;
+    std::uint8_t placed_object() const noexcept override { return static_cast<std::uint8_t>(object_); }
+    std::uint8_t next_object() const noexcept override { return static_cast<std::uint8_t>(next_); }
     std::uint32_t placed_serial() const noexcept { return serial_; }
     std::uint32_t object() const noexcept { return object_; }  // id of the object in the hand, 0 = none
     const hand_emu::ObjectTable& objects() const noexcept { return objects_; }
@@ -47,6 +53,7 @@ private:
     std::vector<std::uint32_t> trials_;
     std::uint32_t serial_ = 0;
     std::uint32_t object_ = 0;
+    std::uint32_t next_ = 0;  // id chosen by command for the next placement; 0: the list's
     DeviceTimeline timeline_;
 };
 
