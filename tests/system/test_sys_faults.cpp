@@ -44,7 +44,7 @@ struct FreezeRig {
     bool build() {
         app::RigSpec spec;
         spec.seed = 1;
-        spec.objects = R"(["tennis_ball"])";
+        spec.objects = R"(["tennis-ball"])";
         spec.trials = 1;
         if (!boxes.build(spec, &error)) return false;
         const app::LoopSpec w = boxes.wire_loop();
