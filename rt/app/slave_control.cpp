@@ -1,6 +1,35 @@
 #include "rt/app/slave_control.hpp"
 
+#include <cinttypes>
+
+#include "drivers/barrett/convert.hpp"
+
 namespace teleop::app {
+
+control::FingerGuardConfig hand_guard_config(const SlaveControlConfig& cfg) noexcept {
+    const control::ForceConfig& force = cfg.control.force;
+    control::FingerGuardConfig g;
+    g.tick_s = 1e-3;  // the control loop's period
+    for (int d = 0; d < kAxes; ++d) {
+        const auto u = static_cast<std::size_t>(d);
+        const bool spread = d == barrett::kSpreadDigit;
+        g.q_min[u] = 0.0;
+        g.q_max[u] = spread ? barrett::kSpreadMax : barrett::kInnerMax;  // what the driver clamps to
+        // The pucks' MV (200 counts/ms fingers, 50 spread: Barrett's defaults, shared/docs
+        // barretthand-can.md §5): 2.45 rad/s at the inner link, 4.38 rad/s at the spread. The
+        // emulated servo saturates at MT = 2200 units x 100 counts/s per unit = 2.70 rad/s (fingers),
+        // so MV is the binding limit: a set-point faster than this only winds up servo lag.
+        const double mv_counts_per_s = (spread ? 50.0 : 200.0) * 1e3;
+        g.max_rate[u] = mv_counts_per_s / (spread ? barrett::kSpreadCountsPerRad : barrett::kInnerCountsPerRad);
+    }
+    g.precontact_cap_n = force.precontact_cap_n;
+    g.grasp_cap_n = force.grasp_cap_n;
+    g.finger_clamp_n = force.finger_force_clamp_n;
+    // The digit's drive compliance as the emulator models it (the real BH8-280's is UNCONFIRMED,
+    // docs/barretthand.md): at F N on the fingertip the worm output is F * lever / k_d ahead.
+    g.compliance_rad_per_n = cfg.finger_lever_m / hand_emu::HandEmuConfig().drive_stiffness;
+    return g;
+}
 
 SlaveControl::SlaveControl(const SlaveControlConfig& cfg, link::Endpoint& link, HandSampleRing& hand_in,
                            HandSetpointRing& hand_out, EstimatorSampleRing& est_out,
@@ -12,37 +41,29 @@ SlaveControl::SlaveControl(const SlaveControlConfig& cfg, link::Endpoint& link, 
       est_out_(est_out),
       est_in_(est_in),
       contact_{control::ContactDetector(cfg.control.contact), control::ContactDetector(cfg.control.contact),
-               control::ContactDetector(cfg.control.contact)} {}
+               control::ContactDetector(cfg.control.contact)},
+      guard_(hand_guard_config(cfg)) {}
 
 void SlaveControl::follow(const link::MasterCommand& cmd) noexcept {
     view_.mode = cmd.mode;
     view_.k_p = cmd.k_p;
-
-    const control::ForceConfig& f = cfg_.control.force;
-    const double cap = cmd.mode == link::Mode::kPreContact ? f.precontact_cap_n : f.grasp_cap_n;
     std::array<bool, kFingers> selected{};
     for (int i = 0; i < kFingers; ++i) selected[static_cast<std::size_t>(i)] = (cmd.select >> i) & 1u;
     const control::Coordination co = control::coordinate(selected, view_.contact);  // §3.3
 
-    for (int i = 0; i < kFingers; ++i) {
-        const auto u = static_cast<std::size_t>(i);
-        double t = cmd.finger[u];
-        if (t > view_.applied[u]) {  // closing
-            if (!(view_.force[u] < cap)) {
-                t = view_.applied[u];
-                ++counters_.capped;
-            } else if (!co.may_close[u]) {
-                t = view_.applied[u];
-                ++counters_.coordinated;
-            }
-        }
-        view_.applied[u] = t;
-    }
-    view_.applied[3] = cmd.finger[3];  // spread: no contact, no cap
+    control::GuardCommand g;
+    g.precontact = cmd.mode == link::Mode::kPreContact;
+    g.target = cmd.finger;
+    g.k_p = cmd.k_p;
+    g.may_close = co.may_close;
+    control::GuardReadings r;
+    r.angle = sample_.angle;
+    r.force = view_.force;
+    view_.applied = guard_.step(g, r);
     setpoint_.action = HandAction::kFollow;
     setpoint_.target = view_.applied;
 
-    if (cmd.mode == link::Mode::kPreContact) view_.state = link::SlaveState::kPreContact;
+    if (g.precontact) view_.state = link::SlaveState::kPreContact;
     else if (co.all_touching) view_.state = link::SlaveState::kGrasping;
     else view_.state = link::SlaveState::kFollowing;
 }
@@ -103,7 +124,8 @@ void SlaveControl::step(rt::Nanos now) noexcept {
     }
     if (!got) ++counters_.stale_hand;
     if (have_sample_ && !have_applied_) {
-        view_.applied = sample_.angle;
+        guard_.reset(sample_.angle);
+        view_.applied = guard_.applied();
         have_applied_ = true;
     }
 
@@ -115,7 +137,7 @@ void SlaveControl::step(rt::Nanos now) noexcept {
         view_.state = link::SlaveState::kFault;  // the driver has put the hand in its safe state
         setpoint_.action = HandAction::kHold;
     } else if (live && have_applied_) {
-        if (d.resync) view_.applied = sample_.angle;  // new session: start from where we are
+        if (d.resync) guard_.reset(sample_.angle);  // new session: start from where we are
         follow(link_.command());
     } else {
         ++counters_.hold_ticks;
@@ -165,9 +187,26 @@ void SlaveControl::publish(rt::Nanos now, bool estimating) noexcept {
         t.ks_confidence = view_.stiffness.confidence;
         t.k_p = view_.k_p;
         t.true_tau1 = sample_.true_torque[0]; t.true_tau2 = sample_.true_torque[1]; t.true_tau3 = sample_.true_torque[2];
+        const control::GuardCounters& g = guard_.counters();
+        t.guard_rejected = g.rejected;
+        t.guard_range = g.range;
+        t.guard_rate = g.rate;
+        t.guard_force_cap = g.force_cap;
+        t.guard_coordination = g.coordination;
         tm_control_->write_as(t);
     }
     if (tm_link_ != nullptr && counters_.ticks % 100 == 0) tm_link_->write_as(link_sample(now, link_));
+}
+
+void SlaveControl::print_summary(std::FILE* out) const {
+    const SlaveControlCounters& c = counters_;
+    const control::GuardCounters& g = guard_.counters();
+    std::fprintf(out, "hand: max finger force %.2f N (pre-contact %.2f N), pre-contacts %" PRIu64 ", objects %" PRIu64 "\n",
+                 c.max_force, c.max_precontact_force, c.precontacts, c.trials);
+    std::fprintf(out, "hand guard: closing held at the cap %" PRIu64 " finger-ticks, by coordination %" PRIu64
+                      ", clamped to the joint range %" PRIu64 " axis-ticks, rate limited %" PRIu64
+                      " axis-ticks, commands rejected (NaN/inf) %" PRIu64 "\n",
+                 g.force_cap, g.coordination, g.range, g.rate, g.rejected);
 }
 
 }  // namespace teleop::app

@@ -1,16 +1,18 @@
-// The slave's control loop (link priority): the master's newest command becomes finger set-points,
-// guarded here, next to the hand, by the two rules that must hold even if the master is wrong or
-// late: a finger stops closing at the force cap (7 N grasping, 2 N in pre-contact, paper §2.2/§3.1),
-// and a finger in contact waits until every selected finger touches (§3.3). Contact by strain-gauge
-// threshold with hysteresis; every sample goes on to the estimator loop; K_s and the readings go
-// back to the master. Without a live link (handshake pending, or lost) the fingers hold.
+// The slave's control loop (link priority): the master's newest command becomes finger set-points
+// through the guard (control/finger_guard.hpp), next to the hand, whatever the master sends: range,
+// rate, the force cap (7 N grasping, 2 N in pre-contact, 15 N ceiling; paper §2.2/§3.1, Eq. 12) and
+// the coordination (§3.3). Contact by strain-gauge threshold with hysteresis; every sample goes on
+// to the estimator loop; K_s and the readings go back to the master. Without a live link
+// (handshake pending, or lost) the fingers hold.
 #pragma once
 
 #include <array>
 #include <atomic>
+#include <cstdio>
 
 #include "control/config.hpp"
 #include "control/contact.hpp"
+#include "control/finger_guard.hpp"
 #include "ipc/link/endpoint.hpp"
 #include "rt/app/estimator_loop.hpp"
 #include "rt/app/hand_io.hpp"
@@ -24,11 +26,14 @@ struct SlaveControlConfig {
     double finger_lever_m = 0.05;  // joint torque -> fingertip force F_si = tau / lever
 };
 
+// The guard for the BH8-280: its joint ranges, its pucks' velocity limits, its drive's compliance,
+// the caps of cfg.control.force.
+control::FingerGuardConfig hand_guard_config(const SlaveControlConfig& cfg) noexcept;
+
 struct SlaveControlCounters {
     std::uint64_t ticks = 0;
     std::uint64_t stale_hand = 0;      // no new hand sample this tick
-    std::uint64_t capped = 0;          // finger-ticks a closing target was held at the force cap
-    std::uint64_t coordinated = 0;     // finger-ticks a closing target waited for the others
+    // The guard's interventions (control::GuardCounters) are in guard(); these are the link's.
     std::uint64_t hold_ticks = 0;      // ticks without a live link
     std::uint64_t estimator_dropped = 0;
     std::uint64_t setpoint_dropped = 0;
@@ -65,6 +70,9 @@ public:
     bool device_fault() const noexcept { return device_fault_.load(std::memory_order_relaxed); }
     const SlaveView& view() const noexcept { return view_; }
     const SlaveControlCounters& counters() const noexcept { return counters_; }
+    const control::GuardCounters& guard() const noexcept { return guard_.counters(); }
+    // The exit summary's hand lines (forces, pre-contacts, every guard intervention by kind).
+    void print_summary(std::FILE* out) const;
     const HandSample& hand() const noexcept { return sample_; }
 
 private:
@@ -79,6 +87,7 @@ private:
     EstimatorSampleRing& est_out_;
     StiffnessRing& est_in_;
     std::array<control::ContactDetector, kFingers> contact_;
+    control::FingerGuard guard_;
     HandSample sample_{};
     bool have_sample_ = false;
     bool have_applied_ = false;

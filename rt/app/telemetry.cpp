@@ -75,6 +75,11 @@ ipc::Schema slave_schema() {
     F(ch, SlaveSample, true_tau1, "N*m");
     F(ch, SlaveSample, true_tau2, "N*m");
     F(ch, SlaveSample, true_tau3, "N*m");
+    F(ch, SlaveSample, guard_rejected, "");
+    F(ch, SlaveSample, guard_range, "");
+    F(ch, SlaveSample, guard_rate, "");
+    F(ch, SlaveSample, guard_force_cap, "");
+    F(ch, SlaveSample, guard_coordination, "");
     link_channel(s);
     loops_channel(s);
     return s;

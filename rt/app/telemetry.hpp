@@ -25,6 +25,8 @@ struct SlaveSample {
     double ks_si, ks_paper, ks_confidence;
     double k_p;                         // rad/m, as the master sent it
     double true_tau1, true_tau2, true_tau3;  // emulated world: N·m, the physics' joint torque
+    // The guard's interventions so far (control::GuardCounters), by kind.
+    std::uint64_t guard_rejected, guard_range, guard_rate, guard_force_cap, guard_coordination;
 };
 
 struct MasterSample {

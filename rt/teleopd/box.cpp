@@ -80,10 +80,7 @@ void Box::shutdown(rt::Nanos last_tick) noexcept {
 
 void Box::print_summary(std::FILE* out) const {
     if (slave_) {
-        const app::SlaveControlCounters& c = slave_->control().counters();
-        std::fprintf(out, "hand: max finger force %.2f N (pre-contact %.2f N), pre-contacts %" PRIu64 ", objects %" PRIu64
-                          ", closing held at the cap %" PRIu64 " finger-ticks, by coordination %" PRIu64 "\n",
-                     c.max_force, c.max_precontact_force, c.precontacts, c.trials, c.capped, c.coordinated);
+        slave_->control().print_summary(out);
     } else {
         const app::MasterControlCounters& c = master_->control().counters();
         std::fprintf(out, "falcon: max force feedback %.2f N, pre-contacts %" PRIu64 ", k_p changes %" PRIu64 "\n", c.max_f_m,
