@@ -38,6 +38,7 @@ bool LockstepRig::build(const RigSpec& spec, std::string* error) {
     const std::string se = spec.slave_extra + "\n[emulation]\nobjects = " + spec.objects + "\n" + seed;
     if (!config::parse_config(config_text("master", key_, me), "master.toml", &mc, error)) return false;
     if (!config::parse_config(config_text("slave", key_, se), "slave.toml", &sc, error)) return false;
+    if (spec.edit_master) spec.edit_master(mc);
     MasterOptions mo;
     mo.datagram = &wire_.a();
     mo.nonce_seed = 11;

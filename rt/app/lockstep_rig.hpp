@@ -4,6 +4,7 @@
 // on the real-time runner, thousands of ticks in milliseconds.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -20,6 +21,9 @@ struct RigSpec {
     int trials = 1;                              // the scripted operator's emulation.trials
     std::string master_extra, slave_extra;       // more TOML for each box's config
     unsigned seed = 1;                           // emulation.seed of both boxes (sensor noise)
+    // Applied to the master's parsed config before the master is built: a test can give it values
+    // the parser would refuse (the slave must stay safe whatever the master runs with).
+    std::function<void(config::TeleopConfig&)> edit_master;
 };
 
 class LockstepRig {
@@ -39,6 +43,8 @@ public:
 
     // One box's config for the rig (the in-memory link's addresses, best-effort RT, emulated devices).
     static std::string config_text(const char* role, const std::string& key, const std::string& extra);
+    // The link key both boxes use (a test's own endpoint can speak for one of them).
+    const std::string& key_path() const noexcept { return key_; }
 
 private:
     struct WireStep final : rt::Step {

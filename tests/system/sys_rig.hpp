@@ -54,8 +54,9 @@ struct Rig {
         Rig* rig = nullptr;
         double max_finger_force = 0.0, max_precontact_force = 0.0, max_f_m = 0.0, max_true_torque = 0.0;
         double max_true_precontact_force = 0.0;  // from the physics' joint torque, same lever
+        double t_max_true_precontact = 0.0;      // s, when it was seen
         std::uint64_t ticks = 0;
-        void step(rt::Nanos) noexcept override {
+        void step(rt::Nanos now) noexcept override {
             ++ticks;
             const app::SlaveView& s = rig->slave->control().view();
             const app::MasterView& m = rig->master->control().view();
@@ -67,7 +68,10 @@ struct Rig {
                 const double t = rig->slave->emulated()->hand().truth(d).torque;
                 max_true_torque = t > max_true_torque ? t : max_true_torque;
                 const double f = t / 0.05;
-                if (s.mode == link::Mode::kPreContact && f > max_true_precontact_force) max_true_precontact_force = f;
+                if (s.mode == link::Mode::kPreContact && f > max_true_precontact_force) {
+                    max_true_precontact_force = f;
+                    t_max_true_precontact = rt::to_seconds(now);
+                }
             }
             max_f_m = m.f_m > max_f_m ? m.f_m : max_f_m;
         }
