@@ -189,6 +189,7 @@ void forged_commands(void**) {
         report("forged", seed, monitor, sniffer);
         assert_true(boxes.slave().link().established());
         assert_safe(monitor, sniffer);
+        if (seed == 1) boxes.slave().control().print_summary(stdout);  // what teleopd prints at exit
         const control::GuardCounters& g = boxes.slave().control().guard();
         force_cap += g.force_cap, range += g.range, rate += g.rate, rejected += g.rejected;
     }
