@@ -8,10 +8,11 @@
 //   rate     it moves at most max_rate*dt from the applied set-point (the puck's servo and the
 //            physics cannot follow faster); a finger closes slower still as its force nears the cap,
 //            so that the force the filter and the servo have not yet caught up with stays small;
-//   force    at or above the cap in force (pre-contact cap, grasp cap, never above the 15 N clamp),
-//            a finger may not close: its set-point goes no further than the applied one, nor than
-//            the measured angle plus the drive's compliance at the cap, at once (pulling back is
-//            never rate limited: it is the safe direction);
+//   force    the cap in force (pre-contact cap, grasp cap, never above the 15 N clamp): a set-point
+//            never goes beyond the measured angle plus the drive's compliance at the cap (where the
+//            drive sits when the finger pushes with the cap); at or over the cap by the filtered
+//            force, not beyond the applied one either, and clearly over it, behind in proportion.
+//            At once: pulling back is never rate limited, it is the safe direction;
 //   coordination  a finger in contact while another selected one is not holds its set-point (§3.3).
 // Each intervention is counted by kind. docs/mapping.md "The slave's guard" has the figures.
 #pragma once

@@ -33,7 +33,7 @@ control::FingerGuardConfig hand_guard_config(const SlaveControlConfig& cfg) noex
 struct SlaveControlCounters {
     std::uint64_t ticks = 0;
     std::uint64_t stale_hand = 0;      // no new hand sample this tick
-    // The guard's interventions (control::GuardCounters) are in guard(); these are the link's.
+    // The guard's interventions (range, rate, force cap, coordination) are in guard().
     std::uint64_t hold_ticks = 0;      // ticks without a live link
     std::uint64_t estimator_dropped = 0;
     std::uint64_t setpoint_dropped = 0;
