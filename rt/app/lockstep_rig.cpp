@@ -39,6 +39,7 @@ bool LockstepRig::build(const RigSpec& spec, std::string* error) {
                            spec.objects_file + "\"\n" + seed;
     if (!config::parse_config(config_text("master", key_, me), "master.toml", &mc, error)) return false;
     if (!config::parse_config(config_text("slave", key_, se), "slave.toml", &sc, error)) return false;
+    if (spec.edit_master) spec.edit_master(mc);
     MasterOptions mo;
     mo.datagram = &wire_.a();
     mo.nonce_seed = 11;
