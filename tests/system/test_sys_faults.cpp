@@ -45,6 +45,7 @@ struct FreezeRig {
         app::RigSpec spec;
         spec.seed = 1;
         spec.objects = R"(["tennis-ball"])";
+        spec.objects_file = test::objects_file();
         spec.trials = 1;
         if (!boxes.build(spec, &error)) return false;
         const app::LoopSpec w = boxes.wire_loop();
