@@ -1,16 +1,20 @@
 # teleop firmware: one non-recursive Makefile.
 #
-# Conventions (nothing below needs editing when a file is added):
+# Conventions (nothing below needs editing when a file is added; a new directory needs its row):
 #   library module  every directory (rt/ drivers/ control/ ipc/ tools/common/ tests/support/) that holds .cpp
 #                   files and no main.cpp; its .cpp files become build/<variant>/lib/<module>.a
 #   program         every directory under rt/ tools/ that holds main.cpp; all .cpp files in it become
 #                   build/bin/<dirname> (sanitizer variants: build/<variant>/bin/<dirname>)
 #   test suite      tests/**/test_*.cpp, one CMocka binary each: build/tests/<name>
 #                   suites named test_*_mt.cpp are concurrency suites and also run under TSan
-#   link deps       a program or suite links the modules named in deps.<its dir> (table below),
-#                   default: every library module. Archives link as one group: order is free.
+#   link deps       deps.<dir> (table below) names the modules a directory uses directly; a program
+#                   or suite links their transitive closure (suites also tests/support and
+#                   -lcmocka, programs never). Archives link as one group: order is free.
+#   suite tools     tools.<suite> names the programs a suite runs; they are built before it.
+#   layers          tools/layers.sh checks who may include whom (its table); `make test` runs it.
 #
-# Variants: default (-O2), asan (ASan+UBSan), tsan (TSan). `make test` runs all three.
+# Variants: default (-O2), asan (ASan+UBSan), tsan (TSan). `make test` runs all three, building
+# with -j<nproc> unless -j is given.
 
 .DEFAULT_GOAL := all
 SHELL := /bin/bash
@@ -20,47 +24,66 @@ CXXSTD   := -std=c++20
 WARN     := -Wall -Wextra -Werror -Wshadow -Wnon-virtual-dtor -Wold-style-cast -Wcast-align \
             -Wunused -Woverloaded-virtual -Wnull-dereference -Wformat=2
 CPPFLAGS := -I. -isystem /usr/include/eigen3 -DTOML_HEADER_ONLY=0 -DTOML_SHARED_LIB=1 -MMD -MP
-LDLIBS   := -lcmocka -lusb-1.0 -lsodium -ltomlplusplus -lpthread -lrt -ldl
+LDLIBS   := -lusb-1.0 -lsodium -ltomlplusplus -lpthread -lrt -ldl
+SUITE_LDLIBS := -lcmocka $(LDLIBS)
 
 FLAGS.default := -O2 -g
 FLAGS.asan    := -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all
 FLAGS.tsan    := -O1 -g -fno-omit-frame-pointer -fsanitize=thread
 VARIANTS      := default asan tsan
 
-# ---- link dependencies (module paths, users before what they use) ----------------------------
-deps.rt                  :=
-deps.ipc                 := rt
-deps.control             :=
-deps.drivers/can         := rt
-deps.drivers/barrett     := drivers/can rt
-deps.drivers/hand_emu    := drivers/barrett drivers/can rt
-deps.drivers/usb         := rt
-deps.drivers/falcon      := drivers/usb rt
-deps.drivers/falcon_emu  := drivers/falcon drivers/usb rt
-deps.ipc/link            := rt
-deps.rt/config           := control rt
-deps.tests/support       :=
-deps.tools/teleop-latency := rt
-deps.tools/teleop-plot    :=
-deps.tools/teleop-demo    := tools/common rt/config control drivers/hand_emu ipc/link ipc rt
-deps.tools/bench-latency := rt
-deps.tools/bench-can     := drivers/hand_emu drivers/barrett drivers/can rt
-build/tests/test_rt_latency_format build/asan/tests/test_rt_latency_format: | build/bin/teleop-latency
-build/tests/test_sys_teleopd build/asan/tests/test_sys_teleopd: | build/bin/teleopd build/bin/udp-relay
-deps.tools/bench-ring    :=
+# ---- link dependencies ------------------------------------------------------------------------
+# Each directory that builds something (library module, program, test directory) has one row: the
+# library modules it uses directly (includes from). The link takes the transitive closure, so a row
+# never repeats what its modules already use. Rows must not form a cycle. A directory without a
+# row stops the build, naming it. Header-only directories (rt/teleopd's exit codes, tests/control)
+# are not modules and need not be listed.
+deps.rt                     :=
+deps.rt/config              := control
+deps.rt/app                 := rt rt/config control ipc ipc/link drivers/barrett drivers/hand_emu drivers/falcon \
+                               drivers/falcon_emu
+deps.ipc                    :=
+deps.ipc/link               := rt
+deps.control                :=
+deps.drivers/can            := rt
+deps.drivers/barrett        := drivers/can rt
+deps.drivers/hand_emu       := drivers/barrett
+deps.drivers/usb            := rt
+deps.drivers/falcon         := drivers/usb rt
+deps.drivers/falcon_emu     := drivers/falcon
+deps.tools/common           := ipc
+deps.tests/support          :=
+# programs
+deps.rt/teleopd             := rt/app
+deps.tools/bench-can        := drivers/hand_emu
+deps.tools/bench-control    := control
+deps.tools/bench-falcon     := drivers/falcon_emu
+deps.tools/bench-latency    := rt
+deps.tools/bench-link       := rt/app
+deps.tools/bench-ring       := ipc
+deps.tools/teleop-demo      := tools/common rt/config drivers/hand_emu ipc/link
+deps.tools/teleop-keygen    := ipc/link
+deps.tools/teleop-latency   := rt
+deps.tools/teleop-plot      :=
 deps.tools/teleop-telemetry := ipc
-build/tests/test_ipc_telemetry_tool build/asan/tests/test_ipc_telemetry_tool: | build/bin/teleop-telemetry
-deps.tools/udp-relay     := ipc/link rt
-deps.tools/teleop-keygen := ipc/link rt
-# suites: a test directory links its own module and that module's deps, plus tests/support
-deps.tests/rt            := tests/support rt
-deps.tests/ipc           := tests/support ipc
-deps.tests/control       := tests/support control
-deps.tests/drivers/can   := tests/support drivers/can rt
-deps.tests/drivers/barrett := tests/support drivers/hand_emu drivers/barrett drivers/can rt
-deps.tests/drivers/falcon  := tests/support drivers/falcon_emu drivers/falcon drivers/usb rt
-deps.tests/ipc/link      := tests/support ipc/link ipc rt
-deps.tests/rt/config     := tests/support rt/config control rt
+deps.tools/udp-relay        := ipc/link
+# test directories (each suite also links tests/support and -lcmocka)
+deps.tests/rt               := rt
+deps.tests/rt/config        := rt/config
+deps.tests/ipc              := ipc
+deps.tests/ipc/link         := ipc/link
+deps.tests/control          := control
+deps.tests/drivers/can      := drivers/can
+deps.tests/drivers/barrett  := drivers/hand_emu
+deps.tests/drivers/falcon   := drivers/falcon_emu
+deps.tests/system           := rt/app tools/common
+
+# ---- programs a suite runs ----------------------------------------------------------------------
+# Built (default variant, which is what every variant's suite runs) before the suite, in every variant.
+tools.test_sys_teleopd        := teleopd udp-relay
+tools.test_link_relay         := udp-relay
+tools.test_rt_latency_format  := teleop-latency
+tools.test_ipc_telemetry_tool := teleop-telemetry
 
 # ---- discovery --------------------------------------------------------------------------------
 SRC_ROOTS   := rt drivers control ipc tools tests
@@ -74,9 +97,13 @@ PROGS       := $(notdir $(PROG_DIRS))
 SUITES      := $(basename $(notdir $(TEST_CPP)))
 MT_SUITES   := $(filter %_mt,$(SUITES))
 
-# deps of a directory: its table entry, else every module; only modules that exist are linked
-link_mods = $(filter $(LIB_MODULES),$(if $(filter undefined,$(origin deps.$(1))),$(LIB_MODULES),$(deps.$(1))))
+# the modules a directory links: the closure of its row, only modules that exist
+closure   = $(sort $(foreach m,$(1),$(m) $(call closure,$(deps.$(m)))))
+link_mods = $(filter $(LIB_MODULES),$(call closure,$(deps.$(1))))
 suite_dir = $(patsubst %/,%,$(dir $(filter %/$(1).cpp,$(TEST_CPP))))
+SUITE_DIRS := $(sort $(foreach s,$(SUITES),$(call suite_dir,$(s))))
+$(foreach d,$(LIB_MODULES) $(PROG_DIRS) $(SUITE_DIRS),$(if $(filter undefined,$(origin deps.$(d))),\
+  $(error Makefile: no row deps.$(d): list the library modules $(d) uses directly)))
 
 # ---- per-variant rules ------------------------------------------------------------------------
 # $(1) variant, $(2) output root
@@ -107,10 +134,11 @@ endef
 # $(1) variant, $(2) output root, $(3) suite name
 define suite_rule
 $(2)/tests/$(3): $(2)/obj/$(call suite_dir,$(3))/$(3).o \
-                 $(foreach m,$(call link_mods,$(call suite_dir,$(3))),$(2)/lib/$(m).a)
+                 $(foreach m,tests/support $(call link_mods,$(call suite_dir,$(3))),$(2)/lib/$(m).a) \
+                 | $(addprefix build/bin/,$(tools.$(3)))
 	@mkdir -p $$(@D)
 	@echo "  LD  [$(1)] $$@"
-	@$$(CXX) $$(FLAGS.$(1)) -o $$@ $$(filter %.o,$$^) -Wl,--start-group $$(filter %.a,$$^) -Wl,--end-group $$(LDLIBS)
+	@$$(CXX) $$(FLAGS.$(1)) -o $$@ $$(filter %.o,$$^) -Wl,--start-group $$(filter %.a,$$^) -Wl,--end-group $$(SUITE_LDLIBS)
 endef
 
 root.default := build
@@ -134,17 +162,22 @@ TSAN_TESTS  := $(addprefix build/tsan/tests/,$(MT_SUITES))
 -include $(shell find build -name '*.d' 2>/dev/null)
 
 # ---- goals ------------------------------------------------------------------------------------
-.PHONY: all deps test test-default test-asan test-tsan bench latency demo clean install list suite
+.PHONY: all deps layers test test-default test-asan test-tsan bench latency demo clean install list suite
 
 all: $(BINS) $(TESTS)
 
 deps:
 	@tools/deps.sh
 
-# Suites are run by one script that prints each suite's CMocka result and a final tally line.
-test: deps
-	@$(MAKE) --no-print-directory all
-	@$(MAKE) --no-print-directory $(ASAN_TESTS) $(TSAN_TESTS)
+# Who may include whom (tools/layers.sh holds the rules).
+layers:
+	@tools/layers.sh
+
+# One build of everything test needs, in parallel: -j<nproc> unless the caller gave -j. Suites are
+# then run one at a time by one script that prints each suite's CMocka result and a final tally.
+NPROC := $(shell nproc 2>/dev/null || echo 2)
+test: deps layers
+	@$(MAKE) --no-print-directory $(if $(filter -j%,$(MAKEFLAGS)),,-j$(NPROC)) all $(ASAN_TESTS) $(TSAN_TESTS)
 	@tests/run-suites.sh build/tests:default build/asan/tests:asan build/tsan/tests:tsan
 
 test-default: $(TESTS)
