@@ -77,6 +77,7 @@ deps.tests/drivers/can      := drivers/can
 deps.tests/drivers/barrett  := drivers/hand_emu
 deps.tests/drivers/falcon   := drivers/falcon_emu
 deps.tests/system           := rt/app tools/common
+deps.tests/tools            :=
 
 # ---- programs a suite runs ----------------------------------------------------------------------
 # Built (default variant, which is what every variant's suite runs) before the suite, in every variant.
