@@ -16,6 +16,8 @@
 #include "ipc/link/endpoint.hpp"
 #include "ipc/link/udp.hpp"
 #include "tests/ipc/link/harness.hpp"
+#include "tests/support/ports.hpp"
+#include "tests/support/wait.hpp"
 // cmocka.h defines fail() as a macro: include it after the standard headers.
 #include "tests/support/cmocka.hpp"
 
@@ -34,13 +36,6 @@ teleop::rt::Nanos mono() {
     return static_cast<teleop::rt::Nanos>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
 }
 
-std::uint16_t free_port() {
-    UdpDatagram u;
-    std::string err;
-    if (!u.open({0x7F000001, 0}, {}, &err)) fail_msg("%s", err.c_str());
-    return u.local().port;
-}
-
 struct Run {
     std::uint64_t applied = 0, out_of_order = 0, epochs = 0, max_quiet_following = 0;
     LinkState final_state = LinkState::kDown;
@@ -56,7 +51,9 @@ Run run_through_relay(std::vector<std::string> faults, int cycles) {
 
     UdpDatagram mu, su;
     if (!mu.open({0x7F000001, 0}, {}, &err) || !su.open({0x7F000001, 0}, {}, &err)) fail_msg("%s", err.c_str());
-    const std::uint16_t rm = free_port(), rs = free_port();
+    const std::vector<std::uint16_t> relay_ports = teleop::test::free_udp_ports(2);
+    if (relay_ports.empty()) fail_msg("no free UDP ports");
+    const std::uint16_t rm = relay_ports[0], rs = relay_ports[1];
     std::vector<std::string> args = {kRelay, "--listen-master", std::to_string(rm), "--listen-slave", std::to_string(rs),
                                      "--master", "127.0.0.1:" + std::to_string(mu.local().port),
                                      "--slave", "127.0.0.1:" + std::to_string(su.local().port),
@@ -67,7 +64,22 @@ Run run_through_relay(std::vector<std::string> faults, int cycles) {
     argv.push_back(nullptr);
     pid_t pid = 0;
     if (posix_spawn(&pid, kRelay, nullptr, nullptr, argv.data(), environ) != 0) fail_msg("cannot start %s", kRelay);
-    ::usleep(200'000);  // the relay binds its ports
+    // ready when the relay has bound both ports (or it died: say so rather than time out)
+    int status = 0;
+    bool exited = false;
+    const bool ready = teleop::test::wait_until(
+        [&] {
+            exited = exited || waitpid(pid, &status, WNOHANG) == pid;
+            return exited || (teleop::test::udp_port_bound(rm) && teleop::test::udp_port_bound(rs));
+        },
+        30.0);
+    if (exited || !ready) {
+        if (!exited) {
+            kill(pid, SIGKILL);
+            waitpid(pid, &status, 0);
+        }
+        fail_msg("%s did not bind ports %u and %u (%s)", kRelay, unsigned{rm}, unsigned{rs}, exited ? "it exited" : "30 s");
+    }
 
     const PeerAddr relay_m{0x7F000001, rm}, relay_s{0x7F000001, rs};
     mu.set_peer(relay_m);
@@ -115,7 +127,6 @@ Run run_through_relay(std::vector<std::string> faults, int cycles) {
         r.final_state = sd.state;
     }
     kill(pid, SIGTERM);
-    int status = 0;
     waitpid(pid, &status, 0);
     std::system((std::string("rm -rf ") + dir).c_str());
     r.epochs = slave.epoch();
