@@ -2,8 +2,9 @@
 // loopback: the rings and atomics between the loops under real concurrency (this suite also runs
 // under TSan), a live session, the scripted operator's homing and a pre-contact started, no
 // allocation-related faults, and a clean stop.
+#include <atomic>
 #include <cstdio>
-#include <ctime>
+#include <functional>
 #include <memory>
 
 #include "rt/app/master_app.hpp"
@@ -13,19 +14,40 @@
 #include "rt/periodic_runner.hpp"
 #include "rt/process.hpp"
 #include "tests/system/sys_files.hpp"
+#include "tests/support/ports.hpp"
+#include "tests/support/wait.hpp"
 #include "tests/support/cmocka.hpp"  // last: it defines fail()
 
 using namespace teleop;
+
+namespace {
+
+// Runs a loop's step, then asks `seen` about state that loop's own thread owns (so the question
+// is not a data race) and publishes the answer for the test's thread to poll.
+struct Watch final : rt::Step {
+    Watch(rt::Step& s, std::function<bool()> q) : inner(s), seen(std::move(q)) {}
+    void step(rt::Nanos now) noexcept override {
+        inner.step(now);
+        if (!done.load(std::memory_order_relaxed) && seen()) done.store(true, std::memory_order_release);
+    }
+    rt::Step& inner;
+    std::function<bool()> seen;
+    std::atomic<bool> done{false};
+};
+
+}  // namespace
 
 static void both_boxes_threaded(void**) {
     sys_test::Scratch s;
     config::TeleopConfig mc, sc;
     std::string err;
     const std::string tag = std::to_string(getpid());
-    assert_true(config::parse_config(sys_test::box_config("master", "127.0.0.1", 47920, "127.0.0.1", 47921, "thr-m-" + tag,
+    const std::vector<std::uint16_t> port = test::free_udp_ports(2);
+    if (port.empty()) fail_msg("no free UDP ports");
+    assert_true(config::parse_config(sys_test::box_config("master", "127.0.0.1", port[0], "127.0.0.1", port[1], "thr-m-" + tag,
                                                           "operator = \"exp2\"\ntrials = 1"),
                                      s.dir + "/master.toml", &mc, &err));
-    assert_true(config::parse_config(sys_test::box_config("slave", "127.0.0.1", 47921, "127.0.0.1", 47920, "thr-s-" + tag,
+    assert_true(config::parse_config(sys_test::box_config("slave", "127.0.0.1", port[1], "127.0.0.1", port[0], "thr-s-" + tag,
                                                           "objects = [\"tennis_ball\"]"),
                                      s.dir + "/slave.toml", &sc, &err));
     auto master = app::MasterApp::create(mc, {}, &err);
@@ -39,30 +61,46 @@ static void both_boxes_threaded(void**) {
     req.lock_memory = false;
     const rt::RtPlan plan = rt::plan_realtime(rt::probe_environment(), req, rt::RtPolicy::kBestEffort);
     rt::PeriodicRunner runner(plan);
+    // done when the master has started a pre-contact and the slave has run a trial, each asked in
+    // its control loop's thread (homing takes ~1.7 s; the bound is for a broken run)
+    Watch master_started(master->control(), [&] { return master->control().counters().precontacts >= 1; });
+    Watch slave_ran(slave->control(), [&] { return slave->control().counters().trials >= 1; });
     auto add = [&](const std::vector<app::LoopSpec>& loops) {
         for (const app::LoopSpec& l : loops) {
             rt::LoopConfig lc;
             lc.name = l.name;
             lc.period = l.period;
             lc.priority = l.priority;
-            runner.add(*l.step, lc);
+            rt::Step* step = l.step == &master_started.inner ? &master_started
+                        : l.step == &slave_ran.inner      ? &slave_ran
+                                                          : l.step;
+            runner.add(*step, lc);
         }
     };
     add(slave->loops());
     add(master->loops());
     assert_string_equal(runner.start().c_str(), "");
-    const timespec second{1, 0};
-    for (int i = 0; i < 6; ++i) nanosleep(&second, nullptr);  // homing ~1.7 s, then select and pre-contact
+    const bool done = test::wait_until(
+        [&] { return master_started.done.load(std::memory_order_acquire) && slave_ran.done.load(std::memory_order_acquire); },
+        120.0);
     master->control().trip();
     slave->control().trip();
-    const timespec settle{0, 50'000'000};
-    nanosleep(&settle, nullptr);
+    // let every loop run 50 ticks after the trip (the old code slept 50 ms here)
+    std::vector<std::uint64_t> at_trip;
+    for (std::size_t i = 0; i < runner.size(); ++i) at_trip.push_back(runner.counters(i).ticks.load());
+    test::wait_until(
+        [&] {
+            for (std::size_t i = 0; i < runner.size(); ++i)
+                if (runner.counters(i).ticks.load() < at_trip[i] + 50) return false;
+            return true;
+        },
+        30.0);
     runner.stop();
     runner.join();
     // read after join: the loops' threads are gone
     const app::MasterView& m = master->control().view();
-    std::printf("after 6 s: operator %s, link epoch %llu/%llu, homed %d, precontacts %llu, slave trials %llu\n",
-                master->demo()->phase_name(), static_cast<unsigned long long>(master->link().epoch()),
+    std::printf("%s: operator %s, link epoch %llu/%llu, homed %d, precontacts %llu, slave trials %llu\n",
+                done ? "done" : "not done in 120 s", master->demo()->phase_name(), static_cast<unsigned long long>(master->link().epoch()),
                 static_cast<unsigned long long>(slave->link().epoch()), m.homed,
                 static_cast<unsigned long long>(master->control().counters().precontacts),
                 static_cast<unsigned long long>(slave->control().counters().trials));
