@@ -11,6 +11,8 @@
 #include "rt/teleopd/exit_codes.hpp"
 #include "tests/system/sys_files.hpp"
 #include "tools/common/child.hpp"
+#include "tests/support/ports.hpp"
+#include "tests/support/wait.hpp"
 #include "tests/support/cmocka.hpp"  // last: it defines fail()
 
 using namespace teleop;
@@ -97,12 +99,12 @@ static void preflight_reports_every_line(void**) {
 
 // One object, pre-contact and three squeezes, as two processes; `prefix_m`/`prefix_s` run a box in
 // a network namespace ("ip netns exec NS").
-void two_boxes(const Scratch& s, const std::string& m_addr, const std::string& s_addr, int port,
+void two_boxes(const Scratch& s, const std::string& m_addr, const std::string& s_addr, int m_port, int s_port,
                std::vector<std::string> prefix_m, std::vector<std::string> prefix_s) {
     const std::string tag = std::to_string(getpid());
-    const std::string sc = s.write("slave.toml", sys_test::box_config("slave", s_addr, port + 1, m_addr, port, "sys-s-" + tag,
+    const std::string sc = s.write("slave.toml", sys_test::box_config("slave", s_addr, s_port, m_addr, m_port, "sys-s-" + tag,
                                                                      "objects = [\"tennis_ball\"]"));
-    const std::string mc = s.write("master.toml", sys_test::box_config("master", m_addr, port, s_addr, port + 1, "sys-m-" + tag,
+    const std::string mc = s.write("master.toml", sys_test::box_config("master", m_addr, m_port, s_addr, s_port, "sys-m-" + tag,
                                                                       "operator = \"exp2\"\ntrials = 1"));
     std::string err;
     prefix_s.insert(prefix_s.end(), {sys_test::bin("teleopd"), "--config", sc, "--duration", "60"});
@@ -132,17 +134,22 @@ static void two_processes_through_a_faulty_relay(void**) {
     std::string err;
     std::string other_key = s.dir + "/other.key";
     teleop::link::write_key_file(other_key, &err);
-    const std::string sc = s.write("slave.toml", sys_test::box_config("slave", "127.0.0.1", 47933, "127.0.0.1", 47932,
+    // master, relay's master side, relay's slave side, slave
+    const std::vector<std::uint16_t> p = test::free_udp_ports(4);
+    if (p.empty()) fail_msg("no free UDP ports");
+    const auto port = [&](std::size_t i) { return std::to_string(p[i]); };
+    const std::string sc = s.write("slave.toml", sys_test::box_config("slave", "127.0.0.1", p[3], "127.0.0.1", p[2],
                                                                      "rly-s-" + tag, "objects = [\"ocean_ball\"]"));
-    const std::string mc = s.write("master.toml", sys_test::box_config("master", "127.0.0.1", 47930, "127.0.0.1", 47931,
+    const std::string mc = s.write("master.toml", sys_test::box_config("master", "127.0.0.1", p[0], "127.0.0.1", p[1],
                                                                       "rly-m-" + tag, "operator = \"exp2\"\ntrials = 1"));
     tools::Child relay = tools::spawn(
-        "relay", {sys_test::bin("udp-relay"), "--listen-master", "47931", "--listen-slave", "47932", "--master",
-                  "127.0.0.1:47930", "--slave", "127.0.0.1:47933", "--seed", "5", "--duration", "70", "--drop", "0.03",
+        "relay", {sys_test::bin("udp-relay"), "--listen-master", port(1), "--listen-slave", port(2), "--master",
+                  "127.0.0.1:" + port(0), "--slave", "127.0.0.1:" + port(3), "--seed", "5", "--duration", "70", "--drop", "0.03",
                   "--burst", "0.002,0.3", "--reorder", "0.03", "--dup", "0.03", "--corrupt", "0.01", "--jitter", "1",
                   "--forge-addr-every", "50", "--forge-key", other_key, "--forge-every", "40", "--replay-every", "30"},
         s.dir + "/relay.log", &err);
     assert_true(relay.pid > 0);
+    assert_true(test::wait_until([&] { return test::udp_port_bound(p[1]) && test::udp_port_bound(p[2]); }, 30.0));
     tools::Child slave = tools::spawn("slave", {sys_test::bin("teleopd"), "--config", sc, "--duration", "65"},
                                       s.dir + "/slave.log", &err);
     assert_true(tools::wait_for_segment("rly-s-" + tag, 20, slave));
@@ -172,7 +179,9 @@ static void two_processes_through_a_faulty_relay(void**) {
 
 static void two_processes_over_loopback(void**) {
     Scratch s;
-    two_boxes(s, "127.0.0.1", "127.0.0.1", 47900, {}, {});
+    const std::vector<std::uint16_t> p = test::free_udp_ports(2);
+    if (p.empty()) fail_msg("no free UDP ports");
+    two_boxes(s, "127.0.0.1", "127.0.0.1", p[0], p[1], {}, {});
 }
 
 static void two_network_namespaces_over_veth(void**) {
@@ -191,7 +200,8 @@ static void two_network_namespaces_over_veth(void**) {
         fail_msg("cannot make two network namespaces joined by a veth pair (needs root and iproute2): %s", setup.c_str());
     }
     Scratch s;
-    two_boxes(s, "10.213.0.1", "10.213.0.2", 47910, {"/usr/sbin/ip", "netns", "exec", nm},
+    // fixed ports are safe here: each run has two network stacks of its own
+    two_boxes(s, "10.213.0.1", "10.213.0.2", 47910, 47911, {"/usr/sbin/ip", "netns", "exec", nm},
               {"/usr/sbin/ip", "netns", "exec", ns});
     std::system(teardown.c_str());
 }
