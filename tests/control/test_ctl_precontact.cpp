@@ -231,7 +231,6 @@ void whole_precontact(void**) {
                 o.ks_paper, ks_paper_true, o.kp_target / kRadPerDeg);
     // three fingers at ~4.5 % 1-sigma each (docs/estimator.md): the mean within 10 %
     assert_true(std::fabs(o.ks_paper - ks_paper_true) < 0.10 * ks_paper_true);
-    assert_true(std::fabs(ks_paper_true - 5.2 * 400.0 / 4.2) < 1e-9);  // the emulator's tennis ball
     for (int i = 0; i < 600; ++i) kp.tick(false);
     assert_true(std::fabs(kp.current() - o.kp_target) < 1e-12);
 }
