@@ -15,6 +15,7 @@
 #include "rt/app/lockstep_rig.hpp"
 #include "rt/lockstep_runner.hpp"
 
+#include "tests/support/objects_file.hpp"
 #include "tests/support/cmocka.hpp"
 
 using namespace teleop;
@@ -27,8 +28,8 @@ constexpr rt::Nanos kSettle = 200 * rt::kMillisecond;  // a lowered cap (grasp -
 constexpr rt::Nanos kPlacedSettle = 400 * rt::kMillisecond;  // ... and the cap after an object appeared in the hand
 constexpr int kSeeds = 20;
 // Stiff objects, many of them: every pre-contact after an opening places the next one.
-const char* kObjects = R"(["toy_egg", "tennis_ball", "toy_egg", "ocean_ball", "toy_egg", "tennis_ball", "toy_egg",
-    "tennis_ball", "toy_egg", "tennis_ball", "toy_egg", "tennis_ball", "toy_egg", "tennis_ball", "toy_egg", "tennis_ball"])";
+const char* kObjects = R"(["toy-egg", "tennis-ball", "toy-egg", "ocean-ball", "toy-egg", "tennis-ball", "toy-egg",
+    "tennis-ball", "toy-egg", "tennis-ball", "toy-egg", "tennis-ball", "toy-egg", "tennis-ball", "toy-egg", "tennis-ball"])";
 
 // Every frame on the emulated bus: the position set-points (SET P) the hand's pucks receive.
 struct SetpointSniffer final : can::EmuNode {
@@ -162,6 +163,7 @@ void forged_commands(void**) {
         app::LockstepRig boxes;
         app::RigSpec spec;
         spec.objects = kObjects;
+        spec.objects_file = test::objects_file();
         spec.seed = seed;
         std::string error;
         if (!boxes.build(spec, &error)) std::fprintf(stderr, "build: %s\n", error.c_str());
@@ -207,7 +209,8 @@ void absurd_master_config(void**) {
     for (unsigned seed = 1; seed <= 4; ++seed) {
         app::LockstepRig boxes;
         app::RigSpec spec;
-        spec.objects = R"(["plush_doll", "ocean_ball", "tennis_ball", "toy_egg"])";
+        spec.objects = R"(["plush-doll", "ocean-ball", "tennis-ball", "toy-egg"])";
+        spec.objects_file = test::objects_file();
         spec.trials = 4;
         spec.seed = seed;
         spec.edit_master = [](config::TeleopConfig& c) {
