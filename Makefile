@@ -45,6 +45,7 @@ deps.tools/teleop-plot    :=
 deps.tools/teleop-demo    := tools/common rt/config control drivers/hand_emu ipc/link ipc rt
 deps.tools/bench-latency := rt
 deps.tools/bench-can     := drivers/hand_emu drivers/barrett drivers/can rt
+deps.tools/teleop-hand-emu := drivers/hand_emu drivers/barrett drivers/can rt
 build/tests/test_rt_latency_format build/asan/tests/test_rt_latency_format: | build/bin/teleop-latency
 build/tests/test_sys_teleopd build/asan/tests/test_sys_teleopd: | build/bin/teleopd build/bin/udp-relay
 deps.tools/bench-ring    :=
@@ -146,6 +147,13 @@ test: deps
 	@$(MAKE) --no-print-directory all
 	@$(MAKE) --no-print-directory $(ASAN_TESTS) $(TSAN_TESTS)
 	@tests/run-suites.sh build/tests:default build/asan/tests:asan build/tsan/tests:tsan
+	@$(MAKE) --no-print-directory test-rt
+
+# The real-kernel tier: PREEMPT_RT, SocketCAN on vcan, netem, under qemu (docs/rt-tier.md).
+.PHONY: test-rt
+RT_BINS := $(addprefix build/bin/,teleopd teleop-hand-emu teleop-telemetry teleop-keygen teleop-latency) build/tests/test_rt_vcan
+test-rt: deps $(RT_BINS)
+	@tools/rt-tier/run.sh
 
 test-default: $(TESTS)
 	@tests/run-suites.sh build/tests:default

@@ -1,0 +1,64 @@
+#!/usr/bin/env bash
+# make test-rt: the real-kernel tier. Fetches and unpacks the pinned PREEMPT_RT kernel
+# (fetch-kernel.sh), builds the initramfs (mkinitramfs.sh), boots it under qemu (software
+# emulation) with a timeout, and reads the serial console: one "RT-RESULT NAME PASS|FAIL" line per
+# suite named in "RT-PLAN". Exits non-zero on a failed suite, a suite that never reported, a
+# timeout or no RT-DONE. The candump log the VM sends back is written to build/rt/candump.log and
+# checked here by the project's log tool and by can-utils' log2asc. docs/rt-tier.md.
+set -uo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+. "$here/kernel.env"
+out=${RT_OUT:-build/rt}
+timeout_s=${RT_TIMEOUT:-240}
+t_start=$(date +%s)
+fail() { echo "test-rt: FAIL: $*"; echo "test-rt: $(( $(date +%s) - t_start )) s"; exit 1; }
+
+"$here/fetch-kernel.sh" || fail "kernel package"
+kver=${RT_KERNEL_PKG#linux-image-}
+vmlinuz="$out/kernel/boot/vmlinuz-$kver"
+"$here/mkinitramfs.sh" "$out/initrd.gz" || fail "initramfs"
+
+# on the host: rt.policy = "enforce" must refuse a kernel that is not PREEMPT_RT
+if [ "$(cat /sys/kernel/realtime 2>/dev/null)" != 1 ]; then
+  key=$(mktemp -d); build/bin/teleop-keygen "$key/link.key" >/dev/null
+  sed "s|/tmp/link.key|$key/link.key|" "$here/rt-enforce.toml" > "$key/enforce.toml"
+  build/bin/teleopd --config "$key/enforce.toml" --duration 1 > "$key/out" 2>&1; rc=$?
+  rm -rf "$key"
+  [ $rc -eq 3 ] || fail "teleopd with rt.policy = enforce on the non-RT host exited $rc, not 3 (refused)"
+  echo "test-rt: host kernel $(uname -r) is not PREEMPT_RT: teleopd rt.policy = enforce refused it (exit 3), as it must"
+fi
+
+console="$out/console.log"
+echo "test-rt: booting $kver under qemu (software emulation, timeout ${timeout_s} s)"
+timeout "$timeout_s" qemu-system-x86_64 -m 1024 -smp 2 -nographic -no-reboot -monitor none \
+  -kernel "$vmlinuz" -initrd "$out/initrd.gz" \
+  -append "console=ttyS0 quiet panic=-1 isolcpus=1 ${RT_APPEND:-}" > "$console" 2>&1 < /dev/null
+qrc=$?
+tr -d '\r' < "$console" > "$console.tmp" && mv "$console.tmp" "$console"
+[ $qrc -eq 124 ] && echo "test-rt: qemu timed out after ${timeout_s} s"
+
+status=0
+grep '^RT-KERNEL' "$console" | sed 's/^RT-KERNEL/test-rt: VM kernel:/'
+plan=$(sed -n 's/^RT-PLAN //p' "$console" | head -n1)
+[ -n "$plan" ] || { echo "test-rt: no RT-PLAN line on the console (see $console)"; status=1; }
+for s in $plan; do
+  line=$(grep "^RT-RESULT $s " "$console" | head -n1)
+  if [ -z "$line" ]; then echo "test-rt: suite $s: MISSING (no result line)"; status=1; continue; fi
+  echo "test-rt: suite ${line#RT-RESULT }"
+  case $line in "RT-RESULT $s PASS"*) ;; *) status=1; sed -n "/^RT-RESULT $s /,/^RT-/p" "$console" | grep '^    | ';; esac
+done
+grep -q '^RT-DONE' "$console" || { echo "test-rt: no RT-DONE marker (the VM did not finish)"; status=1; }
+
+# the candump log, gzip + base64 between RT-FILE markers
+rm -f "$out/candump.log"
+if grep -q '^RT-FILE candump.log END' "$console"; then
+  sed -n '/^RT-FILE candump.log BEGIN/,/^RT-FILE candump.log END/p' "$console" | sed '1d;$d' | base64 -d | gunzip > "$out/candump.log" \
+    || { echo "test-rt: the candump log did not decode"; status=1; }
+  "$here/check-canlog.sh" "$out/candump.log" || status=1
+else
+  echo "test-rt: no candump log came out of the VM"; status=1
+fi
+
+echo "test-rt: console log $console; $(( $(date +%s) - t_start )) s in all (limit 300 s)"
+[ $status -eq 0 ] && echo "test-rt: PASS" || echo "test-rt: FAIL"
+exit $status

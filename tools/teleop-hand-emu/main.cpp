@@ -1,0 +1,192 @@
+// teleop-hand-emu --can IFNAME: the emulated BarrettHand (its four pucks, finger physics and the
+// object in the hand, drivers/hand_emu) on a real SocketCAN interface. A raw CAN socket is bridged
+// onto the emulated bus as one node (FdBridge, the same piece the socketpair suites use), and the
+// bus is kept in step with CLOCK_MONOTONIC, so a SocketCanBus on the same interface -- teleopd's
+// hand loop inside the rt tier's VM on vcan0, or on the bench over a USB-CAN adapter and a loop-back
+// cable -- talks to it exactly as to the real hand.
+#include <algorithm>
+#include <cerrno>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <linux/can.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
+#include <poll.h>
+#include <sched.h>
+#include <string>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "drivers/can/emu_bus.hpp"
+#include "drivers/can/fd_bridge.hpp"
+#include "drivers/hand_emu/hand_emu.hpp"
+#include "drivers/hand_emu/objects.hpp"
+#include "rt/config/config.hpp"
+#include "tools/teleop-hand-emu/check_log.hpp"
+
+using namespace teleop;
+
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+void usage(FILE* out) {
+    std::fprintf(out,
+                 "usage: teleop-hand-emu --can IFNAME [--object NAME] [--seed N] [--duration S]\n"
+                 "       teleop-hand-emu --check-log FILE [--min-seconds S]\n"
+                 "  the emulated BarrettHand BH8-280 (pucks 11..14, physics, object) on a SocketCAN\n"
+                 "  interface, e.g. vcan0, or can0 with a loop-back cable to the host's adapter\n"
+                 "  --object NAME  plush_doll, ocean_ball, tennis_ball, toy_egg, water_bottle (default: none)\n"
+                 "  --seed N       seed of the strain-gauge noise (default 1)\n"
+                 "  --duration S   stop after S seconds (default: until SIGINT/SIGTERM)\n"
+                 "  --priority P   run at SCHED_FIFO priority P (1-99; default: SCHED_OTHER), so the\n"
+                 "                 pucks answer in time on a loaded machine\n"
+                 "  --check-log FILE  measure the hand's 1 kHz schedule in a candump -l log (the project's\n"
+                 "                 parser); fails on an unparsable line or less than --min-seconds\n"
+                 "                 (default 10) of streaming\n"
+                 "  --version      print the version and exit\n");
+}
+
+rt::Nanos mono() {
+    timespec ts{};
+    ::clock_gettime(CLOCK_MONOTONIC, &ts);
+    return static_cast<rt::Nanos>(ts.tv_sec) * rt::kSecond + ts.tv_nsec;
+}
+
+// The config's object names (emulation.objects), ids 1..5 as hand_emu::ObjectId.
+bool parse_object(const std::string& s, hand_emu::ObjectId* out) {
+    int id = 1;
+    for (const char* name : config::kObjectNames) {
+        if (s == name) return *out = static_cast<hand_emu::ObjectId>(id), true;
+        ++id;
+    }
+    return false;
+}
+
+// A raw CAN socket that receives what a hand puck would: every data frame except the pucks'
+// own group replies (those come from us, and CAN_RAW does not loop our own frames back anyway).
+int open_can(const std::string& ifname, std::string* err) {
+    if (ifname.empty() || ifname.size() >= IFNAMSIZ) return *err = "CAN interface name '" + ifname + "' is empty or too long", -1;
+    const int fd = ::socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC, CAN_RAW);
+    if (fd < 0) return *err = std::string("socket(PF_CAN, SOCK_RAW, CAN_RAW): ") + std::strerror(errno) +
+                              " (load the can and can_raw modules)", -1;
+    const unsigned idx = ::if_nametoindex(ifname.c_str());
+    if (idx == 0) {
+        ::close(fd);
+        return *err = "no network interface '" + ifname + "'; list them with `ip link`", -1;
+    }
+    sockaddr_can addr{};
+    addr.can_family = AF_CAN;
+    addr.can_ifindex = static_cast<int>(idx);
+    if (::bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) < 0) {
+        *err = "bind to CAN interface '" + ifname + "': " + std::strerror(errno);
+        ::close(fd);
+        return -1;
+    }
+    return fd;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    std::string ifname;
+    hand_emu::HandEmuConfig hc;
+    double duration_s = 0, min_stream_s = 10;
+    int priority = 0;
+    std::string check_path;
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        const bool has_value = i + 1 < argc;
+        if (a == "--help" || a == "-h") return usage(stdout), 0;
+        if (a == "--version") {
+            std::printf("teleop-hand-emu (teleop firmware): emulated BarrettHand BH8-280, puck firmware %d\n", hc.version);
+            return 0;
+        }
+        if (a == "--can" && has_value) {
+            ifname = argv[++i];
+        } else if (a == "--check-log" && has_value) {
+            check_path = argv[++i];
+        } else if (a == "--min-seconds" && has_value) {
+            char* end = nullptr;
+            min_stream_s = std::strtod(argv[++i], &end);
+            if (*end != '\0' || !(min_stream_s >= 0)) return std::fprintf(stderr, "teleop-hand-emu: --min-seconds wants seconds >= 0, got '%s'\n", argv[i]), 2;
+        } else if (a == "--priority" && has_value) {
+            char* end = nullptr;
+            priority = static_cast<int>(std::strtol(argv[++i], &end, 10));
+            if (*end != '\0' || priority < 1 || priority > 99) return std::fprintf(stderr, "teleop-hand-emu: --priority wants 1-99, got '%s'\n", argv[i]), 2;
+        } else if (a == "--object" && has_value) {
+            if (!parse_object(argv[++i], &hc.object)) {
+                std::fprintf(stderr, "teleop-hand-emu: unknown object '%s' (see --help)\n", argv[i]);
+                return 2;
+            }
+        } else if (a == "--seed" && has_value) {
+            char* end = nullptr;
+            hc.seed = std::strtoull(argv[++i], &end, 10);
+            if (*end != '\0' || hc.seed == 0) return std::fprintf(stderr, "teleop-hand-emu: --seed wants an integer >= 1, got '%s'\n", argv[i]), 2;
+        } else if (a == "--duration" && has_value) {
+            char* end = nullptr;
+            duration_s = std::strtod(argv[++i], &end);
+            if (*end != '\0' || !(duration_s > 0)) return std::fprintf(stderr, "teleop-hand-emu: --duration wants seconds > 0, got '%s'\n", argv[i]), 2;
+        } else {
+            std::fprintf(stderr, "teleop-hand-emu: unknown or incomplete argument '%s'\n", a.c_str());
+            usage(stderr);
+            return 2;
+        }
+    }
+    if (!check_path.empty()) return hand_emu_tool::check_log(check_path, min_stream_s);
+    if (ifname.empty()) {
+        std::fprintf(stderr, "teleop-hand-emu: --can IFNAME or --check-log FILE is required\n");
+        usage(stderr);
+        return 2;
+    }
+    std::string err;
+    const int fd = open_can(ifname, &err);
+    if (fd < 0) {
+        std::fprintf(stderr, "teleop-hand-emu: %s\n", err.c_str());
+        return 1;
+    }
+    if (priority > 0) {
+        const sched_param sp{priority};
+        if (::sched_setscheduler(0, SCHED_FIFO, &sp) != 0) {
+            std::fprintf(stderr, "teleop-hand-emu: SCHED_FIFO priority %d: %s (needs CAP_SYS_NICE or an rtprio limit)\n",
+                         priority, std::strerror(errno));
+            ::close(fd);
+            return 1;
+        }
+    }
+    struct sigaction sa{};
+    sa.sa_handler = on_signal;
+    ::sigaction(SIGINT, &sa, nullptr);
+    ::sigaction(SIGTERM, &sa, nullptr);
+
+    can::EmuBus bus;
+    hand_emu::HandEmu hand(bus, hc);
+    can::FdBridge bridge(bus, fd);
+    std::printf("teleop-hand-emu: BarrettHand pucks 11..14 on %s, object %s\n", ifname.c_str(),
+                hand_emu::object_name(hc.object));
+    std::fflush(stdout);
+
+    // The bus's virtual time follows CLOCK_MONOTONIC: wait for a host frame or the hand's next
+    // timer (at most 1 ms), carry the frames onto the bus, run the bus up to now.
+    const rt::Nanos t0 = mono();
+    const rt::Nanos end = duration_s > 0 ? t0 + static_cast<rt::Nanos>(duration_s * 1e9) : 0;
+    while (!g_stop && (end == 0 || mono() < end)) {
+        const rt::Nanos wait = bus.next_event_time() - (mono() - t0);
+        const rt::Nanos nap = std::clamp<rt::Nanos>(wait, 0, rt::kMillisecond);
+        if (nap > 0) {
+            pollfd p{fd, POLLIN, 0};
+            const timespec ts{0, static_cast<long>(nap)};
+            ::ppoll(&p, 1, &ts, nullptr);
+        }
+        bridge.pump();
+        bus.advance_to(mono() - t0);
+    }
+    std::printf("teleop-hand-emu: stopped after %.1f s, %llu frames on the bus\n",
+                static_cast<double>(mono() - t0) / 1e9, static_cast<unsigned long long>(bus.stats().frames));
+    ::close(fd);
+    return 0;
+}
