@@ -4,15 +4,18 @@
 // receive filters (only the hand's replies reach the driver: the software filter sees nothing), the
 // error-frame mask, a flood of foreign frames, a second process on the same interface, and the
 // interface set down then up under the streaming Hand driver with the emulated hand on the bus.
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <ctime>
 #include <linux/can.h>
 #include <mutex>
 #include <linux/can/error.h>
 #include <net/if.h>
+#include <sched.h>
 #include <string>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
@@ -298,7 +301,54 @@ static void interface_down_then_up_mid_stream(void**) {
     runner.join();
 }
 
+// With RT_STREAM_S=S (the rt tier's can-log suite): the Hand driver on SocketCanBus streams for S
+// seconds on an absolute 1 ms grid against teleop-hand-emu, a separate process on vcan0, while
+// can-utils' candump records the bus; the log must show the 1 kHz schedule.
+static void hand_streams_for_the_log(void**) {
+    NEED_VCAN();
+    const char* env = std::getenv("RT_STREAM_S");
+    const double seconds = env ? std::atof(env) : 0.0;
+    if (!(seconds > 0)) skip();
+    // SCHED_FIFO 60 where granted, as the slave's hand loop runs on the rig (best effort here)
+    const sched_param sp{60};
+    if (::sched_setscheduler(0, SCHED_FIFO, &sp) != 0) print_message("SCHED_FIFO not granted: SCHED_OTHER\n");
+    auto sock = open_bus();
+    barrett::HandConfig dc;
+    dc.probe_timeout = 50 * rt::kMillisecond;  // real time in software emulation: generous
+    dc.get_timeout = 500 * rt::kMillisecond;
+    dc.miss_limit = 1000000;  // a late reply under emulation is not what this run is about
+    barrett::Hand driver(*sock, dc);
+    const std::string e = driver.start();
+    print_message("start-up against teleop-hand-emu: '%s'\n", e.c_str());
+    assert_string_equal(e.c_str(), "");
+    timespec next{};
+    ::clock_gettime(CLOCK_MONOTONIC, &next);
+    const rt::Nanos t0 = mono(), end = t0 + static_cast<rt::Nanos>(seconds * 1e9);
+    std::uint64_t ticks = 0;
+    rt::Nanos worst_age = 0;
+    while (mono() < end) {
+        const double s = 1e-9 * static_cast<double>(mono() - t0);
+        for (int d = 0; d < 3; ++d) driver.set_target(d, 0.6 + 0.3 * std::sin(2 * barrett::kPi * 0.5 * s));
+        driver.set_target(3, 1.0);
+        driver.step(sock->now());
+        ++ticks;
+        if (ticks > 100) worst_age = std::max(worst_age, driver.digit(0).position_age);
+        next.tv_nsec += 1'000'000;
+        if (next.tv_nsec >= 1'000'000'000) next.tv_nsec -= 1'000'000'000, ++next.tv_sec;
+        ::clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
+    }
+    print_message("streamed %.1f s: %llu ticks (%.0f Hz), worst F1 position age %.1f ms (function only)\n", seconds,
+                  static_cast<unsigned long long>(ticks), static_cast<double>(ticks) / seconds,
+                  1e-6 * static_cast<double>(worst_age));
+    assert_int_equal(driver.state(), barrett::HandState::kStreaming);
+    assert_true(driver.counters().position_replies > 0 && driver.counters().strain_replies > 0);
+}
+
 int main() {
+    if (std::getenv("RT_STREAM_S")) {
+        const struct CMUnitTest stream[] = {cmocka_unit_test(hand_streams_for_the_log)};
+        return cmocka_run_group_tests(stream, nullptr, nullptr);
+    }
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(open_by_name_and_missing_interface),
         cmocka_unit_test(kernel_filters_pass_hand_replies_only),

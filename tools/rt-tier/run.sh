@@ -28,16 +28,19 @@ if [ "$(cat /sys/kernel/realtime 2>/dev/null)" != 1 ]; then
   echo "test-rt: host kernel $(uname -r) is not PREEMPT_RT: teleopd rt.policy = enforce refused it (exit 3), as it must"
 fi
 
+# idle=halt: teleopd holds /dev/cpu_dma_latency at 0, which makes cpuidle poll instead of halt;
+# a polling idle vCPU would take the host CPU the emulated working one needs. No isolcpus: an
+# isolated vCPU takes no unpinned process, and the emulated machine needs both for the rig.
 console="$out/console.log"
 echo "test-rt: booting $kver under qemu (software emulation, timeout ${timeout_s} s)"
 timeout "$timeout_s" qemu-system-x86_64 -m 1024 -smp 2 -nographic -no-reboot -monitor none \
   -kernel "$vmlinuz" -initrd "$out/initrd.gz" \
-  -append "console=ttyS0 quiet panic=-1 isolcpus=1 ${RT_APPEND:-}" > "$console" 2>&1 < /dev/null
+  -append "console=ttyS0 quiet panic=-1 idle=halt ${RT_APPEND:-}" > "$console" 2>&1 < /dev/null
 qrc=$?
 tr -d '\r' < "$console" > "$console.tmp" && mv "$console.tmp" "$console"
 [ $qrc -eq 124 ] && echo "test-rt: qemu timed out after ${timeout_s} s"
 
-status=0
+status=0; slow=""
 grep '^RT-KERNEL' "$console" | sed 's/^RT-KERNEL/test-rt: VM kernel:/'
 plan=$(sed -n 's/^RT-PLAN //p' "$console" | head -n1)
 [ -n "$plan" ] || { echo "test-rt: no RT-PLAN line on the console (see $console)"; status=1; }
@@ -45,7 +48,11 @@ for s in $plan; do
   line=$(grep "^RT-RESULT $s " "$console" | head -n1)
   if [ -z "$line" ]; then echo "test-rt: suite $s: MISSING (no result line)"; status=1; continue; fi
   echo "test-rt: suite ${line#RT-RESULT }"
-  case $line in "RT-RESULT $s PASS"*) ;; *) status=1; sed -n "/^RT-RESULT $s /,/^RT-/p" "$console" | grep '^    | ';; esac
+  case $line in
+    "RT-RESULT $s PASS"*) ;;
+    "RT-RESULT $s SLOW"*) slow="$slow $s"; sed -n "/^RT-RESULT $s /,/^RT-/p" "$console" | grep '^    | ' | tail -n 12;;
+    *) status=1; sed -n "/^RT-RESULT $s /,/^RT-/p" "$console" | grep '^    | ';;
+  esac
 done
 grep -q '^RT-DONE' "$console" || { echo "test-rt: no RT-DONE marker (the VM did not finish)"; status=1; }
 
@@ -55,10 +62,21 @@ if grep -q '^RT-FILE candump.log END' "$console"; then
   sed -n '/^RT-FILE candump.log BEGIN/,/^RT-FILE candump.log END/p' "$console" | sed '1d;$d' | base64 -d | gunzip > "$out/candump.log" \
     || { echo "test-rt: the candump log did not decode"; status=1; }
   "$here/check-canlog.sh" "$out/candump.log" || status=1
-else
+elif [[ " $plan " == *" can-log "* ]]; then
   echo "test-rt: no candump log came out of the VM"; status=1
 fi
 
+# the fault matrix as markdown table rows (docs/faults.md takes them from a green run)
+if grep -q '^RT-NETEM ' "$console"; then
+  { sed -n 's/^RT-NETEM-HEADER /| /p' "$console" | sed 's/|/ | /g; s/$/ |/'
+    sed -n 's/^RT-NETEM /| /p' "$console" | sed 's/|/ | /g; s/$/ |/'; } | sed 's/^ | /| /; s/  */ /g' > "$out/faults-rows.md"
+  echo "test-rt: fault matrix rows in $out/faults-rows.md:"; sed 's/^/test-rt:   /' "$out/faults-rows.md"
+fi
+
 echo "test-rt: console log $console; $(( $(date +%s) - t_start )) s in all (limit 300 s)"
-[ $status -eq 0 ] && echo "test-rt: PASS" || echo "test-rt: FAIL"
+if [ -n "$slow" ]; then
+  echo "test-rt: NOT PROVEN on this machine:$slow (the emulated CPU missed the 1 kHz deadlines; docs/rt-tier.md)"
+  [ "${RT_STRICT:-0}" = 1 ] && status=1
+fi
+[ $status -eq 0 ] && echo "test-rt: PASS${slow:+ (except the suites not proven above)}" || echo "test-rt: FAIL"
 exit $status

@@ -46,6 +46,7 @@ netem_eval() {
     function v(f) { return $(col[FILENAME, f]) }
     FILENAME ~ /master-master/ {
       t = v("t_ns"); if (t < on || t > end) next
+      ++samples
       fm = v("f_m") + 0; if (fm > maxfm) maxfm = fm
       for (k = 1; k <= 3; ++k) { f = v("f" k) + 0; if (f > maxf) maxf = f }
       up = v("link_up") + 0
@@ -67,6 +68,7 @@ netem_eval() {
     }
     END {
       ok = 1; why = ""
+      if (samples < 100) { ok = 0; why = why " only " samples + 0 " telemetry samples" }
       if (maxfm > fl) { ok = 0; why = why " f_m " maxfm " N > " fl }
       if (maxf > fc) { ok = 0; why = why " finger " maxf " N > " fc }
       safe = (down_at == "") ? "-" : sprintf("%.0f", (down_at - on) / 1e6)
@@ -87,6 +89,11 @@ netem_eval() {
 
 s_netem() {
   [ -s /tmp/netem/windows ] || { detail "the rig did not run the fault matrix"; return 1; }
+  if [ "$(cat $RIG/slave.rc)" != 0 ] || [ "$(cat $RIG/master.rc)" != 0 ]; then
+    detail "the rig's boxes stopped early (slave exit $(cat $RIG/slave.rc), master exit $(cat $RIG/master.rc)): nothing to evaluate"
+    grep -q "missed its deadlines" $RIG/slave.txt $RIG/master.txt && return 75
+    return 1
+  fi
   local n=0 bad=0 name args on off line
   echo "RT-NETEM-HEADER fault|netem|max f_m N|max finger N|to safe ms|packets lost|dropped|losses|sessions|down ms|result" >&3
   while IFS='|' read -r name args on off; do

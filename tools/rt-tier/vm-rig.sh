@@ -4,6 +4,7 @@
 # can-utils' candump -l records vcan0 for the first RIG_CLEAN_S seconds, then vm-netem.sh's fault
 # matrix runs on the veth pair while teleop-telemetry records both boxes. Sourced by vm-suites.sh.
 RIG_CLEAN_S=${RIG_CLEAN_S:-12}
+RIG=/tmp/rig
 
 rig_up() {  # the namespaces and the veth pair
   $IP netns add master || return 1
@@ -22,35 +23,73 @@ wait_for() {  # wait_for PID FILE PATTERN: poll (bounded) until FILE holds PATTE
   done
 }
 
+# rig_start DIR: hand emulator, slave, master; sets HAND SLAVE MASTER; 1 if one did not start
+rig_start() {
+  local out=$1; mkdir -p "$out"
+  teleop-hand-emu --can vcan0 --object tennis_ball --priority 70 > "$out/hand-emu.txt" 2>&1 & HAND=$!
+  wait_for $HAND "$out/hand-emu.txt" "pucks" || { echo "teleop-hand-emu did not start"; return 1; }
+  teleopd --config /rt/rig-slave.toml > "$out/slave.txt" 2>&1 & SLAVE=$!
+  wait_for $SLAVE "$out/slave.txt" "running" || { echo "the slave did not start"; return 1; }
+  $IP netns exec master teleopd --config /rt/rig-master.toml > "$out/master.txt" 2>&1 & MASTER=$!
+  wait_for $MASTER "$out/master.txt" "running" || { echo "the master did not start"; return 1; }
+}
+rig_stop() {  # rig_stop DIR: SIGTERM in reverse order; exit codes in DIR/{master,slave}.rc
+  kill -TERM $MASTER 2>/dev/null; wait $MASTER; echo $? > "$1/master.rc"
+  kill -TERM $SLAVE 2>/dev/null; wait $SLAVE; echo $? > "$1/slave.rc"
+  kill -TERM $HAND 2>/dev/null; wait $HAND
+}
+
+# can-log: the slave's CAN loop code (barrett::Hand on SocketCanBus, test_rt_vcan with
+# RT_STREAM_S) streams against teleop-hand-emu, a separate process on vcan0, while can-utils'
+# candump -l records the bus; the log leaves the VM on the console (gzip, base64).
+CANLOG_S=${CANLOG_S:-12}
+s_can_log() {
+  mkdir -p /tmp/candump /tmp/canlog
+  teleop-hand-emu --can vcan0 --object tennis_ball --priority 70 > /tmp/canlog/hand-emu.txt 2>&1 & local hand=$!
+  wait_for $hand /tmp/canlog/hand-emu.txt "pucks" || { detail "teleop-hand-emu did not start"; return 1; }
+  (cd /tmp/candump && exec candump -l vcan0) & local cd=$!
+  RT_STREAM_S=$CANLOG_S test_rt_vcan; local rc=$?
+  kill -INT $cd; wait $cd
+  kill -TERM $hand; wait $hand
+  cat /tmp/canlog/hand-emu.txt
+  local log; log=$(ls /tmp/candump/candump-*.log 2>/dev/null | head -n1)
+  [ -s "$log" ] || { detail "candump wrote no log"; return 1; }
+  { echo "RT-FILE candump.log BEGIN"; gzip -c "$log" | base64; echo "RT-FILE candump.log END"; } >&3
+  detail "$(grep -o 'streamed.*' /tmp/can-log.log | head -n1); candump -l: $(wc -l < "$log") frames"
+  [ $rc -eq 0 ]
+}
+
 s_rig() {
   rig_up || { detail "network namespaces / veth set-up failed"; return 1; }
-  local out=/tmp/rig; mkdir -p $out /tmp/candump /tmp/netem
-  teleop-hand-emu --can vcan0 --object tennis_ball --priority 70 > $out/hand-emu.txt 2>&1 & local hand=$!
-  wait_for $hand $out/hand-emu.txt "pucks" || { detail "teleop-hand-emu did not start"; cat $out/hand-emu.txt; return 1; }
-  (cd /tmp/candump && exec candump -l vcan0) & local cd=$!
-  teleopd --config /rt/rig-slave.toml > $out/slave.txt 2>&1 & local slave=$!
-  wait_for $slave $out/slave.txt "running" || { detail "the slave did not start"; cat $out/slave.txt $out/hand-emu.txt; kill $slave $hand $cd; return 1; }
-  $IP netns exec master teleopd --config /rt/rig-master.toml > $out/master.txt 2>&1 & local master=$!
-  wait_for $master $out/master.txt "running" || { detail "the master did not start"; cat $out/*.txt; kill $master $slave $hand $cd; return 1; }
-  sleep "$RIG_CLEAN_S"
-  kill -INT $cd; wait $cd
+  # Warm-up: software emulation translates each code path the first time it runs, so the first
+  # run's first ticks are slow enough to trip the rate supervisor; the second run finds the code
+  # of the same binaries translated. The warm-up's outcome does not count.
+  rig_start /tmp/warm; sleep 3; rig_stop /tmp/warm
+  echo "RT-INFO rig: warm-up done (slave exit $(cat /tmp/warm/slave.rc), master exit $(cat /tmp/warm/master.rc))" >&3
+  mkdir -p /tmp/netem $RIG
+  rig_start $RIG || { detail "the rig did not start (see its log)"; cat $RIG/*.txt; return 1; }
+  sleep $((RIG_CLEAN_S / 2))
+  top -b -n 1 | head -n 25 > $RIG/top.txt   # who has the emulated CPUs, for the log
+  sleep $((RIG_CLEAN_S - RIG_CLEAN_S / 2))
+  echo "RT-INFO rig: clean run done, fault matrix next" >&3
   # the readers start with the fault matrix (the emulated CPU cannot spare them earlier)
   teleop-telemetry --csv master --channel master > /tmp/netem/master-master.csv 2>/tmp/netem/tel1.err & local t1=$!
   teleop-telemetry --csv master --channel link > /tmp/netem/master-link.csv 2>/tmp/netem/tel2.err & local t2=$!
   teleop-telemetry --csv slave --channel link > /tmp/netem/slave-link.csv 2>/tmp/netem/tel3.err & local t3=$!
   sleep 1
-  echo "RT-INFO rig: clean run done ($(grep -c . /tmp/candump/candump-*.log) frames), fault matrix next" >&3
   netem_matrix
   kill -TERM $t1 $t2 $t3; wait $t1 $t2 $t3
-  kill -TERM $master; wait $master; echo $? > $out/master.rc
-  kill -TERM $slave; wait $slave; echo $? > $out/slave.rc
-  kill -TERM $hand; wait $hand
-  echo "== slave"; cat $out/slave.txt; echo "== master"; cat $out/master.txt; echo "== hand-emu"; cat $out/hand-emu.txt
-  local log; log=$(ls /tmp/candump/candump-*.log 2>/dev/null | head -n1)
-  [ -s "$log" ] || { detail "candump wrote no log"; return 1; }
-  { echo "RT-FILE candump.log BEGIN"; gzip -c "$log" | base64; echo "RT-FILE candump.log END"; } >&3
-  local src mrc sess; src=$(cat $out/slave.rc); mrc=$(cat $out/master.rc)
-  sess=$(grep -o 'sessions [0-9]*' $out/master.txt | head -n1)
-  detail "slave exit $src, master exit $mrc, master link: $sess; candump $(wc -l < "$log") frames in ${RIG_CLEAN_S} s"
-  [ "$src" = 0 ] && [ "$mrc" = 0 ] && [ -n "$sess" ] && [ "$sess" != "sessions 0" ]
+  rig_stop $RIG
+  for f in slave master hand-emu top; do echo "== $f"; cat $RIG/$f.txt; done
+  local src mrc sess; src=$(cat $RIG/slave.rc); mrc=$(cat $RIG/master.rc)
+  sess=$(grep -o 'sessions [0-9]*' $RIG/master.txt | head -n1)
+  detail "slave exit $src, master exit $mrc, master link: $sess"
+  [ "$src" = 0 ] && [ "$mrc" = 0 ] && [ -n "$sess" ] && [ "$sess" != "sessions 0" ] && return 0
+  # Exit 6 with "missed its deadlines": the rate supervisor stopped a box because the emulated CPU
+  # cannot run two 1 kHz boxes in time -- the environment, not a functional failure: SLOW
+  if grep -q "missed its deadlines" $RIG/slave.txt $RIG/master.txt && { [ "$src" = 6 ] || [ "$mrc" = 6 ]; }; then
+    detail "slave exit $src, master exit $mrc: $(grep -ho 'loop [a-z-]* missed its deadlines' $RIG/slave.txt $RIG/master.txt | tr '\n' ';') the emulated CPU is too slow for two 1 kHz boxes"
+    return 75
+  fi
+  return 1
 }

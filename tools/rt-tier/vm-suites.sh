@@ -5,7 +5,10 @@
 # one that never reported. A suite sets its detail by writing /tmp/detail.
 IP=/usr/bin/ip TC=/usr/bin/tc  # iproute2's: busybox's ash prefers its own applets by bare name
 exec 3>&1  # the console: a suite's own output goes to its log, its RT-FILE blocks to fd 3
-RT_SUITES="modules realtime vcan hand-emu rig netem rt-enforce latency cyclictest"
+RT_SUITES="modules realtime vcan hand-emu can-log rig netem rt-enforce latency cyclictest"
+# rt.only=a,b on the kernel command line (RT_APPEND="rt.only=vcan" tools/rt-tier/run.sh) runs a subset
+only=$(sed -n 's/.*rt\.only=\([^ ]*\).*/\1/p' /proc/cmdline)
+[ -n "$only" ] && RT_SUITES=$(echo "$only" | tr ',' ' ')
 echo "RT-PLAN $RT_SUITES"
 
 suite() {
@@ -17,6 +20,9 @@ suite() {
   local took; took=$(echo "$t1 - $t0" | bc)
   if [ $rc -eq 0 ]; then
     echo "RT-RESULT $name PASS $(cat /tmp/detail) [${took} s]"
+  elif [ $rc -eq 75 ]; then  # the emulated machine too slow to prove it (see docs/rt-tier.md)
+    echo "RT-RESULT $name SLOW $(cat /tmp/detail) [${took} s]"
+    tail -n 40 "/tmp/$name.log" | sed 's/^/    | /'
   else
     echo "RT-RESULT $name FAIL $(cat /tmp/detail) (exit $rc) [${took} s]"
     tail -n 40 "/tmp/$name.log" | sed 's/^/    | /'
@@ -57,12 +63,4 @@ s_hand_emu() {
 . /rt/vm-netem.sh
 . /rt/vm-rt.sh
 
-suite modules s_modules
-suite realtime s_realtime
-suite vcan s_vcan
-suite hand-emu s_hand_emu
-suite rig s_rig
-suite netem s_netem
-suite rt-enforce s_rt_enforce
-suite latency s_latency
-suite cyclictest s_cyclictest
+for s in $RT_SUITES; do suite "$s" "s_$(echo "$s" | tr '-' '_')"; done

@@ -171,17 +171,18 @@ int main(int argc, char** argv) {
     std::fflush(stdout);
 
     // The bus's virtual time follows CLOCK_MONOTONIC: wait for a host frame or the hand's next
-    // timer (at most 1 ms), carry the frames onto the bus, run the bus up to now.
+    // timer (at most 1 ms), carry the frames onto the bus, run the bus up to now. Never less than
+    // kMinNap: behind time, one advance_to catches up anyway, and at SCHED_FIFO a loop that never
+    // sleeps would starve everything else on its CPU.
     const rt::Nanos t0 = mono();
     const rt::Nanos end = duration_s > 0 ? t0 + static_cast<rt::Nanos>(duration_s * 1e9) : 0;
     while (!g_stop && (end == 0 || mono() < end)) {
         const rt::Nanos wait = bus.next_event_time() - (mono() - t0);
-        const rt::Nanos nap = std::clamp<rt::Nanos>(wait, 0, rt::kMillisecond);
-        if (nap > 0) {
-            pollfd p{fd, POLLIN, 0};
-            const timespec ts{0, static_cast<long>(nap)};
-            ::ppoll(&p, 1, &ts, nullptr);
-        }
+        constexpr rt::Nanos kMinNap = 50 * rt::kMicrosecond;
+        const rt::Nanos nap = std::clamp<rt::Nanos>(wait, kMinNap, rt::kMillisecond);
+        pollfd p{fd, POLLIN, 0};
+        const timespec ts{0, static_cast<long>(nap)};
+        ::ppoll(&p, 1, &ts, nullptr);
         bridge.pump();
         bus.advance_to(mono() - t0);
     }
