@@ -59,6 +59,7 @@ deps.tests/ipc           := tests/support ipc
 deps.tests/control       := tests/support control
 deps.tests/drivers/can   := tests/support drivers/can rt
 deps.tests/drivers/barrett := tests/support drivers/hand_emu drivers/barrett drivers/can rt
+deps.tests/rt-tier       := tests/support drivers/hand_emu drivers/barrett drivers/can rt
 deps.tests/drivers/falcon  := tests/support drivers/falcon_emu drivers/falcon drivers/usb rt
 deps.tests/ipc/link      := tests/support ipc/link ipc rt
 deps.tests/rt/config     := tests/support rt/config control rt

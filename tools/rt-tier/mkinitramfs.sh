@@ -11,7 +11,7 @@ out=$1
 root=${RT_OUT:-build/rt}/root
 kver=${RT_KERNEL_PKG#linux-image-}
 moddir=${RT_OUT:-build/rt}/kernel/lib/modules/$kver
-MODULES=(can can-raw can-dev vcan veth sch_netem)
+MODULES=(can can-raw can-dev vcan veth sch_netem virtio_blk virtio_pci)  # virtio: the results disk
 PROJECT_BINS=(build/bin/teleopd build/bin/teleop-hand-emu build/bin/teleop-telemetry build/bin/teleop-keygen
               build/bin/teleop-latency build/tests/test_rt_vcan)
 HOST_BINS=(/usr/sbin/ip /usr/sbin/tc /usr/bin/candump /usr/bin/cangen /usr/bin/cyclictest)

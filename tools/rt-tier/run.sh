@@ -32,9 +32,10 @@ fi
 # a polling idle vCPU would take the host CPU the emulated working one needs. No isolcpus: an
 # isolated vCPU takes no unpinned process, and the emulated machine needs both for the rig.
 console="$out/console.log"
+rm -f "$out/results.img" && truncate -s 64M "$out/results.img"   # the VM's /dev/vda, for files
 echo "test-rt: booting $kver under qemu (software emulation, timeout ${timeout_s} s)"
-timeout "$timeout_s" qemu-system-x86_64 -m 1024 -smp 2 -nographic -no-reboot -monitor none \
-  -kernel "$vmlinuz" -initrd "$out/initrd.gz" \
+timeout "$timeout_s" qemu-system-x86_64 -m 1024 -smp 2 -nographic -no-reboot -monitor none ${RT_QEMU_OPTS:-} \
+  -kernel "$vmlinuz" -initrd "$out/initrd.gz" -drive "file=$out/results.img,format=raw,if=virtio" \
   -append "console=ttyS0 quiet panic=-1 idle=halt ${RT_APPEND:-}" > "$console" 2>&1 < /dev/null
 qrc=$?
 tr -d '\r' < "$console" > "$console.tmp" && mv "$console.tmp" "$console"
@@ -56,11 +57,11 @@ for s in $plan; do
 done
 grep -q '^RT-DONE' "$console" || { echo "test-rt: no RT-DONE marker (the VM did not finish)"; status=1; }
 
-# the candump log, gzip + base64 between RT-FILE markers
+# the candump log, in the tar archive the VM wrote to the results disk
 rm -f "$out/candump.log"
-if grep -q '^RT-FILE candump.log END' "$console"; then
-  sed -n '/^RT-FILE candump.log BEGIN/,/^RT-FILE candump.log END/p' "$console" | sed '1d;$d' | base64 -d | gunzip > "$out/candump.log" \
-    || { echo "test-rt: the candump log did not decode"; status=1; }
+if grep -q '^RT-FILE candump.log ' "$console"; then
+  tar -xOf "$out/results.img" candump.log > "$out/candump.log" \
+    || { echo "test-rt: the candump log is not on the results disk"; status=1; }
   "$here/check-canlog.sh" "$out/candump.log" || status=1
 elif [[ " $plan " == *" can-log "* ]]; then
   echo "test-rt: no candump log came out of the VM"; status=1

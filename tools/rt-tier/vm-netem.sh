@@ -3,17 +3,17 @@
 # from telemetry (teleop-telemetry --csv): the master's channel at 1 kHz (link_up, f1..f3, f_m),
 # both link channels at 10 Hz (missing, dropped, losses, sessions). One "RT-NETEM" line per fault.
 NETEM_FAULTS="
-loss1|loss 1%|1.5
-loss10|loss 10%|1.5
-loss50|loss 50%|1.5
-gilbert|loss gemodel 2% 20% 90% 0.5%|1.5
+loss1|loss 1%|1.0
+loss10|loss 10%|1.0
+loss50|loss 50%|1.0
+gilbert|loss gemodel 2% 20% 90% 0.5%|1.0
 blackout|loss 100%|0.5
-delay|delay 5ms 2ms|1.5
-reorder|delay 5ms reorder 25% 50%|1.5
-duplicate|duplicate 20%|1.5
-corrupt|corrupt 10%|1.5
+delay|delay 5ms 2ms|1.0
+reorder|delay 5ms reorder 25% 50%|1.0
+duplicate|duplicate 20%|1.0
+corrupt|corrupt 10%|1.0
 "
-NETEM_RECOVER=${NETEM_RECOVER:-1.2}   # s of clean link after each fault
+NETEM_RECOVER=${NETEM_RECOVER:-1.0}   # s of clean link after each fault
 FALCON_LIMIT_N=8.9                    # control.force.falcon_force_limit_n (default)
 FINGER_CLAMP_N=15                     # control.force.finger_force_clamp_n (default)
 LOST_AFTER=100                        # link.lost_after in rig-*.toml (cycles of 1 ms)

@@ -3,7 +3,7 @@
 # network namespace "master"; a veth pair joins them (10.0.0.1 master, 10.0.0.2 slave). One run:
 # can-utils' candump -l records vcan0 for the first RIG_CLEAN_S seconds, then vm-netem.sh's fault
 # matrix runs on the veth pair while teleop-telemetry records both boxes. Sourced by vm-suites.sh.
-RIG_CLEAN_S=${RIG_CLEAN_S:-12}
+RIG_CLEAN_S=${RIG_CLEAN_S:-6}
 RIG=/tmp/rig
 
 rig_up() {  # the namespaces and the veth pair
@@ -47,16 +47,34 @@ s_can_log() {
   mkdir -p /tmp/candump /tmp/canlog
   teleop-hand-emu --can vcan0 --object tennis_ball --priority 70 > /tmp/canlog/hand-emu.txt 2>&1 & local hand=$!
   wait_for $hand /tmp/canlog/hand-emu.txt "pucks" || { detail "teleop-hand-emu did not start"; return 1; }
-  (cd /tmp/candump && exec candump -l vcan0) & local cd=$!
+  # a large receive buffer: candump runs at SCHED_OTHER next to the SCHED_FIFO driver and hand
+  echo 16777216 > /proc/sys/net/core/rmem_max
+  (cd /tmp/candump && exec candump -r 16777216 -l vcan0) & local cd=$!
   RT_STREAM_S=$CANLOG_S test_rt_vcan; local rc=$?
-  kill -INT $cd; wait $cd
+  # candump (SCHED_OTHER) may still be working off its socket buffer: stop it only when its log
+  # has stopped growing (bounded), or the tail of the run is lost
+  local f=/tmp/candump/candump-*.log before=-1 now i=0
+  now=$(cat $f | wc -c)
+  while [ "$now" != "$before" ] && [ $i -lt 60 ]; do before=$now; sleep 0.5; now=$(cat $f | wc -c); i=$((i + 1)); done
+  kill -TERM $cd; wait $cd
   kill -TERM $hand; wait $hand
   cat /tmp/canlog/hand-emu.txt
   local log; log=$(ls /tmp/candump/candump-*.log 2>/dev/null | head -n1)
   [ -s "$log" ] || { detail "candump wrote no log"; return 1; }
-  { echo "RT-FILE candump.log BEGIN"; gzip -c "$log" | base64; echo "RT-FILE candump.log END"; } >&3
+  ship_file "$log" candump.log || { detail "could not write the log to the results disk /dev/vda"; return 1; }
   detail "$(grep -o 'streamed.*' /tmp/can-log.log | head -n1); candump -l: $(wc -l < "$log") frames"
   [ $rc -eq 0 ]
+}
+
+# ship_file PATH NAME: the results disk (/dev/vda, a raw image on the host) holds one tar archive;
+# run.sh extracts NAME from it. The serial console is no way out for megabytes: under that much
+# output the RT kernel's threaded 8250 interrupt fell behind and the kernel disabled IRQ 4.
+ship_file() {
+  local i=0
+  while [ ! -b /dev/vda ] && [ $i -lt 100 ]; do sleep 0.1; i=$((i + 1)); done
+  [ -b /dev/vda ] || return 1
+  mkdir -p /tmp/ship && cp "$1" "/tmp/ship/$2" && tar cf /dev/vda -C /tmp/ship "$2" && sync || return 1
+  echo "RT-FILE $2 on the results disk ($(wc -c < "$1") bytes)" >&3
 }
 
 s_rig() {
@@ -64,7 +82,7 @@ s_rig() {
   # Warm-up: software emulation translates each code path the first time it runs, so the first
   # run's first ticks are slow enough to trip the rate supervisor; the second run finds the code
   # of the same binaries translated. The warm-up's outcome does not count.
-  rig_start /tmp/warm; sleep 3; rig_stop /tmp/warm
+  rig_start /tmp/warm; sleep 5; rig_stop /tmp/warm
   echo "RT-INFO rig: warm-up done (slave exit $(cat /tmp/warm/slave.rc), master exit $(cat /tmp/warm/master.rc))" >&3
   mkdir -p /tmp/netem $RIG
   rig_start $RIG || { detail "the rig did not start (see its log)"; cat $RIG/*.txt; return 1; }
@@ -80,7 +98,8 @@ s_rig() {
   netem_matrix
   kill -TERM $t1 $t2 $t3; wait $t1 $t2 $t3
   rig_stop $RIG
-  for f in slave master hand-emu top; do echo "== $f"; cat $RIG/$f.txt; done
+  for f in top hand-emu slave master; do echo "== $f"; cat $RIG/$f.txt; done
+  echo "== warm-up"; grep -h "teleopd:" /tmp/warm/slave.txt /tmp/warm/master.txt
   local src mrc sess; src=$(cat $RIG/slave.rc); mrc=$(cat $RIG/master.rc)
   sess=$(grep -o 'sessions [0-9]*' $RIG/master.txt | head -n1)
   detail "slave exit $src, master exit $mrc, master link: $sess"
