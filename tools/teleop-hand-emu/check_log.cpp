@@ -1,6 +1,7 @@
 #include "tools/teleop-hand-emu/check_log.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
@@ -36,7 +37,7 @@ int check_log(const std::string& path, double min_stream_s) {
         std::fprintf(stderr, "teleop-hand-emu: cannot read %s\n", path.c_str());
         return 2;
     }
-    std::uint64_t lines = 0, frames = 0, bad = 0, requests = 0, error_frames = 0;
+    std::uint64_t lines = 0, frames = 0, bad = 0, requests = 0, error_frames = 0, get_p = 0, get_sg = 0;
     std::uint64_t set_points[4] = {}, replies[4] = {};
     rt::Nanos first = -1, last = 0, stream_first = -1, stream_last = 0, prev_request = -1, worst_gap = 0;
     std::string line, first_problem;
@@ -58,6 +59,7 @@ int check_log(const std::string& path, double min_stream_s) {
         }
         if (is_request(e.f)) {
             ++requests;
+            ++(e.f.id == kGetPositionGroup ? get_p : get_sg);
             if (prev_request >= 0) worst_gap = std::max(worst_gap, e.t - prev_request);
             prev_request = e.t;
         }
@@ -89,6 +91,25 @@ int check_log(const std::string& path, double min_stream_s) {
         std::printf("FAIL: the hand streamed %.2f s, less than %.1f s\n", stream, min_stream_s);
         status = 1;
     }
+    // The two-tick schedule, whatever the tick rate: GET P and GET SG alternate, and every digit
+    // gets one set-point per two ticks (docs/can-schedule.md); 2 % slack for the ends of the log.
+    auto near = [](double a, double b) { return std::abs(a - b) <= 0.02 * std::max(a, b) + 2; };
+    std::printf("schedule: GET P %llu, GET SG %llu; set-points per digit per request %.3f %.3f %.3f %.3f (0.5 expected)\n",
+                static_cast<unsigned long long>(get_p), static_cast<unsigned long long>(get_sg),
+                requests ? static_cast<double>(set_points[0]) / static_cast<double>(requests) : 0.0,
+                requests ? static_cast<double>(set_points[1]) / static_cast<double>(requests) : 0.0,
+                requests ? static_cast<double>(set_points[2]) / static_cast<double>(requests) : 0.0,
+                requests ? static_cast<double>(set_points[3]) / static_cast<double>(requests) : 0.0);
+    if (!near(static_cast<double>(get_p), static_cast<double>(get_sg))) {
+        std::printf("FAIL: GET P and GET SG do not alternate\n");
+        status = 1;
+    }
+    for (int d = 0; d < 4; ++d)
+        if (!near(2.0 * static_cast<double>(set_points[d]), static_cast<double>(requests))) {
+            std::printf("FAIL: digit %d: %llu set-points for %llu requests, not one per two ticks\n", d,
+                        static_cast<unsigned long long>(set_points[d]), static_cast<unsigned long long>(requests));
+            status = 1;
+        }
     for (int d = 0; d < 4; ++d)
         if (set_points[d] == 0 || replies[d] == 0) {
             std::printf("FAIL: digit %d has no set-points or no replies in the log\n", d);

@@ -2,8 +2,8 @@
 // capture from the rig) with the project's own parser (can::parse_line) and measures the hand's
 // 1 kHz schedule in it (docs/can-schedule.md): how long the driver streamed, the request rate
 // (GET P to group 5 on even ticks, GET SG to group 13 on odd ones), each digit's set-point rate, the
-// pucks' replies, the longest gap between requests. Fails on a line that does not parse, or when
-// the streaming lasted less than the minimum.
+// pucks' replies, the longest gap between requests. Fails on a line that does not parse, when the
+// streaming lasted less than the minimum, or when the two-tick schedule's shape is not there.
 #pragma once
 
 #include <string>
