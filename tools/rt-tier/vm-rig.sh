@@ -25,7 +25,7 @@ wait_for() {  # wait_for PID FILE PATTERN: poll (bounded) until FILE holds PATTE
 
 # rig_start DIR: hand emulator, slave, master; sets HAND SLAVE MASTER; 1 if one did not start
 rig_start() {
-  local out=$1; mkdir -p "$out"
+  local out=$1; mkdir -p "$out"; MASTER= SLAVE= HAND=
   teleop-hand-emu --can vcan0 --object tennis_ball --priority 85 > "$out/hand-emu.txt" 2>&1 & HAND=$!
   wait_for $HAND "$out/hand-emu.txt" "pucks" || { echo "teleop-hand-emu did not start"; return 1; }
   teleopd --config /rt/rig-slave.toml > "$out/slave.txt" 2>&1 & SLAVE=$!
@@ -34,9 +34,13 @@ rig_start() {
   wait_for $MASTER "$out/master.txt" "running" || { echo "the master did not start"; return 1; }
 }
 rig_stop() {  # rig_stop DIR: SIGTERM in reverse order; exit codes in DIR/{master,slave}.rc
-  kill -TERM $MASTER 2>/dev/null; wait $MASTER; echo $? > "$1/master.rc"
-  kill -TERM $SLAVE 2>/dev/null; wait $SLAVE; echo $? > "$1/slave.rc"
-  kill -TERM $HAND 2>/dev/null; wait $HAND
+  local p name
+  for name in MASTER SLAVE HAND; do
+    eval p=\$$name
+    [ -n "$p" ] || { echo none > "$1/$(echo $name | tr A-Z a-z).rc"; continue; }  # never a bare wait
+    kill -TERM "$p" 2>/dev/null; wait "$p"; echo $? > "$1/$(echo $name | tr A-Z a-z).rc"
+  done
+  MASTER= SLAVE= HAND=
 }
 
 # can-log: the slave's CAN loop code (barrett::Hand on SocketCanBus, test_rt_vcan with
@@ -85,7 +89,14 @@ s_rig() {
   rig_start /tmp/warm; sleep 5; rig_stop /tmp/warm
   echo "RT-INFO rig: warm-up done (slave exit $(cat /tmp/warm/slave.rc), master exit $(cat /tmp/warm/master.rc))" >&3
   mkdir -p /tmp/netem $RIG
-  rig_start $RIG || { detail "the rig did not start (see its log)"; cat $RIG/*.txt; return 1; }
+  # The slave's hand start-up waits 5 ms for each puck's answer (HandConfig::probe_timeout, not a
+  # config key): under emulation a late answer fails it now and then. One more try, not more.
+  if ! rig_start $RIG; then
+    cat $RIG/*.txt; rig_stop $RIG
+    grep -q "did not answer .* within" $RIG/slave.txt || { detail "the rig did not start (see its log)"; return 1; }
+    echo "the slave's hand start-up timed out (emulation): one more try"
+    rig_start $RIG || { detail "the rig did not start, twice (see its log)"; cat $RIG/*.txt; return 1; }
+  fi
   sleep $((RIG_CLEAN_S / 2))
   top -b -n 1 | head -n 25 > $RIG/top.txt   # who has the emulated CPUs, for the log
   sleep $((RIG_CLEAN_S - RIG_CLEAN_S / 2))
