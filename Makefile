@@ -68,6 +68,7 @@ deps.tools/teleop-plot      :=
 deps.tools/teleop-telemetry := ipc
 deps.tools/udp-relay        := ipc/link
 deps.tools/teleop-ctl       := ipc control rt/config
+deps.tools/teleop-hand-emu  := drivers/hand_emu
 # test directories (each suite also links tests/support and -lcmocka)
 deps.tests/rt               := rt
 deps.tests/rt/config        := rt/config
@@ -79,6 +80,7 @@ deps.tests/drivers/barrett  := drivers/hand_emu
 deps.tests/drivers/falcon   := drivers/falcon_emu
 deps.tests/system           := rt/app tools/common
 deps.tests/tools            :=
+deps.tests/rt-tier          := drivers/hand_emu
 
 # ---- programs a suite runs ----------------------------------------------------------------------
 # Built (default variant, which is what every variant's suite runs) before the suite, in every variant.
@@ -181,7 +183,17 @@ layers:
 NPROC := $(shell nproc 2>/dev/null || echo 2)
 test: deps layers
 	@$(MAKE) --no-print-directory $(if $(filter -j%,$(MAKEFLAGS)),,-j$(NPROC)) all $(ASAN_TESTS) $(TSAN_TESTS)
-	@tests/run-suites.sh build/tests:default build/asan/tests:asan build/tsan/tests:tsan
+	@status=0; tests/run-suites.sh build/tests:default build/asan/tests:asan build/tsan/tests:tsan || status=1; \
+	 rt=0; $(MAKE) --no-print-directory test-rt || { rt=1; status=1; }; \
+	 read p f < build/suites.tally; \
+	 echo "make test ran the CMocka suites ($$p passed, $$f failed) and the real-kernel tier ($$([ $$rt = 0 ] && echo PASS || echo FAIL))"; \
+	 echo "total: $$((p + 1 - rt)) passed, $$((f + rt)) failed"; exit $$status
+
+# The real-kernel tier: PREEMPT_RT, SocketCAN on vcan, netem, under qemu (docs/rt-tier.md).
+.PHONY: test-rt
+RT_BINS := $(addprefix build/bin/,teleopd teleop-hand-emu teleop-telemetry teleop-keygen teleop-latency) build/tests/test_rt_vcan
+test-rt: deps $(RT_BINS)
+	@tools/rt-tier/run.sh
 
 test-default: $(TESTS)
 	@tests/run-suites.sh build/tests:default

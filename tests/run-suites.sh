@@ -9,9 +9,10 @@ for spec in "$@"; do
   for t in "$dir"/test_*; do
     [ -x "$t" ] || continue
     echo "== [$label] $(basename "$t")"
-    if "$t"; then passed=$((passed+1)); else failed=$((failed+1)); failures+=("[$label] $(basename "$t")"); fi
+    if timeout --kill-after=10 "${SUITE_TIMEOUT:-1200}" "$t"; then passed=$((passed+1)); else failed=$((failed+1)); failures+=("[$label] $(basename "$t")"); fi
   done
 done
 for f in "${failures[@]}"; do echo "FAILED suite: $f"; done
 echo "suites: $passed passed, $failed failed"
+mkdir -p build && echo "$passed $failed" > build/suites.tally
 [ "$failed" -eq 0 ]
