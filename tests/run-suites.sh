@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs every CMocka suite binary in the given directories (DIR:LABEL ...), prints each suite's
-# output, then one tally line "N passed, N failed" over all suites. Exit status 1 if any failed.
+# output, then one tally line "N passed, N failed" over all suites (also left in build/suites.tally).
+# A suite running longer than SUITE_TIMEOUT seconds (default 1200) is killed and counted failed.
 set -uo pipefail
 passed=0; failed=0; failures=()
 for spec in "$@"; do
