@@ -218,6 +218,7 @@ LnValue interpolate(const LnValue& m, const LnValue& z, const LnValue& p, double
 
 HcEstimate HcEstimator::estimate() const noexcept {
     HcEstimate out;
+    out.target_rel_std = cfg_.converged_rel_std;
     const bool fixed = m_ < 3;
     int best = 0;
     for (int j = 1; j < m_; ++j)
@@ -276,8 +277,9 @@ HcEstimate HcEstimator::estimate() const noexcept {
     out.stiffness_rel_std = secant ? out.k_secant_rel_std : out.k_rel_std;
     const double ratio = out.stiffness_rel_std / cfg_.converged_rel_std;
     out.confidence = 1.0 / (1.0 + ratio * ratio);
-    out.converged = out.updates >= cfg_.min_updates && out.stiffness > 0.0 && !out.at_grid_edge &&
-                    out.stiffness_rel_std <= cfg_.converged_rel_std;
+    out.usable = out.updates >= cfg_.min_updates && out.stiffness > 0.0 && std::isfinite(out.stiffness) &&
+                 !out.at_grid_edge && out.stiffness_rel_std <= kUsableFactor * cfg_.converged_rel_std;
+    out.converged = out.usable && out.stiffness_rel_std <= cfg_.converged_rel_std;
     return out;
 }
 

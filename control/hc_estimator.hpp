@@ -37,7 +37,12 @@ struct HcEstimate {
     double residual_rms = 0.0; // N*m, RMS a-posteriori residual per update
     int updates = 0;
     bool at_grid_edge = false; // the cost minimum sits on the edge of the bank grid (n or onset)
-    bool converged = false;
+    bool converged = false;    // this finger alone: stiffness_rel_std <= target_rel_std (and usable)
+    // Enough to enter Eq. (6): min_updates, a positive stiffness, an interior bank minimum and a
+    // 1-sigma within kUsableFactor x target_rel_std. The object's K_s is judged on the mean
+    // (aggregate_stiffness), not finger by finger: docs/estimator.md "Confidence and the converged flag".
+    bool usable = false;
+    double target_rel_std = 0.0;  // EstimatorConfig::converged_rel_std, the bar Eq. (6)'s mean must pass
     double confidence = 0.0;   // 1 / (1 + (stiffness_rel_std / converged_rel_std)^2), 0.5 at the threshold
 };
 
@@ -62,6 +67,10 @@ struct EstimatorCounters {
     std::uint64_t replayed = 0;        // samples fed on a later tick than they arrived on (the
                                        // first-touch history and its catch-up)
 };
+
+// A finger whose own 1-sigma is more than this many times the convergence bar has too little data
+// to count (it touched briefly); one that close to the bar counts, and the mean decides.
+inline constexpr double kUsableFactor = 3.0;
 
 class HcEstimator {
 public:

@@ -74,26 +74,56 @@ void kp_ramps_between_grasps(void**) {
     assert_true(near(s.current(), 400.0 * kDeg, 1e-9));
 }
 
+// A finger's estimate as HcEstimator::estimate() reports it, with its own 1-sigma.
+HcEstimate finger(double stiffness, double rel_std) {
+    HcEstimate x;
+    x.stiffness = stiffness;
+    x.stiffness_rel_std = rel_std;
+    x.target_rel_std = 0.05;
+    x.usable = rel_std <= kUsableFactor * x.target_rel_std;
+    x.converged = rel_std <= x.target_rel_std;
+    return x;
+}
+
 void eq6_mean_of_contacting_fingers(void**) {
     const MappingConfig m;
-    std::array<HcEstimate, kFingers> e{};
-    for (auto& x : e) {
-        x.converged = true;
-        x.stiffness_rel_std = 0.01;
-    }
-    e[0].stiffness = 3.7;
-    e[1].stiffness = 4.2;
-    e[2].stiffness = 4.7;
+    std::array<HcEstimate, kFingers> e{finger(3.7, 0.01), finger(4.2, 0.01), finger(4.7, 0.01)};
     ObjectStiffness s = aggregate_stiffness(e, {true, true, true}, m);
     assert_true(s.valid && s.fingers == 3);
     assert_true(near(s.ks_si, 4.2) && near(s.ks_paper, 400.0));  // the median object
     s = aggregate_stiffness(e, {true, false, true}, m);  // F2 never touched
     assert_true(s.fingers == 2 && near(s.ks_si, 4.2));
-    e[2].converged = false;                              // F3 touched but did not converge
+    e[2].usable = e[2].converged = false;                // F3 touched too briefly to count
     s = aggregate_stiffness(e, {true, true, true}, m);
     assert_true(s.fingers == 2 && near(s.ks_si, 3.95) && near(s.ks_paper, 3.95 * 400.0 / 4.2));
     e[0].stiffness = NAN;
-    e[1].converged = false;
+    e[1].usable = e[1].converged = false;
+    s = aggregate_stiffness(e, {true, true, true}, m);
+    assert_false(s.valid);
+    assert_int_equal(s.fingers, 0);
+}
+
+// The bar is on the object's K_s (the mean that sets k_p), not on each finger: three fingers at
+// 6 % each (none converged alone, what a 2 N, 1 s hold leaves on the tennis ball) give a mean at
+// 3.5 %, valid and from all three; the old per-finger rule had no finger to average and aborted.
+// One finger at 6 % alone is not enough, and a finger just under the bar does not make the
+// object's K_s its own value (that selection kept the fingers whose k came out high: +11.7 %).
+void eq6_bar_on_the_mean(void**) {
+    const MappingConfig m;
+    std::array<HcEstimate, kFingers> e{finger(5.3, 0.06), finger(5.5, 0.06), finger(5.9, 0.06)};
+    ObjectStiffness s = aggregate_stiffness(e, {true, true, true}, m);
+    assert_true(s.valid);
+    assert_int_equal(s.fingers, 3);
+    assert_true(near(s.ks_si, 5.5666666666666667, 1e-12));
+    assert_true(near(s.rel_std, 0.06 * std::sqrt(5.3 * 5.3 + 5.5 * 5.5 + 5.9 * 5.9) / 3.0 / s.ks_si, 1e-12));
+    assert_true(s.rel_std < 0.04);
+    s = aggregate_stiffness(e, {true, false, false}, m);  // one finger at 6 %: not converged
+    assert_false(s.valid);
+    assert_int_equal(s.fingers, 1);
+    e[2] = finger(6.5, 0.049);                            // one just under the bar: still the mean
+    s = aggregate_stiffness(e, {true, true, true}, m);
+    assert_true(s.valid && s.fingers == 3 && near(s.ks_si, (5.3 + 5.5 + 6.5) / 3.0, 1e-12));
+    e = {finger(5.3, 0.16), finger(5.5, 0.16), finger(5.9, 0.16)};  // beyond 3x the bar: no data yet
     s = aggregate_stiffness(e, {true, true, true}, m);
     assert_false(s.valid);
     assert_int_equal(s.fingers, 0);
@@ -222,6 +252,7 @@ int main() {
         cmocka_unit_test(kp_is_clamped),
         cmocka_unit_test(kp_ramps_between_grasps),
         cmocka_unit_test(eq6_mean_of_contacting_fingers),
+        cmocka_unit_test(eq6_bar_on_the_mean),
         cmocka_unit_test(eq11_and_the_clutch),
         cmocka_unit_test(caps_and_coordination_stop_closing_only),
         cmocka_unit_test(bad_grip_input_moves_nothing),
