@@ -70,7 +70,7 @@ static void precontact_cap_over_seeds(void**) {
     double worst = 0.0;
     for (unsigned seed = 1; seed <= 20; ++seed) {
         sys_test::Rig rig;
-        const bool built = rig.build(R"(["toy_egg"])", 1, "", "", seed);
+        const bool built = rig.build(R"(["toy-egg"])", 1, "", "", seed);
         if (!built) std::fprintf(stderr, "build: %s\n", rig.error.c_str());
         assert_true(built);
         rig.run(30 * rt::kSecond);
