@@ -11,8 +11,9 @@
 // 80/80 trials on seeds 1-20 and on 101-120 (worst error 7.5 % and 9.4 %); before the mean was judged
 // instead of each finger, 76/80 on 1-20 (tennis ball: 2 not converged, 2 at +11.5 / +11.7 %).
 //
-// Runtime: a seed is ~2 s in the default build and ~6 s under ASan, so ASan runs a reduced sweep
-// (kAsanSeeds) with the same bound. SYS_SWEEP_FIRST=N starts the sweep at seed N (default 1).
+// Runtime (measured on the shared 2-core box): 20 seeds take 27-49 s in the default build; under
+// ASan a seed takes ~3 s, so 20 would add a minute: ASan runs 4 seeds (12 s) with the same bound
+// (all but one). SYS_SWEEP_FIRST=N starts the sweep at seed N (default 1).
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -28,7 +29,7 @@ using namespace teleop;
 namespace {
 
 #if defined(__SANITIZE_ADDRESS__)
-constexpr unsigned kSeeds = 4;  // kAsanSeeds: ~25 s under ASan
+constexpr unsigned kSeeds = 4;  // reduced under ASan: ~12 s
 #else
 constexpr unsigned kSeeds = 20;
 #endif
