@@ -17,7 +17,7 @@ PROJECT_BINS=(build/bin/teleopd build/bin/teleop-hand-emu build/bin/teleop-telem
 HOST_BINS=(/usr/sbin/ip /usr/sbin/tc /usr/bin/candump /usr/bin/cangen /usr/bin/cyclictest)
 
 rm -rf "$root"
-mkdir -p "$root"/{bin,sbin,etc,proc,sys,dev,tmp,run,lib/modules,rt,var/run}
+mkdir -p "$root"/{bin,sbin,etc/teleop,proc,sys,dev,tmp,run,lib/modules,rt,var/run}
 cp /bin/busybox "$root/bin/busybox"
 : > "$root/lib/modules/order"
 # the resolved load order is cached next to the unpacked kernel, keyed by the module list
@@ -46,6 +46,7 @@ for b in "${PROJECT_BINS[@]}"; do copy_with_libs "$b" /bin; done
 for b in "${HOST_BINS[@]}"; do copy_with_libs "$b" /usr/bin; done
 cp "$here/init" "$root/init"
 cp "$here"/vm-*.sh "$here"/*.toml "$root/rt/"
+cp "$here/../deploy/objects.toml" "$root/etc/teleop/objects.toml"
 chmod +x "$root/init"
 echo "$RT_KERNEL_PKG $RT_KERNEL_VERSION" > "$root/etc/rt-kernel"
 (cd "$root" && find . | cpio -o -H newc --quiet | gzip -1) > "$out"

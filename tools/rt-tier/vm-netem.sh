@@ -91,7 +91,7 @@ s_netem() {
   [ -s /tmp/netem/windows ] || { detail "the rig did not run the fault matrix"; return 1; }
   if [ "$(cat $RIG/slave.rc)" != 0 ] || [ "$(cat $RIG/master.rc)" != 0 ]; then
     detail "the rig's boxes stopped early (slave exit $(cat $RIG/slave.rc), master exit $(cat $RIG/master.rc)): nothing to evaluate"
-    grep -q "missed its deadlines\|device fault" $RIG/slave.txt $RIG/master.txt && return 75
+    grep -q "deadlines in a row\|stalled for\|device fault" $RIG/slave.txt $RIG/master.txt && return 75
     return 1
   fi
   local n=0 bad=0 name args on off line

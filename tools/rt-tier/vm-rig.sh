@@ -26,7 +26,7 @@ wait_for() {  # wait_for PID FILE PATTERN: poll (bounded) until FILE holds PATTE
 # rig_start DIR: hand emulator, slave, master; sets HAND SLAVE MASTER; 1 if one did not start
 rig_start() {
   local out=$1; mkdir -p "$out"; MASTER= SLAVE= HAND=
-  teleop-hand-emu --can vcan0 --object tennis_ball --priority 85 > "$out/hand-emu.txt" 2>&1 & HAND=$!
+  teleop-hand-emu --can vcan0 --object tennis-ball --priority 85 > "$out/hand-emu.txt" 2>&1 & HAND=$!
   wait_for $HAND "$out/hand-emu.txt" "pucks" || { echo "teleop-hand-emu did not start"; return 1; }
   teleopd --config /rt/rig-slave.toml > "$out/slave.txt" 2>&1 & SLAVE=$!
   wait_for $SLAVE "$out/slave.txt" "running" || { echo "the slave did not start"; return 1; }
@@ -49,7 +49,7 @@ rig_stop() {  # rig_stop DIR: SIGTERM in reverse order; exit codes in DIR/{maste
 CANLOG_S=${CANLOG_S:-12}
 s_can_log() {
   mkdir -p /tmp/candump /tmp/canlog
-  teleop-hand-emu --can vcan0 --object tennis_ball --priority 70 > /tmp/canlog/hand-emu.txt 2>&1 & local hand=$!
+  teleop-hand-emu --can vcan0 --object tennis-ball --priority 70 > /tmp/canlog/hand-emu.txt 2>&1 & local hand=$!
   wait_for $hand /tmp/canlog/hand-emu.txt "pucks" || { detail "teleop-hand-emu did not start"; return 1; }
   # a large receive buffer: candump runs at SCHED_OTHER next to the SCHED_FIFO driver and hand
   echo 16777216 > /proc/sys/net/core/rmem_max
@@ -117,8 +117,8 @@ s_rig() {
   [ "$src" = 0 ] && [ "$mrc" = 0 ] && [ -n "$sess" ] && [ "$sess" != "sessions 0" ] && return 0
   # Exit 6 with "missed its deadlines": the rate supervisor stopped a box because the emulated CPU
   # cannot run two 1 kHz boxes in time -- the environment, not a functional failure: SLOW
-  if grep -q "missed its deadlines" $RIG/slave.txt $RIG/master.txt && { [ "$src" = 6 ] || [ "$mrc" = 6 ]; }; then
-    detail "slave exit $src, master exit $mrc: $(grep -ho 'loop [a-z-]* missed its deadlines' $RIG/slave.txt $RIG/master.txt | tr '\n' ';') the emulated CPU is too slow for two 1 kHz boxes"
+  if grep -q "deadlines in a row\\|stalled for" $RIG/slave.txt $RIG/master.txt && { [ "$src" = 6 ] || [ "$mrc" = 6 ]; }; then
+    detail "slave exit $src, master exit $mrc: $(grep -ho 'loop [a-z-]* \(missed [0-9]* deadlines\|stalled for [0-9]* ms\)' $RIG/slave.txt $RIG/master.txt | tr '\n' ';') the emulated CPU is too slow for two 1 kHz boxes"
     return 75
   fi
   # Exit 7 (device fault) after the slave's own hand loop overran: replies cannot come on a

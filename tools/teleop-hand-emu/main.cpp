@@ -24,7 +24,6 @@
 #include "drivers/can/fd_bridge.hpp"
 #include "drivers/hand_emu/hand_emu.hpp"
 #include "drivers/hand_emu/objects.hpp"
-#include "rt/config/config.hpp"
 #include "tools/teleop-hand-emu/check_log.hpp"
 
 using namespace teleop;
@@ -36,11 +35,12 @@ void on_signal(int) { g_stop = 1; }
 
 void usage(FILE* out) {
     std::fprintf(out,
-                 "usage: teleop-hand-emu --can IFNAME [--object NAME] [--seed N] [--duration S]\n"
+                 "usage: teleop-hand-emu --can IFNAME [--objects FILE] [--object NAME] [--seed N] [--duration S]\n"
                  "       teleop-hand-emu --check-log FILE [--min-seconds S]\n"
                  "  the emulated BarrettHand BH8-280 (pucks 11..14, physics, object) on a SocketCAN\n"
                  "  interface, e.g. vcan0, or can0 with a loop-back cable to the host's adapter\n"
-                 "  --object NAME  plush_doll, ocean_ball, tennis_ball, toy_egg, water_bottle (default: none)\n"
+                 "  --objects FILE the objects file (default /etc/teleop/objects.toml, as make install puts it)\n"
+                 "  --object NAME  an object of that file, e.g. tennis-ball (default: none)\n"
                  "  --seed N       seed of the strain-gauge noise (default 1)\n"
                  "  --duration S   stop after S seconds (default: until SIGINT/SIGTERM)\n"
                  "  --priority P   run at SCHED_FIFO priority P (1-99; default: SCHED_OTHER), so the\n"
@@ -57,15 +57,6 @@ rt::Nanos mono() {
     return static_cast<rt::Nanos>(ts.tv_sec) * rt::kSecond + ts.tv_nsec;
 }
 
-// The config's object names (emulation.objects), ids 1..5 as hand_emu::ObjectId.
-bool parse_object(const std::string& s, hand_emu::ObjectId* out) {
-    int id = 1;
-    for (const char* name : config::kObjectNames) {
-        if (s == name) return *out = static_cast<hand_emu::ObjectId>(id), true;
-        ++id;
-    }
-    return false;
-}
 
 // A raw CAN socket that receives what a hand puck would: every data frame except the pucks'
 // own group replies (those come from us, and CAN_RAW does not loop our own frames back anyway).
@@ -98,6 +89,7 @@ int main(int argc, char** argv) {
     double duration_s = 0, min_stream_s = 10;
     int priority = 0;
     std::string check_path;
+    std::string objects_path = "/etc/teleop/objects.toml", object_name;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
         const bool has_value = i + 1 < argc;
@@ -118,11 +110,10 @@ int main(int argc, char** argv) {
             char* end = nullptr;
             priority = static_cast<int>(std::strtol(argv[++i], &end, 10));
             if (*end != '\0' || priority < 1 || priority > 99) return std::fprintf(stderr, "teleop-hand-emu: --priority wants 1-99, got '%s'\n", argv[i]), 2;
+        } else if (a == "--objects" && has_value) {
+            objects_path = argv[++i];
         } else if (a == "--object" && has_value) {
-            if (!parse_object(argv[++i], &hc.object)) {
-                std::fprintf(stderr, "teleop-hand-emu: unknown object '%s' (see --help)\n", argv[i]);
-                return 2;
-            }
+            object_name = argv[++i];
         } else if (a == "--seed" && has_value) {
             char* end = nullptr;
             hc.seed = std::strtoull(argv[++i], &end, 10);
@@ -138,6 +129,20 @@ int main(int argc, char** argv) {
         }
     }
     if (!check_path.empty()) return hand_emu_tool::check_log(check_path, min_stream_s);
+    hand_emu::ObjectTable objects;
+    if (!object_name.empty()) {
+        std::string load_error;
+        if (!hand_emu::load_objects(objects_path, &objects, &load_error)) {
+            std::fprintf(stderr, "teleop-hand-emu: %s\n", load_error.c_str());
+            return 2;
+        }
+        hc.object = objects.find(object_name);
+        if (hc.object == nullptr) {
+            std::fprintf(stderr, "teleop-hand-emu: %s has no object '%s'; it has: %s\n", objects_path.c_str(),
+                         object_name.c_str(), objects.names().c_str());
+            return 2;
+        }
+    }
     if (ifname.empty()) {
         std::fprintf(stderr, "teleop-hand-emu: --can IFNAME or --check-log FILE is required\n");
         usage(stderr);
@@ -167,7 +172,7 @@ int main(int argc, char** argv) {
     hand_emu::HandEmu hand(bus, hc);
     can::FdBridge bridge(bus, fd);
     std::printf("teleop-hand-emu: BarrettHand pucks 11..14 on %s, object %s\n", ifname.c_str(),
-                hand_emu::object_name(hc.object));
+                hc.object != nullptr ? hc.object->name.c_str() : "none");
     std::fflush(stdout);
 
     // The bus's virtual time follows CLOCK_MONOTONIC: wait for a host frame or the hand's next
