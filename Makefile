@@ -56,7 +56,7 @@ deps.tests/support          :=
 # programs
 deps.rt/teleopd             := rt/app
 deps.tools/bench-can        := drivers/hand_emu
-deps.tools/bench-control    := control
+deps.tools/bench-control    := control drivers/hand_emu
 deps.tools/bench-falcon     := drivers/falcon_emu
 deps.tools/bench-latency    := rt
 deps.tools/bench-link       := rt/app
