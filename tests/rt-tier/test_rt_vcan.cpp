@@ -23,6 +23,7 @@
 #include <thread>
 #include <unistd.h>
 
+#include "drivers/hand_emu/bridged.hpp"
 #include "drivers/barrett/hand.hpp"
 #include "drivers/can/emu_bus.hpp"
 #include "drivers/can/fd_bridge.hpp"
@@ -226,10 +227,7 @@ static void interface_down_then_up_mid_stream(void**) {
     auto sock = open_bus();
     Peer hand_port;
     can::EmuBus bus;
-    hand_emu::HandEmuConfig hc;
-    hc.q0 = {0.05, 0.05, 0.05, 0.05};
-    hc.wake_silence = 5 * rt::kMillisecond;
-    hc.hi_silence = 20 * rt::kMillisecond;
+    const hand_emu::HandEmuConfig hc = hand_emu::bridged_hand_config();
     hand_emu::HandEmu hand(bus, hc);
     can::FdBridge bridge(bus, hand_port.fd);
     std::atomic<bool> stop{false};
@@ -249,12 +247,10 @@ static void interface_down_then_up_mid_stream(void**) {
         std::lock_guard<std::mutex> g(hand_mu);
         return hand.truth(0).angle;
     };
-    barrett::HandConfig dc;
+    barrett::HandConfig dc = hand_emu::bridged_driver_config();
     dc.probe_timeout = 50 * rt::kMillisecond;  // real time in software emulation: generous
     dc.wake_wait = 100 * rt::kMillisecond;
     dc.get_timeout = 500 * rt::kMillisecond;
-    dc.hi_silence = 50 * rt::kMillisecond;
-    dc.hi_poll = 20 * rt::kMillisecond;
     dc.miss_limit = 1000000;  // replies late under emulation are not what this test is about
     barrett::Hand driver(*sock, dc);
     const std::string e = driver.start();

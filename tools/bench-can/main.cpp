@@ -19,6 +19,7 @@
 #include <ctime>
 #include <vector>
 
+#include "drivers/hand_emu/bridged.hpp"
 #include "drivers/barrett/hand.hpp"
 #include "drivers/can/emu_bus.hpp"
 #include "drivers/can/fd_bridge.hpp"
@@ -122,18 +123,10 @@ SocketpairResult socketpair_tick_ns(int ticks, double overhead_ns) {
     std::string err;
     auto sock = can::SocketCanBus::from_fd(sv[0], &err);
     can::EmuBus bus;
-    hand_emu::HandEmuConfig hc;
-    hc.q0 = {0.05, 0.05, 0.05, 0.05};
-    hc.wake_silence = 5 * rt::kMillisecond;
-    hc.hi_silence = 20 * rt::kMillisecond;
+    const hand_emu::HandEmuConfig hc = hand_emu::bridged_hand_config();
     hand_emu::HandEmu hand(bus, hc);
     can::FdBridge bridge(bus, sv[1]);
-    barrett::HandConfig dc;
-    dc.probe_timeout = 20 * rt::kMillisecond;
-    dc.wake_wait = 50 * rt::kMillisecond;
-    dc.get_timeout = 200 * rt::kMillisecond;
-    dc.hi_silence = 50 * rt::kMillisecond;
-    dc.hi_poll = 20 * rt::kMillisecond;
+    barrett::HandConfig dc = hand_emu::bridged_driver_config();
     barrett::Hand driver(*sock, dc);
     std::atomic<bool> stop{false};
     std::thread runner([&] {  // start-up in real time against the bridge

@@ -15,6 +15,7 @@
 #include <thread>
 #include <unistd.h>
 
+#include "drivers/hand_emu/bridged.hpp"
 #include "drivers/barrett/hand.hpp"
 #include "drivers/can/emu_bus.hpp"
 #include "drivers/can/fd_bridge.hpp"
@@ -43,19 +44,11 @@ static void hand_over_socketcan_backend(void**) {
     assert_non_null(sock.get());
 
     can::EmuBus bus;
-    hand_emu::HandEmuConfig hc;
-    hc.q0 = {0.05, 0.05, 0.05, 0.05};
-    hc.wake_silence = 5 * rt::kMillisecond;
-    hc.hi_silence = 20 * rt::kMillisecond;
+    const hand_emu::HandEmuConfig hc = hand_emu::bridged_hand_config();
     hand_emu::HandEmu hand(bus, hc);
     can::FdBridge bridge(bus, sv[1]);
 
-    barrett::HandConfig dc;
-    dc.probe_timeout = 20 * rt::kMillisecond;
-    dc.wake_wait = 50 * rt::kMillisecond;
-    dc.get_timeout = 200 * rt::kMillisecond;
-    dc.hi_silence = 50 * rt::kMillisecond;
-    dc.hi_poll = 20 * rt::kMillisecond;
+    barrett::HandConfig dc = hand_emu::bridged_driver_config();
     dc.miss_limit = 1000;
     barrett::Hand driver(*sock, dc);
 
