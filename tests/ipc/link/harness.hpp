@@ -72,6 +72,13 @@ struct Rig {
         slave.send(now, report);
         ++ticks;
     }
+    // Both directions lose everything (a cable pulled, a box killed) or nothing.
+    void cut(bool on) {
+        LinkFaults f;
+        f.loss = on ? 1.0 : 0.0;
+        link.set_faults_a_to_b(f);
+        link.set_faults_b_to_a(f);
+    }
     void run(int n) {
         for (int i = 0; i < n; ++i) tick();
     }

@@ -20,12 +20,6 @@ bool has(const std::vector<std::string>& lines, const std::string& what) {
     return false;
 }
 
-void cut(Rig& r, bool on) {
-    LinkFaults f;
-    f.loss = on ? 1.0 : 0.0;
-    r.link.set_faults_a_to_b(f);
-    r.link.set_faults_b_to_a(f);
-}
 
 }  // namespace
 
@@ -39,7 +33,7 @@ static void both_boxes_log_up_lost_resumed(void**) {
     assert_true(has(s, "link: session up (epoch 1, peer 10.0.0.1:5001)"));
     assert_true(has(s, "safe state left"));
 
-    cut(r, true);  // the master killed, as far as the slave can tell
+    r.cut(true);  // the master killed, as far as the slave can tell
     r.run(30);
     s = sl.poll(r.slave.counters(), r.now + rt::kSecond);
     m = ml.poll(r.master.counters(), r.now + rt::kSecond);
@@ -47,7 +41,7 @@ static void both_boxes_log_up_lost_resumed(void**) {
     assert_true(has(s, "link: safe state entered"));
     assert_true(has(m, "link: lost (timeout"));
 
-    cut(r, false);
+    r.cut(false);
     r.run(30);
     s = sl.poll(r.slave.counters(), r.now + 2 * rt::kSecond);
     assert_true(has(s, "link: resumed: session up (epoch 2, peer 10.0.0.1:5001)"));

@@ -35,12 +35,6 @@ std::vector<Bytes> hellos_of_earlier_runs(int n) {
     return out;
 }
 
-void cut(Rig& r, bool on) {
-    LinkFaults f;
-    f.loss = on ? 1.0 : 0.0;
-    r.link.set_faults_a_to_b(f);
-    r.link.set_faults_b_to_a(f);
-}
 
 }  // namespace
 
@@ -52,9 +46,9 @@ static void replayed_handshakes_never_end_a_live_session(void**) {
     // Earlier sessions of this pair, so there are acks (and hellos) of this very slave to replay.
     r.run(10);
     for (int s = 0; s < 3; ++s) {
-        cut(r, true);
+        r.cut(true);
         r.run(30);
-        cut(r, false);
+        r.cut(false);
         r.run(30);
     }
     assert_int_equal(r.slave.epoch(), 4);
