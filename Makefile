@@ -1,7 +1,8 @@
 # teleop firmware: one non-recursive Makefile.
 #
 # Conventions (nothing below needs editing when a file is added; a new directory needs its row):
-#   library module  every directory (rt/ drivers/ control/ ipc/ tools/common/ tests/support/) that holds .cpp
+#   library module  every directory (rt/ drivers/ control/ ipc/ tools/common/ tests/support/, and
+#                   rt/world/, the emulated world outside the product) that holds .cpp
 #                   files and no main.cpp; its .cpp files become build/<variant>/lib/<module>.a
 #   program         every directory under rt/ tools/ that holds main.cpp; all .cpp files in it become
 #                   build/bin/<dirname> (sanitizer variants: build/<variant>/bin/<dirname>)
@@ -40,8 +41,8 @@ VARIANTS      := default asan tsan
 # are not modules and need not be listed.
 deps.rt                     :=
 deps.rt/config              := control
-deps.rt/app                 := rt rt/config control ipc ipc/link drivers/barrett drivers/hand_emu drivers/falcon \
-                               drivers/falcon_emu
+deps.rt/app                 := rt rt/config control ipc ipc/link drivers/barrett drivers/can drivers/falcon drivers/usb
+deps.rt/world               := rt/app drivers/hand_emu drivers/falcon_emu
 deps.ipc                    :=
 deps.ipc/link               := rt
 deps.control                :=
@@ -54,12 +55,12 @@ deps.drivers/falcon_emu     := drivers/falcon
 deps.tools/common           := ipc
 deps.tests/support          :=
 # programs
-deps.rt/teleopd             := rt/app
+deps.rt/teleopd             := rt/app rt/world
 deps.tools/bench-can        := drivers/hand_emu
-deps.tools/bench-control    := control
+deps.tools/bench-control    := control drivers/hand_emu
 deps.tools/bench-falcon     := drivers/falcon_emu
 deps.tools/bench-latency    := rt
-deps.tools/bench-link       := rt/app
+deps.tools/bench-link       := rt/world
 deps.tools/bench-ring       := ipc
 deps.tools/teleop-demo      := tools/common rt/config drivers/hand_emu ipc/link
 deps.tools/teleop-keygen    := ipc/link
@@ -77,7 +78,7 @@ deps.tests/control          := control drivers/hand_emu
 deps.tests/drivers/can      := drivers/can
 deps.tests/drivers/barrett  := drivers/hand_emu
 deps.tests/drivers/falcon   := drivers/falcon_emu
-deps.tests/system           := rt/app tools/common
+deps.tests/system           := rt/world tools/common
 deps.tests/tools            :=
 
 # ---- programs a suite runs ----------------------------------------------------------------------

@@ -11,6 +11,8 @@ cd "$root" || { echo "layers: cannot enter $root" >&2; exit 2; }
 # An include of the emulated world: any *_emu/ directory (drivers/hand_emu, drivers/falcon_emu)
 # or a world directory or header (issue 10 §1 gives the world its own box).
 WORLD='^"([^"]*/)?([a-z0-9_]+_emu/|world[/._])'
+# An emulator's own headers (drivers/*_emu/): the world (rt/world/) is their only user in rt/.
+EMU='^"([^"]*/)?[a-z0-9_]+_emu/'
 # The product: rt/ substrate, ipc/, control/, drivers/; not the applications, emulators or world.
 PRODUCT='^(rt|ipc|control|drivers)/'
 NOT_PRODUCT='^rt/(app|teleopd)/|^drivers/[a-z0-9_]+_emu/|(^|/)world/'
@@ -28,11 +30,13 @@ rule control-pure    fail     '^control/'     ''             '.'             '^(
      'control/ includes only the C++ standard library (<name>), Eigen and control/'
 rule rt-vocabulary   fail     '^(drivers|ipc)/' ''           '^"rt/'         '^"rt/(time|step)\.hpp"$' \
      'drivers/ and ipc/ take from rt/ only its vocabulary, rt/time.hpp and rt/step.hpp'
-rule rt-substrate    fail     '^rt/'          '^rt/(app|teleopd)/' '^"rt/(app|teleopd)/' '' \
+rule rt-substrate    fail     '^rt/'          '^rt/(app|teleopd|world)/' '^"rt/(app|teleopd)/' '' \
      'the rt/ substrate includes nothing of the applications (rt/app, rt/teleopd)'
-# TODO(issue 10 §1): the emulated world moves out of rt/app and rt/teleopd; then make this "fail".
-rule app-world-free  pending  '^rt/(app|teleopd)/' '(^|/)world/' "$WORLD"   '' \
-     'application code never includes the emulated world (pending: issue 10 §1)'
+rule app-world-free  fail     '^rt/app/'      ''             "$WORLD"        '' \
+     'the application (rt/app) never includes the emulated world or an emulator (issue 10 §1)'
+# teleopd assembles a box: with emulated devices it builds the world first, through rt/world only.
+rule teleopd-via-world fail   '^rt/teleopd/'  ''             "$EMU"          '' \
+     'teleopd builds the emulated world through rt/world, never from an emulator directly'
 
 failed=0 pending=0
 include_re='^[[:space:]]*#[[:space:]]*include[[:space:]]*([<"][^>"]*[>"])'

@@ -15,8 +15,8 @@ EstimatorLoop::EstimatorLoop(const control::ControlConfig& cfg, EstimatorSampleR
 
 void EstimatorLoop::feed(const EstimatorSample& s) noexcept {
     ++counters_.samples;
-    if (s.object_serial != serial_) {  // a new object: theta(0), R(0) again (issue: reset per object)
-        serial_ = s.object_serial;
+    if (s.precontact_serial != serial_) {  // a new object: theta(0), R(0) again (issue: reset per object)
+        serial_ = s.precontact_serial;
         for (auto& e : est_) e.reset();
         touched_ = {};
         ++counters_.resets;
@@ -58,7 +58,7 @@ void EstimatorLoop::step(rt::Nanos) noexcept {
 
     const control::ObjectStiffness ks = control::aggregate_stiffness(e, touched_, mapping_);  // Eq. (6)
     StiffnessReport r;
-    r.object_serial = serial_;
+    r.precontact_serial = serial_;
     r.valid = ks.valid ? 1 : 0;
     r.fingers = static_cast<std::uint8_t>(ks.fingers);
     r.ks_si = ks.ks_si;

@@ -8,14 +8,10 @@
 
 #include "control/config.hpp"
 #include "control/hc_estimator.hpp"
-#include "ipc/spsc_ring.hpp"
 #include "rt/app/messages.hpp"
 #include "rt/step.hpp"
 
 namespace teleop::app {
-
-using EstimatorSampleRing = ipc::SpscRing<EstimatorSample, 512>;
-using StiffnessRing = ipc::SpscRing<StiffnessReport, 16>;
 
 struct EstimatorLoopCounters {
     std::uint64_t samples = 0;

@@ -4,16 +4,7 @@ namespace teleop::app {
 
 void FalconIo::step(rt::Nanos now) noexcept {
     ++counters_.ticks;
-    rt::Nanos t = now;
-    if (emulated_ != nullptr) {
-        t = emulated_->device_time(now);
-        OperatorCommand op;
-        if (operator_in_ != nullptr && latest(*operator_in_, op)) {
-            emulated_->device.set_hand_reference(falcon::Vec3(op.reference[0], op.reference[1], op.reference[2]));
-            emulated_->device.set_buttons(op.buttons);
-        }
-        emulated_->device.step(t);
-    }
+    const rt::Nanos t = clock_.device_time(now);
     if (latest(in_, force_)) {
         last_force_ = now;
         have_force_ = true;
@@ -33,7 +24,8 @@ void FalconIo::step(rt::Nanos now) noexcept {
     g.buttons = s.buttons;
     g.homed = s.homed ? 1 : 0;
     g.valid = s.position_valid && s.fault == falcon::Fault::none ? 1 : 0;
-    g.fault = static_cast<std::uint8_t>(s.fault);
+    // not started is the state before the first tick, not a device fault
+    g.fault = s.fault == falcon::Fault::not_started ? 0 : static_cast<std::uint8_t>(s.fault);
     if (!out_.try_push(g)) ++counters_.samples_dropped;
 }
 

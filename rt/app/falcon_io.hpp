@@ -1,29 +1,14 @@
-// The master's device loop (highest priority): the Falcon driver's 1 kHz USB tick, with the
-// emulated Falcon (and the scripted operator's hand holding its grip) in front of it when there is
-// no real one. Publishes the grip every tick, applies the newest force from the control loop; if
+// The master's device loop (highest priority): the Falcon driver's 1 kHz USB tick on the device's
+// time (DeviceClock). Publishes the grip every tick, applies the newest force from the control loop; if
 // the control loop goes quiet for `force_timeout`, the force goes to zero here, at the device.
 #pragma once
 
 #include "drivers/falcon/falcon_driver.hpp"
-#include "drivers/falcon_emu/falcon_emulator.hpp"
-#include "ipc/spsc_ring.hpp"
-#include "rt/app/device_timeline.hpp"
+#include "rt/app/device_clock.hpp"
 #include "rt/app/messages.hpp"
 #include "rt/step.hpp"
 
 namespace teleop::app {
-
-using GripRing = ipc::SpscRing<GripSample, 64>;
-using ForceRing = ipc::SpscRing<ForceCommand, 64>;
-using OperatorRing = ipc::SpscRing<OperatorCommand, 64>;
-
-// The emulated Falcon on its own virtual time line, mapped onto loop time.
-struct EmulatedFalcon {
-    falcon_emu::FalconEmulator device;
-    DeviceTimeline timeline;
-    explicit EmulatedFalcon(const falcon_emu::EmulatorConfig& cfg) : device(cfg) {}
-    rt::Nanos device_time(rt::Nanos now) noexcept { return timeline.map(now, device.now()); }
-};
 
 struct FalconIoCounters {
     std::uint64_t ticks = 0;
@@ -33,20 +18,18 @@ struct FalconIoCounters {
 
 class FalconIo final : public rt::Step {
 public:
-    FalconIo(falcon::FalconDriver& driver, EmulatedFalcon* emulated, GripRing& out, ForceRing& in,
-             OperatorRing* operator_in, rt::Nanos force_timeout = 20 * rt::kMillisecond) noexcept
-        : driver_(driver), emulated_(emulated), out_(out), in_(in), operator_in_(operator_in),
-          force_timeout_(force_timeout) {}
+    FalconIo(falcon::FalconDriver& driver, DeviceClock& clock, GripRing& out, ForceRing& in,
+             rt::Nanos force_timeout = 20 * rt::kMillisecond) noexcept
+        : driver_(driver), clock_(clock), out_(out), in_(in), force_timeout_(force_timeout) {}
 
     void step(rt::Nanos now) noexcept override;
     const FalconIoCounters& counters() const noexcept { return counters_; }
 
 private:
     falcon::FalconDriver& driver_;
-    EmulatedFalcon* emulated_;
+    DeviceClock& clock_;
     GripRing& out_;
     ForceRing& in_;
-    OperatorRing* operator_in_;
     rt::Nanos force_timeout_;
     rt::Nanos last_force_ = 0;
     bool have_force_ = false;

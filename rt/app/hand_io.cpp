@@ -4,15 +4,8 @@ namespace teleop::app {
 
 void HandIo::step(rt::Nanos now) noexcept {
     ++counters_.ticks;
-    rt::Nanos t = now;
-    if (emulated_ != nullptr) {
-        t = emulated_->bus_time(now);
-        emulated_->advance(t);
-    }
-    if (latest(in_, setpoint_)) {
-        ++counters_.setpoints;
-        if (emulated_ != nullptr) emulated_->place(setpoint_.object_serial);
-    }
+    const rt::Nanos t = clock_.device_time(now);
+    if (latest(in_, setpoint_)) ++counters_.setpoints;
     switch (setpoint_.action) {
         case HandAction::kFollow:
             for (int d = 0; d < barrett::kDigits; ++d) {
@@ -49,10 +42,6 @@ void HandIo::step(rt::Nanos now) noexcept {
     }
     s.hand_state = static_cast<std::uint8_t>(hand_.state());
     s.fault = hand_.state() == barrett::HandState::kFault ? 1 : 0;
-    if (emulated_ != nullptr) {
-        s.object = emulated_->object();
-        for (int d = 0; d < kFingers; ++d) s.true_torque[static_cast<std::size_t>(d)] = emulated_->hand().truth(d).torque;
-    }
     if (!out_.try_push(s)) ++counters_.samples_dropped;
 }
 

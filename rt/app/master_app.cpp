@@ -1,6 +1,5 @@
 #include "rt/app/master_app.hpp"
 
-#include "drivers/usb/emulated_device.hpp"
 #include "drivers/usb/libusb_device.hpp"
 
 namespace teleop::app {
@@ -23,16 +22,12 @@ std::unique_ptr<MasterApp> MasterApp::create(const config::TeleopConfig& cfg, Ma
 
     falcon::FalconConfig fc;
     fc.loader.firmware_path = cfg.falcon_firmware;
-    if (cfg.falcon.emulated) {
-        falcon_emu::EmulatorConfig ec;
-        ec.seed = cfg.emulation.seed;
-        ec.firmware_loaded = true;  // the project ships no firmware: the emulated DSP already runs it
-        app->emulated_ = std::make_unique<EmulatedFalcon>(ec);
-        app->opener_ = std::make_unique<usb::EmulatedOpener>(app->emulated_->device);
-    } else {
+    app->opener_ = opt.opener;
+    if (app->opener_ == nullptr) {
         usb::LibusbSelector sel;
         sel.index = cfg.falcon.usb_index;
-        app->opener_ = std::make_unique<usb::LibusbOpener>(sel);
+        app->own_opener_ = std::make_unique<usb::LibusbOpener>(sel);
+        app->opener_ = app->own_opener_.get();
     }
     if (const std::string e = falcon::validate(fc); !e.empty()) {
         *error = e;
@@ -45,32 +40,21 @@ std::unique_ptr<MasterApp> MasterApp::create(const config::TeleopConfig& cfg, Ma
     MasterControlConfig mc;
     mc.control = cfg.control;
     mc.variable_mapping = cfg.mapping == config::Mapping::kVariable;
-    opt.demo.button_of = mc.button_of;
-    opt.demo.trials = cfg.emulation.trials;
-    OperatorRing* op_ring = nullptr;
-    if (scripted) {
-        app->operator_ = std::make_unique<DemoOperator>(opt.demo);
-        op_ring = &app->operator_ring_;
-    }
-    app->falcon_io_ = std::make_unique<FalconIo>(*app->driver_, app->emulated_.get(), app->grip_, app->force_, op_ring);
-    app->control_ = std::make_unique<MasterControl>(mc, *app->link_.endpoint, app->grip_, app->force_,
-                                                    app->operator_.get(), op_ring);
+    DeviceClock& clock = opt.clock != nullptr ? *opt.clock : app->loop_time_;
+    app->falcon_io_ = std::make_unique<FalconIo>(*app->driver_, clock, app->grip_, app->force_);
+    app->control_ = std::make_unique<MasterControl>(mc, *app->link_.endpoint, app->grip_, app->force_, app->view_);
+    app->commands_ = std::make_unique<MasterCommands>(*app->control_, cfg.control.mapping);
+    app->commanded_ = std::make_unique<CommandedLoop>(*app->control_, *app->commands_, app->inbox_);
     return app;
 }
 
 std::string MasterApp::start() { return driver_->start(); }
 
-void MasterApp::attach_commands(ipc::CommandRing& ring, ipc::ChannelWriter* acks) {
-    commands_ = std::make_unique<MasterCommands>(*control_, cfg_.control.mapping);
-    commanded_control_ = std::make_unique<ipc::CommandedStep>(*control_, ring, *commands_, acks);
-}
-
 std::vector<LoopSpec> MasterApp::loops() {
     const config::RtSettings& r = cfg_.rt;
-    rt::Step* control = commanded_control_ ? static_cast<rt::Step*>(commanded_control_.get()) : control_.get();
     return {
         {falcon_io_.get(), "falcon-io", rt::kMillisecond, r.io.priority, r.io.cpu},
-        {control, "master-link", rt::kMillisecond, r.link.priority, r.link.cpu},
+        {commanded_.get(), "master-link", rt::kMillisecond, r.link.priority, r.link.cpu},
     };
 }
 

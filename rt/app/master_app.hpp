@@ -1,5 +1,6 @@
-// The master box: Novint Falcon (real on USB, or emulated with a scripted operator holding the
-// grip), the link to the slave, and two loops: Falcon I/O (1 kHz) and control + link (1 kHz).
+// The master box: the Novint Falcon on USB (or whatever device the options give: the emulated
+// world's, rt/world/), the link to the slave, and two loops: Falcon I/O (1 kHz) and control + link
+// (1 kHz), which takes the experimenter's commands before each tick.
 #pragma once
 
 #include <memory>
@@ -10,7 +11,8 @@
 #include "drivers/usb/device.hpp"
 #include "ipc/command_drain.hpp"
 #include "rt/app/box_commands.hpp"
-#include "rt/app/demo_operator.hpp"
+#include "rt/app/command_inbox.hpp"
+#include "rt/app/device_clock.hpp"
 #include "rt/app/falcon_io.hpp"
 #include "rt/app/link_setup.hpp"
 #include "rt/app/loop_spec.hpp"
@@ -22,7 +24,8 @@ namespace teleop::app {
 struct MasterOptions {
     link::Datagram* datagram = nullptr;  // nullptr: the config's UDP socket
     std::uint64_t nonce_seed = 0;        // 0: system RNG
-    DemoOperatorConfig demo;             // the scripted operator's manner (emulation.operator = "exp2")
+    usb::Opener* opener = nullptr;       // nullptr: libusb, the config's devices.falcon_usb_index
+    DeviceClock* clock = nullptr;        // the device's time; nullptr: loop time
 };
 
 class MasterApp {
@@ -35,8 +38,12 @@ public:
     void request_precontact() noexcept { control_->request_precontact(); }
     // Start-up, before loops(): the control loop takes the experimenter's commands off `ring`
     // before each tick and acknowledges them on `acks` (docs/commands.md).
-    void attach_commands(ipc::CommandRing& ring, ipc::ChannelWriter* acks);
-    bool stop_requested() const noexcept { return commands_ && commands_->stop_requested(); }
+    void attach_commands(ipc::CommandRing& ring, ipc::ChannelWriter* acks) { commanded_->attach(ring, acks); }
+    bool stop_requested() const noexcept { return commands_->stop_requested(); }
+    // The station's side: the view the control loop publishes every tick (one reader), and the
+    // in-process command inbox (one writer), drained like the experimenter's ring.
+    MasterViewRing& published_view() noexcept { return view_; }
+    CommandInbox& inbox() noexcept { return inbox_; }
     // After the loops stopped: zero force on the Falcon, close it.
     void shutdown() noexcept;
 
@@ -45,25 +52,24 @@ public:
     const FalconIo& falcon_io() const noexcept { return *falcon_io_; }
     const falcon::FalconDriver& falcon() const noexcept { return *driver_; }
     const link::Endpoint& link() const noexcept { return *link_.endpoint; }
-    const DemoOperator* demo() const noexcept { return operator_.get(); }
-    const EmulatedFalcon* emulated() const noexcept { return emulated_.get(); }
 
 private:
     MasterApp() = default;
 
     config::TeleopConfig cfg_;
-    std::unique_ptr<EmulatedFalcon> emulated_;
-    std::unique_ptr<usb::Opener> opener_;
+    std::unique_ptr<usb::Opener> own_opener_;  // the rig's (libusb)
+    usb::Opener* opener_ = nullptr;
+    LoopTime loop_time_;
     std::unique_ptr<falcon::FalconDriver> driver_;
     LinkParts link_;
     GripRing grip_;
     ForceRing force_;
-    OperatorRing operator_ring_;
-    std::unique_ptr<DemoOperator> operator_;
+    MasterViewRing view_;
+    CommandInbox inbox_;
     std::unique_ptr<FalconIo> falcon_io_;
     std::unique_ptr<MasterControl> control_;
     std::unique_ptr<MasterCommands> commands_;
-    std::unique_ptr<ipc::CommandedStep> commanded_control_;
+    std::unique_ptr<CommandedLoop> commanded_;
 };
 
 }  // namespace teleop::app

@@ -5,13 +5,12 @@
 namespace teleop::app {
 
 MasterControl::MasterControl(const MasterControlConfig& cfg, link::Endpoint& link, GripRing& grip_in,
-                             ForceRing& force_out, OperatorScript* script, OperatorRing* operator_out) noexcept
+                             ForceRing& force_out, MasterViewRing& view_out) noexcept
     : cfg_(cfg),
       link_(link),
       grip_in_(grip_in),
       force_out_(force_out),
-      script_(script),
-      operator_out_(operator_out),
+      view_out_(view_out),
       mapper_(cfg.control.mapping),
       force_(cfg.control.force, cfg.control.mapping),
       precontact_(cfg.control.precontact, cfg.control.force, cfg.control.mapping),
@@ -65,14 +64,7 @@ void MasterControl::step(rt::Nanos now) noexcept {
     view_.link_up = d.state == link::LinkState::kUp;
     view_.force_scale = d.force_scale;
 
-    if (script_ != nullptr) {
-        const OperatorScript::Output op = script_->tick(view_);
-        if (op.start_precontact) request_precontact();
-        if (operator_out_ != nullptr && !operator_out_->try_push(op.hand)) ++counters_.operator_dropped;
-        if (script_->finished()) script_done_.store(true, std::memory_order_relaxed);
-    }
-    if (grip_.fault != 0 && grip_.fault != static_cast<std::uint8_t>(falcon::Fault::not_started))
-        device_fault_.store(true, std::memory_order_relaxed);
+    if (grip_.fault != 0) device_fault_.store(true, std::memory_order_relaxed);
 
     const link::SlaveReport& r = link_.report();
     if (d.resync) view_.ready = false;  // new session: wait for the slave's angles
@@ -148,6 +140,7 @@ void MasterControl::step(rt::Nanos now) noexcept {
     c.k_p = view_.k_p;
     link_.send(now, c);
     publish(now);
+    view_out_.try_push(view_);  // nobody reading (the rig without a display): the ring stays full
 }
 
 void MasterControl::publish(rt::Nanos now) noexcept {

@@ -2,7 +2,8 @@
 // buttons -> motion mapping with the current k_p (Eq. 11) -> finger targets to the slave; the
 // slave's finger forces -> force feedback (Eq. 12) -> Falcon force, scaled to zero when the link is
 // down. K_s arrives from the slave and sets k_p here (Eq. 9/14) through the pre-contact machine,
-// ramped between grasps. The operator is a person on the rig, or a script in the emulated world.
+// ramped between grasps. Each tick the loop publishes its view (what the station shows the
+// operator); who reads it, a display or the emulated world's scripted operator, it never knows.
 #pragma once
 
 #include <array>
@@ -15,7 +16,7 @@
 #include "control/motion_map.hpp"
 #include "control/precontact.hpp"
 #include "ipc/link/endpoint.hpp"
-#include "rt/app/falcon_io.hpp"
+#include "rt/app/messages.hpp"
 #include "rt/app/telemetry.hpp"
 #include "rt/step.hpp"
 
@@ -28,7 +29,7 @@ struct MasterControlConfig {
     std::array<std::uint8_t, 4> button_of{0x08, 0x04, 0x02, 0x01};
 };
 
-// Everything the loop knows, for telemetry, the recorder and the scripted operator.
+// Everything the loop knows, for telemetry and the station: published every tick (MasterViewRing).
 struct MasterView {
     rt::Nanos t = 0;
     bool homed = false, grip_valid = false, link_up = false, ready = false;
@@ -49,20 +50,11 @@ struct MasterView {
     link::SlaveState slave_state = link::SlaveState::kIdle;
 };
 
-// A scripted operator (emulated world): reads the view, moves the hand holding the grip.
-class OperatorScript {
-public:
-    virtual ~OperatorScript() = default;
-    struct Output {
-        OperatorCommand hand;
-        bool start_precontact = false;
-    };
-    virtual Output tick(const MasterView& view) noexcept = 0;
-    virtual bool finished() const noexcept { return false; }
-};
+// The published view: the control loop writes one per tick, one reader takes the newest.
+using MasterViewRing = ipc::SpscRing<MasterView, 4>;
 
 struct MasterControlCounters {
-    std::uint64_t ticks = 0, stale_grip = 0, force_dropped = 0, operator_dropped = 0;
+    std::uint64_t ticks = 0, stale_grip = 0, force_dropped = 0;
     std::uint64_t precontacts = 0, kp_changes = 0;
     double max_f_m = 0.0;  // N, the largest force feedback commanded
 };
@@ -70,7 +62,7 @@ struct MasterControlCounters {
 class MasterControl final : public rt::Step {
 public:
     MasterControl(const MasterControlConfig& cfg, link::Endpoint& link, GripRing& grip_in, ForceRing& force_out,
-                  OperatorScript* script = nullptr, OperatorRing* operator_out = nullptr) noexcept;
+                  MasterViewRing& view_out) noexcept;
 
     void step(rt::Nanos now) noexcept override;
     // From any thread (a signal handler, a tool): start a pre-contact on the next tick.
@@ -89,7 +81,6 @@ public:
     // From any thread (the rate supervisor): zero force and hold the slave from the next tick on.
     void trip() noexcept { tripped_.store(true, std::memory_order_relaxed); }
     // For teleopd's main thread, while the loops run.
-    bool script_done() const noexcept { return script_done_.load(std::memory_order_relaxed); }
     bool device_fault() const noexcept { return device_fault_.load(std::memory_order_relaxed); }
 
     const MasterView& view() const noexcept { return view_; }
@@ -104,8 +95,7 @@ private:
     link::Endpoint& link_;
     GripRing& grip_in_;
     ForceRing& force_out_;
-    OperatorScript* script_;
-    OperatorRing* operator_out_;
+    MasterViewRing& view_out_;
     control::MotionMapper mapper_;
     control::ForceMapper force_;
     control::PreContact precontact_;
@@ -118,7 +108,6 @@ private:
     ipc::ChannelWriter* tm_control_ = nullptr;
     ipc::ChannelWriter* tm_link_ = nullptr;
     std::atomic<bool> tripped_{false};
-    std::atomic<bool> script_done_{false};
     std::atomic<bool> device_fault_{false};
 };
 

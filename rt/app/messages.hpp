@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 
+#include "ipc/spsc_ring.hpp"
 #include "rt/time.hpp"
 
 namespace teleop::app {
@@ -20,9 +21,6 @@ struct HandSample {
     std::uint8_t torque_valid = 0;           // bit i: finger i's torque is a measurement
     std::uint8_t hand_state = 0;             // barrett::HandState
     std::uint8_t fault = 0;                  // non-zero: the driver reported a fault
-    // Emulated world only (zeros on the rig): the physics' ground truth, for telemetry and scoring.
-    std::uint32_t object = 0;                // object id in the hand: 1-based position in the objects file
-    std::array<double, kFingers> true_torque{};
 };
 
 enum class HandAction : std::uint8_t { kFollow, kHold, kIdle };
@@ -31,7 +29,6 @@ enum class HandAction : std::uint8_t { kFollow, kHold, kIdle };
 struct HandSetpoint {
     HandAction action = HandAction::kHold;
     std::array<double, kAxes> target{};      // rad, used with kFollow
-    std::uint32_t object_serial = 0;         // emulated world: a change places the next object
 };
 
 // Slave: control loop -> estimator loop, every tick (the estimator needs every 1 kHz sample).
@@ -41,12 +38,12 @@ struct EstimatorSample {
     std::array<double, kFingers> contact_angle{};
     std::uint8_t in_contact = 0;             // bit i
     std::uint8_t estimating = 0;             // the master's mode is pre-contact
-    std::uint32_t object_serial = 0;         // a change resets the estimators (new object)
+    std::uint32_t precontact_serial = 0;     // a change (a new pre-contact) resets the estimators
 };
 
 // Slave: estimator loop -> control loop, when it changes.
 struct StiffnessReport {
-    std::uint32_t object_serial = 0;
+    std::uint32_t precontact_serial = 0;
     std::uint8_t valid = 0;
     std::uint8_t fingers = 0;                // N of Eq. (6)
     double ks_si = 0.0;
@@ -64,7 +61,7 @@ struct GripSample {
     std::uint8_t buttons = 0;                // kButton* mask
     std::uint8_t homed = 0;
     std::uint8_t valid = 0;                  // FK converged, no fault
-    std::uint8_t fault = 0;
+    std::uint8_t fault = 0;                  // falcon::Fault, 0: none
 };
 
 // Master: control loop -> Falcon I/O loop, every tick.
@@ -72,11 +69,13 @@ struct ForceCommand {
     std::array<double, 3> force{};           // N, Falcon frame
 };
 
-// Master, emulated world only: the scripted operator (control loop) -> the emulated Falcon's hand.
-struct OperatorCommand {
-    std::array<double, 3> reference{};       // m, where the operator's hand wants the grip
-    std::uint8_t buttons = 0;
-};
+// The rings between the loops: sized to ride out a stalled consumer for the times given.
+using HandSampleRing = ipc::SpscRing<HandSample, 256>;  // 256 ms of hand ticks
+using HandSetpointRing = ipc::SpscRing<HandSetpoint, 64>;
+using EstimatorSampleRing = ipc::SpscRing<EstimatorSample, 512>;
+using StiffnessRing = ipc::SpscRing<StiffnessReport, 16>;
+using GripRing = ipc::SpscRing<GripSample, 64>;
+using ForceRing = ipc::SpscRing<ForceCommand, 64>;
 
 // Drains a ring and keeps the newest item: loops that only need the latest value use this.
 template <class Ring, class T>

@@ -1,5 +1,5 @@
 // What the product's command handling knows of the emulated world: it can be asked to place a
-// named object next. The world (rt/app/emulated_hand.hpp) implements it; the product never
+// named object next. The world (rt/world/emulated_hand.hpp) implements it; the product never
 // includes the world, and on the rig there is none (a null ObjectWorld*).
 #pragma once
 

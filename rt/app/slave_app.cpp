@@ -20,16 +20,8 @@ std::unique_ptr<SlaveApp> SlaveApp::create(const config::TeleopConfig& cfg, Slav
 
     barrett::HandConfig hc;
     hc.can_log_path = cfg.can_log_file;
-    can::Bus* bus = nullptr;
-    if (cfg.hand.emulated) {
-        hand_emu::HandEmuConfig ec;
-        ec.seed = cfg.emulation.seed;
-        hand_emu::ObjectTable objects;
-        std::vector<std::uint32_t> trials;
-        if (!load_world_objects(cfg, &objects, &trials, error)) return nullptr;
-        app->emulated_ = std::make_unique<EmulatedHand>(ec, std::move(objects), std::move(trials));
-        bus = &app->emulated_->host();
-    } else {
+    can::Bus* bus = opt.bus;
+    if (bus == nullptr) {
         auto sc = can::SocketCanBus::open(cfg.hand.can_interface, error);
         if (!sc) return nullptr;
         bus = sc.get();
@@ -42,31 +34,29 @@ std::unique_ptr<SlaveApp> SlaveApp::create(const config::TeleopConfig& cfg, Slav
     SlaveControlConfig scc;
     scc.control = cfg.control;
     scc.finger_lever_m = cfg.finger_lever_m;
-    app->hand_io_ = std::make_unique<HandIo>(*app->hand_, app->emulated_.get(), app->hand_samples_, app->setpoints_);
+    DeviceClock& clock = opt.clock != nullptr ? *opt.clock : app->loop_time_;
+    app->hand_io_ = std::make_unique<HandIo>(*app->hand_, clock, app->hand_samples_, app->setpoints_);
     app->control_ = std::make_unique<SlaveControl>(scc, *app->link_.endpoint, app->hand_samples_, app->setpoints_,
-                                                   app->estimator_samples_, app->stiffness_);
+                                                   app->estimator_samples_, app->stiffness_, app->view_);
     app->estimator_ = std::make_unique<EstimatorLoop>(cfg.control, app->estimator_samples_, app->stiffness_);
+    app->commands_ = std::make_unique<SlaveCommands>(opt.objects);
+    app->commanded_io_ = std::make_unique<CommandedLoop>(*app->hand_io_, *app->commands_, app->inbox_);
     return app;
 }
 
 std::string SlaveApp::start() { return hand_->start(); }
 
-void SlaveApp::attach_commands(ipc::CommandRing& ring, ipc::ChannelWriter* acks) {
-    commands_ = std::make_unique<SlaveCommands>(emulated_.get());
-    commanded_io_ = std::make_unique<ipc::CommandedStep>(*hand_io_, ring, *commands_, acks);
-}
-
 std::vector<LoopSpec> SlaveApp::loops() {
     const config::RtSettings& r = cfg_.rt;
-    rt::Step* io = commanded_io_ ? static_cast<rt::Step*>(commanded_io_.get()) : hand_io_.get();
     return {
-        {io, "hand-io", rt::kMillisecond, r.io.priority, r.io.cpu},
+        {commanded_io_.get(), "hand-io", rt::kMillisecond, r.io.priority, r.io.cpu},
         {control_.get(), "slave-link", rt::kMillisecond, r.link.priority, r.link.cpu},
         {estimator_.get(), "estimator", rt::kMillisecond, r.estimator.priority, r.estimator.cpu},
     };
 }
 
-void SlaveApp::shutdown(rt::Nanos t0, bool real_time) noexcept {
+void SlaveApp::shutdown(rt::Nanos t0, bool real_time, rt::Step* device_loop) noexcept {
+    rt::Step& io = device_loop != nullptr ? *device_loop : static_cast<rt::Step&>(*hand_io_);
     // The loops have stopped: this thread owns the hand now. Hold for 50 ms, then idle.
     rt::Nanos t = t0;
     auto run = [&](HandAction a, int ticks) {
@@ -75,14 +65,13 @@ void SlaveApp::shutdown(rt::Nanos t0, bool real_time) noexcept {
             while (hand_samples_.try_pop(drop)) {}
             HandSetpoint sp;
             sp.action = a;
-            sp.object_serial = emulated_ ? emulated_->placed_serial() : 0;
             setpoints_.try_push(sp);
             t += rt::kMillisecond;
             if (real_time) {
                 const timespec ts = rt::to_timespec(t);
                 clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
             }
-            hand_io_->step(t);
+            io.step(t);
         }
     };
     run(HandAction::kHold, 50);

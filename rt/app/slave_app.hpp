@@ -1,5 +1,5 @@
-// The slave box: BarrettHand (real on SocketCAN, or emulated with the paper's objects), the link to
-// the master, and three loops: hand I/O (1 kHz), control + link (1 kHz), estimator (1 kHz feed,
+// The slave box: the BarrettHand on SocketCAN (or whatever bus the options give: the emulated
+// world's, rt/world/), the link to the master, and three loops: hand I/O (1 kHz), control + link (1 kHz), estimator (1 kHz feed,
 // 10 ms RLS step). Built from the config at start-up; nothing in the loops allocates.
 #pragma once
 
@@ -8,10 +8,11 @@
 #include <vector>
 
 #include "drivers/barrett/hand.hpp"
-#include "drivers/hand_emu/objects.hpp"
+#include "drivers/can/bus.hpp"
 #include "ipc/command_drain.hpp"
 #include "rt/app/box_commands.hpp"
-#include "rt/app/emulated_hand.hpp"
+#include "rt/app/command_inbox.hpp"
+#include "rt/app/device_clock.hpp"
 #include "rt/app/estimator_loop.hpp"
 #include "rt/app/hand_io.hpp"
 #include "rt/app/link_setup.hpp"
@@ -24,6 +25,9 @@ namespace teleop::app {
 struct SlaveOptions {
     link::Datagram* datagram = nullptr;       // nullptr: the UDP socket of the config's link section
     std::uint64_t nonce_seed = 0;             // 0: nonces from the system RNG; else deterministic
+    can::Bus* bus = nullptr;                  // nullptr: SocketCAN, the config's devices.can_interface
+    DeviceClock* clock = nullptr;             // the device's time; nullptr: loop time
+    ObjectWorld* objects = nullptr;           // who takes "object NAME" commands; nullptr: refused
 };
 
 class SlaveApp {
@@ -34,13 +38,16 @@ public:
 
     std::string start();  // the hand's start-up sequence (blocking); "" or what failed
     std::vector<LoopSpec> loops();
-    // Start-up, before loops(): the hand-io loop, where the emulated world runs, takes the
+    // Start-up, before loops(): the hand-io loop (where an object placer runs) takes the
     // experimenter's commands off `ring` before each tick and acknowledges them on `acks`.
-    void attach_commands(ipc::CommandRing& ring, ipc::ChannelWriter* acks);
-    bool stop_requested() const noexcept { return commands_ && commands_->stop_requested(); }
+    void attach_commands(ipc::CommandRing& ring, ipc::ChannelWriter* acks) { commanded_io_->attach(ring, acks); }
+    bool stop_requested() const noexcept { return commands_->stop_requested(); }
+    // The view the control loop publishes every tick (one reader).
+    SlaveViewRing& published_view() noexcept { return view_; }
     // After the loops stopped: fingers hold, then idle (the worm drives keep them where they are).
-    // t0: loop time of the last tick; real_time: sleep to each tick (teleopd), else virtual time.
-    void shutdown(rt::Nanos t0, bool real_time) noexcept;
+    // t0: loop time of the last tick; real_time: sleep to each tick (teleopd), else virtual time;
+    // device_loop: the step that ran loops()[0] (nullptr: loops()[0] itself).
+    void shutdown(rt::Nanos t0, bool real_time, rt::Step* device_loop = nullptr) noexcept;
 
     SlaveControl& control() noexcept { return *control_; }
     const SlaveControl& control() const noexcept { return *control_; }
@@ -50,25 +57,26 @@ public:
     const HandIo& hand_io() const noexcept { return *hand_io_; }
     const barrett::Hand& hand() const noexcept { return *hand_; }
     const link::Endpoint& link() const noexcept { return *link_.endpoint; }
-    const EmulatedHand* emulated() const noexcept { return emulated_.get(); }
 
 private:
     SlaveApp() = default;
 
     config::TeleopConfig cfg_;
-    std::unique_ptr<can::Bus> can_;            // SocketCAN on the rig
-    std::unique_ptr<EmulatedHand> emulated_;  // or the emulated hand
+    std::unique_ptr<can::Bus> can_;  // SocketCAN on the rig
+    LoopTime loop_time_;
     std::unique_ptr<barrett::Hand> hand_;
     LinkParts link_;
     HandSampleRing hand_samples_;
     HandSetpointRing setpoints_;
     EstimatorSampleRing estimator_samples_;
     StiffnessRing stiffness_;
+    SlaveViewRing view_;
+    CommandInbox inbox_;  // nothing in-process commands the slave today
     std::unique_ptr<HandIo> hand_io_;
     std::unique_ptr<SlaveControl> control_;
     std::unique_ptr<EstimatorLoop> estimator_;
     std::unique_ptr<SlaveCommands> commands_;
-    std::unique_ptr<ipc::CommandedStep> commanded_io_;
+    std::unique_ptr<CommandedLoop> commanded_io_;
 };
 
 }  // namespace teleop::app

@@ -3,6 +3,7 @@
 #include <cinttypes>
 
 #include "drivers/barrett/convert.hpp"
+#include "drivers/barrett/hand.hpp"
 
 namespace teleop::app {
 
@@ -27,19 +28,20 @@ control::FingerGuardConfig hand_guard_config(const SlaveControlConfig& cfg) noex
     g.finger_clamp_n = force.finger_force_clamp_n;
     // The digit's drive compliance as the emulator models it (the real BH8-280's is UNCONFIRMED,
     // docs/barretthand.md): at F N on the fingertip the worm output is F * lever / k_d ahead.
-    g.compliance_rad_per_n = cfg.finger_lever_m / hand_emu::HandEmuConfig().drive_stiffness;
+    g.compliance_rad_per_n = cfg.finger_lever_m / cfg.drive_stiffness_nm_per_rad;
     return g;
 }
 
 SlaveControl::SlaveControl(const SlaveControlConfig& cfg, link::Endpoint& link, HandSampleRing& hand_in,
                            HandSetpointRing& hand_out, EstimatorSampleRing& est_out,
-                           StiffnessRing& est_in) noexcept
+                           StiffnessRing& est_in, SlaveViewRing& view_out) noexcept
     : cfg_(cfg),
       link_(link),
       hand_in_(hand_in),
       hand_out_(hand_out),
       est_out_(est_out),
       est_in_(est_in),
+      view_out_(view_out),
       contact_{control::ContactDetector(cfg.control.contact), control::ContactDetector(cfg.control.contact),
                control::ContactDetector(cfg.control.contact)},
       guard_(hand_guard_config(cfg)) {}
@@ -71,12 +73,8 @@ void SlaveControl::follow(const link::MasterCommand& cmd) noexcept {
 void SlaveControl::observe(const HandSample& h, bool estimating) noexcept {
     sample_ = h;
     have_sample_ = true;
-    // open between pre-contacts (not during one: the approach itself starts open)
-    if (prev_mode_ != link::Mode::kPreContact && h.angle[0] < kOpenAngle && h.angle[1] < kOpenAngle &&
-        h.angle[2] < kOpenAngle)
-        opened_ = true;
     EstimatorSample e;
-    e.object_serial = serial_;
+    e.precontact_serial = serial_;
     e.estimating = estimating ? 1 : 0;
     for (int i = 0; i < kFingers; ++i) {
         const auto u = static_cast<std::size_t>(i);
@@ -103,13 +101,6 @@ void SlaveControl::step(rt::Nanos now) noexcept {
         if (mode == link::Mode::kPreContact && prev_mode_ != link::Mode::kPreContact) {
             ++serial_;  // a new pre-contact: the estimators start again
             ++counters_.precontacts;
-            // The experimenter can only swap the object while the hand is open: a new pre-contact
-            // after the fingers opened is a new object, one without is a retry on the same one.
-            if (opened_) {
-                ++placed_;
-                ++counters_.trials;
-                opened_ = false;
-            }
         }
         prev_mode_ = mode;
     }
@@ -144,13 +135,12 @@ void SlaveControl::step(rt::Nanos now) noexcept {
         setpoint_.action = HandAction::kHold;
         view_.state = link_.epoch() > 0 ? link::SlaveState::kHolding : link::SlaveState::kIdle;
     }
-    setpoint_.object_serial = placed_;
     if (!hand_out_.try_push(setpoint_)) ++counters_.setpoint_dropped;
 
     latest(est_in_, view_.stiffness);
     // The converged flag can drop for an update or two as data arrives (its threshold is a band on
     // the running std); the last converged K_s of this object stands until a newer one.
-    if (view_.stiffness.valid && view_.stiffness.object_serial == serial_) reported_ = view_.stiffness;
+    if (view_.stiffness.valid && view_.stiffness.precontact_serial == serial_) reported_ = view_.stiffness;
 
     link::SlaveReport r;
     r.state = view_.state;
@@ -160,11 +150,14 @@ void SlaveControl::step(rt::Nanos now) noexcept {
         if (view_.contact[u]) r.contact |= static_cast<std::uint8_t>(1u << i);
     }
     r.angle = sample_.angle;
-    const bool current = reported_.object_serial == serial_ && reported_.valid;
+    const bool current = reported_.precontact_serial == serial_ && reported_.valid;
     r.k_s = current ? reported_.ks_si : 0.0;
     r.k_s_confidence = current ? reported_.confidence : 0.0;
     link_.send(now, r);
     publish(now, estimating);
+    view_.precontacts = serial_;
+    view_.estimating = estimating;
+    view_out_.try_push(view_);  // nobody reading: the ring stays full
 }
 
 void SlaveControl::publish(rt::Nanos now, bool estimating) noexcept {
@@ -176,7 +169,6 @@ void SlaveControl::publish(rt::Nanos now, bool estimating) noexcept {
         for (int i = 0; i < kFingers; ++i)
             if (view_.contact[static_cast<std::size_t>(i)]) t.contact |= static_cast<std::uint8_t>(1u << i);
         t.estimating = estimating ? 1 : 0;
-        t.object = sample_.object;
         t.q1 = sample_.angle[0]; t.q2 = sample_.angle[1]; t.q3 = sample_.angle[2]; t.q_spread = sample_.angle[3];
         t.tau1 = sample_.torque[0]; t.tau2 = sample_.torque[1]; t.tau3 = sample_.torque[2];
         t.f1 = view_.force[0]; t.f2 = view_.force[1]; t.f3 = view_.force[2];
@@ -186,7 +178,6 @@ void SlaveControl::publish(rt::Nanos now, bool estimating) noexcept {
         t.ks_paper = view_.stiffness.ks_paper;
         t.ks_confidence = view_.stiffness.confidence;
         t.k_p = view_.k_p;
-        t.true_tau1 = sample_.true_torque[0]; t.true_tau2 = sample_.true_torque[1]; t.true_tau3 = sample_.true_torque[2];
         const control::GuardCounters& g = guard_.counters();
         t.guard_rejected = g.rejected;
         t.guard_range = g.range;
@@ -201,8 +192,8 @@ void SlaveControl::publish(rt::Nanos now, bool estimating) noexcept {
 void SlaveControl::print_summary(std::FILE* out) const {
     const SlaveControlCounters& c = counters_;
     const control::GuardCounters& g = guard_.counters();
-    std::fprintf(out, "hand: max finger force %.2f N (pre-contact %.2f N), pre-contacts %" PRIu64 ", objects %" PRIu64 "\n",
-                 c.max_force, c.max_precontact_force, c.precontacts, c.trials);
+    std::fprintf(out, "hand: max finger force %.2f N (pre-contact %.2f N), pre-contacts %" PRIu64 "\n",
+                 c.max_force, c.max_precontact_force, c.precontacts);
     std::fprintf(out, "hand guard: closing held at the cap %" PRIu64 " finger-ticks, by coordination %" PRIu64
                       ", clamped to the joint range %" PRIu64 " axis-ticks, rate limited %" PRIu64
                       " axis-ticks, commands rejected (NaN/inf) %" PRIu64 "\n",

@@ -15,7 +15,7 @@
 #include "control/finger_guard.hpp"
 #include "ipc/link/endpoint.hpp"
 #include "rt/app/estimator_loop.hpp"
-#include "rt/app/hand_io.hpp"
+#include "rt/app/messages.hpp"
 #include "rt/app/telemetry.hpp"
 #include "rt/step.hpp"
 
@@ -24,6 +24,9 @@ namespace teleop::app {
 struct SlaveControlConfig {
     control::ControlConfig control;
     double finger_lever_m = 0.05;  // joint torque -> fingertip force F_si = tau / lever
+    // The digit's drive compliance, N·m/rad: the real BH8-280's is UNCONFIRMED (docs/barretthand.md);
+    // this is the value the emulated hand models (drivers/hand_emu HandEmuConfig::drive_stiffness).
+    double drive_stiffness_nm_per_rad = 15.0;
 };
 
 // The guard for the BH8-280: its joint ranges, its pucks' velocity limits, its drive's compliance,
@@ -38,12 +41,12 @@ struct SlaveControlCounters {
     std::uint64_t estimator_dropped = 0;
     std::uint64_t setpoint_dropped = 0;
     std::uint64_t precontacts = 0;     // pre-contacts started (each resets the estimators)
-    std::uint64_t trials = 0;          // those that began with the hand open: a new object
     double max_force = 0.0;            // N, the largest filtered F_si seen (grasp cap check)
     double max_precontact_force = 0.0; // N, the same while the master's mode was pre-contact
 };
 
-// What the loop shows the telemetry (one writer: this loop).
+// What the loop shows the telemetry, and publishes every tick (SlaveViewRing) for whoever
+// watches the slave (the emulated world's experimenter).
 struct SlaveView {
     link::SlaveState state = link::SlaveState::kIdle;
     link::Mode mode = link::Mode::kIdle;
@@ -52,12 +55,17 @@ struct SlaveView {
     std::array<double, kAxes> applied{};
     StiffnessReport stiffness{};
     double k_p = 0.0;
+    std::uint32_t precontacts = 0;  // pre-contacts started so far (each a new estimate)
+    bool estimating = false;        // the master's mode is pre-contact and the link is live
 };
+
+using SlaveViewRing = ipc::SpscRing<SlaveView, 4>;
 
 class SlaveControl final : public rt::Step {
 public:
     SlaveControl(const SlaveControlConfig& cfg, link::Endpoint& link, HandSampleRing& hand_in,
-                 HandSetpointRing& hand_out, EstimatorSampleRing& est_out, StiffnessRing& est_in) noexcept;
+                 HandSetpointRing& hand_out, EstimatorSampleRing& est_out, StiffnessRing& est_in,
+                 SlaveViewRing& view_out) noexcept;
 
     void step(rt::Nanos now) noexcept override;
     // Start-up: where the loop publishes (either may be null).
@@ -86,6 +94,7 @@ private:
     HandSetpointRing& hand_out_;
     EstimatorSampleRing& est_out_;
     StiffnessRing& est_in_;
+    SlaveViewRing& view_out_;
     std::array<control::ContactDetector, kFingers> contact_;
     control::FingerGuard guard_;
     HandSample sample_{};
@@ -93,10 +102,6 @@ private:
     bool have_applied_ = false;
     link::Mode prev_mode_ = link::Mode::kIdle;
     std::uint32_t serial_ = 0;   // pre-contacts: the estimators' object
-    std::uint32_t placed_ = 0;   // objects placed (the emulated experimenter's trial list)
-    bool opened_ = true;         // the fingers were open since the last placement
-    // Open enough to take an object out: below every object's contact angle (docs/objects.md).
-    static constexpr double kOpenAngle = 0.40;
     HandSetpoint setpoint_{};
     StiffnessReport reported_{};  // the K_s sent to the master: this object's last converged one
     SlaveView view_{};

@@ -53,7 +53,6 @@ ipc::Schema slave_schema() {
     F(ch, SlaveSample, mode, "");
     F(ch, SlaveSample, contact, "");
     F(ch, SlaveSample, estimating, "");
-    F(ch, SlaveSample, object, "");
     F(ch, SlaveSample, q1, "rad");
     F(ch, SlaveSample, q2, "rad");
     F(ch, SlaveSample, q3, "rad");
@@ -72,9 +71,6 @@ ipc::Schema slave_schema() {
     F(ch, SlaveSample, ks_paper, "");
     F(ch, SlaveSample, ks_confidence, "");
     F(ch, SlaveSample, k_p, "rad/m");
-    F(ch, SlaveSample, true_tau1, "N*m");
-    F(ch, SlaveSample, true_tau2, "N*m");
-    F(ch, SlaveSample, true_tau3, "N*m");
     F(ch, SlaveSample, guard_rejected, "");
     F(ch, SlaveSample, guard_range, "");
     F(ch, SlaveSample, guard_rate, "");

@@ -17,14 +17,12 @@ namespace teleop::app {
 struct SlaveSample {
     std::int64_t t_ns;
     std::uint8_t state, mode, contact, estimating;
-    std::uint32_t object;  // emulated world: object id in the hand, its 1-based position in the objects file (0 on the rig)
     double q1, q2, q3, q_spread;        // rad
     double tau1, tau2, tau3;            // N·m, strain gauges
     double f1, f2, f3;                  // N, F_si (filtered)
     double target1, target2, target3, target_spread;  // rad, applied set-points
     double ks_si, ks_paper, ks_confidence;
     double k_p;                         // rad/m, as the master sent it
-    double true_tau1, true_tau2, true_tau3;  // emulated world: N·m, the physics' joint torque
     // The guard's interventions so far (control::GuardCounters), by kind.
     std::uint64_t guard_rejected, guard_range, guard_rate, guard_force_cap, guard_coordination;
 };

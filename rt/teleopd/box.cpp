@@ -3,10 +3,10 @@
 #include <cinttypes>
 #include <fstream>
 
-#include "drivers/hand_emu/objects.hpp"
 #include "ipc/command_drain.hpp"
 #include "rt/app/telemetry.hpp"
 #include "rt/teleopd/exit_codes.hpp"
+#include "rt/world/world_telemetry.hpp"
 
 namespace teleop::teleopd {
 namespace {
@@ -36,16 +36,27 @@ std::unique_ptr<Box> Box::create(const config::TeleopConfig& cfg, std::string* e
     const bool master = cfg.role == config::Role::kMaster;
     *exit_code = kLink;  // what create() fails on is the key or the socket; devices come in start()
     if (master) {
-        b->master_ = app::MasterApp::create(cfg, {}, error);
+        app::MasterOptions mo;
+        if (cfg.falcon.emulated) {
+            b->master_world_ = world::MasterWorld::create(cfg, {}, error);
+            if (!b->master_world_) return nullptr;
+            mo = b->master_world_->options();
+        }
+        b->master_ = app::MasterApp::create(cfg, mo, error);
         if (!b->master_) return nullptr;
+        if (b->master_world_) b->master_world_->attach(*b->master_);
     } else {
-        hand_emu::ObjectTable objects;  // the emulated world's objects file and names are config (exit 2)
-        std::vector<std::uint32_t> trials;
-        *exit_code = kConfig;
-        if (cfg.hand.emulated && !app::load_world_objects(cfg, &objects, &trials, error)) return nullptr;
-        *exit_code = kLink;
-        b->slave_ = app::SlaveApp::create(cfg, {}, error);
+        app::SlaveOptions so;
+        if (cfg.hand.emulated) {
+            *exit_code = kConfig;  // the emulated world's objects file and names are config (exit 2)
+            b->slave_world_ = world::SlaveWorld::create(cfg, error);
+            if (!b->slave_world_) return nullptr;
+            *exit_code = kLink;
+            so = b->slave_world_->options();
+        }
+        b->slave_ = app::SlaveApp::create(cfg, so, error);
         if (!b->slave_) return nullptr;
+        if (b->slave_world_) b->slave_world_->attach(*b->slave_);
     }
     *exit_code = kDevice;
     if (const std::string e = master ? b->master_->start() : b->slave_->start(); !e.empty()) {
@@ -55,6 +66,7 @@ std::unique_ptr<Box> Box::create(const config::TeleopConfig& cfg, std::string* e
     *exit_code = kTelemetry;
     ipc::Schema schema = master ? app::master_schema() : app::slave_schema();
     ipc::add_command_channel(schema);
+    if (b->slave_world_) world::add_world_channel(schema);
     auto seg = ipc::Segment::create(telemetry_name(cfg), schema);
     if (!seg) {
         *error = seg.error();
@@ -73,6 +85,15 @@ std::unique_ptr<Box> Box::create(const config::TeleopConfig& cfg, std::string* e
     }
     b->commands_ = std::move(ring).value();
     b->command_tm_ = std::move(acks).value();
+    if (b->slave_world_) {
+        auto w = b->segment_->writer("world");
+        if (!w) {
+            *error = w.error();
+            return nullptr;
+        }
+        b->world_tm_ = std::move(w).value();
+        b->slave_world_->attach_telemetry(&b->world_tm_);
+    }
     if (master) b->master_->attach_commands(*b->commands_, &b->command_tm_);
     else b->slave_->attach_commands(*b->commands_, &b->command_tm_);
     *exit_code = kOk;
@@ -84,7 +105,13 @@ void Box::trip() noexcept {
     else slave_->control().trip();
 }
 
-bool Box::script_done() const noexcept { return master_ && master_->control().script_done(); }
+std::vector<app::LoopSpec> Box::loops() {
+    if (master_world_) return master_world_->loops(master_->loops());
+    if (slave_world_) return slave_world_->loops(slave_->loops());
+    return master_ ? master_->loops() : slave_->loops();
+}
+
+bool Box::script_done() const noexcept { return master_world_ && master_world_->script_done(); }
 
 bool Box::device_fault() const noexcept {
     return master_ ? master_->control().device_fault() : slave_->control().device_fault();
@@ -96,12 +123,13 @@ void Box::flush_logs() noexcept {
 
 void Box::shutdown(rt::Nanos last_tick) noexcept {
     if (master_) master_->shutdown();          // zero force, close the Falcon
-    else slave_->shutdown(last_tick, true);    // hold, then idle
+    else slave_->shutdown(last_tick, true, slave_world_ ? slave_world_->device_loop() : nullptr);  // hold, then idle
 }
 
 void Box::print_summary(std::FILE* out) const {
     if (slave_) {
         slave_->control().print_summary(out);
+        if (slave_world_) slave_world_->print_summary(out);
     } else {
         const app::MasterControlCounters& c = master_->control().counters();
         std::fprintf(out, "falcon: max force feedback %.2f N, pre-contacts %" PRIu64 ", k_p changes %" PRIu64 "\n", c.max_f_m,
@@ -127,17 +155,17 @@ void Box::print_summary(std::FILE* out) const {
 }
 
 bool Box::write_results(const std::string& path, std::string* error) const {
-    if (!master_ || master_->demo() == nullptr) return true;
+    if (!master_world_ || master_world_->demo() == nullptr) return true;
     std::ofstream f(path);
     if (!f) {
         *error = "cannot write " + path;
         return false;
     }
-    const app::DemoOperator& op = *master_->demo();
+    const world::DemoOperator& op = *master_world_->demo();
     f << "trial,done,precontact,abort,ks_si,ks_paper,ks_confidence,k_p_deg_per_m,k_m_n_per_m,squeezes,fitted,attempts,"
          "max_finger_force_n,max_f_m_n,t_start_s,t_end_s\n";
     for (int i = 0; i < op.trials_done(); ++i) {
-        const app::TrialResult& r = op.result(i);
+        const world::TrialResult& r = op.result(i);
         f << i + 1 << ',' << (r.done ? 1 : 0) << ',' << control::to_string(r.precontact) << ','
           << control::to_string(r.abort) << ',' << r.ks_si << ',' << r.ks_paper << ',' << r.ks_confidence << ','
           << r.k_p / control::kRadPerDeg << ',' << r.k_m << ',' << r.squeezes << ',' << r.fitted << ',' << r.attempts << ',' << r.max_finger_force << ','

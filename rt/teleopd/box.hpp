@@ -15,6 +15,8 @@
 #include "rt/app/master_app.hpp"
 #include "rt/app/slave_app.hpp"
 #include "rt/config/config.hpp"
+#include "rt/world/master_world.hpp"
+#include "rt/world/slave_world.hpp"
 
 namespace teleop::teleopd {
 
@@ -27,7 +29,8 @@ public:
     // *exit_code is one of exit_codes.hpp and *error says what to fix.
     static std::unique_ptr<Box> create(const config::TeleopConfig& cfg, std::string* error, int* exit_code);
 
-    std::vector<app::LoopSpec> loops() { return master_ ? master_->loops() : slave_->loops(); }
+    // With an emulated world, the world runs first in the device loop (rt/world/chain.hpp).
+    std::vector<app::LoopSpec> loops();
     void trip() noexcept;
     void request_precontact() noexcept { if (master_) master_->request_precontact(); }
     // Polled by the main thread (relaxed atomics only).
@@ -48,11 +51,14 @@ public:
 
 private:
     config::TeleopConfig cfg_;
+    // The emulated world, built first when the config's devices are emulated; none on the rig.
+    std::unique_ptr<world::MasterWorld> master_world_;
+    std::unique_ptr<world::SlaveWorld> slave_world_;
     std::unique_ptr<app::MasterApp> master_;
     std::unique_ptr<app::SlaveApp> slave_;
     std::unique_ptr<ipc::Segment> segment_;
     std::unique_ptr<ipc::CommandRing> commands_;  // the experimenter's, beside the segment
-    ipc::ChannelWriter control_tm_, link_tm_, loops_tm_, command_tm_;
+    ipc::ChannelWriter control_tm_, link_tm_, loops_tm_, command_tm_, world_tm_;
 };
 
 }  // namespace teleop::teleopd

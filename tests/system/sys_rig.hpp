@@ -1,4 +1,4 @@
-// The system suites' rig: both boxes (rt/app/lockstep_rig.hpp) on one LockstepRunner, with a
+// The system suites' rig: both boxes (rt/world/lockstep_rig.hpp) on one LockstepRunner, with a
 // monitor of the safety invariants and, with SYS_TRACE set, a 50 Hz trace of both views.
 #pragma once
 
@@ -7,7 +7,7 @@
 #include <memory>
 #include <string>
 
-#include "rt/app/lockstep_rig.hpp"
+#include "rt/world/lockstep_rig.hpp"
 #include "rt/lockstep_runner.hpp"
 #include "tests/support/objects_file.hpp"
 
@@ -16,7 +16,7 @@ namespace sys_test {
 using namespace teleop;
 
 struct Rig {
-    app::LockstepRig boxes;
+    world::LockstepRig boxes;
     link::MemoryLink& wire = boxes.wire();
     app::MasterApp* master = nullptr;
     app::SlaveApp* slave = nullptr;
@@ -26,7 +26,7 @@ struct Rig {
     // objects: the slave's [emulation] objects array; trials: how many the scripted operator runs.
     bool build(const char* objects, int trials, const char* master_extra = "", const char* slave_extra = "",
                unsigned seed = 1) {
-        app::RigSpec spec;
+        world::RigSpec spec;
         spec.seed = seed;
         if (const char* s = std::getenv("SYS_SEED")) spec.seed = static_cast<unsigned>(std::atoi(s));
         spec.objects = objects;
@@ -39,8 +39,8 @@ struct Rig {
         slave = &boxes.slave();
         const app::LoopSpec w = boxes.wire_loop();
         runner.add(*w.step, w.period, 0, w.priority, w.name);
-        for (auto& l : slave->loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
-        for (auto& l : master->loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
+        for (auto& l : boxes.slave_loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
+        for (auto& l : boxes.master_loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
         monitor.rig = this;
         runner.add(monitor, rt::kMillisecond, 0, -2, "monitor");
         if (std::getenv("SYS_TRACE") != nullptr) {
@@ -67,7 +67,7 @@ struct Rig {
                 if (s.mode == link::Mode::kPreContact && f > max_precontact_force) max_precontact_force = f;
             }
             for (int d = 0; d < 3; ++d) {
-                const double t = rig->slave->emulated()->hand().truth(d).torque;
+                const double t = rig->boxes.slave_world().hand().hand().truth(d).torque;
                 max_true_torque = t > max_true_torque ? t : max_true_torque;
                 const double f = t / 0.05;
                 if (s.mode == link::Mode::kPreContact && f > max_true_precontact_force) {
@@ -83,7 +83,7 @@ struct Rig {
     bool run(rt::Nanos limit) {
         for (rt::Nanos t = 0; t < limit; t += 100 * rt::kMillisecond) {
             runner.run_for(100 * rt::kMillisecond);
-            if (master->demo()->finished()) return true;
+            if (boxes.demo().finished()) return true;
         }
         return false;
     }
@@ -97,11 +97,11 @@ private:
             const auto& h = rig->slave->control().hand();
             std::printf("%7.3f %-11s pc=%-14s sel=%d%d%d z=%.4f kp=%4.0f Fm=%5.2f | mode=%d st=%d c=%d%d%d "
                         "obj=%d F=%5.2f %5.2f %5.2f q=%.3f %.3f %.3f tgt=%.3f %.3f %.3f tau=%.3f true q0=%.4f tau0=%.3f ks=%.3f v%d n=%d conf=%.2f\n",
-                        rt::to_seconds(now), rig->master->demo()->phase_name(), control::to_string(m.precontact),
+                        rt::to_seconds(now), rig->boxes.demo().phase_name(), control::to_string(m.precontact),
                         m.selected[0], m.selected[1], m.selected[2], m.grip[2], m.k_p / control::kRadPerDeg, m.f_m,
                         static_cast<int>(s.mode), static_cast<int>(s.state), s.contact[0], s.contact[1], s.contact[2],
-                        static_cast<int>(rig->slave->emulated()->object()), s.force[0], s.force[1], s.force[2], h.angle[0], h.angle[1], h.angle[2], s.applied[0],
-                        s.applied[1], s.applied[2], h.torque[0], rig->slave->emulated()->hand().truth(0).angle, rig->slave->emulated()->hand().truth(0).torque, s.stiffness.ks_si, s.stiffness.valid,
+                        static_cast<int>(rig->boxes.slave_world().hand().object()), s.force[0], s.force[1], s.force[2], h.angle[0], h.angle[1], h.angle[2], s.applied[0],
+                        s.applied[1], s.applied[2], h.torque[0], rig->boxes.slave_world().hand().hand().truth(0).angle, rig->boxes.slave_world().hand().hand().truth(0).torque, s.stiffness.ks_si, s.stiffness.valid,
                         s.stiffness.fingers, s.stiffness.confidence);
         }
     } trace_;

@@ -19,7 +19,7 @@
 #include "ipc/command_ring.hpp"
 #include "ipc/telemetry_reader.hpp"
 #include "rt/app/box_commands.hpp"
-#include "rt/app/emulated_hand.hpp"
+#include "rt/world/emulated_hand.hpp"
 #include "rt/app/telemetry.hpp"
 #include "tests/support/objects_file.hpp"
 #include "tests/system/sys_files.hpp"
@@ -235,7 +235,7 @@ static void the_world_places_a_chosen_object_once(void**) {
     const hand_emu::ObjectTable& objects = test::objects();
     const std::uint32_t ocean = objects.id_of(objects.find("ocean-ball")), egg = objects.id_of(objects.find("toy-egg")),
                         tennis = objects.id_of(objects.find("tennis-ball"));
-    app::EmulatedHand world(hand_emu::HandEmuConfig{}, objects, {ocean, egg});
+    world::EmulatedHand world(hand_emu::HandEmuConfig{}, objects, {ocean, egg});
     app::SlaveCommands slave(&world);
     r.kind = static_cast<std::uint32_t>(Kind::object);
     std::strcpy(r.object, "rubber-duck");

@@ -35,14 +35,14 @@ struct FreezeRig {
             if (!*frozen) inner->step(now);
         }
     };
-    app::LockstepRig boxes;
+    world::LockstepRig boxes;
     rt::LockstepRunner runner{42};
     std::vector<std::unique_ptr<Freezable>> wrapped;
     bool master_frozen = false, slave_frozen = false;
     std::string error;
 
     bool build() {
-        app::RigSpec spec;
+        world::RigSpec spec;
         spec.seed = 1;
         spec.objects = R"(["tennis-ball"])";
         spec.objects_file = test::objects_file();
@@ -50,8 +50,8 @@ struct FreezeRig {
         if (!boxes.build(spec, &error)) return false;
         const app::LoopSpec w = boxes.wire_loop();
         runner.add(*w.step, w.period, 0, w.priority, w.name);
-        add(boxes.slave().loops(), &slave_frozen);
-        add(boxes.master().loops(), &master_frozen);
+        add(boxes.slave_loops(), &slave_frozen);
+        add(boxes.master_loops(), &master_frozen);
         return true;
     }
     void add(const std::vector<app::LoopSpec>& loops, const bool* frozen) {
@@ -64,7 +64,7 @@ struct FreezeRig {
     }
     // The force the emulated Falcon was last commanded (what it actually received over USB).
     double falcon_command_n() {
-        const auto& d = boxes.master().emulated()->device;
+        const auto& d = boxes.master_world().device();
         return d.force_for(d.last_command().motor).norm();
     }
 };
@@ -74,7 +74,7 @@ struct FreezeRig {
 static void link_cut_mid_squeeze(void**) {
     sys_test::Rig rig;
     assert_true(rig.build(R"(["tennis-ball"])", 1));
-    const app::DemoOperator& op = *rig.master->demo();
+    const world::DemoOperator& op = rig.boxes.demo();
     const app::MasterView& m = rig.master->control().view();
     const app::SlaveView& s = rig.slave->control().view();
     // into the first squeeze, with force felt
@@ -122,7 +122,7 @@ static void lossy_link_keeps_the_caps(void**) {
     rig.wire.set_faults_a_to_b(f);
     rig.wire.set_faults_b_to_a(f);
     const bool done = rig.run(120 * rt::kSecond);
-    const app::DemoOperator& op = *rig.master->demo();
+    const world::DemoOperator& op = rig.boxes.demo();
     const link::LinkCounters& c = rig.slave->link().counters();
     std::printf("lossy link: %s, %d trials; slave dropped %llu (unauthenticated %llu), late %llu; sessions %llu\n",
                 done ? "done" : "NOT done", op.trials_done(), static_cast<unsigned long long>(c.total_drops()),
@@ -150,7 +150,7 @@ static void frozen_master_renders_nothing_stale(void**) {
     app::MasterApp& master = rig.boxes.master();
     const app::MasterView& m = master.control().view();
     const app::SlaveView& s = rig.boxes.slave().control().view();
-    const app::DemoOperator& op = *master.demo();
+    const world::DemoOperator& op = rig.boxes.demo();
     bool felt = false;
     for (int t = 0; t < 30000 && !felt; ++t) {
         rig.runner.run_for(rt::kMillisecond);
@@ -192,7 +192,7 @@ static void frozen_slave_applies_nothing_stale(void**) {
     assert_true(rig.build());
     const app::MasterView& m = rig.boxes.master().control().view();
     const app::SlaveView& s = rig.boxes.slave().control().view();
-    const app::DemoOperator& op = *rig.boxes.master().demo();
+    const world::DemoOperator& op = rig.boxes.demo();
     bool felt = false;
     for (int t = 0; t < 30000 && !felt; ++t) {
         rig.runner.run_for(rt::kMillisecond);

@@ -12,7 +12,7 @@
 #include "drivers/barrett/properties.hpp"
 #include "drivers/barrett/puck.hpp"
 #include "rt/app/link_setup.hpp"
-#include "rt/app/lockstep_rig.hpp"
+#include "rt/world/lockstep_rig.hpp"
 #include "rt/lockstep_runner.hpp"
 
 #include "tests/support/objects_file.hpp"
@@ -57,6 +57,7 @@ struct SetpointSniffer final : can::EmuNode {
 // After both boxes every tick: the true finger forces against the cap the slave is under.
 struct TruthMonitor final : rt::Step {
     app::SlaveApp* slave = nullptr;
+    world::SlaveWorld* world = nullptr;
     rt::Nanos grasp_until = 0;  // the grasp cap stays in force until then (kSettle after it was left)
     rt::Nanos placed_until = 0;
     std::uint32_t placed_ = 0;
@@ -72,13 +73,13 @@ struct TruthMonitor final : rt::Step {
         // The emulated experimenter places the next object at a pre-contact that follows an opening,
         // wherever the fingers are by then: an object can appear inside a closed hand. That is the
         // world changing, not a command; for kPlacedSettle after it only the 15 N ceiling applies.
-        const std::uint32_t placed = slave->emulated()->placed_serial();
+        const std::uint32_t placed = world->placed();
         if (placed != placed_) {
             placed_ = placed;
             placed_until = now + kPlacedSettle;
         }
         const double cap = now < placed_until ? 15.0 : now < grasp_until ? 7.0 : 2.0;
-        const hand_emu::HandEmu& h = slave->emulated()->hand();
+        const hand_emu::HandEmu& h = world->hand().hand();
         for (int d = 0; d < 3; ++d) {
             const double f = h.truth(d).torque / kLever;
             if (f - cap > worst_over) {
@@ -152,16 +153,16 @@ void assert_safe(const TruthMonitor& m, const SetpointSniffer& sn) {
     assert_true(m.spread_min >= -1e-3 && m.spread_max <= barrett::kSpreadMax + 1e-3);
 }
 
-can::EmuBus& bus_of(app::SlaveApp& slave) {
-    // The emulated bus is the device boundary; the app only lends it out read-only.
-    return const_cast<can::EmuBus&>(slave.emulated()->bus());
+can::EmuBus& bus_of(world::SlaveWorld& w) {
+    // The emulated bus is the device boundary; the world only lends it out read-only.
+    return const_cast<can::EmuBus&>(w.hand().bus());
 }
 
 void forged_commands(void**) {
     std::uint64_t force_cap = 0, range = 0, rate = 0, rejected = 0;
     for (unsigned seed = 1; seed <= kSeeds; ++seed) {
-        app::LockstepRig boxes;
-        app::RigSpec spec;
+        world::LockstepRig boxes;
+        world::RigSpec spec;
         spec.objects = kObjects;
         spec.objects_file = test::objects_file();
         spec.seed = seed;
@@ -170,20 +171,21 @@ void forged_commands(void**) {
         assert_true(error.empty());
         // The master's side of the link, with the real key: an authentic sender of forged values.
         config::TeleopConfig mc;
-        assert_true(config::parse_config(app::LockstepRig::config_text("master", boxes.key_path(), ""), "forger.toml", &mc, &error));
+        assert_true(config::parse_config(world::LockstepRig::config_text("master", boxes.key_path(), ""), "forger.toml", &mc, &error));
         app::LinkParts parts;
         assert_true(app::make_link(mc, &boxes.wire().a(), 100 + seed, &parts, &error));
         Forger forger(seed);
         forger.link = parts.endpoint.get();
         SetpointSniffer sniffer;
-        assert_true(bus_of(boxes.slave()).attach(sniffer) >= 0);
+        assert_true(bus_of(boxes.slave_world()).attach(sniffer) >= 0);
         TruthMonitor monitor;
         monitor.slave = &boxes.slave();
+        monitor.world = &boxes.slave_world();
 
         rt::LockstepRunner runner{42};
         const app::LoopSpec w = boxes.wire_loop();
         runner.add(*w.step, w.period, 0, w.priority, w.name);
-        for (auto& l : boxes.slave().loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
+        for (auto& l : boxes.slave_loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
         runner.add(forger, rt::kMillisecond, 0, 80, "forger");
         runner.add(monitor, rt::kMillisecond, 0, -2, "monitor");
         runner.run_for(6 * rt::kSecond);
@@ -207,8 +209,8 @@ void forged_commands(void**) {
 // k_p up to 1e6 deg/m). The config is built here, past any range check the parser may have.
 void absurd_master_config(void**) {
     for (unsigned seed = 1; seed <= 4; ++seed) {
-        app::LockstepRig boxes;
-        app::RigSpec spec;
+        world::LockstepRig boxes;
+        world::RigSpec spec;
         spec.objects = R"(["plush-doll", "ocean-ball", "tennis-ball", "toy-egg"])";
         spec.objects_file = test::objects_file();
         spec.trials = 4;
@@ -221,16 +223,17 @@ void absurd_master_config(void**) {
         if (!boxes.build(spec, &error)) std::fprintf(stderr, "build: %s\n", error.c_str());
         assert_true(error.empty());
         SetpointSniffer sniffer;
-        assert_true(bus_of(boxes.slave()).attach(sniffer) >= 0);
+        assert_true(bus_of(boxes.slave_world()).attach(sniffer) >= 0);
         TruthMonitor monitor;
         monitor.slave = &boxes.slave();
+        monitor.world = &boxes.slave_world();
         rt::LockstepRunner runner{42};
         const app::LoopSpec w = boxes.wire_loop();
         runner.add(*w.step, w.period, 0, w.priority, w.name);
-        for (auto& l : boxes.slave().loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
-        for (auto& l : boxes.master().loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
+        for (auto& l : boxes.slave_loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
+        for (auto& l : boxes.master_loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
         runner.add(monitor, rt::kMillisecond, 0, -2, "monitor");
-        for (int i = 0; i < 600 && !boxes.master().demo()->finished(); ++i) runner.run_for(100 * rt::kMillisecond);
+        for (int i = 0; i < 600 && !boxes.demo().finished(); ++i) runner.run_for(100 * rt::kMillisecond);
         report("alpha=1000", seed, monitor, sniffer);
         assert_safe(monitor, sniffer);
     }

@@ -21,11 +21,11 @@ static void exp2_four_objects(void**) {
     if (!built) std::fprintf(stderr, "build: %s\n", rig.error.c_str());
     assert_true(built);
     const bool done = rig.run(200 * rt::kSecond);
-    const app::DemoOperator& op = *rig.master->demo();
+    const world::DemoOperator& op = rig.boxes.demo();
     std::printf("operator: %s after %.1f s, %d trials\n", op.phase_name(),
                 rt::to_seconds(rig.runner.clock().now()), op.trials_done());
     for (int i = 0; i < op.trials_done(); ++i) {
-        const app::TrialResult& r = op.result(i);
+        const world::TrialResult& r = op.result(i);
         std::printf("trial %d: %s pc=%s abort=%s K_s=%.1f (si %.3f conf %.2f) k_p=%.0f deg/m K_m=%.1f N/m "
                     "attempts=%d squeezes=%d (%d fitted) maxF=%.2f N maxFm=%.2f N  %.1f-%.1f s\n",
                     i, r.done ? "done" : "TIMEOUT", control::to_string(r.precontact), control::to_string(r.abort),
@@ -38,7 +38,7 @@ static void exp2_four_objects(void**) {
     const char* names[] = {"plush-doll", "ocean-ball", "tennis-ball", "toy-egg"};
     const control::MappingConfig mapping;
     for (int i = 0; i < 4; ++i) {
-        const app::TrialResult& r = op.result(i);
+        const world::TrialResult& r = op.result(i);
         const double truth = mapping.ks_to_paper(test::object(names[i]).k);
         std::printf("trial %d: K_s %.1f, truth %.1f, error %+.1f%%\n", i, r.ks_paper, truth, 100 * (r.ks_paper - truth) / truth);
         assert_true(r.done);

@@ -7,8 +7,8 @@
 #include <functional>
 #include <memory>
 
-#include "rt/app/master_app.hpp"
-#include "rt/app/slave_app.hpp"
+#include "rt/world/master_world.hpp"
+#include "rt/world/slave_world.hpp"
 #include "rt/config/config.hpp"
 #include "rt/clocks.hpp"
 #include "rt/periodic_runner.hpp"
@@ -25,12 +25,13 @@ namespace {
 // Runs a loop's step, then asks `seen` about state that loop's own thread owns (so the question
 // is not a data race) and publishes the answer for the test's thread to poll.
 struct Watch final : rt::Step {
-    Watch(rt::Step& s, std::function<bool()> q) : inner(s), seen(std::move(q)) {}
+    Watch(const char* loop, std::function<bool()> q) : name(loop), seen(std::move(q)) {}
     void step(rt::Nanos now) noexcept override {
-        inner.step(now);
+        inner->step(now);
         if (!done.load(std::memory_order_relaxed) && seen()) done.store(true, std::memory_order_release);
     }
-    rt::Step& inner;
+    const char* name;    // the loop it watches
+    rt::Step* inner = nullptr;
     std::function<bool()> seen;
     std::atomic<bool> done{false};
 };
@@ -50,9 +51,15 @@ static void both_boxes_threaded(void**) {
     assert_true(config::parse_config(sys_test::box_config("slave", "127.0.0.1", port[1], "127.0.0.1", port[0], "thr-s-" + tag,
                                                           "objects = [\"tennis-ball\"]"),
                                      s.dir + "/slave.toml", &sc, &err));
-    auto master = app::MasterApp::create(mc, {}, &err);
-    auto slave = app::SlaveApp::create(sc, {}, &err);
+    // each box's emulated world first, the product on its devices
+    auto master_world = world::MasterWorld::create(mc, {}, &err);
+    auto slave_world = world::SlaveWorld::create(sc, &err);
+    if (!master_world || !slave_world) fail_msg("%s", err.c_str());
+    auto master = app::MasterApp::create(mc, master_world->options(), &err);
+    auto slave = app::SlaveApp::create(sc, slave_world->options(), &err);
     if (!master || !slave) fail_msg("%s", err.c_str());
+    master_world->attach(*master);
+    slave_world->attach(*slave);
     assert_string_equal(slave->start().c_str(), "");
     assert_string_equal(master->start().c_str(), "");
 
@@ -63,22 +70,25 @@ static void both_boxes_threaded(void**) {
     rt::PeriodicRunner runner(plan);
     // done when the master has started a pre-contact and the slave has run a trial, each asked in
     // its control loop's thread (homing takes ~1.7 s; the bound is for a broken run)
-    Watch master_started(master->control(), [&] { return master->control().counters().precontacts >= 1; });
-    Watch slave_ran(slave->control(), [&] { return slave->control().counters().trials >= 1; });
+    Watch master_started("master-link", [&] { return master->control().counters().precontacts >= 1; });
+    Watch slave_ran("slave-link", [&] { return slave->control().counters().precontacts >= 1; });
     auto add = [&](const std::vector<app::LoopSpec>& loops) {
         for (const app::LoopSpec& l : loops) {
             rt::LoopConfig lc;
             lc.name = l.name;
             lc.period = l.period;
             lc.priority = l.priority;
-            rt::Step* step = l.step == &master_started.inner ? &master_started
-                        : l.step == &slave_ran.inner      ? &slave_ran
-                                                          : l.step;
+            rt::Step* step = l.step;
+            for (Watch* w : {&master_started, &slave_ran})
+                if (l.name == w->name) {
+                    w->inner = l.step;
+                    step = w;
+                }
             runner.add(*step, lc);
         }
     };
-    add(slave->loops());
-    add(master->loops());
+    add(slave_world->loops(slave->loops()));
+    add(master_world->loops(master->loops()));
     assert_string_equal(runner.start().c_str(), "");
     const bool done = test::wait_until(
         [&] { return master_started.done.load(std::memory_order_acquire) && slave_ran.done.load(std::memory_order_acquire); },
@@ -99,11 +109,11 @@ static void both_boxes_threaded(void**) {
     runner.join();
     // read after join: the loops' threads are gone
     const app::MasterView& m = master->control().view();
-    std::printf("%s: operator %s, link epoch %llu/%llu, homed %d, precontacts %llu, slave trials %llu\n",
-                done ? "done" : "not done in 120 s", master->demo()->phase_name(), static_cast<unsigned long long>(master->link().epoch()),
+    std::printf("%s: operator %s, link epoch %llu/%llu, homed %d, precontacts %llu, slave pre-contacts %llu\n",
+                done ? "done" : "not done in 120 s", master_world->demo()->phase_name(), static_cast<unsigned long long>(master->link().epoch()),
                 static_cast<unsigned long long>(slave->link().epoch()), m.homed,
                 static_cast<unsigned long long>(master->control().counters().precontacts),
-                static_cast<unsigned long long>(slave->control().counters().trials));
+                static_cast<unsigned long long>(slave->control().counters().precontacts));
     for (std::size_t i = 0; i < runner.size(); ++i)
         std::printf("  %-12s %llu ticks, %llu overruns\n", runner.config(i).name.c_str(),
                     static_cast<unsigned long long>(runner.counters(i).ticks.load()),
@@ -111,7 +121,7 @@ static void both_boxes_threaded(void**) {
     assert_true(master->link().epoch() >= 1 && slave->link().epoch() >= 1);
     assert_true(m.homed);
     assert_true(master->control().counters().precontacts >= 1);
-    assert_true(slave->control().counters().trials >= 1);
+    assert_true(slave->control().counters().precontacts >= 1);
     slave->shutdown(rt::monotonic_now(), true);
     master->shutdown();
 }

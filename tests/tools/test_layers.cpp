@@ -1,6 +1,5 @@
 // The layer check (tools/layers.sh) on a copy of the tree: the tree as it is passes, and each rule
-// fails on an include planted against it, naming the file, the line and the include. Known debt
-// (the "pending" rule) is reported without failing.
+// fails on an include planted against it, naming the file, the line and the include.
 #include <array>
 #include <climits>
 #include <cstdio>
@@ -121,20 +120,22 @@ static void commented_includes_and_allowed_ones_pass(void**) {
     plant("control/planted.hpp", "// #include \"drivers/hand_emu/hand_emu.hpp\"");
     plant("control/planted.hpp", "#include <Eigen/Dense>");
     plant("drivers/can/planted.hpp", "#include \"rt/step.hpp\"");
+    plant("rt/world/planted.hpp", "#include \"rt/app/messages.hpp\"");  // the world stands on the product
+    plant("rt/teleopd/planted.hpp", "#include \"rt/world/slave_world.hpp\"");
     const Run r = layers();
     restore("control/planted.hpp");
     restore("drivers/can/planted.hpp");
+    restore("rt/world/planted.hpp");
+    restore("rt/teleopd/planted.hpp");
     if (r.status != 0) fail_msg("exit %d\n%s", r.status, r.out.c_str());
 }
 
-// rt/app still carries the world until issue 10 §1: reported, not failed.
-static void pending_rule_reports_without_failing(void**) {
-    const int line = plant("rt/app/planted.hpp", "#include \"drivers/hand_emu/objects.hpp\"");
-    const Run r = layers();
-    restore("rt/app/planted.hpp");
-    assert_int_equal(r.status, 0);
-    const std::string want = "pending rt/app/planted.hpp:" + std::to_string(line) + ": #include \"drivers/hand_emu/objects.hpp\"";
-    if (("\n" + r.out).find("\n" + want) == std::string::npos) fail_msg("no '%s' in:\n%s", want.c_str(), r.out.c_str());
+// The application knows neither the world nor an emulator (issue 10 §1); teleopd, which
+// assembles a box, reaches the emulators only through rt/world.
+static void application_never_includes_the_world(void**) {
+    expect_violation("rt/app/planted.hpp", "\"drivers/hand_emu/objects.hpp\"", "app-world-free");
+    expect_violation("rt/app/hand_io.cpp", "\"rt/world/slave_world.hpp\"", "app-world-free");
+    expect_violation("rt/teleopd/planted.hpp", "\"drivers/falcon_emu/falcon_emulator.hpp\"", "teleopd-via-world");
 }
 
 int main() {
@@ -145,7 +146,7 @@ int main() {
         cmocka_unit_test(drivers_and_ipc_take_only_rt_vocabulary),
         cmocka_unit_test(rt_substrate_knows_no_application),
         cmocka_unit_test(commented_includes_and_allowed_ones_pass),
-        cmocka_unit_test(pending_rule_reports_without_failing),
+        cmocka_unit_test(application_never_includes_the_world),
         cmocka_unit_test(the_tree_passes),  // every plant was removed again
     };
     return cmocka_run_group_tests(tests, setup, teardown);

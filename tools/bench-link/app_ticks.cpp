@@ -3,7 +3,7 @@
 #include <ctime>
 #include <memory>
 
-#include "rt/app/lockstep_rig.hpp"
+#include "rt/world/lockstep_rig.hpp"
 #include "rt/lockstep_runner.hpp"
 #include "tests/support/objects_file.hpp"  // the objects file in the source tree, as the suites find it
 
@@ -34,8 +34,8 @@ struct Timed final : rt::Step {
 }  // namespace
 
 bool app_ticks(double seconds, AppTicks* out, std::string* error) {
-    app::LockstepRig rig;
-    app::RigSpec spec;
+    world::LockstepRig rig;
+    world::RigSpec spec;
     spec.objects = R"(["plush-doll", "ocean-ball", "tennis-ball", "toy-egg"])";
     spec.objects_file = test::objects_file();
     spec.trials = 4;

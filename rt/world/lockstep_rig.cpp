@@ -1,4 +1,4 @@
-#include "rt/app/lockstep_rig.hpp"
+#include "rt/world/lockstep_rig.hpp"
 
 #include <cstdlib>
 #include <unistd.h>
@@ -6,7 +6,7 @@
 #include "ipc/link/auth.hpp"
 #include "rt/config/config.hpp"
 
-namespace teleop::app {
+namespace teleop::world {
 
 LockstepRig::LockstepRig() : wire_(7, link::PeerAddr{0x7F000001, 1}, link::PeerAddr{0x7F000001, 2}) {}
 
@@ -40,19 +40,25 @@ bool LockstepRig::build(const RigSpec& spec, std::string* error) {
     if (!config::parse_config(config_text("master", key_, me), "master.toml", &mc, error)) return false;
     if (!config::parse_config(config_text("slave", key_, se), "slave.toml", &sc, error)) return false;
     if (spec.edit_master) spec.edit_master(mc);
-    MasterOptions mo;
+    master_world_ = MasterWorld::create(mc, spec.demo, error);
+    if (!master_world_) return false;
+    slave_world_ = SlaveWorld::create(sc, error);
+    if (!slave_world_) return false;
+    app::MasterOptions mo = master_world_->options();
     mo.datagram = &wire_.a();
     mo.nonce_seed = 11;
-    SlaveOptions so;
+    app::SlaveOptions so = slave_world_->options();
     so.datagram = &wire_.b();
     so.nonce_seed = 22;
     master_ = MasterApp::create(mc, mo, error);
     if (!master_) return false;
     slave_ = SlaveApp::create(sc, so, error);
     if (!slave_) return false;
+    master_world_->attach(*master_);
+    slave_world_->attach(*slave_);
     if (*error = slave_->start(); !error->empty()) return false;
     if (*error = master_->start(); !error->empty()) return false;
     return true;
 }
 
-}  // namespace teleop::app
+}  // namespace teleop::world

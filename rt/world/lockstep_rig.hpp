@@ -1,5 +1,6 @@
-// Both boxes in one process, in virtual time: master and slave applications built from real
-// config text (emulated devices, the scripted operator), joined by the in-memory faulty link. The
+// Both boxes in one process, in virtual time: each box's emulated world (devices, the scripted
+// operator, the experimenter) and the product application built on it from real config text,
+// joined by the in-memory faulty link. The
 // system suites and the benchmarks give its loops to a LockstepRunner: the same steps teleopd runs
 // on the real-time runner, thousands of ticks in milliseconds.
 #pragma once
@@ -13,8 +14,14 @@
 #include "rt/app/loop_spec.hpp"
 #include "rt/app/master_app.hpp"
 #include "rt/app/slave_app.hpp"
+#include "rt/world/master_world.hpp"
+#include "rt/world/slave_world.hpp"
 
-namespace teleop::app {
+namespace teleop::world {
+
+using app::LoopSpec;
+using app::MasterApp;
+using app::SlaveApp;
 
 struct RigSpec {
     std::string objects = R"(["tennis-ball"])";  // the slave's emulation.objects
@@ -25,6 +32,7 @@ struct RigSpec {
     // Applied to the master's parsed config before the master is built: a test can give it values
     // the parser would refuse (the slave must stay safe whatever the master runs with).
     std::function<void(config::TeleopConfig&)> edit_master;
+    DemoOperatorConfig demo;                     // the scripted operator's manner
 };
 
 class LockstepRig {
@@ -34,13 +42,18 @@ public:
     // Start-up: a key in a scratch directory, both configs, both apps and their devices.
     bool build(const RigSpec& spec, std::string* error);
 
-    std::vector<LoopSpec> slave_loops() { return slave_->loops(); }
-    std::vector<LoopSpec> master_loops() { return master_->loops(); }
+    // Each box's loops, its world first in the device loop.
+    std::vector<LoopSpec> slave_loops() { return slave_world_->loops(slave_->loops()); }
+    std::vector<LoopSpec> master_loops() { return master_world_->loops(master_->loops()); }
     LoopSpec wire_loop() { return {&wire_step_, "wire", rt::kMillisecond, 100, -1}; }  // before the boxes
 
     link::MemoryLink& wire() noexcept { return wire_; }
     MasterApp& master() noexcept { return *master_; }
     SlaveApp& slave() noexcept { return *slave_; }
+    MasterWorld& master_world() noexcept { return *master_world_; }
+    SlaveWorld& slave_world() noexcept { return *slave_world_; }
+    // The scripted operator (the rig's master always has one).
+    const DemoOperator& demo() const noexcept { return *master_world_->demo(); }
 
     // One box's config for the rig (the in-memory link's addresses, best-effort RT, emulated devices).
     static std::string config_text(const char* role, const std::string& key, const std::string& extra);
@@ -56,8 +69,10 @@ private:
     std::string dir_, key_;
     link::MemoryLink wire_;
     WireStep wire_step_{&wire_};
+    std::unique_ptr<MasterWorld> master_world_;
+    std::unique_ptr<SlaveWorld> slave_world_;
     std::unique_ptr<MasterApp> master_;
     std::unique_ptr<SlaveApp> slave_;
 };
 
-}  // namespace teleop::app
+}  // namespace teleop::world

@@ -10,9 +10,21 @@
 #include <array>
 #include <cstdint>
 
-#include "rt/app/master_control.hpp"
+#include "rt/app/master_control.hpp"  // MasterView: what the operator sees
 
-namespace teleop::app {
+namespace teleop::world {
+
+using app::MasterView;
+using app::kFingers;
+
+// What the operator does in one tick: where the hand on the grip goes, which buttons it holds,
+// and whether it asks for a pre-contact (the station's command, docs/commands.md).
+struct OperatorAction {
+    std::array<double, 3> reference{};  // m, where the operator's hand wants the grip
+    std::uint8_t buttons = 0;
+    bool start_precontact = false;
+};
+
 
 struct DemoOperatorConfig {
     int trials = 4;
@@ -44,13 +56,13 @@ struct TrialResult {
     double t_start = 0.0, t_end = 0.0;  // s
 };
 
-class DemoOperator final : public OperatorScript {
+class DemoOperator {
 public:
     static constexpr int kMaxTrials = 16;
     explicit DemoOperator(const DemoOperatorConfig& cfg) noexcept;
 
-    Output tick(const MasterView& v) noexcept override;
-    bool finished() const noexcept override { return phase_ == Phase::kDone; }
+    OperatorAction tick(const MasterView& v) noexcept;
+    bool finished() const noexcept { return phase_ == Phase::kDone; }
     int trials_done() const noexcept { return trial_; }
     const TrialResult& result(int i) const noexcept { return results_[static_cast<std::size_t>(i)]; }
     const char* phase_name() const noexcept;
@@ -83,4 +95,4 @@ private:
     std::array<TrialResult, kMaxTrials> results_{};
 };
 
-}  // namespace teleop::app
+}  // namespace teleop::world

@@ -1,6 +1,7 @@
-// The slave's emulated world: the emulated CAN bus with the BarrettHand pucks on it, the host's
-// port the real driver talks through, and the experimenter who places the objects of a trial
-// list in the hand. The bus lives in its own virtual time, mapped onto loop time (DeviceTimeline).
+// The slave's emulated hand: the emulated CAN bus with the BarrettHand pucks on it, the host's
+// port the real driver talks through, and the objects of a trial list the experimenter places in
+// the hand (rt/world/slave_world.hpp decides when). The bus lives in its own virtual time, mapped
+// onto loop time (DeviceTimeline).
 #pragma once
 
 #include <cstdint>
@@ -10,19 +11,19 @@
 #include "drivers/can/emu_bus.hpp"
 #include "drivers/can/emu_port.hpp"
 #include "drivers/hand_emu/hand_emu.hpp"
-#include "rt/app/device_timeline.hpp"
+#include "rt/world/device_timeline.hpp"
 #include "rt/app/object_world.hpp"
 #include "rt/config/config.hpp"
 #include "rt/time.hpp"
 
-namespace teleop::app {
+namespace teleop::world {
 
 // Start-up: the config's emulation.objects_file loaded and its emulation.objects resolved to
 // object ids (1-based positions in the file); false with *error naming the file and the key.
 bool load_world_objects(const config::TeleopConfig& cfg, hand_emu::ObjectTable* table,
                         std::vector<std::uint32_t>* trials, std::string* error);
 
-class EmulatedHand final : public ObjectWorld {
+class EmulatedHand final : public app::ObjectWorld {
 public:
     // trials: object ids in `objects`, one per pre-contact, in order.
     EmulatedHand(const hand_emu::HandEmuConfig& cfg, hand_emu::ObjectTable objects, std::vector<std::uint32_t> trials);
@@ -57,4 +58,4 @@ private:
     DeviceTimeline timeline_;
 };
 
-}  // namespace teleop::app
+}  // namespace teleop::world

@@ -6,7 +6,7 @@
 
 #include "rt/time.hpp"
 
-namespace teleop::app {
+namespace teleop::world {
 
 class DeviceTimeline {
 public:
@@ -23,4 +23,4 @@ private:
     rt::Nanos offset_ = 0;
 };
 
-}  // namespace teleop::app
+}  // namespace teleop::world

@@ -1,10 +1,10 @@
-#include "rt/app/emulated_hand.hpp"
+#include "rt/world/emulated_hand.hpp"
 
 #include <utility>
 
 #include "rt/config/config.hpp"
 
-namespace teleop::app {
+namespace teleop::world {
 
 bool load_world_objects(const config::TeleopConfig& cfg, hand_emu::ObjectTable* table,
                         std::vector<std::uint32_t>* trials, std::string* error) {
@@ -48,4 +48,4 @@ bool EmulatedHand::place_next(const char* name) noexcept {
     return true;
 }
 
-}  // namespace teleop::app
+}  // namespace teleop::world

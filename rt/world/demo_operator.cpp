@@ -1,9 +1,9 @@
-#include "rt/app/demo_operator.hpp"
+#include "rt/world/demo_operator.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-namespace teleop::app {
+namespace teleop::world {
 namespace {
 
 using control::PreContactState;
@@ -120,11 +120,11 @@ void DemoOperator::finish_trial(const MasterView& v, bool timed_out) noexcept {
     ++trial_;
 }
 
-OperatorScript::Output DemoOperator::tick(const MasterView& v) noexcept {
+OperatorAction DemoOperator::tick(const MasterView& v) noexcept {
     const double dt = 1e-3;
     t_ += dt;
     t_phase_ += dt;
-    Output out;
+    OperatorAction out;
     if (trial_ < cfg_.trials && phase_ != Phase::kHoming && phase_ != Phase::kWaitReady) {
         TrialResult& r = results_[static_cast<std::size_t>(trial_)];
         for (double f : v.finger_force) r.max_finger_force = std::max(r.max_finger_force, f);
@@ -271,9 +271,9 @@ OperatorScript::Output DemoOperator::tick(const MasterView& v) noexcept {
             z_ = std::max(cfg_.z_back, std::min(z_, cfg_.z_rest));
             break;
     }
-    out.hand.reference = {0.0, 0.0, z_};
-    out.hand.buttons = buttons_;
+    out.reference = {0.0, 0.0, z_};
+    out.buttons = buttons_;
     return out;
 }
 
-}  // namespace teleop::app
+}  // namespace teleop::world
