@@ -274,8 +274,7 @@ HcEstimate HcEstimator::estimate() const noexcept {
     const bool secant = cfg_.measure == StiffnessMeasure::secant_at_torque;
     out.stiffness = secant ? out.k_secant : out.k;
     out.stiffness_rel_std = secant ? out.k_secant_rel_std : out.k_rel_std;
-    const double ratio = out.stiffness_rel_std / cfg_.converged_rel_std;
-    out.confidence = 1.0 / (1.0 + ratio * ratio);
+    out.confidence = stiffness_confidence(out.stiffness_rel_std, cfg_.converged_rel_std);
     out.converged = out.updates >= cfg_.min_updates && out.stiffness > 0.0 && !out.at_grid_edge &&
                     out.stiffness_rel_std <= cfg_.converged_rel_std;
     return out;

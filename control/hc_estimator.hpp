@@ -22,6 +22,13 @@
 
 namespace teleop::control {
 
+// The one confidence law (slave's estimator, its K_s report, the master's view): 1 at a perfect
+// estimate, 0.5 at the converged threshold, -> 0 as the relative std grows.
+inline double stiffness_confidence(double rel_std, double converged_rel_std) noexcept {
+    const double ratio = rel_std / converged_rel_std;
+    return 1.0 / (1.0 + ratio * ratio);
+}
+
 struct HcEstimate {
     double k = 0.0;            // N*m/rad^n
     double lambda = 0.0;       // N*m*s/rad^(n+1)

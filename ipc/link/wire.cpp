@@ -53,7 +53,7 @@ void encode_report(const SlaveReport& r, std::uint8_t* p) noexcept {
     for (int i = 0; i < kFingers; ++i) put_f64(p + 8 + 8 * i, r.force[i]);
     for (int i = 0; i < kAxes; ++i) put_f64(p + 32 + 8 * i, r.angle[i]);
     put_f64(p + 64, r.k_s);
-    put_f64(p + 72, r.k_s_confidence);
+    put_f64(p + 72, r.k_s_rel_std);
 }
 
 bool decode_command(const std::uint8_t* p, MasterCommand* c) noexcept {
@@ -87,9 +87,8 @@ bool decode_report(const std::uint8_t* p, SlaveReport* r) noexcept {
         if (!std::isfinite(r->angle[i])) return false;
     }
     r->k_s = get_f64(p + 64);
-    r->k_s_confidence = get_f64(p + 72);
-    return std::isfinite(r->k_s) && r->k_s >= 0.0 && r->k_s_confidence >= 0.0 &&
-           r->k_s_confidence <= 1.0;  // NaN fails both comparisons
+    r->k_s_rel_std = get_f64(p + 72);
+    return std::isfinite(r->k_s) && r->k_s >= 0.0 && std::isfinite(r->k_s_rel_std) && r->k_s_rel_std >= 0.0;
 }
 
 }  // namespace

@@ -13,7 +13,7 @@
 namespace teleop::link {
 
 inline constexpr std::uint16_t kMagic = 0x4C54;  // bytes 'T' 'L'
-inline constexpr std::uint8_t kVersion = 1;
+inline constexpr std::uint8_t kVersion = 2;  // 2: the report carries K_s's relative std, not a confidence
 inline constexpr std::size_t kHeaderSize = 56;
 inline constexpr std::size_t kPayloadSize = 80;
 inline constexpr std::size_t kTagSize = 32;  // HMAC-SHA-512-256
@@ -67,7 +67,7 @@ struct SlaveReport {
     std::array<double, kFingers> force{};  // N
     std::array<double, kAxes> angle{};     // rad
     double k_s = 0.0;                      // N·m/radⁿ (Hunt-Crossley stiffness, SI)
-    double k_s_confidence = 0.0;           // [0, 1]
+    double k_s_rel_std = 0.0;              // 1-sigma relative std of k_s (the Eq. 6 mean); 0 without k_s
 };
 
 struct HelloBody {

@@ -64,8 +64,7 @@ void EstimatorLoop::step(rt::Nanos) noexcept {
     r.ks_si = ks.ks_si;
     r.ks_paper = ks.ks_paper;
     r.rel_std = ks.rel_std;
-    const double q = ks.rel_std / converged_rel_std_;
-    r.confidence = ks.valid ? 1.0 / (1.0 + q * q) : 0.0;
+    r.confidence = ks.valid ? control::stiffness_confidence(ks.rel_std, converged_rel_std_) : 0.0;
     for (int i = 0; i < kFingers; ++i) {
         r.k[static_cast<std::size_t>(i)] = e[static_cast<std::size_t>(i)].stiffness;
         r.n[static_cast<std::size_t>(i)] = e[static_cast<std::size_t>(i)].n;

@@ -33,14 +33,13 @@ void MasterControl::set_constant_kp(double kp) noexcept {
 control::ObjectStiffness MasterControl::reported_stiffness(const link::SlaveReport& r) const noexcept {
     // The slave sends K_s only when its Eq. (6) mean has a converged finger behind it.
     control::ObjectStiffness s;
-    s.valid = r.k_s > 0.0 && r.k_s_confidence > 0.0;
+    s.valid = r.k_s > 0.0;
     if (!s.valid) return s;
     s.fingers = 0;
     for (int i = 0; i < kFingers; ++i) s.fingers += (r.contact >> i) & 1;
     s.ks_si = r.k_s;
     s.ks_paper = cfg_.control.mapping.ks_to_paper(r.k_s);
-    const double q = 1.0 / r.k_s_confidence - 1.0;  // inverse of the slave's confidence law
-    s.rel_std = cfg_.control.estimator.converged_rel_std * std::sqrt(q > 0.0 ? q : 0.0);
+    s.rel_std = r.k_s_rel_std;
     return s;
 }
 
@@ -81,7 +80,8 @@ void MasterControl::step(rt::Nanos now) noexcept {
     view_.slave_angle = r.angle;
     view_.slave_state = r.state;
     view_.ks_si = r.k_s;
-    view_.ks_confidence = r.k_s_confidence;
+    view_.ks_confidence =
+        r.k_s > 0.0 ? control::stiffness_confidence(r.k_s_rel_std, cfg_.control.estimator.converged_rel_std) : 0.0;
     view_.ks_paper = cfg_.control.mapping.ks_to_paper(r.k_s);
 
     if (precontact_request_.exchange(false, std::memory_order_relaxed)) {

@@ -152,7 +152,7 @@ void SlaveControl::step(rt::Nanos now) noexcept {
     r.angle = sample_.angle;
     const bool current = reported_.precontact_serial == serial_ && reported_.valid;
     r.k_s = current ? reported_.ks_si : 0.0;
-    r.k_s_confidence = current ? reported_.confidence : 0.0;
+    r.k_s_rel_std = current ? reported_.rel_std : 0.0;
     link_.send(now, r);
     publish(now, estimating);
     view_.precontacts = serial_;

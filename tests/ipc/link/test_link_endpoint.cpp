@@ -107,7 +107,7 @@ static void every_drop_reason_is_counted(void**) {
     assert_int_equal(sc.drops(DropReason::kMalformed), 1);
 
     m = cmd;
-    m[2] = 2;
+    m[2] = kVersion + 1;
     deliver(r, true, m, kMasterAddr);
     assert_int_equal(sc.drops(DropReason::kWrongVersion), 1);
 

@@ -41,7 +41,7 @@ Packet sample_report() {
     p.report.force = {1.5, 0.0, 7.0};
     p.report.angle = {0.1, 0.2, 0.3, 0.4};
     p.report.k_s = 12.5;
-    p.report.k_s_confidence = 0.75;
+    p.report.k_s_rel_std = 0.75;
     return p;
 }
 
@@ -88,7 +88,7 @@ static void report_round_trip(void**) {
     for (int i = 0; i < kFingers; ++i) assert_true(q.report.force[i] == p.report.force[i]);
     for (int i = 0; i < kAxes; ++i) assert_true(q.report.angle[i] == p.report.angle[i]);
     assert_true(q.report.k_s == 12.5);
-    assert_true(q.report.k_s_confidence == 0.75);
+    assert_true(q.report.k_s_rel_std == 0.75);
 }
 
 static void handshake_round_trip(void**) {
@@ -113,7 +113,7 @@ static void command_bytes(void**) {
     Bytes b;
     encode(sample_command(), b);
     assert_int_equal(b.size(), 168);
-    expect_bytes(b, 0, "544c010301000000");                  // magic, version, kind, role, flags
+    expect_bytes(b, 0, "544c020301000000");                  // magic, version, kind, role, flags
     expect_bytes(b, 8, "8877665544332211");                  // session
     expect_bytes(b, 16, "0807060504030201");                 // seq
     expect_bytes(b, 24, "feffffffffffffff");                 // send_time = -2 ns
@@ -132,7 +132,7 @@ static void command_bytes(void**) {
 static void report_bytes(void**) {
     Bytes b;
     encode(sample_report(), b);
-    expect_bytes(b, 0, "544c010302000000");
+    expect_bytes(b, 0, "544c020302000000");
     expect_bytes(b, 56, "0305000000000000");                 // state, contact
     expect_bytes(b, 64, "000000000000f83f");                 // force F1 = 1.5
     expect_bytes(b, 80, "0000000000001c40");                 // force F3 = 7.0
@@ -153,7 +153,7 @@ static void rejects_length_magic_version(void**) {
     c[0] ^= 1;
     assert_int_equal(check_header(c.data(), c.size()), DecodeStatus::kMalformed);
     c = b;
-    c[2] = 2;
+    c[2] = 1;  // version 1: its report carried a confidence where 2 carries K_s's relative std
     assert_int_equal(check_header(c.data(), c.size()), DecodeStatus::kWrongVersion);
     c = b;
     c[3] = 4;  // unknown kind
@@ -201,7 +201,7 @@ static void rejects_bad_payload(void**) {
     assert_int_equal(decode(c.data(), c.size(), &q), DecodeStatus::kMalformed);
 
     Packet r = sample_report();
-    r.report.k_s_confidence = 1.5;
+    r.report.k_s_rel_std = -0.5;  // a std is never negative
     encode(r, b);
     assert_int_equal(decode(b.data(), b.size(), &q), DecodeStatus::kMalformed);
     r = sample_report();
