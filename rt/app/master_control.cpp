@@ -5,13 +5,12 @@
 namespace teleop::app {
 
 MasterControl::MasterControl(const MasterControlConfig& cfg, link::Endpoint& link, GripRing& grip_in,
-                             ForceRing& force_out, OperatorScript* script, OperatorRing* operator_out) noexcept
+                             ForceRing& force_out, MasterViewRing& view_out) noexcept
     : cfg_(cfg),
       link_(link),
       grip_in_(grip_in),
       force_out_(force_out),
-      script_(script),
-      operator_out_(operator_out),
+      view_out_(view_out),
       mapper_(cfg.control.mapping),
       force_(cfg.control.force, cfg.control.mapping),
       precontact_(cfg.control.precontact, cfg.control.force, cfg.control.mapping),
@@ -34,14 +33,13 @@ void MasterControl::set_constant_kp(double kp) noexcept {
 control::ObjectStiffness MasterControl::reported_stiffness(const link::SlaveReport& r) const noexcept {
     // The slave sends K_s only when its Eq. (6) mean has a converged finger behind it.
     control::ObjectStiffness s;
-    s.valid = r.k_s > 0.0 && r.k_s_confidence > 0.0;
+    s.valid = r.k_s > 0.0;
     if (!s.valid) return s;
     s.fingers = 0;
     for (int i = 0; i < kFingers; ++i) s.fingers += (r.contact >> i) & 1;
     s.ks_si = r.k_s;
     s.ks_paper = cfg_.control.mapping.ks_to_paper(r.k_s);
-    const double q = 1.0 / r.k_s_confidence - 1.0;  // inverse of the slave's confidence law
-    s.rel_std = cfg_.control.estimator.converged_rel_std * std::sqrt(q > 0.0 ? q : 0.0);
+    s.rel_std = r.k_s_rel_std;
     return s;
 }
 
@@ -65,14 +63,7 @@ void MasterControl::step(rt::Nanos now) noexcept {
     view_.link_up = d.state == link::LinkState::kUp;
     view_.force_scale = d.force_scale;
 
-    if (script_ != nullptr) {
-        const OperatorScript::Output op = script_->tick(view_);
-        if (op.start_precontact) request_precontact();
-        if (operator_out_ != nullptr && !operator_out_->try_push(op.hand)) ++counters_.operator_dropped;
-        if (script_->finished()) script_done_.store(true, std::memory_order_relaxed);
-    }
-    if (grip_.fault != 0 && grip_.fault != static_cast<std::uint8_t>(falcon::Fault::not_started))
-        device_fault_.store(true, std::memory_order_relaxed);
+    if (grip_.fault != 0) device_fault_.store(true, std::memory_order_relaxed);
 
     const link::SlaveReport& r = link_.report();
     if (d.resync) view_.ready = false;  // new session: wait for the slave's angles
@@ -89,7 +80,8 @@ void MasterControl::step(rt::Nanos now) noexcept {
     view_.slave_angle = r.angle;
     view_.slave_state = r.state;
     view_.ks_si = r.k_s;
-    view_.ks_confidence = r.k_s_confidence;
+    view_.ks_confidence =
+        r.k_s > 0.0 ? control::stiffness_confidence(r.k_s_rel_std, cfg_.control.estimator.converged_rel_std) : 0.0;
     view_.ks_paper = cfg_.control.mapping.ks_to_paper(r.k_s);
 
     if (precontact_request_.exchange(false, std::memory_order_relaxed)) {
@@ -148,6 +140,7 @@ void MasterControl::step(rt::Nanos now) noexcept {
     c.k_p = view_.k_p;
     link_.send(now, c);
     publish(now);
+    view_out_.try_push(view_);  // nobody reading (the rig without a display): the ring stays full
 }
 
 void MasterControl::publish(rt::Nanos now) noexcept {
