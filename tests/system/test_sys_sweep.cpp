@@ -49,11 +49,11 @@ bool run_seed(unsigned seed, Tally& t) {
     if (!built) std::fprintf(stderr, "build: %s\n", rig.error.c_str());
     assert_true(built);
     const bool done = rig.run(200 * rt::kSecond);
-    const app::DemoOperator& op = *rig.master->demo();
+    const world::DemoOperator& op = rig.boxes.demo();
     const control::MappingConfig mapping;
     bool all = done && op.trials_done() == 4;
     for (int i = 0; i < 4; ++i) {
-        const app::TrialResult& r = op.result(i);
+        const world::TrialResult& r = op.result(i);
         const double truth = mapping.ks_to_paper(test::object(kObjects[i]).k);
         const double err = (r.ks_paper - truth) / truth;
         const bool converged = r.done && r.precontact == control::PreContactState::kp_set;
