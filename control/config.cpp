@@ -127,8 +127,8 @@ std::string validate(const ForceConfig& c) {
     if (!finite_pos(c.k_f)) return bad("force.k_f", c.k_f, "must be > 0");
     if (!finite_pos(c.finger_force_clamp_n))
         return bad("force.finger_force_clamp_n", c.finger_force_clamp_n, "must be > 0 N");
-    if (!finite_pos(c.falcon_force_limit_n) || c.falcon_force_limit_n > 9.0)
-        return bad("force.falcon_force_limit_n", c.falcon_force_limit_n, "must be in (0, 9] N");
+    if (!(c.falcon_force_limit_n > 0.0))  // the ceiling is the device's (rt/config checks it)
+        return bad("force.falcon_force_limit_n", c.falcon_force_limit_n, "must be > 0 N");
     if (!finite_pos(c.grasp_cap_n) || c.grasp_cap_n > c.finger_force_clamp_n)
         return bad("force.grasp_cap_n", c.grasp_cap_n, "must be in (0, finger_force_clamp_n]");
     if (!finite_pos(c.precontact_cap_n) || c.precontact_cap_n > c.grasp_cap_n)

@@ -4,11 +4,13 @@
 // accessors below convert to SI once, so no other file knows a paper unit.
 #pragma once
 
+#include <limits>
 #include <string>
+
+#include "control/hand_shape.hpp"
 
 namespace teleop::control {
 
-inline constexpr int kFingers = 3;          // F1 F2 F3 (BH8-280)
 inline constexpr double kPi = 3.14159265358979323846;
 inline constexpr double kRadPerDeg = kPi / 180.0;
 
@@ -84,11 +86,13 @@ struct MappingConfig {
     double kp_min_deg_per_m = 100.0;        // clamp of the variable mapping
     double kp_max_deg_per_m = 1200.0;
     double kp_ramp_s = 0.5;                 // a k_p change is ramped over this time, between grasps
-    double ks_paper_per_si = 400.0 / 4.2;   // THE K_s conversion: paper-scale units per SI unit of
-                                            // the estimator's measure (hc_k: N*m/rad^1.5). Eq. (14)
-                                            // puts the median Exp. 2 object at 400; the emulator's
-                                            // median k is (3.2 + 5.2)/2 = 4.2. Re-derive it when the
-                                            // measure or the object library changes (docs/mapping.md)
+    // THE K_s conversion, the one home of its default (config key control.mapping.ks_paper_per_si):
+    // paper-scale units per SI unit of the estimator's measure (hc_k: N*m/rad^1.5). Eq. (14) puts
+    // the median Exp. 2 object at 400. To be set by the calibration procedure (issue 11). The
+    // 400/4.2 here came from a stale copy of the objects (median (3.2 + 5.2)/2 = 4.2); today's
+    // tools/deploy/objects.toml has median (3.2 + 5.6)/2 = 4.4, which this maps to 419. Kept until
+    // that procedure sets it, so the figures measured with it stay comparable (docs/mapping.md).
+    double ks_paper_per_si = 400.0 / 4.2;
     double spread_kp_deg_per_m = 400.0;     // Falcon x -> spread (§3.2 gives no number; same as k_p)
     double close_sign = 1.0;                // +1: Falcon +z (pushed forward) closes the fingers
     double finger_max_deg = 140.0;          // finger base joint range (§3.1)
@@ -107,7 +111,11 @@ struct MappingConfig {
 struct ForceConfig {
     double k_f = 0.7;                    // Eq. (12)
     double finger_force_clamp_n = 15.0;  // F_si < 15 N (§3.3)
-    double falcon_force_limit_n = 8.9;   // Falcon maximum (§3.1)
+    // Eq. (12)'s F_m is limited to this. The Falcon's own maximum (§3.1) is the driver's fact
+    // (drivers/falcon/force_limit.hpp, which control/ does not include): infinity here means "the
+    // device's ceiling only"; rt/config fills in that ceiling as the config key's default and
+    // accepts only values up to it.
+    double falcon_force_limit_n = std::numeric_limits<double>::infinity();
     double grasp_cap_n = 7.0;            // fingers stop closing at the maximum grasp force (§3.1)
     double precontact_cap_n = 2.0;       // ... and at the pre-contact force (§2.2)
 };

@@ -24,8 +24,11 @@ std::string validate(const FalconConfig& c) {
     if (c.max_reads_per_tick < 1) return "falcon max_reads_per_tick must be ≥ 1 (default 8)";
     if (c.fault_after_missed < 1) return "falcon fault_after_missed must be ≥ 1 tick (default 20)";
     if (!(c.velocity_cutoff_hz > 0.0)) return "falcon velocity_cutoff_hz must be > 0 (default 50)";
-    if (!(c.force_limit_n > 0.0) || !std::isfinite(c.force_limit_n))
-        return "falcon force_limit_n must be a positive number of newtons (default 8.9)";
+    if (!(c.force_limit_n > 0.0) || !(c.force_limit_n <= kMaxForceN)) {
+        char m[120];
+        std::snprintf(m, sizeof m, "falcon force_limit_n must be in (0, %g] N, the Falcon's maximum force", kMaxForceN);
+        return m;
+    }
     if (c.fk.max_iterations < 1 || !(c.fk.tolerance_rad > 0.0))
         return "falcon FK needs max_iterations ≥ 1 and tolerance_rad > 0";
     if (c.loader.attempts < 1 || c.loader.handshake_tries < 1)

@@ -11,6 +11,7 @@
 
 #include "drivers/falcon/codec.hpp"
 #include "drivers/falcon/firmware_loader.hpp"
+#include "drivers/falcon/force_limit.hpp"
 #include "drivers/falcon/force_map.hpp"
 #include "drivers/falcon/frame_buffer.hpp"
 #include "drivers/falcon/ftdi.hpp"
@@ -30,8 +31,9 @@ struct FalconConfig {
     double velocity_cutoff_hz = 50.0;
     bool force_before_homed = false;  // [unconfirmed] what the firmware does then; default: no force
     // Largest force magnitude passed on [N]; larger requests are scaled down (direction kept).
-    // 8.9 N: Novint's "> 8.9 N" spec, the config's control.force.falcon_force_limit_n default.
-    double force_limit_n = 8.9;
+    // At most the hardware's ceiling (drivers/falcon/force_limit.hpp); the wiring lowers it to
+    // the config's control.force.falcon_force_limit_n.
+    double force_limit_n = kMaxForceN;
     std::uint8_t leds_unhomed = kLedRed;
     std::uint8_t leds_homed = kLedGreen;
     Vec3 initial_guess{0, 0, 0.11};  // FK start before the first reply (workspace centre)

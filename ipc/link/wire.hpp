@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "control/hand_shape.hpp"
 #include "rt/time.hpp"
 
 namespace teleop::link {
@@ -37,8 +38,8 @@ enum class SlaveState : std::uint8_t {
 };
 
 // Finger order everywhere on the wire: F1, F2, F3, spread.
-inline constexpr int kFingers = 3;
-inline constexpr int kAxes = 4;
+using control::kAxes;
+using control::kFingers;
 inline constexpr std::uint8_t kSelectMask = 0x0F;   // bit i = axis i (F1 F2 F3 spread)
 inline constexpr std::uint8_t kContactMask = 0x07;  // bit i = finger i in contact
 

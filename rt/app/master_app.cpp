@@ -23,6 +23,7 @@ std::unique_ptr<MasterApp> MasterApp::create(const config::TeleopConfig& cfg, Ma
 
     falcon::FalconConfig fc;
     fc.loader.firmware_path = cfg.falcon_firmware;
+    fc.force_limit_n = cfg.control.force.falcon_force_limit_n;  // the config may only lower the ceiling
     if (cfg.falcon.emulated) {
         falcon_emu::EmulatorConfig ec;
         ec.seed = cfg.emulation.seed;

@@ -5,12 +5,13 @@
 #include <array>
 #include <cstdint>
 
+#include "control/hand_shape.hpp"
 #include "rt/time.hpp"
 
 namespace teleop::app {
 
-inline constexpr int kFingers = 3;  // F1 F2 F3
-inline constexpr int kAxes = 4;     // F1 F2 F3 spread
+using control::kAxes;
+using control::kFingers;
 
 // Slave: hand I/O loop -> control loop, every tick.
 struct HandSample {

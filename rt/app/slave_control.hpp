@@ -23,7 +23,7 @@ namespace teleop::app {
 
 struct SlaveControlConfig {
     control::ControlConfig control;
-    double finger_lever_m = 0.05;  // joint torque -> fingertip force F_si = tau / lever
+    double finger_lever_m = control::kFingerLeverM;  // joint torque -> fingertip force F_si = tau / lever
 };
 
 // The guard for the BH8-280: its joint ranges, its pucks' velocity limits, its drive's compliance,

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "control/config.hpp"
+#include "drivers/falcon/force_limit.hpp"
 
 namespace teleop::config {
 
@@ -72,6 +73,14 @@ struct Emulation {
     std::uint32_t seed = 1;       // sensor noise of the emulated devices
 };
 
+// The control core's defaults with the device ceilings it does not know (control/ includes no
+// driver): the Falcon's maximum force is the default of control.force.falcon_force_limit_n.
+inline control::ControlConfig control_defaults() {
+    control::ControlConfig c;
+    c.force.falcon_force_limit_n = falcon::kMaxForceN;
+    return c;
+}
+
 struct TeleopConfig {
     std::string source;  // file the config came from
     Role role = Role::kMaster;
@@ -82,9 +91,9 @@ struct TeleopConfig {
     std::string telemetry_name;  // segment /dev/shm/teleop-NAME; default: the role
     std::string can_log_file;    // "" = no CAN log
     Mapping mapping = Mapping::kVariable;
-    control::ControlConfig control;
+    control::ControlConfig control = control_defaults();
     std::string falcon_firmware;   // the user's Novint firmware file; "" = must already run
-    double finger_lever_m = 0.05;  // joint torque -> fingertip force F_si = tau / lever
+    double finger_lever_m = control::kFingerLeverM;  // joint torque -> fingertip force F_si = tau / lever
     Emulation emulation;
 };
 

@@ -10,7 +10,16 @@ namespace {
 
 constexpr bool kOpen = true, kClosed = false;
 constexpr const char* kHandWhy = "the BH8-280's fingertip force is 2 kg (19.6 N)";
-constexpr const char* kFalconWhy = "the Falcon's maximum force is 8.9 N";
+
+// The why of the Falcon's range, worded from its one home.
+const char* falcon_why() {
+    static const std::string why = [] {
+        char m[64];
+        std::snprintf(m, sizeof m, "the Falcon's maximum force is %g N", falcon::kMaxForceN);
+        return std::string(m);
+    }();
+    return why.c_str();
+}
 
 Spec num(const char* path, double* f, double lo, bool lo_open, double hi, bool hi_open, const char* why = "") {
     Spec s{path, Type::kDouble, f, lo, hi, lo_open, hi_open};
@@ -98,7 +107,7 @@ std::vector<Spec> schema(TeleopConfig& c) {
 
         closed("control.force.k_f", &f.k_f, 0.1, 2),
         num("control.force.finger_force_clamp_n", &f.finger_force_clamp_n, 0, kOpen, kHandFingerForceMaxN, kClosed, kHandWhy),
-        num("control.force.falcon_force_limit_n", &f.falcon_force_limit_n, 0, kOpen, kFalconForceMaxN, kClosed, kFalconWhy),
+        num("control.force.falcon_force_limit_n", &f.falcon_force_limit_n, 0, kOpen, falcon::kMaxForceN, kClosed, falcon_why()),
         num("control.force.grasp_cap_n", &f.grasp_cap_n, 0, kOpen, kHandFingerForceMaxN, kClosed, kHandWhy),
         num("control.force.precontact_cap_n", &f.precontact_cap_n, 0, kOpen, kHandFingerForceMaxN, kClosed, kHandWhy),
 

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "drivers/falcon/force_limit.hpp"
 #include "rt/config/config.hpp"
 
 namespace teleop::config::detail {
@@ -17,8 +18,7 @@ namespace teleop::config::detail {
 // BH8-280 fingertip force "2 kg max" (paper §3.1; /work/shared/docs/barretthand-can.md: the strain
 // gauge's ±1 N·m is "±2 kg at the fingertip ≈ 20 N at 5 cm"): 2 kg × g = 19.6 N.
 inline constexpr double kHandFingerForceMaxN = 19.6;
-// Novint Falcon: "> 8.9 N" maximum force (paper §3.1; drivers/falcon FalconConfig::force_limit_n).
-inline constexpr double kFalconForceMaxN = 8.9;
+// The Novint Falcon's maximum force: falcon::kMaxForceN (drivers/falcon/force_limit.hpp).
 
 enum class Type : std::uint8_t {
     kDouble, kInt, kUint32, kPort, kBool, kString, kPath, kIpv4, kChoice, kHand, kFalcon, kObjectList

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <random>
 
+#include "control/hand_shape.hpp"
 #include "drivers/hand_emu/objects.hpp"
 #include "tests/support/objects_file.hpp"
 
@@ -34,7 +35,7 @@ inline const HuntCrossley& kHardN11 = test::object("hard-n11", kExponentSet);
 inline constexpr double kSigmaTorque = 0.02;            // N*m, 2-sigma = 0.04 N*m accuracy (§3.1)
 inline constexpr double kTorqueLsb = 2.0 / 4096.0;      // 12 bits over +-1 N*m
 inline constexpr double kEncoderLsb = (140.0 * 3.14159265358979323846 / 180.0) / 199111.0;
-inline constexpr double kLeverM = 0.05;                 // fingertip force = torque / lever
+inline constexpr double kLeverM = control::kFingerLeverM;  // fingertip force = torque / lever
 
 inline double quantise_torque(double tau) {
     long counts = std::lround(tau / kTorqueLsb) + 2048;

@@ -61,7 +61,7 @@ void bad_values_are_named(void**) {
     { MappingConfig c; c.ks_paper_per_si = 0; names(validate(c), "mapping.ks_paper_per_si"); }
     { MappingConfig c; c.close_sign = 0.5; names(validate(c), "mapping.close_sign"); }
     { MappingConfig c; c.finger_max_deg = 150; names(validate(c), "mapping.finger_max_deg"); }
-    { ForceConfig c; c.falcon_force_limit_n = 12; names(validate(c), "force.falcon_force_limit_n"); }
+    { ForceConfig c; c.falcon_force_limit_n = 0; names(validate(c), "force.falcon_force_limit_n"); }
     { ForceConfig c; c.grasp_cap_n = 20; names(validate(c), "force.grasp_cap_n"); }
     { ForceConfig c; c.precontact_cap_n = 8; names(validate(c), "force.precontact_cap_n"); }
     { PreContactConfig c; c.hold_s = 0; names(validate(c), "precontact.hold_s"); }

@@ -186,7 +186,9 @@ void bad_grip_input_moves_nothing(void**) {
 }
 
 void eq12_force_feedback(void**) {
-    ForceMapper fm{ForceConfig{}, MappingConfig{}};
+    ForceConfig limited;
+    limited.falcon_force_limit_n = 8.9;  // what rt/config sets: the Falcon's maximum
+    ForceMapper fm{limited, MappingConfig{}};
     FalconForce f = fm.tick({3.0, 6.0, 9.0});
     assert_true(near(f.f_m, 0.7 * 18.0 / 3.0));  // 4.2 N
     assert_true(near(f.fz, -4.2) && f.fx == 0.0 && f.fy == 0.0);

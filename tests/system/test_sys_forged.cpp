@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <random>
 
+#include "control/hand_shape.hpp"
 #include "drivers/barrett/convert.hpp"
 #include "drivers/barrett/properties.hpp"
 #include "drivers/barrett/puck.hpp"
@@ -22,7 +23,7 @@ using namespace teleop;
 
 namespace {
 
-constexpr double kLever = 0.05;          // m, the rig's devices.finger_lever_m (default)
+constexpr double kLever = control::kFingerLeverM;  // m, the rig's devices.finger_lever_m (default)
 constexpr double kOvershootN = 0.10;     // N over the cap in force: the bound docs/mapping.md states
 constexpr rt::Nanos kSettle = 200 * rt::kMillisecond;  // a lowered cap (grasp -> pre-contact) applies after this
 constexpr rt::Nanos kPlacedSettle = 400 * rt::kMillisecond;  // ... and the cap after an object appeared in the hand

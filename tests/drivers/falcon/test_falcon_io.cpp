@@ -235,6 +235,8 @@ static void force_magnitude_limited(void**) {
     c.force_limit_n = 0;
     FalconDriver d(rig.opener, c);
     assert_non_null(std::strstr(d.start().c_str(), "force_limit_n"));
+    c.force_limit_n = kMaxForceN + 0.1;  // a config may lower the ceiling, never raise it
+    assert_non_null(std::strstr(validate(c).c_str(), "force_limit_n must be in (0, 8.9] N"));
 }
 
 static void bad_force_and_config(void**) {
