@@ -71,6 +71,7 @@ deps.tools/teleop-ctl       := ipc control rt/config
 # test directories (each suite also links tests/support and -lcmocka)
 deps.tests/rt               := rt
 deps.tests/rt/config        := rt/config
+deps.tests/rt/app           := rt/app
 deps.tests/ipc              := ipc
 deps.tests/ipc/link         := ipc/link
 deps.tests/control          := control drivers/hand_emu

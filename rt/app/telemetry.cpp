@@ -1,121 +1,80 @@
 #include "rt/app/telemetry.hpp"
 
 #include <cstddef>
+#include <string>
 
 namespace teleop::app {
 namespace {
 
-#define F(ch, S, m, unit) TELEOP_TELEMETRY_FIELD(ch, S, m, unit)
+// The schema side of a record list: each field at its member's offset, with its member's type.
+#define TELEOP_TM_FIELD(type, name, unit, meaning) TELEOP_TELEMETRY_FIELD(ch, Sample, name, unit);
+#define TELEOP_TM_ARRAY_FIELD(type, name, count, prefix, unit, meaning)                                 \
+    for (std::uint32_t i = 0; i < (count); ++i)                                                         \
+        ch.field_at(prefix + std::to_string(i), ipc::field_type_of<type>(), unit,                      \
+                    static_cast<std::uint32_t>(offsetof(Sample, name) + sizeof(type) * i));
+#define TELEOP_TM_NO_FIELD(name, count)
 
-void link_channel(ipc::Schema& s) {
-    auto& ch = s.channel("link", 10.0, 256);
-    ch.sample_size(sizeof(LinkSample));
-    F(ch, LinkSample, t_ns, "ns");
-    F(ch, LinkSample, state, "");
-    F(ch, LinkSample, success_rate, "");
-    F(ch, LinkSample, rtt_last_us, "us");
-    F(ch, LinkSample, rtt_mean_us, "us");
-    F(ch, LinkSample, rtt_p99_us, "us");
-    F(ch, LinkSample, rtt_max_us, "us");
-    F(ch, LinkSample, fresh, "");
-    F(ch, LinkSample, sent, "");
-    F(ch, LinkSample, missing, "");
-    F(ch, LinkSample, dropped, "");
-    F(ch, LinkSample, sessions, "");
-    F(ch, LinkSample, losses, "");
-    F(ch, LinkSample, missed_cycles, "");
-}
-
-void loops_channel(ipc::Schema& s) {
-    auto& ch = s.channel("loops", 10.0, 256);
-    ch.sample_size(sizeof(LoopsSample));
-    F(ch, LoopsSample, t_ns, "ns");
-    static const char* kLat[] = {"latency_us_0", "latency_us_1", "latency_us_2", "latency_us_3"};
-    static const char* kMax[] = {"latency_max_us_0", "latency_max_us_1", "latency_max_us_2", "latency_max_us_3"};
-    static const char* kTicks[] = {"ticks_0", "ticks_1", "ticks_2", "ticks_3"};
-    static const char* kOver[] = {"overruns_0", "overruns_1", "overruns_2", "overruns_3"};
-    for (std::uint32_t i = 0; i < 4; ++i) {
-        ch.field_at(kLat[i], ipc::FieldType::f64, "us", static_cast<std::uint32_t>(offsetof(LoopsSample, latency_last_us) + 8 * i));
-        ch.field_at(kMax[i], ipc::FieldType::f64, "us", static_cast<std::uint32_t>(offsetof(LoopsSample, latency_max_us) + 8 * i));
-        ch.field_at(kTicks[i], ipc::FieldType::u64, "", static_cast<std::uint32_t>(offsetof(LoopsSample, ticks) + 8 * i));
-        ch.field_at(kOver[i], ipc::FieldType::u64, "", static_cast<std::uint32_t>(offsetof(LoopsSample, overruns) + 8 * i));
+#define TELEOP_TM_FIELDS_FN(fn, Struct, list)                                                           \
+    void fn(ipc::ChannelSpec& ch) {                                                                     \
+        using Sample = Struct;                                                                          \
+        list(TELEOP_TM_FIELD, TELEOP_TM_ARRAY_FIELD, TELEOP_TM_NO_FIELD)                                \
     }
+TELEOP_TM_FIELDS_FN(slave_fields, SlaveSample, TELEOP_SLAVE_SAMPLE)
+TELEOP_TM_FIELDS_FN(master_fields, MasterSample, TELEOP_MASTER_SAMPLE)
+TELEOP_TM_FIELDS_FN(link_fields, LinkSample, TELEOP_LINK_SAMPLE)
+TELEOP_TM_FIELDS_FN(loops_fields, LoopsSample, TELEOP_LOOPS_SAMPLE)
+
+// The channels: name, nominal rate, ring slots. One row each, read by the schemas and the docs.
+struct ChannelRow {
+    const char* name;
+    double rate_hz;
+    std::uint32_t capacity;
+};
+constexpr ChannelRow kSlave{"slave", 1000.0, 8192}, kMaster{"master", 1000.0, 8192}, kLink{"link", 10.0, 256},
+    kLoops{"loops", 10.0, 256};
+
+template <class Sample>
+void add(ipc::Schema& s, const ChannelRow& r, void (*fields)(ipc::ChannelSpec&)) {
+    auto& ch = s.channel(r.name, r.rate_hz, r.capacity);
+    ch.sample_size(sizeof(Sample));
+    fields(ch);
 }
+
+// The docs side: one row per published field.
+#define TELEOP_TM_DOC(type, name, unit, meaning) out.push_back({channel, #name, unit, meaning});
+#define TELEOP_TM_ARRAY_DOC(type, name, count, prefix, unit, meaning)                                   \
+    for (int i = 0; i < (count); ++i) out.push_back({channel, prefix + std::to_string(i), unit, meaning});
+#define TELEOP_TM_DOCS(list, row)                                                                       \
+    do {                                                                                                \
+        const std::string channel = (row).name;                                                         \
+        list(TELEOP_TM_DOC, TELEOP_TM_ARRAY_DOC, TELEOP_TM_NO_FIELD)                                    \
+    } while (false)
 
 }  // namespace
 
 ipc::Schema slave_schema() {
     ipc::Schema s;
-    auto& ch = s.channel("slave", 1000.0, 8192);
-    ch.sample_size(sizeof(SlaveSample));
-    F(ch, SlaveSample, t_ns, "ns");
-    F(ch, SlaveSample, state, "");
-    F(ch, SlaveSample, mode, "");
-    F(ch, SlaveSample, contact, "");
-    F(ch, SlaveSample, estimating, "");
-    F(ch, SlaveSample, object, "");
-    F(ch, SlaveSample, q1, "rad");
-    F(ch, SlaveSample, q2, "rad");
-    F(ch, SlaveSample, q3, "rad");
-    F(ch, SlaveSample, q_spread, "rad");
-    F(ch, SlaveSample, tau1, "N*m");
-    F(ch, SlaveSample, tau2, "N*m");
-    F(ch, SlaveSample, tau3, "N*m");
-    F(ch, SlaveSample, f1, "N");
-    F(ch, SlaveSample, f2, "N");
-    F(ch, SlaveSample, f3, "N");
-    F(ch, SlaveSample, target1, "rad");
-    F(ch, SlaveSample, target2, "rad");
-    F(ch, SlaveSample, target3, "rad");
-    F(ch, SlaveSample, target_spread, "rad");
-    F(ch, SlaveSample, ks_si, "N*m/rad^n");
-    F(ch, SlaveSample, ks_paper, "");
-    F(ch, SlaveSample, ks_confidence, "");
-    F(ch, SlaveSample, k_p, "rad/m");
-    F(ch, SlaveSample, true_tau1, "N*m");
-    F(ch, SlaveSample, true_tau2, "N*m");
-    F(ch, SlaveSample, true_tau3, "N*m");
-    F(ch, SlaveSample, guard_rejected, "");
-    F(ch, SlaveSample, guard_range, "");
-    F(ch, SlaveSample, guard_rate, "");
-    F(ch, SlaveSample, guard_force_cap, "");
-    F(ch, SlaveSample, guard_coordination, "");
-    link_channel(s);
-    loops_channel(s);
+    add<SlaveSample>(s, kSlave, slave_fields);
+    add<LinkSample>(s, kLink, link_fields);
+    add<LoopsSample>(s, kLoops, loops_fields);
     return s;
 }
 
 ipc::Schema master_schema() {
     ipc::Schema s;
-    auto& ch = s.channel("master", 1000.0, 8192);
-    ch.sample_size(sizeof(MasterSample));
-    F(ch, MasterSample, t_ns, "ns");
-    F(ch, MasterSample, mode, "");
-    F(ch, MasterSample, precontact, "");
-    F(ch, MasterSample, selected, "");
-    F(ch, MasterSample, contact, "");
-    F(ch, MasterSample, homed, "");
-    F(ch, MasterSample, link_up, "");
-    F(ch, MasterSample, slave_state, "");
-    F(ch, MasterSample, abort, "");
-    F(ch, MasterSample, grip_x, "m");
-    F(ch, MasterSample, grip_y, "m");
-    F(ch, MasterSample, grip_z, "m");
-    F(ch, MasterSample, target1, "rad");
-    F(ch, MasterSample, target2, "rad");
-    F(ch, MasterSample, target3, "rad");
-    F(ch, MasterSample, target_spread, "rad");
-    F(ch, MasterSample, f1, "N");
-    F(ch, MasterSample, f2, "N");
-    F(ch, MasterSample, f3, "N");
-    F(ch, MasterSample, f_m, "N");
-    F(ch, MasterSample, force_scale, "");
-    F(ch, MasterSample, k_p_deg_per_m, "deg/m");
-    F(ch, MasterSample, ks_paper, "");
-    F(ch, MasterSample, ks_confidence, "");
-    link_channel(s);
-    loops_channel(s);
+    add<MasterSample>(s, kMaster, master_fields);
+    add<LinkSample>(s, kLink, link_fields);
+    add<LoopsSample>(s, kLoops, loops_fields);
     return s;
+}
+
+std::vector<FieldDoc> field_docs() {
+    std::vector<FieldDoc> out;
+    TELEOP_TM_DOCS(TELEOP_SLAVE_SAMPLE, kSlave);
+    TELEOP_TM_DOCS(TELEOP_MASTER_SAMPLE, kMaster);
+    TELEOP_TM_DOCS(TELEOP_LINK_SAMPLE, kLink);
+    TELEOP_TM_DOCS(TELEOP_LOOPS_SAMPLE, kLoops);
+    return out;
 }
 
 LinkSample link_sample(std::int64_t t_ns, const link::Endpoint& e) noexcept {
@@ -139,6 +98,5 @@ LinkSample link_sample(std::int64_t t_ns, const link::Endpoint& e) noexcept {
     return l;
 }
 
-#undef F
 
 }  // namespace teleop::app
