@@ -7,6 +7,10 @@ namespace teleop::rt {
 LockstepRunner::LockstepRunner(std::uint64_t seed, Nanos start)
     : seed_(seed), rng_state_(seed), start_(start), clock_(start) {}
 
+std::size_t LockstepRunner::add(Step& step, const LoopConfig& config) {
+    return add(step, config.period, config.phase, config.priority, config.name);
+}
+
 std::size_t LockstepRunner::add(Step& step, Nanos period, Nanos phase, int priority, std::string name) {
     if (period <= 0) period = 1;  // a non-positive period would never advance; one ns is explicit
     auto loop = std::make_unique<Loop>();

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "rt/clocks.hpp"
+#include "rt/loop_config.hpp"
 #include "rt/loop_counters.hpp"
 #include "rt/step.hpp"
 
@@ -28,7 +29,10 @@ class LockstepRunner {
 public:
     explicit LockstepRunner(std::uint64_t seed, Nanos start = 0);
 
-    // Start-up only; returns the loop's index. period must be positive.
+    // Start-up only; returns the loop's index. Reads the config's name, period (must be
+    // positive), phase and priority, so a box's loops are described once for both runners.
+    std::size_t add(Step& step, const LoopConfig& config);
+    // The same, spelled out (unit tests of the runner itself).
     std::size_t add(Step& step, Nanos period, Nanos phase = 0, int priority = 0, std::string name = "loop");
 
     // Runs every release strictly before t_end, then leaves the clock at t_end. Allocation-free.

@@ -24,25 +24,12 @@
 #include <vector>
 
 #include "rt/histogram.hpp"
+#include "rt/loop_config.hpp"
 #include "rt/loop_counters.hpp"
 #include "rt/process.hpp"
 #include "rt/step.hpp"
 
 namespace teleop::rt {
-
-struct LoopConfig {
-    std::string name = "loop";           // thread name (first 15 characters)
-    Nanos period = kMillisecond;
-    Nanos phase = 0;                     // first release = runner start + phase
-    int priority = 0;                    // SCHED_FIFO priority; 0 or a plan without FIFO: SCHED_OTHER
-    int cpu = -1;                        // pin to this CPU; -1: no pinning
-    std::uint64_t max_ticks = 0;         // the loop ends itself after this many ticks; 0: at stop()
-    bool ends_run = false;               // reaching max_ticks stops every loop (cyclictest's -l)
-    std::size_t latency_bins = 1000;     // 1 µs bins; later wake-ups count as overflows
-    Nanos exec_bin = 100;                // execution-time bin width (ns)
-    std::size_t exec_bins = 20000;
-    std::size_t stack_bytes = 256u << 10;
-};
 
 class PeriodicRunner {
 public:

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "ipc/link/memory_link.hpp"
-#include "rt/app/loop_spec.hpp"
+#include "rt/loop_config.hpp"
 #include "rt/app/master_app.hpp"
 #include "rt/app/slave_app.hpp"
 
@@ -34,9 +34,15 @@ public:
     // Start-up: a key in a scratch directory, both configs, both apps and their devices.
     bool build(const RigSpec& spec, std::string* error);
 
-    std::vector<LoopSpec> slave_loops() { return slave_->loops(); }
-    std::vector<LoopSpec> master_loops() { return master_->loops(); }
-    LoopSpec wire_loop() { return {&wire_step_, "wire", rt::kMillisecond, 100, -1}; }  // before the boxes
+    std::vector<rt::StepLoop> slave_loops() { return slave_->loops(); }
+    std::vector<rt::StepLoop> master_loops() { return master_->loops(); }
+    rt::StepLoop wire_loop() {  // before the boxes
+        rt::StepLoop l;
+        l.step = &wire_step_;
+        l.config.name = "wire";
+        l.config.priority = 100;
+        return l;
+    }
 
     link::MemoryLink& wire() noexcept { return wire_; }
     MasterApp& master() noexcept { return *master_; }

@@ -44,7 +44,7 @@ std::unique_ptr<MasterApp> MasterApp::create(const config::TeleopConfig& cfg, Ma
     if (!make_link(cfg, opt.datagram, opt.nonce_seed, &app->link_, error)) return nullptr;
 
     MasterControlConfig mc;
-    mc.control = cfg.control;
+    mc.control = at_tick_rate(cfg.control);
     mc.variable_mapping = cfg.mapping == config::Mapping::kVariable;
     opt.demo.button_of = mc.button_of;
     opt.demo.trials = cfg.emulation.trials;
@@ -66,12 +66,12 @@ void MasterApp::attach_commands(ipc::CommandRing& ring, ipc::ChannelWriter* acks
     commanded_control_ = std::make_unique<ipc::CommandedStep>(*control_, ring, *commands_, acks);
 }
 
-std::vector<LoopSpec> MasterApp::loops() {
+std::vector<rt::StepLoop> MasterApp::loops() {
     const config::RtSettings& r = cfg_.rt;
     rt::Step* control = commanded_control_ ? static_cast<rt::Step*>(commanded_control_.get()) : control_.get();
     return {
-        {falcon_io_.get(), "falcon-io", rt::kMillisecond, r.io.priority, r.io.cpu},
-        {control, "master-link", rt::kMillisecond, r.link.priority, r.link.cpu},
+        box_loop(falcon_io_.get(), "falcon-io", r.io),
+        box_loop(control, "master-link", r.link),
     };
 }
 

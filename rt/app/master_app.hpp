@@ -13,7 +13,7 @@
 #include "rt/app/demo_operator.hpp"
 #include "rt/app/falcon_io.hpp"
 #include "rt/app/link_setup.hpp"
-#include "rt/app/loop_spec.hpp"
+#include "rt/app/box_loops.hpp"
 #include "rt/app/master_control.hpp"
 #include "rt/config/config.hpp"
 
@@ -31,7 +31,7 @@ public:
     ~MasterApp();
 
     std::string start();  // opens the Falcon, probes / loads its firmware
-    std::vector<LoopSpec> loops();
+    std::vector<rt::StepLoop> loops();
     void request_precontact() noexcept { control_->request_precontact(); }
     // Start-up, before loops(): the control loop takes the experimenter's commands off `ring`
     // before each tick and acknowledges them on `acks` (docs/commands.md).

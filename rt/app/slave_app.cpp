@@ -40,12 +40,12 @@ std::unique_ptr<SlaveApp> SlaveApp::create(const config::TeleopConfig& cfg, Slav
     if (!make_link(cfg, opt.datagram, opt.nonce_seed, &app->link_, error)) return nullptr;
 
     SlaveControlConfig scc;
-    scc.control = cfg.control;
+    scc.control = at_tick_rate(cfg.control);
     scc.finger_lever_m = cfg.finger_lever_m;
     app->hand_io_ = std::make_unique<HandIo>(*app->hand_, app->emulated_.get(), app->hand_samples_, app->setpoints_);
     app->control_ = std::make_unique<SlaveControl>(scc, *app->link_.endpoint, app->hand_samples_, app->setpoints_,
                                                    app->estimator_samples_, app->stiffness_);
-    app->estimator_ = std::make_unique<EstimatorLoop>(cfg.control, app->estimator_samples_, app->stiffness_);
+    app->estimator_ = std::make_unique<EstimatorLoop>(scc.control, app->estimator_samples_, app->stiffness_);
     return app;
 }
 
@@ -56,13 +56,13 @@ void SlaveApp::attach_commands(ipc::CommandRing& ring, ipc::ChannelWriter* acks)
     commanded_io_ = std::make_unique<ipc::CommandedStep>(*hand_io_, ring, *commands_, acks);
 }
 
-std::vector<LoopSpec> SlaveApp::loops() {
+std::vector<rt::StepLoop> SlaveApp::loops() {
     const config::RtSettings& r = cfg_.rt;
     rt::Step* io = commanded_io_ ? static_cast<rt::Step*>(commanded_io_.get()) : hand_io_.get();
     return {
-        {io, "hand-io", rt::kMillisecond, r.io.priority, r.io.cpu},
-        {control_.get(), "slave-link", rt::kMillisecond, r.link.priority, r.link.cpu},
-        {estimator_.get(), "estimator", rt::kMillisecond, r.estimator.priority, r.estimator.cpu},
+        box_loop(io, "hand-io", r.io),
+        box_loop(control_.get(), "slave-link", r.link),
+        box_loop(estimator_.get(), "estimator", r.estimator),
     };
 }
 

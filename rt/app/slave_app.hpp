@@ -15,7 +15,7 @@
 #include "rt/app/estimator_loop.hpp"
 #include "rt/app/hand_io.hpp"
 #include "rt/app/link_setup.hpp"
-#include "rt/app/loop_spec.hpp"
+#include "rt/app/box_loops.hpp"
 #include "rt/app/slave_control.hpp"
 #include "rt/config/config.hpp"
 
@@ -33,7 +33,7 @@ public:
     ~SlaveApp();
 
     std::string start();  // the hand's start-up sequence (blocking); "" or what failed
-    std::vector<LoopSpec> loops();
+    std::vector<rt::StepLoop> loops();
     // Start-up, before loops(): the hand-io loop, where the emulated world runs, takes the
     // experimenter's commands off `ring` before each tick and acknowledges them on `acks`.
     void attach_commands(ipc::CommandRing& ring, ipc::ChannelWriter* acks);

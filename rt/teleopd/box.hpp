@@ -11,7 +11,7 @@
 
 #include "ipc/command_ring.hpp"
 #include "ipc/telemetry_writer.hpp"
-#include "rt/app/loop_spec.hpp"
+#include "rt/loop_config.hpp"
 #include "rt/app/master_app.hpp"
 #include "rt/app/slave_app.hpp"
 #include "rt/config/config.hpp"
@@ -27,7 +27,7 @@ public:
     // *exit_code is one of exit_codes.hpp and *error says what to fix.
     static std::unique_ptr<Box> create(const config::TeleopConfig& cfg, std::string* error, int* exit_code);
 
-    std::vector<app::LoopSpec> loops() { return master_ ? master_->loops() : slave_->loops(); }
+    std::vector<rt::StepLoop> loops() { return master_ ? master_->loops() : slave_->loops(); }
     void trip() noexcept;
     void request_precontact() noexcept { if (master_) master_->request_precontact(); }
     // Polled by the main thread (relaxed atomics only).

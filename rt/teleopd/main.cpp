@@ -245,14 +245,9 @@ int main(int argc, char** argv) {
 
     rt::PeriodicRunner runner(plan);
     int lowest = 99;
-    for (const app::LoopSpec& l : box->loops()) {
-        rt::LoopConfig lc;
-        lc.name = l.name;
-        lc.period = l.period;
-        lc.priority = l.priority;
-        lc.cpu = l.cpu;
-        runner.add(*l.step, lc);
-        lowest = l.priority < lowest ? l.priority : lowest;
+    for (const rt::StepLoop& l : box->loops()) {
+        runner.add(*l.step, l.config);
+        lowest = l.config.priority < lowest ? l.config.priority : lowest;
     }
     Trip trip;
     trip.box = box.get();

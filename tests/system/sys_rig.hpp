@@ -37,10 +37,10 @@ struct Rig {
         if (!boxes.build(spec, &error)) return false;
         master = &boxes.master();
         slave = &boxes.slave();
-        const app::LoopSpec w = boxes.wire_loop();
-        runner.add(*w.step, w.period, 0, w.priority, w.name);
-        for (auto& l : slave->loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
-        for (auto& l : master->loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
+        const rt::StepLoop w = boxes.wire_loop();
+        runner.add(*w.step, w.config);
+        for (auto& l : slave->loops()) runner.add(*l.step, l.config);
+        for (auto& l : master->loops()) runner.add(*l.step, l.config);
         monitor.rig = this;
         runner.add(monitor, rt::kMillisecond, 0, -2, "monitor");
         if (std::getenv("SYS_TRACE") != nullptr) {

@@ -48,18 +48,18 @@ struct FreezeRig {
         spec.objects_file = test::objects_file();
         spec.trials = 1;
         if (!boxes.build(spec, &error)) return false;
-        const app::LoopSpec w = boxes.wire_loop();
-        runner.add(*w.step, w.period, 0, w.priority, w.name);
+        const rt::StepLoop w = boxes.wire_loop();
+        runner.add(*w.step, w.config);
         add(boxes.slave().loops(), &slave_frozen);
         add(boxes.master().loops(), &master_frozen);
         return true;
     }
-    void add(const std::vector<app::LoopSpec>& loops, const bool* frozen) {
-        for (const app::LoopSpec& l : loops) {
+    void add(const std::vector<rt::StepLoop>& loops, const bool* frozen) {
+        for (const rt::StepLoop& l : loops) {
             wrapped.push_back(std::make_unique<Freezable>());
             wrapped.back()->inner = l.step;
             wrapped.back()->frozen = frozen;
-            runner.add(*wrapped.back(), l.period, 0, l.priority, l.name);
+            runner.add(*wrapped.back(), l.config);
         }
     }
     // The force the emulated Falcon was last commanded (what it actually received over USB).

@@ -182,9 +182,9 @@ void forged_commands(void**) {
         monitor.slave = &boxes.slave();
 
         rt::LockstepRunner runner{42};
-        const app::LoopSpec w = boxes.wire_loop();
-        runner.add(*w.step, w.period, 0, w.priority, w.name);
-        for (auto& l : boxes.slave().loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
+        const rt::StepLoop w = boxes.wire_loop();
+        runner.add(*w.step, w.config);
+        for (auto& l : boxes.slave().loops()) runner.add(*l.step, l.config);
         runner.add(forger, rt::kMillisecond, 0, 80, "forger");
         runner.add(monitor, rt::kMillisecond, 0, -2, "monitor");
         runner.run_for(6 * rt::kSecond);
@@ -226,10 +226,10 @@ void absurd_master_config(void**) {
         TruthMonitor monitor;
         monitor.slave = &boxes.slave();
         rt::LockstepRunner runner{42};
-        const app::LoopSpec w = boxes.wire_loop();
-        runner.add(*w.step, w.period, 0, w.priority, w.name);
-        for (auto& l : boxes.slave().loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
-        for (auto& l : boxes.master().loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
+        const rt::StepLoop w = boxes.wire_loop();
+        runner.add(*w.step, w.config);
+        for (auto& l : boxes.slave().loops()) runner.add(*l.step, l.config);
+        for (auto& l : boxes.master().loops()) runner.add(*l.step, l.config);
         runner.add(monitor, rt::kMillisecond, 0, -2, "monitor");
         for (int i = 0; i < 600 && !boxes.master().demo()->finished(); ++i) runner.run_for(100 * rt::kMillisecond);
         report("alpha=1000", seed, monitor, sniffer);

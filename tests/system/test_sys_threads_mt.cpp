@@ -65,16 +65,12 @@ static void both_boxes_threaded(void**) {
     // its control loop's thread (homing takes ~1.7 s; the bound is for a broken run)
     Watch master_started(master->control(), [&] { return master->control().counters().precontacts >= 1; });
     Watch slave_ran(slave->control(), [&] { return slave->control().counters().trials >= 1; });
-    auto add = [&](const std::vector<app::LoopSpec>& loops) {
-        for (const app::LoopSpec& l : loops) {
-            rt::LoopConfig lc;
-            lc.name = l.name;
-            lc.period = l.period;
-            lc.priority = l.priority;
+    auto add = [&](const std::vector<rt::StepLoop>& loops) {
+        for (const rt::StepLoop& l : loops) {
             rt::Step* step = l.step == &master_started.inner ? &master_started
                         : l.step == &slave_ran.inner      ? &slave_ran
                                                           : l.step;
-            runner.add(*step, lc);
+            runner.add(*step, l.config);
         }
     };
     add(slave->loops());

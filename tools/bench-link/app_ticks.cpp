@@ -43,18 +43,18 @@ bool app_ticks(double seconds, AppTicks* out, std::string* error) {
     double m_acc = 0, s_acc = 0, m_dev = 0, s_dev = 0;
     std::vector<std::unique_ptr<Timed>> timed;
     rt::LockstepRunner runner(42);
-    const app::LoopSpec w = rig.wire_loop();
-    runner.add(*w.step, w.period, 0, w.priority, w.name);
+    const rt::StepLoop w = rig.wire_loop();
+    runner.add(*w.step, w.config);
     bool first = true;
-    for (const app::LoopSpec& l : rig.slave_loops()) {
+    for (const rt::StepLoop& l : rig.slave_loops()) {
         timed.push_back(std::make_unique<Timed>(l.step, &s_acc, first ? &s_dev : nullptr));
-        runner.add(*timed.back(), l.period, 0, l.priority, l.name);
+        runner.add(*timed.back(), l.config);
         first = false;
     }
     first = true;
-    for (const app::LoopSpec& l : rig.master_loops()) {
+    for (const rt::StepLoop& l : rig.master_loops()) {
         timed.push_back(std::make_unique<Timed>(l.step, &m_acc, first ? &m_dev : nullptr));
-        runner.add(*timed.back(), l.period, 0, l.priority, l.name);
+        runner.add(*timed.back(), l.config);
         first = false;
     }
     const int ticks = static_cast<int>(seconds * 1000);
