@@ -1,9 +1,9 @@
 #include "rt/app/slave_app.hpp"
 
-#include <ctime>
+#include <cstdio>
 
 #include "drivers/can/socketcan.hpp"
-#include "rt/clocks.hpp"
+#include "rt/periodic_runner.hpp"
 
 namespace teleop::app {
 
@@ -66,27 +66,47 @@ std::vector<rt::StepLoop> SlaveApp::loops() {
     };
 }
 
-void SlaveApp::shutdown(rt::Nanos t0, bool real_time) noexcept {
-    // The loops have stopped: this thread owns the hand now. Hold for 50 ms, then idle.
-    rt::Nanos t = t0;
-    auto run = [&](HandAction a, int ticks) {
-        for (int i = 0; i < ticks; ++i) {
-            HandSample drop;
-            while (hand_samples_.try_pop(drop)) {}
-            HandSetpoint sp;
-            sp.action = a;
-            sp.object_serial = emulated_ ? emulated_->placed_serial() : 0;
-            setpoints_.try_push(sp);
-            t += rt::kMillisecond;
-            if (real_time) {
-                const timespec ts = rt::to_timespec(t);
-                clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
-            }
-            hand_io_->step(t);
-        }
-    };
-    run(HandAction::kHold, 50);
-    run(HandAction::kIdle, 10);
+namespace {
+
+// After the loops stopped: one hand-io tick per release, the fingers held for the first 50, then
+// idle. Everything the control loop would have sent is dropped.
+class HoldThenIdle final : public rt::Step {
+public:
+    static constexpr int kHoldTicks = 50, kIdleTicks = 10;
+    HoldThenIdle(rt::Step& io, HandSampleRing& samples, HandSetpointRing& setpoints, EmulatedHand* world)
+        : io_(io), samples_(samples), setpoints_(setpoints), world_(world) {}
+    void step(rt::Nanos now) noexcept override {
+        HandSample drop;
+        while (samples_.try_pop(drop)) {}
+        HandSetpoint sp;
+        sp.action = ticks_++ < kHoldTicks ? HandAction::kHold : HandAction::kIdle;
+        sp.object_serial = world_ ? world_->placed_serial() : 0;
+        setpoints_.try_push(sp);
+        io_.step(now);
+    }
+
+private:
+    rt::Step& io_;
+    HandSampleRing& samples_;
+    HandSetpointRing& setpoints_;
+    EmulatedHand* world_;
+    int ticks_ = 0;
+};
+
+}  // namespace
+
+void SlaveApp::shutdown(const rt::RtPlan& plan) noexcept {
+    // The loops have stopped: a runner of its own now owns the hand, on the hand-io loop's settings.
+    HoldThenIdle seq(*hand_io_, hand_samples_, setpoints_, emulated_.get());
+    rt::StepLoop l = box_loop(&seq, "hand-shutdown", cfg_.rt.io);
+    l.config.max_ticks = HoldThenIdle::kHoldTicks + HoldThenIdle::kIdleTicks;
+    rt::PeriodicRunner runner(plan);
+    runner.add(*l.step, l.config);
+    if (const std::string e = runner.start(); !e.empty()) {
+        std::fprintf(stderr, "teleopd: shutdown: %s; the fingers stay where the last set-point left them\n", e.c_str());
+    } else {
+        runner.join();
+    }
     hand_->flush_log();
 }
 

@@ -18,6 +18,7 @@
 #include "rt/app/box_loops.hpp"
 #include "rt/app/slave_control.hpp"
 #include "rt/config/config.hpp"
+#include "rt/process.hpp"
 
 namespace teleop::app {
 
@@ -39,8 +40,8 @@ public:
     void attach_commands(ipc::CommandRing& ring, ipc::ChannelWriter* acks);
     bool stop_requested() const noexcept { return commands_ && commands_->stop_requested(); }
     // After the loops stopped: fingers hold, then idle (the worm drives keep them where they are).
-    // t0: loop time of the last tick; real_time: sleep to each tick (teleopd), else virtual time.
-    void shutdown(rt::Nanos t0, bool real_time) noexcept;
+    // Runs the sequence on a PeriodicRunner of its own under `plan` (the hand-io loop's settings).
+    void shutdown(const rt::RtPlan& plan) noexcept;
 
     SlaveControl& control() noexcept { return *control_; }
     const SlaveControl& control() const noexcept { return *control_; }

@@ -94,9 +94,9 @@ void Box::flush_logs() noexcept {
     if (slave_) slave_->flush_log();
 }
 
-void Box::shutdown(rt::Nanos last_tick) noexcept {
+void Box::shutdown(const rt::RtPlan& plan) noexcept {
     if (master_) master_->shutdown();          // zero force, close the Falcon
-    else slave_->shutdown(last_tick, true);    // hold, then idle
+    else slave_->shutdown(plan);                 // hold, then idle
 }
 
 void Box::print_summary(std::FILE* out) const {

@@ -40,7 +40,7 @@ public:
     // Another process truncated the segment under us (the SIGBUS guard caught it): stop safely.
     bool telemetry_truncated() const noexcept { return segment_ && segment_->truncated(); }
     // After the loops stopped.
-    void shutdown(rt::Nanos last_tick) noexcept;
+    void shutdown(const rt::RtPlan& plan) noexcept;
     void print_summary(std::FILE* out) const;
     // Master with the scripted operator: one CSV row per trial.
     bool write_results(const std::string& path, std::string* error) const;

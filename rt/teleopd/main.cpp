@@ -228,7 +228,7 @@ int main(int argc, char** argv) {
         std::printf("teleopd: %s during start-up, stopping safely\n", strsignal(g_stop_signal));
         if (box) {
             box->trip();
-            box->shutdown(rt::monotonic_now());
+            box->shutdown(plan);
         }
         return Exit::kOk;
     }
@@ -322,7 +322,7 @@ int main(int argc, char** argv) {
     nanosleep(&settle, nullptr);
     runner.stop();
     runner.join();
-    box->shutdown(rt::monotonic_now());
+    box->shutdown(plan);
     box->flush_logs();
     print_loops(runner);
     box->print_summary(stdout);

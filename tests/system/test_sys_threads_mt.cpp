@@ -108,7 +108,11 @@ static void both_boxes_threaded(void**) {
     assert_true(m.homed);
     assert_true(master->control().counters().precontacts >= 1);
     assert_true(slave->control().counters().trials >= 1);
-    slave->shutdown(rt::monotonic_now(), true);
+    // The safe shutdown runs on a runner of its own: 50 hold and 10 idle hand ticks, each with its set-point.
+    const app::HandIoCounters before = slave->hand_io().counters();
+    slave->shutdown(plan);
+    assert_int_equal(slave->hand_io().counters().ticks - before.ticks, 60);
+    assert_int_equal(slave->hand_io().counters().setpoints - before.setpoints, 60);
     master->shutdown();
 }
 
