@@ -22,6 +22,7 @@ std::unique_ptr<MasterApp> MasterApp::create(const config::TeleopConfig& cfg, Ma
 
     falcon::FalconConfig fc;
     fc.loader.firmware_path = cfg.falcon_firmware;
+    fc.force_limit_n = cfg.control.force.falcon_force_limit_n;  // the config may only lower the ceiling
     app->opener_ = opt.opener;
     if (app->opener_ == nullptr) {
         usb::LibusbSelector sel;
@@ -38,7 +39,7 @@ std::unique_ptr<MasterApp> MasterApp::create(const config::TeleopConfig& cfg, Ma
     if (!make_link(cfg, opt.datagram, opt.nonce_seed, &app->link_, error)) return nullptr;
 
     MasterControlConfig mc;
-    mc.control = cfg.control;
+    mc.control = at_tick_rate(cfg.control);
     mc.variable_mapping = cfg.mapping == config::Mapping::kVariable;
     DeviceClock& clock = opt.clock != nullptr ? *opt.clock : app->loop_time_;
     app->falcon_io_ = std::make_unique<FalconIo>(*app->driver_, clock, app->grip_, app->force_);
@@ -50,11 +51,11 @@ std::unique_ptr<MasterApp> MasterApp::create(const config::TeleopConfig& cfg, Ma
 
 std::string MasterApp::start() { return driver_->start(); }
 
-std::vector<LoopSpec> MasterApp::loops() {
+std::vector<rt::StepLoop> MasterApp::loops() {
     const config::RtSettings& r = cfg_.rt;
     return {
-        {falcon_io_.get(), "falcon-io", rt::kMillisecond, r.io.priority, r.io.cpu},
-        {commanded_.get(), "master-link", rt::kMillisecond, r.link.priority, r.link.cpu},
+        box_loop(falcon_io_.get(), "falcon-io", r.io),
+        box_loop(commanded_.get(), "master-link", r.link),
     };
 }
 

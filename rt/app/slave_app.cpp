@@ -1,9 +1,9 @@
 #include "rt/app/slave_app.hpp"
 
-#include <ctime>
+#include <cstdio>
 
 #include "drivers/can/socketcan.hpp"
-#include "rt/clocks.hpp"
+#include "rt/periodic_runner.hpp"
 
 namespace teleop::app {
 
@@ -32,13 +32,13 @@ std::unique_ptr<SlaveApp> SlaveApp::create(const config::TeleopConfig& cfg, Slav
     if (!make_link(cfg, opt.datagram, opt.nonce_seed, &app->link_, error)) return nullptr;
 
     SlaveControlConfig scc;
-    scc.control = cfg.control;
+    scc.control = at_tick_rate(cfg.control);
     scc.finger_lever_m = cfg.finger_lever_m;
     DeviceClock& clock = opt.clock != nullptr ? *opt.clock : app->loop_time_;
     app->hand_io_ = std::make_unique<HandIo>(*app->hand_, clock, app->hand_samples_, app->setpoints_);
     app->control_ = std::make_unique<SlaveControl>(scc, *app->link_.endpoint, app->hand_samples_, app->setpoints_,
                                                    app->estimator_samples_, app->stiffness_, app->view_);
-    app->estimator_ = std::make_unique<EstimatorLoop>(cfg.control, app->estimator_samples_, app->stiffness_);
+    app->estimator_ = std::make_unique<EstimatorLoop>(scc.control, app->estimator_samples_, app->stiffness_);
     app->commands_ = std::make_unique<SlaveCommands>(opt.objects);
     app->commanded_io_ = std::make_unique<CommandedLoop>(*app->hand_io_, *app->commands_, app->inbox_);
     return app;
@@ -46,36 +46,56 @@ std::unique_ptr<SlaveApp> SlaveApp::create(const config::TeleopConfig& cfg, Slav
 
 std::string SlaveApp::start() { return hand_->start(); }
 
-std::vector<LoopSpec> SlaveApp::loops() {
+std::vector<rt::StepLoop> SlaveApp::loops() {
     const config::RtSettings& r = cfg_.rt;
     return {
-        {commanded_io_.get(), "hand-io", rt::kMillisecond, r.io.priority, r.io.cpu},
-        {control_.get(), "slave-link", rt::kMillisecond, r.link.priority, r.link.cpu},
-        {estimator_.get(), "estimator", rt::kMillisecond, r.estimator.priority, r.estimator.cpu},
+        box_loop(commanded_io_.get(), "hand-io", r.io),
+        box_loop(control_.get(), "slave-link", r.link),
+        box_loop(estimator_.get(), "estimator", r.estimator),
     };
 }
 
-void SlaveApp::shutdown(rt::Nanos t0, bool real_time, rt::Step* device_loop) noexcept {
+namespace {
+
+// After the loops stopped: one device-loop tick per release, the fingers held for the first 50,
+// then idle. Everything the control loop would have sent is dropped.
+class HoldThenIdle final : public rt::Step {
+public:
+    static constexpr int kHoldTicks = 50, kIdleTicks = 10;
+    HoldThenIdle(rt::Step& io, HandSampleRing& samples, HandSetpointRing& setpoints)
+        : io_(io), samples_(samples), setpoints_(setpoints) {}
+    void step(rt::Nanos now) noexcept override {
+        HandSample drop;
+        while (samples_.try_pop(drop)) {}
+        HandSetpoint sp;
+        sp.action = ticks_++ < kHoldTicks ? HandAction::kHold : HandAction::kIdle;
+        setpoints_.try_push(sp);
+        io_.step(now);
+    }
+
+private:
+    rt::Step& io_;
+    HandSampleRing& samples_;
+    HandSetpointRing& setpoints_;
+    int ticks_ = 0;
+};
+
+}  // namespace
+
+void SlaveApp::shutdown(const rt::RtPlan& plan, rt::Step* device_loop) noexcept {
+    // The loops have stopped: a runner of its own now owns the hand, on the hand-io loop's settings
+    // (with an emulated world, the world's chain runs in that loop: rt/world/chain.hpp).
     rt::Step& io = device_loop != nullptr ? *device_loop : static_cast<rt::Step&>(*hand_io_);
-    // The loops have stopped: this thread owns the hand now. Hold for 50 ms, then idle.
-    rt::Nanos t = t0;
-    auto run = [&](HandAction a, int ticks) {
-        for (int i = 0; i < ticks; ++i) {
-            HandSample drop;
-            while (hand_samples_.try_pop(drop)) {}
-            HandSetpoint sp;
-            sp.action = a;
-            setpoints_.try_push(sp);
-            t += rt::kMillisecond;
-            if (real_time) {
-                const timespec ts = rt::to_timespec(t);
-                clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr);
-            }
-            io.step(t);
-        }
-    };
-    run(HandAction::kHold, 50);
-    run(HandAction::kIdle, 10);
+    HoldThenIdle seq(io, hand_samples_, setpoints_);
+    rt::StepLoop l = box_loop(&seq, "hand-shutdown", cfg_.rt.io);
+    l.config.max_ticks = HoldThenIdle::kHoldTicks + HoldThenIdle::kIdleTicks;
+    rt::PeriodicRunner runner(plan);
+    runner.add(*l.step, l.config);
+    if (const std::string e = runner.start(); !e.empty()) {
+        std::fprintf(stderr, "teleopd: shutdown: %s; the fingers stay where the last set-point left them\n", e.c_str());
+    } else {
+        runner.join();
+    }
     hand_->flush_log();
 }
 

@@ -16,9 +16,10 @@
 #include "rt/app/estimator_loop.hpp"
 #include "rt/app/hand_io.hpp"
 #include "rt/app/link_setup.hpp"
-#include "rt/app/loop_spec.hpp"
+#include "rt/app/box_loops.hpp"
 #include "rt/app/slave_control.hpp"
 #include "rt/config/config.hpp"
+#include "rt/process.hpp"
 
 namespace teleop::app {
 
@@ -37,7 +38,7 @@ public:
     ~SlaveApp();
 
     std::string start();  // the hand's start-up sequence (blocking); "" or what failed
-    std::vector<LoopSpec> loops();
+    std::vector<rt::StepLoop> loops();
     // Start-up, before loops(): the hand-io loop (where an object placer runs) takes the
     // experimenter's commands off `ring` before each tick and acknowledges them on `acks`.
     void attach_commands(ipc::CommandRing& ring, ipc::ChannelWriter* acks) { commanded_io_->attach(ring, acks); }
@@ -45,9 +46,9 @@ public:
     // The view the control loop publishes every tick (one reader).
     SlaveViewRing& published_view() noexcept { return view_; }
     // After the loops stopped: fingers hold, then idle (the worm drives keep them where they are).
-    // t0: loop time of the last tick; real_time: sleep to each tick (teleopd), else virtual time;
-    // device_loop: the step that ran loops()[0] (nullptr: loops()[0] itself).
-    void shutdown(rt::Nanos t0, bool real_time, rt::Step* device_loop = nullptr) noexcept;
+    // Runs the hold-then-idle sequence on a PeriodicRunner of its own under `plan` (the hand-io
+    // loop's settings); device_loop: the step that ran loops()[0] (nullptr: the hand I/O itself).
+    void shutdown(const rt::RtPlan& plan, rt::Step* device_loop = nullptr) noexcept;
 
     SlaveControl& control() noexcept { return *control_; }
     const SlaveControl& control() const noexcept { return *control_; }

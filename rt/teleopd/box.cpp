@@ -105,7 +105,7 @@ void Box::trip() noexcept {
     else slave_->control().trip();
 }
 
-std::vector<app::LoopSpec> Box::loops() {
+std::vector<rt::StepLoop> Box::loops() {
     if (master_world_) return master_world_->loops(master_->loops());
     if (slave_world_) return slave_world_->loops(slave_->loops());
     return master_ ? master_->loops() : slave_->loops();
@@ -121,9 +121,9 @@ void Box::flush_logs() noexcept {
     if (slave_) slave_->flush_log();
 }
 
-void Box::shutdown(rt::Nanos last_tick) noexcept {
+void Box::shutdown(const rt::RtPlan& plan) noexcept {
     if (master_) master_->shutdown();          // zero force, close the Falcon
-    else slave_->shutdown(last_tick, true, slave_world_ ? slave_world_->device_loop() : nullptr);  // hold, then idle
+    else slave_->shutdown(plan, slave_world_ ? slave_world_->device_loop() : nullptr);  // hold, then idle
 }
 
 void Box::print_summary(std::FILE* out) const {

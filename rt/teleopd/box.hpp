@@ -11,7 +11,7 @@
 
 #include "ipc/command_ring.hpp"
 #include "ipc/telemetry_writer.hpp"
-#include "rt/app/loop_spec.hpp"
+#include "rt/loop_config.hpp"
 #include "rt/app/master_app.hpp"
 #include "rt/app/slave_app.hpp"
 #include "rt/config/config.hpp"
@@ -30,7 +30,7 @@ public:
     static std::unique_ptr<Box> create(const config::TeleopConfig& cfg, std::string* error, int* exit_code);
 
     // With an emulated world, the world runs first in the device loop (rt/world/chain.hpp).
-    std::vector<app::LoopSpec> loops();
+    std::vector<rt::StepLoop> loops();
     void trip() noexcept;
     void request_precontact() noexcept { if (master_) master_->request_precontact(); }
     // Polled by the main thread (relaxed atomics only).
@@ -43,7 +43,7 @@ public:
     // Another process truncated the segment under us (the SIGBUS guard caught it): stop safely.
     bool telemetry_truncated() const noexcept { return segment_ && segment_->truncated(); }
     // After the loops stopped.
-    void shutdown(rt::Nanos last_tick) noexcept;
+    void shutdown(const rt::RtPlan& plan) noexcept;
     void print_summary(std::FILE* out) const;
     // Master with the scripted operator: one CSV row per trial.
     bool write_results(const std::string& path, std::string* error) const;

@@ -228,7 +228,7 @@ int main(int argc, char** argv) {
         std::printf("teleopd: %s during start-up, stopping safely\n", strsignal(g_stop_signal));
         if (box) {
             box->trip();
-            box->shutdown(rt::monotonic_now());
+            box->shutdown(plan);
         }
         return Exit::kOk;
     }
@@ -245,14 +245,9 @@ int main(int argc, char** argv) {
 
     rt::PeriodicRunner runner(plan);
     int lowest = 99;
-    for (const app::LoopSpec& l : box->loops()) {
-        rt::LoopConfig lc;
-        lc.name = l.name;
-        lc.period = l.period;
-        lc.priority = l.priority;
-        lc.cpu = l.cpu;
-        runner.add(*l.step, lc);
-        lowest = l.priority < lowest ? l.priority : lowest;
+    for (const rt::StepLoop& l : box->loops()) {
+        runner.add(*l.step, l.config);
+        lowest = l.config.priority < lowest ? l.config.priority : lowest;
     }
     Trip trip;
     trip.box = box.get();
@@ -327,7 +322,7 @@ int main(int argc, char** argv) {
     nanosleep(&settle, nullptr);
     runner.stop();
     runner.join();
-    box->shutdown(rt::monotonic_now());
+    box->shutdown(plan);
     box->flush_logs();
     print_loops(runner);
     box->print_summary(stdout);

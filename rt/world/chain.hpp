@@ -6,7 +6,7 @@
 
 #include <vector>
 
-#include "rt/app/loop_spec.hpp"
+#include "rt/loop_config.hpp"
 #include "rt/step.hpp"
 
 namespace teleop::world {
@@ -19,7 +19,7 @@ public:
     }
     // Start-up: `world` goes first in the box's device loop (loops[0], the I/O loop); its name,
     // period and priority stay the I/O loop's.
-    std::vector<app::LoopSpec> wrap(rt::Step& world, std::vector<app::LoopSpec> loops) {
+    std::vector<rt::StepLoop> wrap(rt::Step& world, std::vector<rt::StepLoop> loops) {
         first_ = &world;
         second_ = loops.at(0).step;
         loops.at(0).step = this;

@@ -35,7 +35,7 @@ public:
         view_ = &app.published_view();
         inbox_ = &app.inbox();
     }
-    std::vector<app::LoopSpec> loops(std::vector<app::LoopSpec> product) { return chain_.wrap(*this, std::move(product)); }
+    std::vector<rt::StepLoop> loops(std::vector<rt::StepLoop> product) { return chain_.wrap(*this, std::move(product)); }
 
     void step(rt::Nanos now) noexcept override;
     rt::Nanos device_time(rt::Nanos loop_now) noexcept override { return timeline_.map(loop_now, device_.now()); }

@@ -35,7 +35,7 @@ public:
     void attach(app::SlaveApp& app) noexcept { view_ = &app.published_view(); }
     void attach_telemetry(ipc::ChannelWriter* world) noexcept { tm_ = world; }
     // The box's loops with the world first in its device loop.
-    std::vector<app::LoopSpec> loops(std::vector<app::LoopSpec> product) { return chain_.wrap(*this, std::move(product)); }
+    std::vector<rt::StepLoop> loops(std::vector<rt::StepLoop> product) { return chain_.wrap(*this, std::move(product)); }
     rt::Step* device_loop() noexcept { return chain_.device_loop(); }
 
     void step(rt::Nanos now) noexcept override;

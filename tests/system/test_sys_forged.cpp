@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <random>
 
+#include "control/hand_shape.hpp"
 #include "drivers/barrett/convert.hpp"
 #include "drivers/barrett/properties.hpp"
 #include "drivers/barrett/puck.hpp"
@@ -22,7 +23,7 @@ using namespace teleop;
 
 namespace {
 
-constexpr double kLever = 0.05;          // m, the rig's devices.finger_lever_m (default)
+constexpr double kLever = control::kFingerLeverM;  // m, the rig's devices.finger_lever_m (default)
 constexpr double kOvershootN = 0.10;     // N over the cap in force: the bound docs/mapping.md states
 constexpr rt::Nanos kSettle = 200 * rt::kMillisecond;  // a lowered cap (grasp -> pre-contact) applies after this
 constexpr rt::Nanos kPlacedSettle = 400 * rt::kMillisecond;  // ... and the cap after an object appeared in the hand
@@ -183,9 +184,9 @@ void forged_commands(void**) {
         monitor.world = &boxes.slave_world();
 
         rt::LockstepRunner runner{42};
-        const app::LoopSpec w = boxes.wire_loop();
-        runner.add(*w.step, w.period, 0, w.priority, w.name);
-        for (auto& l : boxes.slave_loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
+        const rt::StepLoop w = boxes.wire_loop();
+        runner.add(*w.step, w.config);
+        for (auto& l : boxes.slave_loops()) runner.add(*l.step, l.config);
         runner.add(forger, rt::kMillisecond, 0, 80, "forger");
         runner.add(monitor, rt::kMillisecond, 0, -2, "monitor");
         runner.run_for(6 * rt::kSecond);
@@ -228,10 +229,10 @@ void absurd_master_config(void**) {
         monitor.slave = &boxes.slave();
         monitor.world = &boxes.slave_world();
         rt::LockstepRunner runner{42};
-        const app::LoopSpec w = boxes.wire_loop();
-        runner.add(*w.step, w.period, 0, w.priority, w.name);
-        for (auto& l : boxes.slave_loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
-        for (auto& l : boxes.master_loops()) runner.add(*l.step, l.period, 0, l.priority, l.name);
+        const rt::StepLoop w = boxes.wire_loop();
+        runner.add(*w.step, w.config);
+        for (auto& l : boxes.slave_loops()) runner.add(*l.step, l.config);
+        for (auto& l : boxes.master_loops()) runner.add(*l.step, l.config);
         runner.add(monitor, rt::kMillisecond, 0, -2, "monitor");
         for (int i = 0; i < 600 && !boxes.demo().finished(); ++i) runner.run_for(100 * rt::kMillisecond);
         report("alpha=1000", seed, monitor, sniffer);

@@ -72,19 +72,15 @@ static void both_boxes_threaded(void**) {
     // its control loop's thread (homing takes ~1.7 s; the bound is for a broken run)
     Watch master_started("master-link", [&] { return master->control().counters().precontacts >= 1; });
     Watch slave_ran("slave-link", [&] { return slave->control().counters().precontacts >= 1; });
-    auto add = [&](const std::vector<app::LoopSpec>& loops) {
-        for (const app::LoopSpec& l : loops) {
-            rt::LoopConfig lc;
-            lc.name = l.name;
-            lc.period = l.period;
-            lc.priority = l.priority;
+    auto add = [&](const std::vector<rt::StepLoop>& loops) {
+        for (const rt::StepLoop& l : loops) {
             rt::Step* step = l.step;
             for (Watch* w : {&master_started, &slave_ran})
-                if (l.name == w->name) {
+                if (l.config.name == w->name) {
                     w->inner = l.step;
                     step = w;
                 }
-            runner.add(*step, lc);
+            runner.add(*step, l.config);
         }
     };
     add(slave_world->loops(slave->loops()));
@@ -122,7 +118,11 @@ static void both_boxes_threaded(void**) {
     assert_true(m.homed);
     assert_true(master->control().counters().precontacts >= 1);
     assert_true(slave->control().counters().precontacts >= 1);
-    slave->shutdown(rt::monotonic_now(), true);
+    // The safe shutdown runs on a runner of its own: 50 hold and 10 idle hand ticks, each with its set-point.
+    const app::HandIoCounters before = slave->hand_io().counters();
+    slave->shutdown(plan);
+    assert_int_equal(slave->hand_io().counters().ticks - before.ticks, 60);
+    assert_int_equal(slave->hand_io().counters().setpoints - before.setpoints, 60);
     master->shutdown();
 }
 
