@@ -1,7 +1,7 @@
 // teleopd: one box of the teleoperation rig (docs/teleopd.md). Start-up in this thread (config,
-// real-time set-up, devices, telemetry), then the loops on the real-time runner, while this thread
-// only waits for signals and does the non-real-time chores: drop-log lines, CAN log flushing,
-// the "loops" telemetry channel.
+// real-time set-up, devices, telemetry), then the loops on the real-time runner, the non-real-time
+// chores among them (rt/teleopd/chores.hpp), while this thread only waits for the stop they
+// decide, then stops the loops safely and prints the summary.
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -13,15 +13,14 @@
 #include <unistd.h>
 #include <vector>
 
-#include "ipc/link/drop_log.hpp"
 #include "ipc/telemetry_writer.hpp"
-#include "rt/app/telemetry.hpp"
 #include "rt/clocks.hpp"
 #include "rt/instance_lock.hpp"
 #include "rt/periodic_runner.hpp"
 #include "rt/process.hpp"
 #include "rt/rate_supervisor.hpp"
 #include "rt/teleopd/box.hpp"
+#include "rt/teleopd/chores.hpp"
 #include "rt/teleopd/exit_codes.hpp"
 #include "rt/teleopd/preflight.hpp"
 
@@ -139,31 +138,56 @@ struct Trip final : rt::TripHandler {
     std::atomic<bool> tripped{false};
     void on_trip(const rt::Trip&) noexcept override {
         box->trip();  // safe state first; main() reports which loop
-        tripped.store(true, std::memory_order_relaxed);
+        tripped.store(true, std::memory_order_release);  // the chores loop then reads the trip
     }
 };
 
 rt::RtPlan realtime_plan(const config::TeleopConfig& cfg) {
     rt::RtRequest req;
     req.priority = 1;
-    for (int p : {cfg.rt.io.priority, cfg.rt.link.priority, cfg.rt.estimator.priority})
+    for (int p : {cfg.rt.io.priority, cfg.rt.link.priority, cfg.rt.estimator.priority, cfg.rt.telemetry.priority})
         req.priority = p > req.priority ? p : req.priority;
     req.lock_memory = cfg.rt.lock_memory;
     return rt::plan_realtime(rt::probe_environment(), req,
                              cfg.rt.policy == config::RtPolicy::kEnforce ? rt::RtPolicy::kEnforce : rt::RtPolicy::kBestEffort);
 }
 
-void publish_loops(teleopd::Box& box, const rt::PeriodicRunner& runner, rt::Nanos now) {
-    app::LoopsSample s{};
-    s.t_ns = now;
-    for (std::size_t i = 0; i < runner.size() && i < 4; ++i) {
-        const rt::LoopCounters& c = runner.counters(i);
-        s.latency_last_us[i] = 1e-3 * static_cast<double>(c.last_latency.load(std::memory_order_relaxed));
-        s.latency_max_us[i] = 1e-3 * static_cast<double>(c.max_latency.load(std::memory_order_relaxed));
-        s.ticks[i] = c.ticks.load(std::memory_order_relaxed);
-        s.overruns[i] = c.overruns.load(std::memory_order_relaxed);
+// Why the box stops, in one line, and its exit code.
+int report_stop(teleopd::Stop why, const teleopd::Chores& chores, const rt::RateSupervisor& supervisor,
+                const config::TeleopConfig& cfg) {
+    using teleopd::Stop;
+    switch (why) {
+    case Stop::kSignal:
+        std::printf("teleopd: %s, stopping safely\n", strsignal(chores.signal()));
+        return Exit::kOk;
+    case Stop::kTrip: {
+        const rt::Trip& t = supervisor.trip();
+        if (t.reason == rt::TripReason::kStall)
+            std::fprintf(stderr, "teleopd: loop %s stalled for %.0f ms (rt.stall_trip_ms = %u): safe state, stopping\n",
+                         t.loop_name, 1e-6 * static_cast<double>(t.value), cfg.rt.stall_trip_ms);
+        else
+            std::fprintf(stderr, "teleopd: loop %s missed %llu deadlines in a row: safe state, stopping\n", t.loop_name,
+                         static_cast<unsigned long long>(t.value));
+        return Exit::kTripped;
     }
-    box.loops_channel().write_as(s);
+    case Stop::kTruncated:
+        std::fprintf(stderr, "teleopd: telemetry segment %s was truncated by another process: safe state, stopping\n",
+                     ipc::segment_path(teleopd::telemetry_name(cfg)).c_str());
+        return Exit::kTelemetry;
+    case Stop::kFault:
+        std::fprintf(stderr, "teleopd: device fault: safe state, stopping\n");
+        return Exit::kFault;
+    case Stop::kCommand:
+        std::printf("teleopd: stop command, stopping safely\n");
+        return Exit::kOk;
+    case Stop::kScript:
+        std::printf("teleopd: the scripted operator finished\n");
+        return Exit::kOk;
+    case Stop::kDuration:
+    case Stop::kNone:
+        break;
+    }
+    return Exit::kOk;
 }
 
 void print_loops(const rt::PeriodicRunner& runner) {
@@ -261,6 +285,21 @@ int main(int argc, char** argv) {
     sc.period = 10 * rt::kMillisecond;
     sc.priority = lowest > 1 ? lowest - 1 : 0;
     runner.add(supervisor, sc);
+    // Unwatched by the supervisor: a SCHED_OTHER loop may lag under load without anything being unsafe.
+    teleopd::ChoresInputs ci;
+    ci.box = box.get();
+    ci.runner = &runner;
+    ci.tripped = &trip.tripped;
+    ci.signals = sigs;
+    ci.start_signal = &g_stop_signal;
+    ci.duration = rt::from_seconds(args.duration_s);
+    teleopd::Chores chores(ci);
+    rt::LoopConfig cc;
+    cc.name = "chores";
+    cc.period = teleopd::kChoresPeriod;
+    cc.priority = cfg.rt.telemetry.priority;
+    cc.cpu = cfg.rt.telemetry.cpu;
+    runner.add(chores, cc);
 
     if (const std::string e = runner.start(); !e.empty()) {
         std::fprintf(stderr, "teleopd: %s\n", e.c_str());
@@ -271,52 +310,7 @@ int main(int argc, char** argv) {
                 ipc::segment_path(teleopd::telemetry_name(cfg)).c_str());
     std::fflush(stdout);
 
-    const rt::Nanos t0 = rt::monotonic_now();
-    link::DropReporter drops;
-    const timespec poll{0, 100'000'000};
-    for (;;) {
-        const int sig = sigtimedwait(&sigs, nullptr, &poll);
-        const rt::Nanos now = rt::monotonic_now();
-        if (sig == SIGINT || sig == SIGTERM || g_stop_signal != 0) {
-            std::printf("teleopd: %s, stopping safely\n", strsignal(sig > 0 ? sig : g_stop_signal));
-            break;
-        }
-        if (sig == SIGUSR1) box->request_precontact();
-        for (const std::string& l : drops.poll(box->link().counters(), now)) std::fprintf(stderr, "teleopd: %s\n", l.c_str());
-        box->flush_logs();
-        publish_loops(*box, runner, now);
-        if (trip.tripped.load()) {
-            const rt::Trip& t = supervisor.trip();
-            if (t.reason == rt::TripReason::kStall)
-                std::fprintf(stderr, "teleopd: loop %s stalled for %.0f ms (rt.stall_trip_ms = %u): safe state, stopping\n",
-                             t.loop_name, 1e-6 * static_cast<double>(t.value), cfg.rt.stall_trip_ms);
-            else
-                std::fprintf(stderr, "teleopd: loop %s missed %llu deadlines in a row: safe state, stopping\n", t.loop_name,
-                             static_cast<unsigned long long>(t.value));
-            code = Exit::kTripped;
-            break;
-        }
-        if (box->telemetry_truncated()) {
-            std::fprintf(stderr, "teleopd: telemetry segment %s was truncated by another process: safe state, stopping\n",
-                         ipc::segment_path(teleopd::telemetry_name(cfg)).c_str());
-            code = Exit::kTelemetry;
-            break;
-        }
-        if (box->device_fault()) {
-            std::fprintf(stderr, "teleopd: device fault: safe state, stopping\n");
-            code = Exit::kFault;
-            break;
-        }
-        if (box->stop_requested()) {
-            std::printf("teleopd: stop command, stopping safely\n");
-            break;
-        }
-        if (box->script_done()) {
-            std::printf("teleopd: the scripted operator finished\n");
-            break;
-        }
-        if (args.duration_s > 0 && rt::to_seconds(now - t0) >= args.duration_s) break;
-    }
+    code = report_stop(chores.wait(), chores, supervisor, cfg);
     box->trip();  // the last ticks before the loops stop: zero force, hold
     const timespec settle{0, 50'000'000};
     nanosleep(&settle, nullptr);

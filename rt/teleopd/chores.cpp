@@ -1,0 +1,65 @@
+#include "rt/teleopd/chores.hpp"
+
+#include <cstdio>
+#include <ctime>
+
+#include "rt/app/telemetry.hpp"
+
+namespace teleop::teleopd {
+
+void Chores::stop(Stop why) noexcept {
+    int none = static_cast<int>(Stop::kNone);
+    if (stop_.compare_exchange_strong(none, static_cast<int>(why), std::memory_order_acq_rel)) stop_.notify_all();
+}
+
+Stop Chores::wait() const noexcept {
+    stop_.wait(static_cast<int>(Stop::kNone), std::memory_order_acquire);
+    return static_cast<Stop>(stop_.load(std::memory_order_acquire));
+}
+
+bool Chores::take_signals() noexcept {
+    const timespec zero{0, 0};
+    for (;;) {
+        const int sig = sigtimedwait(&in_.signals, nullptr, &zero);
+        if (sig == SIGUSR1) in_.box->request_precontact();
+        else if (sig > 0) { signal_.store(sig, std::memory_order_release); return true; }
+        else break;  // EAGAIN: none pending
+    }
+    if (const int sig = *in_.start_signal; sig != 0) {  // a thread start-up made took it with the handler
+        signal_.store(sig, std::memory_order_release);
+        return true;
+    }
+    return false;
+}
+
+void Chores::publish_loops(rt::Nanos now) noexcept {
+    const rt::PeriodicRunner& r = *in_.runner;
+    app::LoopsSample s{};
+    s.t_ns = now;
+    for (std::size_t i = 0; i < r.size() && i < 4; ++i) {
+        const rt::LoopCounters& c = r.counters(i);
+        s.latency_last_us[i] = 1e-3 * static_cast<double>(c.last_latency.load(std::memory_order_relaxed));
+        s.latency_max_us[i] = 1e-3 * static_cast<double>(c.max_latency.load(std::memory_order_relaxed));
+        s.ticks[i] = c.ticks.load(std::memory_order_relaxed);
+        s.overruns[i] = c.overruns.load(std::memory_order_relaxed);
+    }
+    in_.box->loops_channel().write_as(s);
+}
+
+// The order of the checks is the order of the reasons' precedence when several hold at once.
+void Chores::step(rt::Nanos now) noexcept {
+    if (t0_ < 0) t0_ = now;
+    Box& box = *in_.box;
+    if (take_signals()) return stop(Stop::kSignal);
+    for (const std::string& l : drops_.poll(box.link().counters(), now)) std::fprintf(stderr, "teleopd: %s\n", l.c_str());
+    box.flush_logs();
+    publish_loops(now);
+    if (in_.tripped->load(std::memory_order_acquire)) return stop(Stop::kTrip);
+    if (box.telemetry_truncated()) return stop(Stop::kTruncated);
+    if (box.device_fault()) return stop(Stop::kFault);
+    if (box.stop_requested()) return stop(Stop::kCommand);
+    if (box.script_done()) return stop(Stop::kScript);
+    if (in_.duration > 0 && now - t0_ >= in_.duration) return stop(Stop::kDuration);
+}
+
+}  // namespace teleop::teleopd
