@@ -1,5 +1,6 @@
-// The two clocks behind rt::Clock: CLOCK_MONOTONIC for the real-time runner and tools, and the
-// virtual clock the lockstep runner advances. Steps never read either; they get `now` passed in.
+// The two time sources: CLOCK_MONOTONIC (monotonic_now) for the real-time runner and tools, and
+// the virtual clock the lockstep runner advances (an rt::Clock, for start-up code and tests that
+// need the lockstep time). Steps never read either; they get `now` passed in.
 #pragma once
 
 #include <ctime>
@@ -20,11 +21,6 @@ inline timespec to_timespec(Nanos t) noexcept {
     ts.tv_nsec = static_cast<long>(t % kSecond);
     return ts;
 }
-
-class MonotonicClock final : public Clock {
-public:
-    Nanos now() const override { return monotonic_now(); }
-};
 
 // Only the lockstep runner (or a test) moves it; time never goes backwards.
 class VirtualClock final : public Clock {
