@@ -311,6 +311,8 @@ static void a_frozen_box_trips_the_supervisor(void**) {
     assert_non_null(strstr(out.c_str(), "stalled for"));
     assert_non_null(strstr(out.c_str(), "(rt.stall_trip_ms = 300): safe state, stopping"));
     assert_non_null(strstr(out.c_str(), "hand: max finger force"));  // the safe shutdown ran to its summary
+    // the trip reached main() through the chores loop (rt.telemetry: priority 0 = SCHED_OTHER)
+    assert_non_null(strstr(out.c_str(), "loop chores       prio  0:"));
 }
 
 // A second slave with another port but the same devices (CAN log, telemetry name) stops before it
