@@ -14,7 +14,6 @@
 #include <vector>
 
 #include "ipc/telemetry_writer.hpp"
-#include "rt/clocks.hpp"
 #include "rt/instance_lock.hpp"
 #include "rt/periodic_runner.hpp"
 #include "rt/process.hpp"

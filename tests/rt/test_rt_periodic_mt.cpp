@@ -127,6 +127,31 @@ static void several_loops_at_their_own_rates(void**) {
     assert_int_equal(slow.cpu_changes, 0);
 }
 
+// Priority 0 is SCHED_OTHER even when the plan has SCHED_FIFO: how teleopd runs its chores loop
+// (rt.telemetry) beside the FIFO loops.
+static void a_priority_0_loop_runs_sched_other_beside_fifo_loops(void**) {
+    SlowStep fifo_step(20, 0), other_step(20, 0);
+    PeriodicRunner runner(best_effort_plan());
+    LoopConfig a;
+    a.name = "fifo";
+    a.priority = 80;
+    a.max_ticks = 20;
+    LoopConfig b = a;
+    b.name = "chores";
+    b.period = 10 * kMillisecond;
+    b.priority = 0;
+    b.max_ticks = 5;
+    runner.add(fifo_step, a);
+    runner.add(other_step, b);
+    assert_string_equal(runner.start().c_str(), "");
+    runner.join();
+    assert_int_equal(runner.counters(1).ticks.load(), 5);
+    assert_int_equal(other_step.policy, SCHED_OTHER);
+    assert_int_equal(other_step.priority, 0);
+    assert_int_equal(runner.priority(1), 0);
+    assert_int_equal(fifo_step.policy, best_effort_plan().fifo ? SCHED_FIFO : SCHED_OTHER);
+}
+
 static void stop_ends_an_endless_loop(void**) {
     SlowStep step(16, 0);
     PeriodicRunner runner(best_effort_plan());
@@ -207,6 +232,7 @@ int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(releases_stay_on_the_grid_and_overruns_skip_ahead),
         cmocka_unit_test(several_loops_at_their_own_rates),
+        cmocka_unit_test(a_priority_0_loop_runs_sched_other_beside_fifo_loops),
         cmocka_unit_test(stop_ends_an_endless_loop),
         cmocka_unit_test(bad_loop_configs_are_refused_with_a_reason),
         cmocka_unit_test(supervisor_trips_a_loop_that_keeps_overrunning),
