@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "control/decisions.hpp"
+
 namespace teleop::app {
 
 MasterControl::MasterControl(const MasterControlConfig& cfg, link::Endpoint& link, GripRing& grip_in,
@@ -30,19 +32,6 @@ void MasterControl::set_constant_kp(double kp) noexcept {
     if (!cfg_.variable_mapping) kp_.request(constant_kp_);
 }
 
-control::ObjectStiffness MasterControl::reported_stiffness(const link::SlaveReport& r) const noexcept {
-    // The slave sends K_s only when its Eq. (6) mean has a converged finger behind it.
-    control::ObjectStiffness s;
-    s.valid = r.k_s > 0.0;
-    if (!s.valid) return s;
-    s.fingers = 0;
-    for (int i = 0; i < kFingers; ++i) s.fingers += (r.contact >> i) & 1;
-    s.ks_si = r.k_s;
-    s.ks_paper = cfg_.control.mapping.ks_to_paper(r.k_s);
-    s.rel_std = r.k_s_rel_std;
-    return s;
-}
-
 control::GripInput MasterControl::grip_input() const noexcept {
     control::GripInput g;
     g.x = grip_.position[0];
@@ -52,26 +41,30 @@ control::GripInput MasterControl::grip_input() const noexcept {
     return g;
 }
 
-void MasterControl::step(rt::Nanos now) noexcept {
-    ++counters_.ticks;
+namespace {
+
+link::Mode wire_mode(control::MasterMode m) noexcept {
+    switch (m) {
+        case control::MasterMode::precontact: return link::Mode::kPreContact;
+        case control::MasterMode::grasp: return link::Mode::kGrasp;
+        case control::MasterMode::idle: break;
+    }
+    return link::Mode::kIdle;
+}
+
+}  // namespace
+
+void MasterControl::decode(rt::Nanos now, const link::SafetyDecision& d) noexcept {
     view_.t = now;
-    const link::SafetyDecision& d = link_.poll(now);
     if (!latest(grip_in_, grip_)) ++counters_.stale_grip;
     view_.homed = grip_.homed != 0;
     view_.grip_valid = grip_.valid != 0;
     view_.grip = grip_.position;
     view_.link_up = d.state == link::LinkState::kUp;
     view_.force_scale = d.force_scale;
-
     if (grip_.fault != 0) device_fault_.store(true, std::memory_order_relaxed);
 
     const link::SlaveReport& r = link_.report();
-    if (d.resync) view_.ready = false;  // new session: wait for the slave's angles
-    if (view_.link_up && link_.fresh() && !view_.ready) {
-        mapper_.reset({r.angle[0], r.angle[1], r.angle[2]}, r.angle[3]);
-        view_.ready = true;
-    }
-    if (!view_.link_up) view_.ready = false;
     for (int i = 0; i < kFingers; ++i) {
         const auto u = static_cast<std::size_t>(i);
         view_.contact[u] = (r.contact >> i) & 1u;
@@ -80,13 +73,42 @@ void MasterControl::step(rt::Nanos now) noexcept {
     view_.slave_angle = r.angle;
     view_.slave_state = r.state;
     view_.ks_si = r.k_s;
-    view_.ks_confidence =
-        r.k_s > 0.0 ? control::stiffness_confidence(r.k_s_rel_std, cfg_.control.estimator.converged_rel_std) : 0.0;
+    view_.ks_confidence = control::reported_confidence(r.k_s, r.k_s_rel_std, cfg_.control.estimator);
     view_.ks_paper = cfg_.control.mapping.ks_to_paper(r.k_s);
+}
 
+void MasterControl::step(rt::Nanos now) noexcept {
+    ++counters_.ticks;
+    const link::SafetyDecision& d = link_.poll(now);
+    decode(now, d);
+    const link::SlaveReport& r = link_.report();
+    const control::ReadyDecision rd = control::master_ready(view_.ready, d.resync, view_.link_up, link_.fresh());
+    if (rd.reset_mapper) mapper_.reset({r.angle[0], r.angle[1], r.angle[2]}, r.angle[3]);
+    view_.ready = rd.ready;
+
+    const control::PreContactOutput pc = precontact(
+        control::decode_stiffness(r.k_s, r.k_s_rel_std, r.contact, cfg_.control.mapping));
+    view_.k_p = kp_.tick(control::any_contact(view_.contact));  // changes only between grasps, ramped
+
+    const bool tripped = tripped_.load(std::memory_order_relaxed);
+    const control::MasterStatus st{view_.ready, view_.homed, view_.grip_valid, tripped};
+    if (control::master_active(st)) map_grip(pc.force_cap_n);
+    view_.mode = wire_mode(control::master_mode(st, pc));
+
+    const control::FalconForce f = force_.tick(view_.finger_force);  // Eq. (12)
+    const double scale = control::force_feedback_scale(view_.homed, tripped, d.peer_current, d.force_scale);
+    view_.f_m = f.f_m * scale;
+    if (view_.f_m > counters_.max_f_m) counters_.max_f_m = view_.f_m;
+    ForceCommand fc;
+    fc.force = {f.fx * scale, f.fy * scale, f.fz * scale};
+    if (!force_out_.try_push(fc)) ++counters_.force_dropped;
+    send(now);
+}
+
+control::PreContactOutput MasterControl::precontact(const control::ObjectStiffness& reported) noexcept {
     if (precontact_request_.exchange(false, std::memory_order_relaxed)) {
         // a new object: back to the constant mapping (ramped) until its K_s is known
-        kp_.request(cfg_.variable_mapping ? cfg_.control.mapping.kp_constant() : constant_kp_);
+        kp_.request(control::kp_request(cfg_.variable_mapping, cfg_.control.mapping.kp_constant(), constant_kp_));
         precontact_.start();
         ++counters_.precontacts;
     }
@@ -94,42 +116,29 @@ void MasterControl::step(rt::Nanos now) noexcept {
     in.selected = mapper_.targets().selected;
     in.in_contact = view_.contact;
     in.finger_force_n = view_.finger_force;
-    in.stiffness = reported_stiffness(r);
+    in.stiffness = reported;
     const control::PreContactOutput pc = precontact_.tick(in);
     view_.precontact = pc.state;
     view_.abort = pc.abort;
     if (pc.kp_changed) {
         // Eq. (9)/(14); the constant mapping keeps its k_p (400 deg/m, or a command's) whatever K_s says
-        kp_.request(cfg_.variable_mapping ? pc.kp_target : constant_kp_);
+        kp_.request(control::kp_request(cfg_.variable_mapping, pc.kp_target, constant_kp_));
         view_.precontact_ks_paper = pc.ks_paper;
         ++counters_.kp_changes;
     }
-    bool grasping = false;
-    for (bool c : view_.contact) grasping = grasping || c;
-    view_.k_p = kp_.tick(grasping);  // changes only between grasps, ramped
+    return pc;
+}
 
-    const bool tripped = tripped_.load(std::memory_order_relaxed);
-    const bool active = view_.ready && view_.homed && view_.grip_valid && !tripped;
-    if (active) {
-        const control::Coordination co = control::coordinate(mapper_.targets().selected, view_.contact);
-        const control::FingerTargets& t = mapper_.tick(grip_input(), view_.k_p, view_.finger_force,
-                                                       co.may_close, pc.force_cap_n);  // Eq. (11)
-        for (int i = 0; i < kFingers; ++i) view_.target[static_cast<std::size_t>(i)] = t.finger[static_cast<std::size_t>(i)];
-        view_.target[3] = t.spread;
-        view_.selected = t.selected;
-    }
-    const bool precontact_on = pc.state == control::PreContactState::approach || pc.estimating;
-    view_.mode = !active ? link::Mode::kIdle : precontact_on ? link::Mode::kPreContact : link::Mode::kGrasp;
+void MasterControl::map_grip(double force_cap_n) noexcept {
+    const control::Coordination co = control::coordinate(mapper_.targets().selected, view_.contact);
+    const control::FingerTargets& t =
+        mapper_.tick(grip_input(), view_.k_p, view_.finger_force, co.may_close, force_cap_n);  // Eq. (11)
+    for (int i = 0; i < kFingers; ++i) view_.target[static_cast<std::size_t>(i)] = t.finger[static_cast<std::size_t>(i)];
+    view_.target[3] = t.spread;
+    view_.selected = t.selected;
+}
 
-    const control::FalconForce f = force_.tick(view_.finger_force);  // Eq. (12)
-    // Force only from a report of this session at most one loss window old (issue 9: never stale).
-    const double scale = view_.homed && !tripped && d.peer_current ? d.force_scale : 0.0;
-    view_.f_m = f.f_m * scale;
-    if (view_.f_m > counters_.max_f_m) counters_.max_f_m = view_.f_m;
-    ForceCommand fc;
-    fc.force = {f.fx * scale, f.fy * scale, f.fz * scale};
-    if (!force_out_.try_push(fc)) ++counters_.force_dropped;
-
+void MasterControl::send(rt::Nanos now) noexcept {
     link::MasterCommand c;
     c.mode = view_.mode;
     c.command = link::CommandKind::kTargets;

@@ -87,7 +87,10 @@ public:
     const MasterControlCounters& counters() const noexcept { return counters_; }
 
 private:
-    control::ObjectStiffness reported_stiffness(const link::SlaveReport& r) const noexcept;
+    void decode(rt::Nanos now, const link::SafetyDecision& d) noexcept;  // grip and report -> view_
+    control::PreContactOutput precontact(const control::ObjectStiffness& reported) noexcept;
+    void map_grip(double force_cap_n) noexcept;  // Eq. (11): grip -> finger targets
+    void send(rt::Nanos now) noexcept;          // the command, telemetry, the view
     control::GripInput grip_input() const noexcept;
     void publish(rt::Nanos now) noexcept;
 

@@ -2,6 +2,7 @@
 
 #include <cinttypes>
 
+#include "control/decisions.hpp"
 #include "drivers/barrett/convert.hpp"
 #include "drivers/barrett/hand.hpp"
 
@@ -65,16 +66,18 @@ void SlaveControl::follow(const link::MasterCommand& cmd) noexcept {
     setpoint_.action = HandAction::kFollow;
     setpoint_.target = view_.applied;
 
-    if (g.precontact) view_.state = link::SlaveState::kPreContact;
-    else if (co.all_touching) view_.state = link::SlaveState::kGrasping;
-    else view_.state = link::SlaveState::kFollowing;
+    switch (control::follow_state(g.precontact, co.all_touching)) {
+        case control::FollowState::precontact: view_.state = link::SlaveState::kPreContact; break;
+        case control::FollowState::grasping: view_.state = link::SlaveState::kGrasping; break;
+        case control::FollowState::following: view_.state = link::SlaveState::kFollowing; break;
+    }
 }
 
 void SlaveControl::observe(const HandSample& h, bool estimating) noexcept {
     sample_ = h;
     have_sample_ = true;
     EstimatorSample e;
-    e.precontact_serial = serial_;
+    e.precontact_serial = object_.serial;
     e.estimating = estimating ? 1 : 0;
     for (int i = 0; i < kFingers; ++i) {
         const auto u = static_cast<std::size_t>(i);
@@ -95,18 +98,39 @@ void SlaveControl::observe(const HandSample& h, bool estimating) noexcept {
 void SlaveControl::step(rt::Nanos now) noexcept {
     ++counters_.ticks;
     const link::SafetyDecision& d = link_.poll(now);
-    const bool live = d.follow && link_.command().mode != link::Mode::kIdle;
-    if (live) {
-        const link::Mode mode = link_.command().mode;
-        if (mode == link::Mode::kPreContact && prev_mode_ != link::Mode::kPreContact) {
-            ++serial_;  // a new pre-contact: the estimators start again
-            ++counters_.precontacts;
-        }
-        prev_mode_ = mode;
+    const link::Mode mode = link_.command().mode;
+    const bool live = d.follow && mode != link::Mode::kIdle;
+    if (object_.update(live, mode == link::Mode::kPreContact)) ++counters_.precontacts;  // estimators restart
+    const bool estimating = object_.estimating(live);
+    read_hand(estimating);
+
+    switch (control::hand_decision(tripped_.load(std::memory_order_relaxed), sample_.fault != 0, live, have_applied_)) {
+        case control::HandDecision::hold_tripped:
+            view_.state = link::SlaveState::kFault;
+            setpoint_.action = HandAction::kHold;
+            break;
+        case control::HandDecision::hold_fault:
+            device_fault_.store(true, std::memory_order_relaxed);
+            view_.state = link::SlaveState::kFault;
+            setpoint_.action = HandAction::kHold;
+            break;
+        case control::HandDecision::follow:
+            if (d.resync) guard_.reset(sample_.angle);  // new session: start from where we are
+            follow(link_.command());
+            break;
+        case control::HandDecision::hold:
+            ++counters_.hold_ticks;
+            setpoint_.action = HandAction::kHold;
+            view_.state = link_.epoch() > 0 ? link::SlaveState::kHolding : link::SlaveState::kIdle;
+            break;
     }
+    if (!hand_out_.try_push(setpoint_)) ++counters_.setpoint_dropped;
+    send(now, estimating);
+}
+
+void SlaveControl::read_hand(bool estimating) noexcept {
     // Every hand tick's sample, in order, exactly once: the contact filter and the estimator's
     // velocity assume the 1 kHz sequence, however this loop's wake-ups jitter against the hand's.
-    const bool estimating = live && prev_mode_ == link::Mode::kPreContact;
     HandSample h;
     bool got = false;
     while (hand_in_.try_pop(h)) {
@@ -119,28 +143,14 @@ void SlaveControl::step(rt::Nanos now) noexcept {
         view_.applied = guard_.applied();
         have_applied_ = true;
     }
+}
 
-    if (tripped_.load(std::memory_order_relaxed)) {
-        view_.state = link::SlaveState::kFault;  // a loop missed its deadlines: hold for good
-        setpoint_.action = HandAction::kHold;
-    } else if (sample_.fault) {
-        device_fault_.store(true, std::memory_order_relaxed);
-        view_.state = link::SlaveState::kFault;  // the driver has put the hand in its safe state
-        setpoint_.action = HandAction::kHold;
-    } else if (live && have_applied_) {
-        if (d.resync) guard_.reset(sample_.angle);  // new session: start from where we are
-        follow(link_.command());
-    } else {
-        ++counters_.hold_ticks;
-        setpoint_.action = HandAction::kHold;
-        view_.state = link_.epoch() > 0 ? link::SlaveState::kHolding : link::SlaveState::kIdle;
-    }
-    if (!hand_out_.try_push(setpoint_)) ++counters_.setpoint_dropped;
-
+void SlaveControl::send(rt::Nanos now, bool estimating) noexcept {
     latest(est_in_, view_.stiffness);
     // The converged flag can drop for an update or two as data arrives (its threshold is a band on
     // the running std); the last converged K_s of this object stands until a newer one.
-    if (view_.stiffness.valid && view_.stiffness.precontact_serial == serial_) reported_ = view_.stiffness;
+    if (control::of_object(view_.stiffness.valid != 0, view_.stiffness.precontact_serial, object_.serial))
+        reported_ = view_.stiffness;
 
     link::SlaveReport r;
     r.state = view_.state;
@@ -150,12 +160,12 @@ void SlaveControl::step(rt::Nanos now) noexcept {
         if (view_.contact[u]) r.contact |= static_cast<std::uint8_t>(1u << i);
     }
     r.angle = sample_.angle;
-    const bool current = reported_.precontact_serial == serial_ && reported_.valid;
+    const bool current = control::of_object(reported_.valid != 0, reported_.precontact_serial, object_.serial);
     r.k_s = current ? reported_.ks_si : 0.0;
     r.k_s_rel_std = current ? reported_.rel_std : 0.0;
     link_.send(now, r);
     publish(now, estimating);
-    view_.precontacts = serial_;
+    view_.precontacts = object_.serial;
     view_.estimating = estimating;
     view_out_.try_push(view_);  // nobody reading: the ring stays full
 }

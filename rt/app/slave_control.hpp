@@ -12,6 +12,7 @@
 
 #include "control/config.hpp"
 #include "control/contact.hpp"
+#include "control/decisions.hpp"
 #include "control/finger_guard.hpp"
 #include "ipc/link/endpoint.hpp"
 #include "rt/app/estimator_loop.hpp"
@@ -86,6 +87,8 @@ public:
 private:
     void follow(const link::MasterCommand& cmd) noexcept;
     void observe(const HandSample& h, bool estimating) noexcept;
+    void read_hand(bool estimating) noexcept;            // every new hand sample, once
+    void send(rt::Nanos now, bool estimating) noexcept;  // K_s latch, the report, telemetry, the view
     void publish(rt::Nanos now, bool estimating) noexcept;
 
     SlaveControlConfig cfg_;
@@ -100,8 +103,7 @@ private:
     HandSample sample_{};
     bool have_sample_ = false;
     bool have_applied_ = false;
-    link::Mode prev_mode_ = link::Mode::kIdle;
-    std::uint32_t serial_ = 0;   // pre-contacts: the estimators' object
+    control::ObjectSerial object_;  // pre-contacts: the estimators' object
     HandSetpoint setpoint_{};
     StiffnessReport reported_{};  // the K_s sent to the master: this object's last converged one
     SlaveView view_{};
