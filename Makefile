@@ -57,7 +57,7 @@ deps.tests/support          :=
 # programs
 deps.rt/teleopd             := rt/app rt/world
 deps.tools/bench-can        := drivers/hand_emu
-deps.tools/bench-control    := control drivers/hand_emu
+deps.tools/bench-control    := control drivers/hand_emu rt/world tests/support
 deps.tools/bench-falcon     := drivers/falcon_emu
 deps.tools/bench-latency    := rt
 deps.tools/bench-link       := rt/world

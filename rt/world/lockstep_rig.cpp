@@ -40,6 +40,7 @@ bool LockstepRig::build(const RigSpec& spec, std::string* error) {
     if (!config::parse_config(config_text("master", key_, me), "master.toml", &mc, error)) return false;
     if (!config::parse_config(config_text("slave", key_, se), "slave.toml", &sc, error)) return false;
     if (spec.edit_master) spec.edit_master(mc);
+    if (spec.edit_slave) spec.edit_slave(sc);
     master_world_ = MasterWorld::create(mc, spec.demo, error);
     if (!master_world_) return false;
     slave_world_ = SlaveWorld::create(sc, error);

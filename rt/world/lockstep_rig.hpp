@@ -31,6 +31,7 @@ struct RigSpec {
     // Applied to the master's parsed config before the master is built: a test can give it values
     // the parser would refuse (the slave must stay safe whatever the master runs with).
     std::function<void(config::TeleopConfig&)> edit_master;
+    std::function<void(config::TeleopConfig&)> edit_slave;  // the same for the slave (a bench's estimator)
     DemoOperatorConfig demo;                     // the scripted operator's manner
 };
 

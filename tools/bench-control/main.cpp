@@ -5,15 +5,20 @@
 //   estimator_catchup_tick_ns the tick right after a first touch: the current sample plus 24 of
 //                            the 500-tick history backlog (about 21 such ticks per object)
 //   estimate_ns              one HcEstimator::estimate() (bank minimum, refinement, confidence)
-//   control_tick_ns          one full control tick for three fingers (contact, estimator,
-//                            coordination, Eq. 11, Eq. 12, k_p ramp, pre-contact machine; Eq. 6
-//                            and estimate() on the tick the machine asks for them)
+//   control_tick_ns          one 1 kHz tick of the REAL control steps teleopd runs: the master's
+//                            link loop, the slave's link loop and estimator loop (MasterControl,
+//                            SlaveControl, EstimatorLoop with their rings and an in-memory link),
+//                            in the lockstep rig while the scripted operator runs Exp. 2 on the
+//                            tennis ball (pre-contact, K_s, k_p, squeezes); the world's steps untimed
 //   control_tick_paper_ns    the same with the paper's estimator configuration
 //   ratio_control_tick_vs_paper
-// Each figure is the median over 9 runs of the mean over a batch; data generated beforehand.
+// Each figure is the median over 9 runs of the mean over a batch; data generated beforehand
+// (control_tick*: the median over 9 consecutive 2 s windows of virtual time of the mean per tick).
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <string>
 #include <vector>
 
 #include "control/contact.hpp"
@@ -23,11 +28,10 @@
 #include "control/motion_map.hpp"
 #include "control/precontact.hpp"
 #include "control/stiffness.hpp"
-#include "tests/control/control_loop.hpp"
 #include "tests/control/precontact_run.hpp"
+#include "tests/system/control_steps.hpp"
 
 using namespace teleop::control;
-using teleop::control::testdata::Core;
 using Clock = std::chrono::steady_clock;
 
 namespace {
@@ -58,15 +62,28 @@ Recorded record(const testdata::HuntCrossley& o, unsigned seed) {
     return r;
 }
 
-double control_tick(const ControlConfig& c, const std::array<Recorded, kFingers>& rec) {
-    Core core(c);
-    const int len = static_cast<int>(std::min({rec[0].s.size(), rec[1].s.size(), rec[2].s.size()}));
-    return median_ns(20000, [&](int i) {
-        const int j = i % len;
-        core.tick({&rec[0].s[static_cast<std::size_t>(j)], &rec[1].s[static_cast<std::size_t>(j)],
-                   &rec[2].s[static_cast<std::size_t>(j)]},
-                  1e-5 * (i % 1000));
-    });
+// The real steps' mean cost per tick in each of 9 windows of 2 s from 1 s on, the median of them.
+double control_tick(const EstimatorConfig& est) {
+    sys_test::ControlSteps rig;
+    teleop::world::RigSpec spec;
+    spec.objects = R"(["tennis-ball"])";
+    spec.trials = 3;
+    spec.edit_slave = [est](teleop::config::TeleopConfig& c) { c.control.estimator = est; };
+    std::string error;
+    if (!rig.build(spec, &error)) {
+        std::fprintf(stderr, "bench-control: the lockstep rig: %s\n", error.c_str());
+        std::exit(1);
+    }
+    rig.run_for(teleop::rt::kSecond);
+    std::vector<double> runs;
+    for (int r = 0; r < 9; ++r) {
+        const double ns0 = rig.total_ns();
+        const std::uint64_t t0 = rig.ticks();
+        rig.run_for(2 * teleop::rt::kSecond);
+        runs.push_back((rig.total_ns() - ns0) / static_cast<double>(rig.ticks() - t0));
+    }
+    std::sort(runs.begin(), runs.end());
+    return runs[runs.size() / 2];
 }
 
 double estimator_tick(const EstimatorConfig& c, const Recorded& rec) {
@@ -84,8 +101,6 @@ double estimator_tick(const EstimatorConfig& c, const Recorded& rec) {
 
 int main() {
     const auto tennis = record(testdata::kTennisBall, 1);
-    const std::array<Recorded, kFingers> rec{record(testdata::kTennisBall, 1), record(testdata::kTennisBall, 2),
-                                             record(testdata::kTennisBall, 3)};
 
     // Eq. (5) alone
     std::vector<Eigen::Vector2d> mu;
@@ -126,10 +141,8 @@ int main() {
     for (std::size_t i = 150; i < tennis.s.size(); ++i) full.tick(tennis.s[i].angle, tennis.s[i].torque);
     const double estimate_ns = median_ns(20000, [&](int) { g_sink = g_sink + full.estimate().k; });
 
-    ControlConfig def, paper;
-    paper.estimator = paper_est;
-    const double tick_ns = control_tick(def, rec);
-    const double tick_paper_ns = control_tick(paper, rec);
+    const double tick_ns = control_tick(EstimatorConfig{});
+    const double tick_paper_ns = control_tick(paper_est);
 
     std::printf("rls_update_ns: %.1f\n", rls_ns);
     std::printf("estimator_tick_ns: %.1f\n", est_ns);
