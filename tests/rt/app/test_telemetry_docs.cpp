@@ -12,31 +12,15 @@
 
 #include "rt/app/telemetry.hpp"
 // cmocka.h defines fail() as a macro: include it after the standard headers.
+#include "tests/support/md_table.hpp"
 #include "tests/support/cmocka.hpp"
 
 using namespace teleop;
 
 namespace {
 
-std::string trim(const std::string& s) {
-    const auto a = s.find_first_not_of(' '), b = s.find_last_not_of(' ');
-    return a == std::string::npos ? "" : s.substr(a, b - a + 1);
-}
-
-// The cells of a table row "| a | b \| c | d |" (an escaped \| stays inside its cell).
-std::vector<std::string> cells(const std::string& row) {
-    std::vector<std::string> out;
-    std::string cur;
-    for (std::size_t i = 1; i < row.size(); ++i) {
-        if (row[i] == '|' && row[i - 1] != '\\') {
-            out.push_back(trim(cur));
-            cur.clear();
-        } else {
-            cur += row[i];
-        }
-    }
-    return out;
-}
+using teleop::test::cells;
+using teleop::test::trim;
 
 std::string row_of(const app::FieldDoc& d) {
     return "| `" + d.field + "` | " + (d.unit.empty() ? "" : d.unit + " ") + "| " + d.meaning + " |";
