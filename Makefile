@@ -83,6 +83,7 @@ deps.tests/drivers/falcon   := drivers/falcon_emu
 deps.tests/system           := rt/world tools/common
 deps.tests/tools            :=
 deps.tests/rt-tier          := drivers/hand_emu
+deps.tests/world            := rt/world
 
 # ---- programs a suite runs ----------------------------------------------------------------------
 # Built (default variant, which is what every variant's suite runs) before the suite, in every variant.

@@ -38,7 +38,8 @@ bool all(const std::array<bool, kFingers>& a) noexcept { return a[0] && a[1] && 
 
 }  // namespace
 
-DemoOperator::DemoOperator(const DemoOperatorConfig& cfg) noexcept : cfg_(cfg), z_(cfg.z_rest) {
+DemoOperator::DemoOperator(const DemoOperatorConfig& cfg) noexcept
+    : cfg_(cfg), z_(cfg.z_rest), fit_truth_(cfg.f_fit_min, cfg.felt_d), fit_product_(cfg.f_fit_min, cfg.felt_d) {
     cfg_.trials = std::clamp(cfg_.trials, 0, kMaxTrials);
 }
 
@@ -92,21 +93,17 @@ void DemoOperator::move(double velocity, double dt) noexcept {
     z_ = std::clamp(z_ + velocity * dt, cfg_.z_back, cfg_.z_front);
 }
 
-void DemoOperator::fit_point(double z, double f) noexcept {
-    sz_ += z; sf_ += f; szz_ += z * z; szf_ += z * f;
-    ++n_fit_;
-}
-
 void DemoOperator::fit_end() noexcept {
-    const double n = n_fit_;
-    const double den = n * szz_ - sz_ * sz_;
-    ++results_[static_cast<std::size_t>(trial_)].squeezes;
-    if (n_fit_ >= 10 && den > 0.0) {
-        km_sum_ += (n * szf_ - sz_ * sf_) / den;  // K_m = dF_m/dz, least squares
-        ++results_[static_cast<std::size_t>(trial_)].fitted;
+    TrialResult& r = results_[static_cast<std::size_t>(trial_)];
+    const std::size_t i = static_cast<std::size_t>(r.squeezes);
+    if (i < r.felt.size()) {
+        r.felt[i] = fit_truth_.end();
+        r.product[i] = fit_product_.end();
+        if (r.felt[i].valid) ++r.fitted;
     }
-    sz_ = sf_ = szz_ = szf_ = 0.0;
-    n_fit_ = 0;
+    ++r.squeezes;
+    fit_truth_.begin();
+    fit_product_.begin();
 }
 
 void DemoOperator::finish_trial(const MasterView& v, bool timed_out) noexcept {
@@ -114,13 +111,23 @@ void DemoOperator::finish_trial(const MasterView& v, bool timed_out) noexcept {
     r.done = !timed_out;
     r.timed_out = timed_out;
     r.k_p = v.k_p;
-    r.k_m = r.fitted > 0 ? km_sum_ / r.fitted : 0.0;
+    double km = 0, kmp = 0, fd = 0;
+    int n = 0, np = 0, nd = 0;
+    for (int i = 0; i < std::min(r.squeezes, kMaxSqueezes); ++i) {
+        const SqueezeFeel& t = r.felt[static_cast<std::size_t>(i)];
+        const SqueezeFeel& p = r.product[static_cast<std::size_t>(i)];
+        if (t.valid) { km += t.k_m; ++n; }
+        if (p.valid) { kmp += p.k_m; ++np; }
+        if (std::isfinite(t.f_at_d)) { fd += t.f_at_d; ++nd; }
+    }
+    r.k_m = n ? km / n : 0.0;
+    r.k_m_product = np ? kmp / np : 0.0;
+    r.f_at_d = nd ? fd / nd : 0.0;
     r.t_end = t_;
-    km_sum_ = 0.0;
     ++trial_;
 }
 
-OperatorAction DemoOperator::tick(const MasterView& v) noexcept {
+OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noexcept {
     const double dt = 1e-3;
     t_ += dt;
     t_phase_ += dt;
@@ -220,7 +227,10 @@ OperatorAction DemoOperator::tick(const MasterView& v) noexcept {
             // slows down as the felt force builds, as a hand does on a hard object
             const double slow = 1.0 - v.f_m / cfg_.f_squeeze;
             move(cfg_.v_squeeze * (slow > 0.2 ? slow : 0.2), dt);
-            if (all(v.contact) && v.f_m >= cfg_.f_fit_min) fit_point(z_, v.f_m);
+            if (all(v.contact)) {
+                fit_truth_.add(grip.z, grip.f);
+                fit_product_.add(v.grip[2], v.f_m);
+            }
             if (v.f_m >= cfg_.f_squeeze || z_ >= cfg_.z_front) {
                 fit_end();
                 enter(Phase::kSqueezeOut, v);

@@ -11,6 +11,7 @@
 #include <cstdint>
 
 #include "rt/app/master_control.hpp"  // MasterView: what the operator sees
+#include "rt/world/felt_stiffness.hpp"
 
 namespace teleop::world {
 
@@ -26,6 +27,13 @@ struct OperatorAction {
 };
 
 
+// What the hand on the grip feels (the world's ground truth, the emulated mechanism): where the
+// grip is and the force the Falcon pushes back on the hand with, along the squeeze (z).
+struct GripFeel {
+    double z = 0.0;  // m, the mechanism's measured z
+    double f = 0.0;  // N, the motors' force on the hand against +z (positive resists the squeeze)
+};
+
 struct DemoOperatorConfig {
     int trials = 4;
     int squeezes = 3;
@@ -36,11 +44,14 @@ struct DemoOperatorConfig {
     double squeeze_room = 0.05;   // m of travel a squeeze needs in front (plush doll at 150 deg/m)
     double f_squeeze = 1.8;       // N felt: the squeeze turns back here
     double f_fit_min = 0.2;       // N: K_m is fitted over [f_fit_min, f_squeeze]
+    double felt_d = 0.010;        // m past the first felt touch: the terminal-force cue
     double open_angle = 0.35;     // rad: the hand is open again (objects touch from 0.45 rad)
     double kp_settle_s = 0.6;     // wait after k_p is decided (the ramp is 0.5 s)
     double timeout_s = 40.0;      // per trial: give up, record it as failed
     int precontact_attempts = 3;  // an aborted pre-contact is tried again, up to this many in all
 };
+
+constexpr int kMaxSqueezes = 8;
 
 struct TrialResult {
     bool done = false, timed_out = false;
@@ -48,9 +59,13 @@ struct TrialResult {
     control::PreContactAbort abort = control::PreContactAbort::none;
     double ks_paper = 0.0, ks_si = 0.0, ks_confidence = 0.0;
     double k_p = 0.0;             // rad/m after the ramp
-    double k_m = 0.0;             // N/m, felt, mean over the fitted squeezes
+    double k_m = 0.0;             // N/m, felt at the grip (ground truth), mean over the fitted squeezes
+    double k_m_product = 0.0;     // N/m, the same fit on the product's view (encoder z, commanded F_m)
+    double f_at_d = 0.0;          // N, felt force felt_d past the first touch, mean over squeezes that reached it
     int squeezes = 0;             // squeezes done
-    int fitted = 0;               // squeezes whose K_m fit had enough points (>= 10 with all in contact)
+    int fitted = 0;               // squeezes whose ground-truth fit had enough points (>= 10 with all in contact)
+    std::array<SqueezeFeel, kMaxSqueezes> felt{};     // per squeeze, ground truth
+    std::array<SqueezeFeel, kMaxSqueezes> product{};  // per squeeze, the product's view
     int attempts = 0;             // pre-contacts tried on this object
     double max_finger_force = 0.0, max_f_m = 0.0;
     double t_start = 0.0, t_end = 0.0;  // s
@@ -61,7 +76,7 @@ public:
     static constexpr int kMaxTrials = 16;
     explicit DemoOperator(const DemoOperatorConfig& cfg) noexcept;
 
-    OperatorAction tick(const MasterView& v) noexcept;
+    OperatorAction tick(const MasterView& v, const GripFeel& grip) noexcept;
     bool finished() const noexcept { return phase_ == Phase::kDone; }
     int trials_done() const noexcept { return trial_; }
     const TrialResult& result(int i) const noexcept { return results_[static_cast<std::size_t>(i)]; }
@@ -80,7 +95,6 @@ private:
     void move(double velocity, double dt) noexcept;
     void squeeze_from_back(const MasterView& v) noexcept;
     void finish_trial(const MasterView& v, bool timed_out) noexcept;
-    void fit_point(double z, double f) noexcept;
     void fit_end() noexcept;
 
     DemoOperatorConfig cfg_;
@@ -90,8 +104,7 @@ private:
     std::uint8_t buttons_ = 0;
     int press_ticks_ = 0, finger_ = 0;
     int trial_ = 0, squeeze_ = 0;
-    double sz_ = 0, sf_ = 0, szz_ = 0, szf_ = 0, km_sum_ = 0;
-    int n_fit_ = 0;
+    SqueezeFit fit_truth_, fit_product_;
     std::array<TrialResult, kMaxTrials> results_{};
 };
 

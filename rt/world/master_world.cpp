@@ -33,7 +33,9 @@ void MasterWorld::step(rt::Nanos now) noexcept {
 void MasterWorld::operate() noexcept {
     app::MasterView v;
     if (operator_ == nullptr || view_ == nullptr || !app::latest(*view_, v)) return;
-    const OperatorAction a = operator_->tick(v);
+    // the force on the hand against +z: the Falcon pushes back on a squeeze along -z
+    const GripFeel grip{device_.true_position().z(), -device_.applied_force().z()};
+    const OperatorAction a = operator_->tick(v, grip);
     device_.set_hand_reference(falcon::Vec3(a.reference[0], a.reference[1], a.reference[2]));
     device_.set_buttons(a.buttons);
     if (a.start_precontact && inbox_ != nullptr) {

@@ -31,30 +31,55 @@ bool read_trials(const std::string& path, std::vector<TrialRow>* rows, std::stri
         *error = "no trial results in " + path;
         return false;
     }
+    // columns by name (rt/teleopd/master_box.cpp writes them): a new column never shifts the others
+    std::vector<std::string> names;
+    {
+        std::stringstream hs(line);
+        std::string item;
+        while (std::getline(hs, item, ',')) names.push_back(item);
+    }
+    auto col = [&](const char* name) {
+        for (std::size_t i = 0; i < names.size(); ++i) if (names[i] == name) return static_cast<int>(i);
+        return -1;
+    };
+    const char* wanted[] = {"trial", "done", "precontact", "abort", "ks_si", "ks_paper", "ks_confidence",
+                            "k_p_deg_per_m", "k_m_n_per_m", "k_m_product_n_per_m", "f_at_d_n", "squeezes",
+                            "fitted", "attempts", "max_finger_force_n", "max_f_m_n"};
+    int c[std::size(wanted)];
+    for (std::size_t i = 0; i < std::size(wanted); ++i) {
+        c[i] = col(wanted[i]);
+        if (c[i] < 0) {
+            *error = path + ": no column '" + wanted[i] + "'";
+            return false;
+        }
+    }
     while (std::getline(in, line)) {
         std::vector<std::string> f;
         std::stringstream ss(line);
         std::string item;
         while (std::getline(ss, item, ',')) f.push_back(item);
-        if (f.size() < 14) {
+        if (f.size() < names.size()) {
             *error = path + ": malformed row '" + line + "'";
             return false;
         }
+        auto at = [&](int i) -> const std::string& { return f[static_cast<std::size_t>(c[i])]; };
         TrialRow r;
-        r.trial = std::stoi(f[0]);
-        r.done = f[1] == "1";
-        r.precontact = f[2];
-        r.abort = f[3];
-        r.ks_si = std::stod(f[4]);
-        r.ks_paper = std::stod(f[5]);
-        r.confidence = std::stod(f[6]);
-        r.kp_deg = std::stod(f[7]);
-        r.km_felt = std::stod(f[8]);
-        r.squeezes = std::stoi(f[9]);
-        r.fitted = std::stoi(f[10]);
-        r.attempts = std::stoi(f[11]);
-        r.max_force = std::stod(f[12]);
-        r.max_fm = std::stod(f[13]);
+        r.trial = std::stoi(at(0));
+        r.done = at(1) == "1";
+        r.precontact = at(2);
+        r.abort = at(3);
+        r.ks_si = std::stod(at(4));
+        r.ks_paper = std::stod(at(5));
+        r.confidence = std::stod(at(6));
+        r.kp_deg = std::stod(at(7));
+        r.km_felt = std::stod(at(8));
+        r.km_product = std::stod(at(9));
+        r.f_at_d = std::stod(at(10));
+        r.squeezes = std::stoi(at(11));
+        r.fitted = std::stoi(at(12));
+        r.attempts = std::stoi(at(13));
+        r.max_force = std::stod(at(14));
+        r.max_fm = std::stod(at(15));
         rows->push_back(r);
     }
     return true;

@@ -14,7 +14,7 @@ struct TrialRow {
     int trial = 0;
     bool done = false;
     std::string precontact, abort;
-    double ks_si = 0, ks_paper = 0, confidence = 0, kp_deg = 0, km_felt = 0;
+    double ks_si = 0, ks_paper = 0, confidence = 0, kp_deg = 0, km_felt = 0, km_product = 0, f_at_d = 0;
     int squeezes = 0, fitted = 0, attempts = 0;
     double max_force = 0, max_fm = 0;
 };
