@@ -92,6 +92,7 @@ tools.test_link_relay         := udp-relay
 tools.test_rt_latency_format  := teleop-latency
 tools.test_ipc_telemetry_tool := teleop-telemetry
 tools.test_sys_ctl            := teleopd teleop-ctl
+tools.test_ipc_command_access := teleop-ctl
 
 # ---- discovery --------------------------------------------------------------------------------
 SRC_ROOTS   := rt drivers control ipc tools tests
@@ -99,7 +100,8 @@ ALL_CPP     := $(shell find $(SRC_ROOTS) -name '*.cpp' 2>/dev/null | sort)
 MAIN_CPP    := $(filter %/main.cpp,$(ALL_CPP))
 PROG_DIRS   := $(patsubst %/,%,$(dir $(MAIN_CPP)))
 TEST_CPP    := $(shell find tests -name 'test_*.cpp' 2>/dev/null | sort)
-LIB_CPP     := $(filter-out $(TEST_CPP) $(addsuffix /%,$(PROG_DIRS)),$(ALL_CPP))
+FUZZ_CPP    := $(filter tests/fuzz/%,$(ALL_CPP))
+LIB_CPP     := $(filter-out $(TEST_CPP) $(FUZZ_CPP) $(addsuffix /%,$(PROG_DIRS)),$(ALL_CPP))
 LIB_MODULES := $(sort $(patsubst %/,%,$(dir $(LIB_CPP))))
 PROGS       := $(notdir $(PROG_DIRS))
 SUITES      := $(basename $(notdir $(TEST_CPP)))
@@ -152,12 +154,13 @@ endef
 root.default := build
 root.asan    := build/asan
 root.tsan    := build/tsan
+root.fuzz    := build/fuzz
 bin.default  := build/bin
 bin.asan     := build/asan/bin
 bin.tsan     := build/tsan/bin
 
-$(foreach v,$(VARIANTS),$(eval $(call variant_rules,$(v),$(root.$(v)))))
-$(foreach v,$(VARIANTS),$(foreach m,$(LIB_MODULES),\
+$(foreach v,$(VARIANTS) fuzz,$(eval $(call variant_rules,$(v),$(root.$(v)))))
+$(foreach v,$(VARIANTS) fuzz,$(foreach m,$(LIB_MODULES),\
   $(eval $(root.$(v))/lib/$(m).a: $(patsubst %.cpp,$(root.$(v))/obj/%.o,$(call own_cpp,$(m))))))
 $(foreach v,$(VARIANTS),$(foreach p,$(PROG_DIRS),$(eval $(call prog_rule,$(v),$(root.$(v)),$(bin.$(v)),$(p)))))
 $(foreach v,$(VARIANTS),$(foreach s,$(SUITES),$(eval $(call suite_rule,$(v),$(root.$(v)),$(s)))))
@@ -241,8 +244,53 @@ install: $(addprefix build/bin/,$(INSTALL_BINS))
 	for c in master.toml slave.toml objects.toml; do [ -e $(DESTDIR)/etc/teleop/$$c ] || install -m 0640 tools/deploy/$$c $(DESTDIR)/etc/teleop/; done
 	install -m 0644 docs/*.md $(DESTDIR)$(PREFIX)/share/doc/teleop/
 
+# ---- fuzzing (libFuzzer, clang 14; docs/faults.md, tests/fuzz/README.md) ------------------------
+# Variant build/fuzz/: the product's modules compiled by clang with coverage and ASan+UBSan, one
+# libFuzzer binary per tests/fuzz/fuzz_<surface>.cpp in build/fuzz/bin/. fuzzdeps.<target> names
+# the modules a target uses directly (the closure is linked, as for suites).
+FUZZ_CXX     ?= $(if $(findstring ccache,$(CXX)),ccache clang++-14,clang++-14)
+FLAGS.fuzz   := -O1 -g -fno-omit-frame-pointer -fsanitize=fuzzer-no-link,address,undefined \
+                -fno-sanitize-recover=undefined
+build/fuzz/%: override CXX := $(FUZZ_CXX)
+FUZZ_TARGETS := $(basename $(notdir $(filter tests/fuzz/fuzz_%.cpp,$(FUZZ_CPP))))
+fuzzdeps.fuzz_puck          := drivers/barrett
+fuzzdeps.fuzz_hand_stream   := drivers/hand_emu
+fuzzdeps.fuzz_falcon_rx     := drivers/falcon
+fuzzdeps.fuzz_falcon_usb    := drivers/falcon_emu
+fuzzdeps.fuzz_link_decode   := ipc/link
+fuzzdeps.fuzz_link_session  := ipc/link
+fuzzdeps.fuzz_replay_window := ipc/link
+fuzzdeps.fuzz_config        := rt/config
+fuzzdeps.fuzz_telemetry     := ipc
+fuzzdeps.fuzz_canlog        := drivers/can
+fuzzdeps.fuzz_command       := ipc
+define fuzz_rule
+build/fuzz/bin/$(1): build/fuzz/obj/tests/fuzz/$(1).o \
+                     $(foreach m,$(filter $(LIB_MODULES),$(call closure,$(fuzzdeps.$(1)))),build/fuzz/lib/$(m).a)
+	@mkdir -p $$(@D)
+	@echo "  LD  [fuzz] $$@"
+	@$$(CXX) $$(FLAGS.fuzz) -fsanitize=fuzzer -o $$@ $$(filter %.o,$$^) -Wl,--start-group $$(filter %.a,$$^) -Wl,--end-group $$(LDLIBS)
+endef
+$(foreach t,$(FUZZ_TARGETS),$(if $(filter undefined,$(origin fuzzdeps.$(t))),\
+  $(error Makefile: no row fuzzdeps.$(t): list the library modules tests/fuzz/$(t).cpp uses directly)))
+$(foreach t,$(FUZZ_TARGETS),$(eval $(call fuzz_rule,$(t))))
+FUZZ_BINS := $(addprefix build/fuzz/bin/,$(FUZZ_TARGETS))
+
+# make fuzz: every target for FUZZ_SECONDS (new inputs go to build/fuzz/corpus/<target>/, the
+# committed seeds in tests/fuzz/corpus/<target>/ are read). fuzz-check (part of make test): replay
+# every committed corpus, then fuzz each target for FUZZ_CHECK_SECONDS.
+FUZZ_SECONDS       ?= 600
+FUZZ_CHECK_SECONDS ?= 8
+.PHONY: fuzz fuzz-build fuzz-check
+fuzz-build: deps
+	@$(MAKE) --no-print-directory $(if $(filter -j%,$(MAKEFLAGS)),,-j$(NPROC)) $(FUZZ_BINS)
+fuzz: fuzz-build
+	@tests/fuzz/run.sh $(FUZZ_SECONDS) $(FUZZ_TARGETS)
+fuzz-check: fuzz-build
+	@tests/fuzz/run.sh --check $(FUZZ_CHECK_SECONDS) $(FUZZ_TARGETS)
+
 list:
-	@echo "modules: $(LIB_MODULES)"; echo "programs: $(PROGS)"; echo "suites: $(SUITES)"
+	@echo "modules: $(LIB_MODULES)"; echo "programs: $(PROGS)"; echo "suites: $(SUITES)"; echo "fuzz targets: $(FUZZ_TARGETS)"
 
 clean:
 	rm -rf build

@@ -89,7 +89,7 @@ Result<std::unique_ptr<CommandRing>> CommandRing::create(std::string_view name) 
         return R::fail("command segment name '" + std::string(name) + "' is invalid: use 1..31 characters of [A-Za-z0-9_.-]");
     }
     const std::string shm = command_shm_name(name), path = command_segment_path(name);
-    int fd = shm_open(shm.c_str(), O_RDWR | O_CREAT | O_EXCL, 0640);
+    int fd = shm_open(shm.c_str(), O_RDWR | O_CREAT | O_EXCL, kCommandSegmentMode);
     if (fd < 0 && errno == EEXIST) {
         const pid_t owner = existing_owner(shm);
         if (pid_alive(owner)) {
@@ -97,7 +97,7 @@ Result<std::unique_ptr<CommandRing>> CommandRing::create(std::string_view name) 
                            ": stop it or choose another telemetry name");
         }
         shm_unlink(shm.c_str());  // stale: its teleopd crashed
-        fd = shm_open(shm.c_str(), O_RDWR | O_CREAT | O_EXCL, 0640);
+        fd = shm_open(shm.c_str(), O_RDWR | O_CREAT | O_EXCL, kCommandSegmentMode);
     }
     if (fd < 0) return R::fail("cannot create command segment " + path + ": " + std::strerror(errno));
     const auto fail_unlink = [&](const char* what) {
@@ -106,7 +106,7 @@ Result<std::unique_ptr<CommandRing>> CommandRing::create(std::string_view name) 
         shm_unlink(shm.c_str());
         return R::fail(std::string("cannot ") + what + " command segment " + path + ": " + std::strerror(e));
     };
-    if (fchmod(fd, 0640) != 0) return fail_unlink("set mode 0640 on");
+    if (fchmod(fd, kCommandSegmentMode) != 0) return fail_unlink("set mode 0660 on");  // umask masks shm_open's
     if (ftruncate(fd, static_cast<off_t>(kSegmentBytes)) != 0) return fail_unlink("size");
     void* map = mmap(nullptr, kSegmentBytes, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_POPULATE, fd, 0);
     if (map == MAP_FAILED) return fail_unlink("map");
@@ -210,7 +210,7 @@ Result<CommandWriter> CommandWriter::open(std::string_view name, OpenError* why)
         const int e = errno;
         kind = e == ENOENT ? OpenError::missing : OpenError::system;
         if (e == ENOENT) return R::fail("no command segment " + path + ": is a teleopd with telemetry name '" + std::string(name) + "' running?");
-        if (e == EACCES) return R::fail("cannot open command segment " + path + " for writing: permission denied (mode 0640: run as teleopd's user)");
+        if (e == EACCES) return R::fail("cannot open command segment " + path + " for writing: permission denied (mode 0660: only teleopd's user and the members of its group, teleop on the rig, may send commands)");
         return R::fail("cannot open command segment " + path + ": " + std::strerror(e));
     }
     struct stat st {};

@@ -1,5 +1,5 @@
 // The experimenter's command channel of one teleopd box: POSIX shared memory
-// /dev/shm/teleopcmd-<name> (mode 0640), beside the box's telemetry segment /dev/shm/teleop-<name>.
+// /dev/shm/teleopcmd-<name> (mode 0660), beside the box's telemetry segment /dev/shm/teleop-<name>.
 //
 //   teleopd (owner, start-up):   auto ring = CommandRing::create("master");
 //   control loop (every tick):   CommandRecord r; while (n++ < 4 && ring->poll(r) != Poll::empty) ...
@@ -27,6 +27,10 @@ namespace teleop::ipc {
 // telemetry tools list and clean every teleop-* entry as a telemetry segment).
 std::string command_segment_path(std::string_view name);
 std::string command_shm_name(std::string_view name);
+
+// Who may send commands (docs/security.md): teleopd's user and its group (`teleop` on the rig,
+// the unit's Group=) read and write; nobody else may even open the segment.
+inline constexpr mode_t kCommandSegmentMode = 0660;
 
 const char* kind_name(command::Kind k) noexcept;      // "precontact", ...; "?" for others
 const char* reason_text(command::Reason r) noexcept;  // "accepted", "refused: not this box", ...
