@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <limits>
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -94,6 +95,10 @@ ParseStatus parse_line(const char* s, std::size_t len, LogEntry& out) noexcept {
     digits = 0;
     while (i < len && s[i] >= '0' && s[i] <= '9' && digits < 6) usec = usec * 10 + static_cast<std::uint64_t>(s[i++] - '0'), ++digits;
     if (digits != 6 || i == len || s[i++] != ')') return ParseStatus::kBadTimestamp;
+    // 12 digits of seconds do not fit in int64 ns past 9 223 372 035 s (year 2262; found by
+    // tests/fuzz/fuzz_canlog, regression_timestamp_overflow.log).
+    if (sec > static_cast<std::uint64_t>((std::numeric_limits<rt::Nanos>::max() - rt::kSecond) / rt::kSecond))
+        return ParseStatus::kBadTimestamp;
     out.t = static_cast<rt::Nanos>(sec) * rt::kSecond + static_cast<rt::Nanos>(usec) * rt::kMicrosecond;
     skip_ws();
     std::size_t n = 0;

@@ -79,8 +79,14 @@ static void parse_candump_lines(void**) {
         {"(1.000000) can0 044#zz", ParseStatus::kBadData},
         {"(1.000000) can0 044##311223344", ParseStatus::kCanFd},
         {"(1.000000) ", ParseStatus::kBadInterface},
+        // seconds past int64 nanoseconds (once a signed overflow; fuzz_canlog's regression input)
+        {"(127334280000.000300) can0 16B#0100", ParseStatus::kBadTimestamp},
+        {"(9223372036.000000) can0 16B#0100", ParseStatus::kBadTimestamp},
     };
     for (const Bad& x : bad) assert_int_equal(parse_line(x.s, std::strlen(x.s), e), x.want);
+    const char* last = "(9223372035.999999) can0 16B#0100";  // the largest time that fits
+    assert_int_equal(parse_line(last, std::strlen(last), e), ParseStatus::kOk);
+    assert_int_equal(e.t, 9223372035LL * rt::kSecond + 999999 * rt::kMicrosecond);
     // round trip
     const Frame f = mk(0x5C3, {0x80, 0x12, 0x34});
     const std::string l = line(f, 12345 * rt::kMicrosecond);
