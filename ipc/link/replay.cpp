@@ -27,8 +27,10 @@ void ReplayWindow::clear_range(std::uint64_t from, std::uint64_t to) noexcept {
         bits_.fill(0);
         return;
     }
-    for (std::uint64_t s = from + 1; s <= to; ++s) {
-        const std::uint64_t b = s % kMaxSize;
+    // Counted, not `s <= to`: with to = 2^64 - 1 that condition never fails (found by
+    // tests/fuzz/fuzz_replay_window, regression_seq_max_hang.bin).
+    for (std::uint64_t k = 1; k <= to - from; ++k) {
+        const std::uint64_t b = (from + k) % kMaxSize;
         bits_[b / 64] &= ~(std::uint64_t{1} << (b % 64));
     }
 }

@@ -200,12 +200,27 @@ static void replay_window_slides_cleanly(void**) {
     assert_int_equal(tiny.accept(4), ReplayVerdict::kStale);
 }
 
+// The top of the sequence space: seq 2^64 - 1 just ahead of the highest once hung accept() (its
+// clearing loop's `s <= to` never failed); the alarm turns a hang into a failed suite.
+static void replay_window_top_of_the_sequence_space(void**) {
+    const std::uint64_t top = ~std::uint64_t{0};
+    ReplayWindow w(64);
+    alarm(10);
+    assert_int_equal(w.accept(top - 10), ReplayVerdict::kFresh);
+    assert_int_equal(w.accept(top), ReplayVerdict::kFresh);
+    alarm(0);
+    assert_int_equal(w.highest(), top);
+    assert_int_equal(w.check(top - 5), ReplayVerdict::kReordered);
+    assert_int_equal(w.check(top - 10), ReplayVerdict::kReplayed);
+    assert_int_equal(w.check(top), ReplayVerdict::kReplayed);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(keygen_then_load),        cmocka_unit_test(key_file_errors),
         cmocka_unit_test(tags_verify_and_reject),  cmocka_unit_test(mac_matches_crypto_auth),  cmocka_unit_test(sessions_differ_by_nonce),
         cmocka_unit_test(nonces_are_distinct_and_seedable), cmocka_unit_test(replay_window_classifies),
-        cmocka_unit_test(replay_window_slides_cleanly),
+        cmocka_unit_test(replay_window_slides_cleanly), cmocka_unit_test(replay_window_top_of_the_sequence_space),
     };
     return cmocka_run_group_tests(tests, make_dir, remove_dir);
 }
