@@ -172,9 +172,13 @@ static void segment_mode_and_owner(void**) {
     assert_int_equal(st.st_gid, kTeleopGid);
 }
 
+// 0 if the box's telemetry opens for reading, 1 if not.
+static int try_reader() { return SegmentReader::open(g_name) ? 0 : 1; }
+
 static void an_outsider_cannot_send(void**) {
     if (geteuid() != 0) skip();
     assert_int_equal(as_user(kOutsiderUid, kOutsiderGid, {}, try_writer), 1);
+    assert_int_equal(as_user(kOutsiderUid, kOutsiderGid, {}, try_reader), 1);  // telemetry: 0640
     std::string out;
     // teleop-ctl fails closed: it cannot read the box's telemetry (0640) nor write its commands.
     assert_int_not_equal(teleop_ctl({"--reuid=64971", "--regid=64971", "--clear-groups"}, &out), 0);
@@ -187,6 +191,7 @@ static void an_outsider_cannot_send(void**) {
 static void a_group_member_can_send(void**) {
     if (geteuid() != 0) skip();
     const std::uint64_t before = records_taken();
+    assert_int_equal(as_user(kMemberUid, kMemberGid, {kTeleopGid}, try_reader), 0);
     assert_int_equal(as_user(kMemberUid, kMemberGid, {kTeleopGid}, try_writer), 0);
     assert_true(test::wait_until([&] { return records_taken() == before + 1; }, 30));
     std::string out;
