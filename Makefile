@@ -191,9 +191,10 @@ test: deps layers
 	@$(MAKE) --no-print-directory $(if $(filter -j%,$(MAKEFLAGS)),,-j$(NPROC)) all $(ASAN_TESTS) $(TSAN_TESTS)
 	@status=0; tests/run-suites.sh build/tests:default build/asan/tests:asan build/tsan/tests:tsan || status=1; \
 	 rt=0; $(MAKE) --no-print-directory test-rt || { rt=1; status=1; }; \
+	 fz=0; $(MAKE) --no-print-directory fuzz-check || { fz=1; status=1; }; \
 	 read p f < build/suites.tally; \
-	 echo "make test ran the CMocka suites ($$p passed, $$f failed) and the real-kernel tier ($$([ $$rt = 0 ] && echo PASS || echo FAIL))"; \
-	 echo "total: $$((p + 1 - rt)) passed, $$((f + rt)) failed"; exit $$status
+	 echo "make test ran the CMocka suites ($$p passed, $$f failed), the real-kernel tier ($$([ $$rt = 0 ] && echo PASS || echo FAIL)) and the fuzz corpora and targets ($$([ $$fz = 0 ] && echo PASS || echo FAIL))"; \
+	 echo "total: $$((p + 2 - rt - fz)) passed, $$((f + rt + fz)) failed"; exit $$status
 
 # The real-kernel tier: PREEMPT_RT, SocketCAN on vcan, netem, under qemu (docs/rt-tier.md).
 .PHONY: test-rt
