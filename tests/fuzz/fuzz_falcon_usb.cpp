@@ -12,6 +12,8 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <deque>
 #include <string>
@@ -60,7 +62,11 @@ public:
         data[1] = in_.ConsumeIntegralInRange<int>(0, 7) == 0 ? in_.ConsumeIntegral<std::uint8_t>() : 0x60;
         std::size_t n = 2;
         auto put = [&](std::uint8_t b) { if (n < room) data[n++] = b; };
-        switch (in_.ConsumeIntegralInRange<int>(0, 9)) {
+        int op = in_.ConsumeIntegralInRange<int>(0, 9);
+        // In the boot stage with bytes to echo, mostly echo: a download needs several echoed
+        // packets per 62-byte chunk in a row, which uniform choices would almost never give.
+        if (!normal_ && !echo_.empty() && (op == 5 || op == 6 || op == 7)) op = 0;
+        switch (op) {
             case 0: case 1: {  // echo what the host sent, as the boot stage does
                 const std::size_t k = in_.ConsumeIntegralInRange<std::size_t>(1, ftdi::kPayloadPerPacket);
                 for (std::size_t i = 0; i < k && !echo_.empty(); ++i) { put(echo_.front()); echo_.pop_front(); }
@@ -157,6 +163,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     cfg.loader.probe_rounds = 2;
     FalconDriver driver(opener, cfg);
     const std::string err = driver.start();
+    if (std::getenv("FUZZ_VERBOSE")) std::fprintf(stderr, "start: %s\n", err.empty() ? "ok" : err.c_str());
     if (!err.empty()) return 0;  // a specific message; the loader gave up cleanly
     for (int tick = 0; tick < 200 && fn.attached(); ++tick) {
         fn.advance(rt::kMillisecond);
