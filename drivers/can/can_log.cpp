@@ -56,6 +56,7 @@ std::size_t format_line(const Frame& f, rt::Nanos t, const char* ifname, char* o
     const int dlc = f.dlc > 8 ? 8 : f.dlc;
     if (f.is_remote()) {
         *p++ = 'R';
+        if (dlc > 0) *p++ = static_cast<char>('0' + dlc);  // as candump writes it; the parser reads it back
     } else {
         for (int i = 0; i < dlc; ++i) {
             *p++ = kHex[f.data[i] >> 4];
@@ -103,7 +104,8 @@ ParseStatus parse_line(const char* s, std::size_t len, LogEntry& out) noexcept {
     skip_ws();
     std::size_t n = 0;
     while (i < len && s[i] != ' ' && s[i] != '\t' && s[i] != '\n') {
-        if (n == 16) return ParseStatus::kBadInterface;
+        // A NUL or control byte would cut the stored name short (found by fuzz_canlog).
+        if (n == 16 || static_cast<unsigned char>(s[i]) < 0x21 || s[i] == 0x7F) return ParseStatus::kBadInterface;
         out.ifname[n++] = s[i++];
     }
     out.ifname[n] = '\0';

@@ -1,5 +1,6 @@
 // CAN log in candump's -l format, "(sec.usec) can0 ID#DATA", one frame a line: 3 hex digits for
-// an 11-bit id, 8 for a 29-bit or error-flagged id, "#R" for remote frames. The writer formats into
+// an 11-bit id, 8 for a 29-bit or error-flagged id, "#R" (then the DLC digit if not 0, as candump
+// writes it) for remote frames. The writer formats into
 // a preallocated single-producer/single-consumer byte ring (no allocation or syscall in append, so
 // the 1 kHz loop may log); flush() writes to the file from outside the loop. parse_line reads the
 // same format, including logs from candump on the rig.

@@ -84,6 +84,12 @@ static void parse_candump_lines(void**) {
         {"(9223372036.000000) can0 16B#0100", ParseStatus::kBadTimestamp},
     };
     for (const Bad& x : bad) assert_int_equal(parse_line(x.s, std::strlen(x.s), e), x.want);
+    const char nul_in_name[] = "(1.000000) \0can0 044#00";  // once stored as an empty name
+    assert_int_equal(parse_line(nul_in_name, sizeof nul_in_name - 1, e), ParseStatus::kBadInterface);
+    const char* rtr = "(1.000000) can0 123#R3";  // a remote frame's DLC survives a log round trip
+    assert_int_equal(parse_line(rtr, std::strlen(rtr), e), ParseStatus::kOk);
+    assert_int_equal(e.f.dlc, 3);
+    assert_string_equal(line(e.f, rt::kSecond).c_str(), "(0000000001.000000) can0 123#R3\n");
     const char* last = "(9223372035.999999) can0 16B#0100";  // the largest time that fits
     assert_int_equal(parse_line(last, std::strlen(last), e), ParseStatus::kOk);
     assert_int_equal(e.t, 9223372035LL * rt::kSecond + 999999 * rt::kMicrosecond);
