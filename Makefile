@@ -14,7 +14,8 @@
 #   suite tools     tools.<suite> names the programs a suite runs; they are built before it.
 #   layers          tools/layers.sh checks who may include whom (its table); `make test` runs it.
 #
-# Variants: default (-O2), asan (ASan+UBSan), tsan (TSan). `make test` runs all three, building
+# Variants: default (-O2), asan (ASan+UBSan), tsan (TSan), and fuzz (clang 14 libFuzzer, build/fuzz/,
+# see "fuzzing" below). `make test` runs the first three and fuzz-check, building
 # with -j<nproc> unless -j is given.
 
 .DEFAULT_GOAL := all
@@ -70,6 +71,7 @@ deps.tools/teleop-telemetry := ipc
 deps.tools/udp-relay        := ipc/link
 deps.tools/teleop-ctl       := ipc control rt/config
 deps.tools/teleop-hand-emu  := drivers/hand_emu
+deps.tools/teleop-soak      := rt/world tests/support
 # test directories (each suite also links tests/support and -lcmocka)
 deps.tests/rt               := rt
 deps.tests/rt/config        := rt/config
@@ -289,6 +291,18 @@ fuzz: fuzz-build
 	@tests/fuzz/run.sh $(FUZZ_SECONDS) $(FUZZ_TARGETS)
 fuzz-check: fuzz-build
 	@tests/fuzz/run.sh --check $(FUZZ_CHECK_SECONDS) $(FUZZ_TARGETS)
+
+# ---- soak (not in make test; docs/faults.md "Soak") --------------------------------------------
+# The two-process rig in real time for SOAK_SECONDS (tests/soak/run.sh), then SOAK_TICKS 1 ms ticks
+# of the lockstep rig (build/bin/teleop-soak).
+SOAK_SECONDS ?= 1800
+SOAK_TICKS   ?= 10000000
+SOAK_BINS := $(addprefix build/bin/,teleopd teleop-telemetry teleop-ctl teleop-keygen teleop-soak)
+.PHONY: soak
+soak: deps
+	@$(MAKE) --no-print-directory $(if $(filter -j%,$(MAKEFLAGS)),,-j$(NPROC)) $(SOAK_BINS)
+	@status=0; tests/soak/run.sh $(SOAK_SECONDS) || status=1; \
+	 build/bin/teleop-soak --ticks $(SOAK_TICKS) || status=1; exit $$status
 
 list:
 	@echo "modules: $(LIB_MODULES)"; echo "programs: $(PROGS)"; echo "suites: $(SUITES)"; echo "fuzz targets: $(FUZZ_TARGETS)"
