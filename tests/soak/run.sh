@@ -50,7 +50,8 @@ while [ $(( $(date +%s) - start )) -lt "$secs" ]; do
   reader=$!; pids="$pids $reader"
   while kill -0 "$master" 2>/dev/null; do
     # the slave's next object, when none is chosen: the objects cycle past the trial list
-    if "$bin/teleop-ctl" --segment soak-slave status 2>/dev/null | grep -q "placed next (the trial list's)"; then
+    st=$("$bin/teleop-ctl" --segment soak-slave status 2>&1); echo "$(( $(date +%s) - start )) s: $st" >> "$out/status.log"
+    if grep -q "placed next (the trial list's)" <<<"$st"; then
       "$bin/teleop-ctl" --segment soak-slave object "${names[next % 5]}" >> "$out/ctl.log" 2>&1 && next=$((next + 1))
     fi
     now=$(( $(date +%s) - start ))
