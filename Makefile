@@ -54,6 +54,7 @@ deps.drivers/falcon         := drivers/usb rt
 deps.drivers/falcon_emu     := drivers/falcon
 deps.tools/common           := ipc
 deps.tests/support          :=
+deps.tools/experiment       :=
 # programs
 deps.rt/teleopd             := rt/app rt/world
 deps.tools/bench-can        := drivers/hand_emu
@@ -70,6 +71,7 @@ deps.tools/teleop-telemetry := ipc
 deps.tools/udp-relay        := ipc/link
 deps.tools/teleop-ctl       := ipc control rt/config
 deps.tools/teleop-hand-emu  := drivers/hand_emu
+deps.tools/teleop-experiment := tools/experiment rt/world
 # test directories (each suite also links tests/support and -lcmocka)
 deps.tests/rt               := rt
 deps.tests/rt/config        := rt/config
@@ -84,6 +86,7 @@ deps.tests/system           := rt/world tools/common
 deps.tests/tools            :=
 deps.tests/rt-tier          := drivers/hand_emu
 deps.tests/world            := rt/world
+deps.tests/experiment       := tools/experiment
 
 # ---- programs a suite runs ----------------------------------------------------------------------
 # Built (default variant, which is what every variant's suite runs) before the suite, in every variant.
