@@ -6,7 +6,7 @@
 namespace teleop::experiment {
 
 std::string bank_key(const std::string& object, const std::string& mapping, double kp) {
-    if (mapping == "variable") return object + "|variable";
+    if (mapping != "constant") return object + "|" + mapping;  // k_p is the mapping's own business
     char b[32];
     std::snprintf(b, sizeof b, "%.0f", kp);
     return object + "|" + mapping + "|" + b;

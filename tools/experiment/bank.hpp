@@ -19,6 +19,7 @@ struct BankRun {
     std::vector<double> k_m, duration_s;  // per squeeze; k_m <= 0: not a clean fit
 };
 
+// k_p is part of the condition only under the constant mapping (Exp. 1's comparison levels).
 std::string bank_key(const std::string& object, const std::string& mapping, double kp);
 
 class FeltBank {

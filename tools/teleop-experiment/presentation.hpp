@@ -1,0 +1,47 @@
+// One presentation on the full stack: both applications (real control, drivers on the emulated
+// Falcon and hand, the in-memory link) in lockstep, the scripted operator grasping one object a
+// given number of times under one mapping. What comes back is what the participant model may
+// sense: per squeeze, the felt stiffness at the grip (the world's ground truth, issue 11 §1) and
+// how long the squeeze took, plus the k_p the product chose (for the record, not for the model).
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace teleop::experiment_tool {
+
+enum class Mapping { variable, constant };
+const char* to_string(Mapping m) noexcept;
+
+struct PresentationSpec {
+    std::string object;            // an object name of the objects file
+    std::string objects_file;      // tools/deploy/objects.toml of the tree
+    Mapping mapping = Mapping::constant;
+    double kp_deg_per_m = 400.0;   // the constant mapping's k_p (Exp. 1's reference or comparison)
+    int squeezes = 3;              // grasps in this presentation (<= rt/world kMaxSqueezes)
+    unsigned seed = 1;             // the boxes' sensor noise and the runner's interleaving
+    double link_delay_s = 0.0;     // one-way link delay (section 5 sweep)
+    double ks_bias = 1.0;          // the estimator's K_s scaled by this (section 5 sweep)
+    double alpha = 1.5, c = -200.0;  // Eq. (9) of the variable mapping (section 5 sweep)
+};
+
+struct Squeeze {
+    double k_m = 0.0;       // N/m felt at the grip (ground truth fit); 0 if the fit was not valid
+    double f_at_d = 0.0;    // N, terminal force at the fixed displacement (NaN -> 0)
+    double k_m_product = 0.0;  // N/m, the product's own view, for the record
+    double duration_s = 0.0;   // s, this squeeze's share of the trial
+    bool valid = false;
+};
+
+struct PresentationResult {
+    bool done = false;
+    std::string error;       // the rig did not build or the trial timed out
+    double kp_deg_per_m = 0.0;
+    double ks_paper = 0.0;   // the pre-contact's estimate (variable mapping), 0 otherwise
+    double sim_s = 0.0;      // virtual time the whole run took
+    std::vector<Squeeze> squeezes;
+};
+
+PresentationResult present(const PresentationSpec& spec);
+
+}  // namespace teleop::experiment_tool
