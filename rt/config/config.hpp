@@ -64,12 +64,14 @@ struct LinkSettings {
 };
 
 // The emulated world of the demo and the system tests (ignored with real devices).
+inline constexpr int kMaxEmulationTrials = 128;  // emulation.trials: an Exp. 1 staircase's presentations fit
 enum class Operator : std::uint8_t { kNone, kExp2 };
 struct Emulation {
     std::vector<std::string> objects;  // slave: object name per pre-contact (trial), in order
     std::string objects_file;     // slave: the objects' file; default objects.toml beside the config
     Operator op = Operator::kNone;  // master: who holds the emulated Falcon's grip
     int trials = 4;               // master, exp2: trials the scripted operator runs
+    std::vector<std::string> conditions;  // master, exp2: "variable" / "constant" per trial; missing = variable
     std::uint32_t seed = 1;       // sensor noise of the emulated devices
 };
 

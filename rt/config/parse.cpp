@@ -252,14 +252,30 @@ private:
             // Names only: which exist is the objects file's business (emulation.objects_file),
             // checked when the emulated world is built.
             const toml::array* a = n.as_array();
-            const char* what = "must be an array of 1 to 16 object names, kebab-case ids from emulation.objects_file "
-                               "(\"tennis-ball\")";
-            if (a == nullptr || a->empty() || a->size() > 16) return bad(s, path, what, n);
+            const std::string what = "must be an array of 1 to " + std::to_string(kMaxEmulationTrials) +
+                                     " object names, kebab-case ids from emulation.objects_file (\"tennis-ball\")";
+            if (a == nullptr || a->empty() || a->size() > static_cast<std::size_t>(kMaxEmulationTrials))
+                return bad(s, path, what, n);
             std::vector<std::string> names;
             for (const toml::node& e : *a) {
                 const auto name = e.value_exact<std::string>();
                 if (!name || name->empty() || name->find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789-") != std::string::npos)
                     return bad(s, path, what, e);
+                names.push_back(*name);
+            }
+            *static_cast<std::vector<std::string>*>(s.field) = names;
+            return;
+        }
+        case Type::kConditionList: {
+            const toml::array* a = n.as_array();
+            const std::string what = "must be an array of 1 to " + std::to_string(kMaxEmulationTrials) +
+                                     " conditions, each \"variable\" or \"constant\"";
+            if (a == nullptr || a->empty() || a->size() > static_cast<std::size_t>(kMaxEmulationTrials))
+                return bad(s, path, what, n);
+            std::vector<std::string> names;
+            for (const toml::node& e : *a) {
+                const auto name = e.value_exact<std::string>();
+                if (!name || (*name != "variable" && *name != "constant")) return bad(s, path, what, e);
                 names.push_back(*name);
             }
             *static_cast<std::vector<std::string>*>(s.field) = names;

@@ -88,7 +88,8 @@ std::vector<Spec> schema(TeleopConfig& c) {
         Spec{"emulation.objects", Type::kObjectList, &c.emulation.objects},
         Spec{"emulation.objects_file", Type::kPath, &c.emulation.objects_file},
         choice("emulation.operator", &c.emulation.op, {{"none", 0}, {"exp2", 1}}),
-        integer("emulation.trials", &c.emulation.trials, 1, 16),
+        Spec{"emulation.conditions", Type::kConditionList, &c.emulation.conditions},
+        integer("emulation.trials", &c.emulation.trials, 1, kMaxEmulationTrials),
         u32("emulation.seed", &c.emulation.seed, 1, 4294967295.0),
 
         choice("control.mapping.mode", &c.mapping, {{"variable", 0}, {"constant", 1}}),

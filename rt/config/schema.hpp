@@ -21,7 +21,8 @@ inline constexpr double kHandFingerForceMaxN = 19.6;
 // The Novint Falcon's maximum force: falcon::kMaxForceN (drivers/falcon/force_limit.hpp).
 
 enum class Type : std::uint8_t {
-    kDouble, kInt, kUint32, kPort, kBool, kString, kPath, kIpv4, kChoice, kHand, kFalcon, kObjectList
+    kDouble, kInt, kUint32, kPort, kBool, kString, kPath, kIpv4, kChoice, kHand, kFalcon, kObjectList,
+    kConditionList
 };
 
 struct Choice {

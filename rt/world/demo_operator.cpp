@@ -38,13 +38,36 @@ bool all(const std::array<bool, kFingers>& a) noexcept { return a[0] && a[1] && 
 
 }  // namespace
 
+const char* to_string(Condition c) noexcept { return c == Condition::kConstant ? "constant" : "variable"; }
+
 DemoOperator::DemoOperator(const DemoOperatorConfig& cfg) noexcept
     : cfg_(cfg), z_(cfg.z_rest), fit_truth_(cfg.f_fit_min, cfg.felt_d), fit_product_(cfg.f_fit_min, cfg.felt_d) {
     cfg_.trials = std::clamp(cfg_.trials, 0, kMaxTrials);
+    cfg_.squeezes = std::clamp(cfg_.squeezes, 1, kMaxSqueezes);
+}
+
+bool DemoOperator::set_plan(int trial, const TrialPlan& p) noexcept {
+    const bool started = trial < trial_ || (trial == trial_ && phase_ != Phase::kHoming && phase_ != Phase::kWaitReady);
+    if (trial < 0 || trial >= kMaxTrials || started) return false;
+    cfg_.plan[static_cast<std::size_t>(trial)] = p;
+    return true;
+}
+
+// The k_p the station shows has not moved for kp_settle_s: the ramp is over (constant condition).
+bool DemoOperator::kp_settled(const MasterView& v, double dt) noexcept {
+    if (std::fabs(v.k_p - kp_seen_) > 1e-9) {
+        kp_seen_ = v.k_p;
+        kp_still_s_ = 0.0;
+    } else {
+        kp_still_s_ += dt;
+    }
+    const TrialPlan& p = cfg_.plan[static_cast<std::size_t>(trial_)];
+    const bool at_target = p.kp_deg_per_m <= 0 || std::fabs(v.k_p / control::kRadPerDeg - p.kp_deg_per_m) < 0.5;
+    return at_target && kp_still_s_ >= cfg_.kp_settle_s;
 }
 
 const char* DemoOperator::phase_name() const noexcept {
-    static constexpr const char* names[] = {"homing", "wait-ready", "select", "prepare", "start-precontact",
+    static constexpr const char* names[] = {"homing", "wait-ready", "setup", "select", "prepare", "start-precontact",
                                             "approach", "press", "release", "wait-kp", "squeeze-in",
                                             "squeeze-out", "open", "clutch", "done"};
     return names[static_cast<std::size_t>(phase_)];
@@ -84,6 +107,7 @@ void DemoOperator::clutch(Phase resume, double z_to, const MasterView& v) noexce
 // soft objects' low k_p still has the travel for the squeeze.
 void DemoOperator::squeeze_from_back(const MasterView& v) noexcept {
     const int s = squeeze_;
+    t_squeeze_ = t_;
     if (cfg_.z_front - z_ < cfg_.squeeze_room) clutch(Phase::kSqueezeIn, cfg_.z_back, v);
     else enter(Phase::kSqueezeIn, v);
     squeeze_ = s;
@@ -111,6 +135,7 @@ void DemoOperator::finish_trial(const MasterView& v, bool timed_out) noexcept {
     r.done = !timed_out;
     r.timed_out = timed_out;
     r.k_p = v.k_p;
+    r.plan = cfg_.plan[static_cast<std::size_t>(trial_)];
     double km = 0, kmp = 0, fd = 0;
     int n = 0, np = 0, nd = 0;
     for (int i = 0; i < std::min(r.squeezes, kMaxSqueezes); ++i) {
@@ -155,20 +180,32 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
                 if (trial_ >= cfg_.trials) { enter(Phase::kDone, v); break; }
                 t_trial_ = t_;
                 results_[static_cast<std::size_t>(trial_)].t_start = t_;
-                results_[static_cast<std::size_t>(trial_)].attempts = 1;
-                enter(Phase::kSelect, v);
+                results_[static_cast<std::size_t>(trial_)].attempts = constant() ? 0 : 1;
+                enter(Phase::kSetup, v);
             }
             break;
+        case Phase::kSetup: {  // the experimenter sets the trial's mapping (and k_p) at the station
+            const TrialPlan& p = cfg_.plan[static_cast<std::size_t>(trial_)];
+            if (t_phase_ <= dt * 1.5) {
+                out.set_mapping = true;
+                out.variable_mapping = p.condition == Condition::kVariable;
+                if (p.condition == Condition::kConstant && p.kp_deg_per_m > 0) out.kp_deg_per_m = p.kp_deg_per_m;
+            }
+            kp_seen_ = v.k_p;
+            kp_still_s_ = 0.0;
+            if (t_phase_ > 0.02) enter(Phase::kSelect, v);  // the commands are taken on the next master tick
+            break;
+        }
         case Phase::kSelect:
             if (toggle_fingers(v, true) && all_selected(v))
-                enter(mean_angle(v) < cfg_.open_angle - 0.05 ? Phase::kPrepare : Phase::kStartPreContact, v);
+                enter(mean_angle(v) < cfg_.open_angle - 0.05 ? Phase::kPrepare : after_prepare(), v);
             break;
         case Phase::kPrepare:  // after the hand's start-up (HI opens to 0): close to the open pose
             move(cfg_.v_approach, dt);
             if (mean_angle(v) >= cfg_.open_angle - 0.02) {
                 // start the pre-contact from the back of the workspace: room to approach and press
-                if (z_ > cfg_.z_back + 0.02) clutch(Phase::kStartPreContact, cfg_.z_back, v);
-                else enter(Phase::kStartPreContact, v);
+                if (z_ > cfg_.z_back + 0.02) clutch(after_prepare(), cfg_.z_back, v);
+                else enter(after_prepare(), v);
             } else if (z_ >= cfg_.z_front) {
                 clutch(Phase::kPrepare, cfg_.z_back, v);
             }
@@ -180,6 +217,15 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
             break;
         case Phase::kApproach:  // slows down at the first felt touch, as a person would
             move(v.f_m > 0.15 ? cfg_.v_press : cfg_.v_approach, dt);
+            if (constant()) {  // no pre-contact: close until every finger touches, then back off
+                if (all(v.contact)) {
+                    clear_z_ = z_ - 0.01;
+                    enter(Phase::kRelease, v);
+                } else if (z_ >= cfg_.z_front - cfg_.press_room && !any(v.contact) && v.f_m < 0.1) {
+                    clutch(Phase::kApproach, cfg_.z_back, v);
+                }
+                break;
+            }
             if (v.precontact == PreContactState::contact) enter(Phase::kPress, v);
             else if (v.precontact == PreContactState::aborted) enter(Phase::kRelease, v);
             else if (z_ >= cfg_.z_front - cfg_.press_room && !any(v.contact) && v.f_m < 0.1)
@@ -193,11 +239,14 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
             if (any(v.contact) || v.f_m > 0.1) {
                 move(-cfg_.v_release, dt);
                 clear_z_ = z_ - 0.01;
-            } else if (z_ > clear_z_) {
+            } else if (z_ > clear_z_ && z_ > cfg_.z_back) {  // (at the back already: clear enough)
                 move(-cfg_.v_release, dt);
+            } else if (constant()) {
+                enter(Phase::kWaitKp, v);
+                break;
             }
-            if (v.precontact == PreContactState::kp_set || v.precontact == PreContactState::aborted ||
-                v.precontact == PreContactState::estimate_ready) {
+            if (!constant() && (v.precontact == PreContactState::kp_set || v.precontact == PreContactState::aborted ||
+                                v.precontact == PreContactState::estimate_ready)) {
                 TrialResult& r = results_[static_cast<std::size_t>(trial_)];
                 enter(Phase::kWaitKp, v);
                 r.precontact = v.precontact;
@@ -205,6 +254,13 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
             break;
         case Phase::kWaitKp: {
             TrialResult& r = results_[static_cast<std::size_t>(trial_)];
+            if (constant()) {  // squeeze at the k_p the master holds, once its ramp has settled
+                if (kp_settled(v, dt) && !any(v.contact)) {
+                    squeeze_ = 0;
+                    squeeze_from_back(v);
+                }
+                break;
+            }
             if (v.precontact == PreContactState::kp_set || v.precontact == PreContactState::aborted) {
                 r.precontact = v.precontact;
                 r.abort = v.abort;
@@ -240,6 +296,8 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
         case Phase::kSqueezeOut:
             move(-cfg_.v_squeeze, dt);
             if (!any(v.contact) && v.f_m < 0.05) {
+                if (squeeze_ < kMaxSqueezes)
+                    results_[static_cast<std::size_t>(trial_)].squeeze_s[static_cast<std::size_t>(squeeze_)] = t_ - t_squeeze_;
                 if (++squeeze_ < cfg_.squeezes) {
                     squeeze_from_back(v);
                 } else {
@@ -252,7 +310,7 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
             break;
         case Phase::kOpen: {
             move(-cfg_.v_release, dt);
-            if (max_angle(v) <= cfg_.open_angle) {  // every finger clear: the object can be swapped
+            if (max_angle(v) <= cfg_.swap_angle) {  // every finger clear: the object can be swapped
                 enter(Phase::kWaitReady, v);
             } else if (z_ <= cfg_.z_back) {
                 clutch(Phase::kOpen, cfg_.z_front, v);

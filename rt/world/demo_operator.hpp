@@ -1,7 +1,10 @@
 // The scripted operator of the demo and the system tests: a person's hand on the Falcon grip,
-// doing what the paper's participants did in Exp. 2 (§4.2.2) for each object of a trial list:
-// select F1-F3, pre-contact (close to a light touch, hold about 1 s, release), wait for k_p, then
-// squeeze three times and open the hand again. It reacts to what a person would perceive (the
+// doing what the paper's participants did (§4.1-4.2) for each object of a trial list, in the
+// trial's condition (TrialPlan): variable, as Exp. 2 with Eq. (14): select F1-F3, pre-contact
+// (close to a light touch, hold about 1 s, release), wait for k_p, squeeze, open the hand again;
+// constant, as §4.2.2's constant condition and Exp. 1's presentations: no pre-contact, the
+// experimenter sets the mapping (and, for Exp. 1, k_p) by command, the operator closes to a first
+// touch, backs off, waits for the k_p ramp to settle and squeezes. It reacts to what a person would perceive (the
 // felt force, contact, the pre-contact state shown on the screen) and uses the selection buttons
 // as a clutch when the Falcon's workspace runs out. While squeezing it measures the feedback
 // stiffness it feels, K_m = dF_m/dz (N/m), by least squares over the loading part of each squeeze.
@@ -11,6 +14,7 @@
 #include <cstdint>
 
 #include "rt/app/master_control.hpp"  // MasterView: what the operator sees
+#include "rt/config/config.hpp"
 #include "rt/world/felt_stiffness.hpp"
 
 namespace teleop::world {
@@ -18,12 +22,27 @@ namespace teleop::world {
 using app::MasterView;
 using app::kFingers;
 
+// The condition of one trial (paper §4.2.2: each participant ran both mappings).
+enum class Condition : std::uint8_t { kVariable, kConstant };
+const char* to_string(Condition c) noexcept;
+
+struct TrialPlan {
+    Condition condition = Condition::kVariable;
+    // Constant condition only: > 0 issues the experimenter's `kp X` (deg/m, Exp. 1's
+    // presentations) before the trial; 0 keeps the config's constant k_p (400 deg/m, §3.2).
+    double kp_deg_per_m = 0.0;
+};
+
 // What the operator does in one tick: where the hand on the grip goes, which buttons it holds,
-// and whether it asks for a pre-contact (the station's command, docs/commands.md).
+// and the station's commands this tick (docs/commands.md): a pre-contact, and the experimenter's
+// mapping and k_p at the start of a trial (mapping before kp, in that order).
 struct OperatorAction {
     std::array<double, 3> reference{};  // m, where the operator's hand wants the grip
     std::uint8_t buttons = 0;
     bool start_precontact = false;
+    bool set_mapping = false;
+    bool variable_mapping = true;       // with set_mapping: `mapping variable` or `mapping constant`
+    double kp_deg_per_m = 0.0;          // > 0: `kp X`
 };
 
 
@@ -34,9 +53,12 @@ struct GripFeel {
     double f = 0.0;  // N, the motors' force on the hand against +z (positive resists the squeeze)
 };
 
+constexpr int kMaxSqueezes = 8;
+constexpr int kMaxTrials = config::kMaxEmulationTrials;
+
 struct DemoOperatorConfig {
     int trials = 4;
-    int squeezes = 3;
+    int squeezes = 3;             // per trial, 1..kMaxSqueezes
     std::array<std::uint8_t, 4> button_of{0x08, 0x04, 0x02, 0x01};
     double z_back = 0.090, z_front = 0.165, z_rest = 0.110;  // m, the usable workspace along z
     double v_approach = 0.10, v_press = 0.015, v_release = 0.10, v_squeeze = 0.06;  // m/s
@@ -46,15 +68,16 @@ struct DemoOperatorConfig {
     double f_fit_min = 0.2;       // N: K_m is fitted over [f_fit_min, f_squeeze]
     double felt_d = 0.010;        // m past the first felt touch: the terminal-force cue
     double open_angle = 0.35;     // rad: the hand is open again (objects touch from 0.45 rad)
-    double kp_settle_s = 0.6;     // wait after k_p is decided (the ramp is 0.5 s)
+    double swap_angle = 0.20;     // rad: a trial ends with the hand this open, so the experimenter can swap (SlaveWorld)
+    double kp_settle_s = 0.6;     // wait after k_p is decided (the ramp is 0.5 s); constant: k_p unchanged this long
     double timeout_s = 40.0;      // per trial: give up, record it as failed
     int precontact_attempts = 3;  // an aborted pre-contact is tried again, up to this many in all
+    std::array<TrialPlan, kMaxTrials> plan{};  // per trial; default all variable
 };
-
-constexpr int kMaxSqueezes = 8;
 
 struct TrialResult {
     bool done = false, timed_out = false;
+    TrialPlan plan;               // the condition it ran in
     control::PreContactState precontact = control::PreContactState::idle;
     control::PreContactAbort abort = control::PreContactAbort::none;
     double ks_paper = 0.0, ks_si = 0.0, ks_confidence = 0.0;
@@ -66,6 +89,9 @@ struct TrialResult {
     int fitted = 0;               // squeezes whose ground-truth fit had enough points (>= 10 with all in contact)
     std::array<SqueezeFeel, kMaxSqueezes> felt{};     // per squeeze, ground truth
     std::array<SqueezeFeel, kMaxSqueezes> product{};  // per squeeze, the product's view
+    // per squeeze, s from the decision to squeeze (a clutch back included) to the release (no
+    // contact, no force): a grasp's time, for "grasps until a decision x time per grasp"
+    std::array<double, kMaxSqueezes> squeeze_s{};
     int attempts = 0;             // pre-contacts tried on this object
     double max_finger_force = 0.0, max_f_m = 0.0;
     double t_start = 0.0, t_end = 0.0;  // s
@@ -73,7 +99,6 @@ struct TrialResult {
 
 class DemoOperator {
 public:
-    static constexpr int kMaxTrials = 16;
     explicit DemoOperator(const DemoOperatorConfig& cfg) noexcept;
 
     OperatorAction tick(const MasterView& v, const GripFeel& grip) noexcept;
@@ -81,10 +106,14 @@ public:
     int trials_done() const noexcept { return trial_; }
     const TrialResult& result(int i) const noexcept { return results_[static_cast<std::size_t>(i)]; }
     const char* phase_name() const noexcept;
+    // The plan of a trial not yet started (an adaptive procedure, Exp. 1's staircase, sets trial
+    // i + 1 after trial i finished; the operator reads it when the trial starts). False otherwise.
+    bool set_plan(int trial, const TrialPlan& p) noexcept;
+    const TrialPlan& plan(int trial) const noexcept { return cfg_.plan[static_cast<std::size_t>(trial)]; }
 
 private:
     enum class Phase : std::uint8_t {
-        kHoming, kWaitReady, kSelect, kPrepare, kStartPreContact, kApproach, kPress, kRelease, kWaitKp,
+        kHoming, kWaitReady, kSetup, kSelect, kPrepare, kStartPreContact, kApproach, kPress, kRelease, kWaitKp,
         kSqueezeIn, kSqueezeOut, kOpen, kClutch, kDone
     };
     void enter(Phase p, const MasterView& v) noexcept;
@@ -96,6 +125,9 @@ private:
     void squeeze_from_back(const MasterView& v) noexcept;
     void finish_trial(const MasterView& v, bool timed_out) noexcept;
     void fit_end() noexcept;
+    bool constant() const noexcept { return cfg_.plan[static_cast<std::size_t>(trial_)].condition == Condition::kConstant; }
+    bool kp_settled(const MasterView& v, double dt) noexcept;
+    Phase after_prepare() const noexcept { return constant() ? Phase::kApproach : Phase::kStartPreContact; }
 
     DemoOperatorConfig cfg_;
     Phase phase_ = Phase::kHoming, resume_ = Phase::kDone;
@@ -104,6 +136,7 @@ private:
     std::uint8_t buttons_ = 0;
     int press_ticks_ = 0, finger_ = 0;
     int trial_ = 0, squeeze_ = 0;
+    double t_squeeze_ = 0.0, kp_seen_ = 0.0, kp_still_s_ = 0.0;
     SqueezeFit fit_truth_, fit_product_;
     std::array<TrialResult, kMaxTrials> results_{};
 };

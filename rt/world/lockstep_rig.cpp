@@ -1,6 +1,7 @@
 #include "rt/world/lockstep_rig.hpp"
 
 #include <cstdlib>
+#include <ctime>
 #include <unistd.h>
 
 #include "ipc/link/auth.hpp"
@@ -60,6 +61,39 @@ bool LockstepRig::build(const RigSpec& spec, std::string* error) {
     if (*error = slave_->start(); !error->empty()) return false;
     if (*error = master_->start(); !error->empty()) return false;
     return true;
+}
+
+void LockstepRig::add_loops(rt::LockstepRunner& runner) {
+    const rt::StepLoop w = wire_loop();
+    runner.add(*w.step, w.config);
+    for (auto& l : slave_loops()) runner.add(*l.step, l.config);
+    for (auto& l : master_loops()) runner.add(*l.step, l.config);
+}
+
+namespace {
+double thread_cpu_s() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+}  // namespace
+
+RigRunStats LockstepRig::run(rt::LockstepRunner& runner, rt::Nanos limit,
+                             const std::function<void(int, DemoOperator&)>& after_trial, rt::Nanos chunk) {
+    RigRunStats st;
+    const double cpu0 = thread_cpu_s();
+    const rt::Nanos t0 = runner.clock().now();
+    DemoOperator& op = demo();
+    int seen = op.trials_done();
+    while (!op.finished() && runner.clock().now() - t0 < limit) {
+        runner.run_for(chunk);
+        for (; seen < op.trials_done(); ++seen)
+            if (after_trial) after_trial(seen, op);
+    }
+    st.finished = op.finished();
+    st.simulated_s = rt::to_seconds(runner.clock().now() - t0);
+    st.cpu_s = thread_cpu_s() - cpu0;
+    return st;
 }
 
 }  // namespace teleop::world

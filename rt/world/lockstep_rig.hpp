@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "ipc/link/memory_link.hpp"
+#include "rt/lockstep_runner.hpp"
 #include "rt/loop_config.hpp"
 #include "rt/app/master_app.hpp"
 #include "rt/app/slave_app.hpp"
@@ -32,7 +33,14 @@ struct RigSpec {
     // the parser would refuse (the slave must stay safe whatever the master runs with).
     std::function<void(config::TeleopConfig&)> edit_master;
     std::function<void(config::TeleopConfig&)> edit_slave;  // the same for the slave (a bench's estimator)
-    DemoOperatorConfig demo;                     // the scripted operator's manner
+    DemoOperatorConfig demo;                     // the scripted operator's manner, its trial plan and squeezes
+};
+
+// What a run cost: virtual time simulated and the calling thread's CPU time.
+struct RigRunStats {
+    bool finished = false;  // the scripted operator did every trial
+    double simulated_s = 0.0, cpu_s = 0.0;
+    double speed() const noexcept { return cpu_s > 0 ? simulated_s / cpu_s : 0.0; }  // simulated s per CPU s
 };
 
 class LockstepRig {
@@ -60,6 +68,18 @@ public:
     SlaveWorld& slave_world() noexcept { return *slave_world_; }
     // The scripted operator (the rig's master always has one).
     const DemoOperator& demo() const noexcept { return *master_world_->demo(); }
+    DemoOperator& demo() noexcept { return *master_world_->demo(); }
+
+    // Start-up: the wire and both boxes' loops on `runner`, in the order the suites use.
+    void add_loops(rt::LockstepRunner& runner);
+    // Runs `runner` (add_loops done) until the operator finished or `limit` of virtual time
+    // passed, in chunks of `chunk`. After each chunk in which a trial finished, `after_trial(i,
+    // demo)` runs with the trial's index: it may set the next trials' plans (DemoOperator::set_plan;
+    // the operator starts trial i + 1 at least 0.2 s after trial i ended, so with chunks up to
+    // 100 ms the plan is in time). One thread; nothing else may step the runner meanwhile.
+    RigRunStats run(rt::LockstepRunner& runner, rt::Nanos limit,
+                    const std::function<void(int, DemoOperator&)>& after_trial = {},
+                    rt::Nanos chunk = 10 * rt::kMillisecond);
 
     // One box's config for the rig (the in-memory link's addresses, best-effort RT, emulated devices).
     static std::string config_text(const char* role, const std::string& key, const std::string& extra);

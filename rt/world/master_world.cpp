@@ -4,6 +4,9 @@ namespace teleop::world {
 
 std::unique_ptr<MasterWorld> MasterWorld::create(const config::TeleopConfig& cfg, DemoOperatorConfig demo,
                                                  std::string*) {
+    // emulation.conditions (the parser accepts only "variable" and "constant"); missing: variable
+    for (std::size_t i = 0; i < cfg.emulation.conditions.size() && i < demo.plan.size(); ++i)
+        if (cfg.emulation.conditions[i] == "constant") demo.plan[i].condition = Condition::kConstant;
     falcon_emu::EmulatorConfig ec;
     ec.seed = cfg.emulation.seed;
     ec.firmware_loaded = true;  // the project ships no firmware: the emulated DSP already runs it
@@ -29,6 +32,14 @@ void MasterWorld::step(rt::Nanos now) noexcept {
     device_.step(t);
 }
 
+void MasterWorld::command(ipc::command::Kind kind, double value) noexcept {
+    if (inbox_ == nullptr) return;
+    ipc::command::CommandRecord r{};
+    r.kind = static_cast<std::uint32_t>(kind);  // seq 0: not the ring's
+    r.value = value;
+    if (!inbox_->try_push(r)) ++commands_dropped_;
+}
+
 // The person: looks at the station (the view of the master's last tick), moves the hand, presses.
 void MasterWorld::operate() noexcept {
     app::MasterView v;
@@ -38,11 +49,11 @@ void MasterWorld::operate() noexcept {
     const OperatorAction a = operator_->tick(v, grip);
     device_.set_hand_reference(falcon::Vec3(a.reference[0], a.reference[1], a.reference[2]));
     device_.set_buttons(a.buttons);
-    if (a.start_precontact && inbox_ != nullptr) {
-        ipc::command::CommandRecord r{};
-        r.kind = static_cast<std::uint32_t>(ipc::command::Kind::precontact);  // seq 0: not the ring's
-        if (!inbox_->try_push(r)) ++commands_dropped_;
-    }
+    // the station's commands, in order (mapping before kp: kp is refused under the variable mapping)
+    if (a.set_mapping)
+        command(ipc::command::Kind::mapping, a.variable_mapping ? ipc::command::kMappingVariable : ipc::command::kMappingConstant);
+    if (a.kp_deg_per_m > 0) command(ipc::command::Kind::kp, a.kp_deg_per_m);
+    if (a.start_precontact) command(ipc::command::Kind::precontact, 0.0);
     if (operator_->finished()) script_done_.store(true, std::memory_order_relaxed);
 }
 

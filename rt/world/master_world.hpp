@@ -5,7 +5,8 @@
 //
 // The operator acts only as a person at the station can: the hand on the grip (the emulated
 // mechanism), what the station shows (the master's published view), and the station's commands
-// (a pre-contact, through the box's in-process command inbox: the same handler teleop-ctl reaches).
+// (a pre-contact, and the experimenter's mapping and k_p at a trial's start, through the box's
+// in-process command inbox: the same handler teleop-ctl reaches).
 #pragma once
 
 #include <atomic>
@@ -42,6 +43,7 @@ public:
 
     const falcon_emu::FalconEmulator& device() const noexcept { return device_; }
     const DemoOperator* demo() const noexcept { return operator_.get(); }
+    DemoOperator* demo() noexcept { return operator_.get(); }  // between steps: DemoOperator::set_plan
     // For teleopd's main thread, while the loops run.
     bool script_done() const noexcept { return script_done_.load(std::memory_order_relaxed); }
     std::uint64_t commands_dropped() const noexcept { return commands_dropped_; }
@@ -49,6 +51,7 @@ public:
 private:
     explicit MasterWorld(const falcon_emu::EmulatorConfig& cfg) : device_(cfg), opener_(device_) {}
     void operate() noexcept;
+    void command(ipc::command::Kind kind, double value) noexcept;  // through the station's inbox
 
     falcon_emu::FalconEmulator device_;
     usb::EmulatedOpener opener_;

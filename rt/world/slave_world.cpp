@@ -29,22 +29,22 @@ void SlaveWorld::step(rt::Nanos now) noexcept {
     publish(now);
 }
 
+// Whatever the condition (a pre-contact or none, §4.2.2): the experimenter swaps the object once
+// the hand has opened after touching it, and places the first one into the open hand at start.
 void SlaveWorld::experimenter() noexcept {
     if (view_ != nullptr) app::latest(*view_, seen_);
-    if (seen_.precontacts != precontacts_) {
-        precontacts_ = seen_.precontacts;
-        // The experimenter can only swap the object while the hand is open.
-        if (opened_) {
-            const std::uint32_t n = placed_.load(std::memory_order_relaxed) + 1;
-            hand_.place(n);
-            placed_.store(n, std::memory_order_relaxed);
-            opened_ = false;
-        }
-    }
-    // open between pre-contacts (not during one: the approach itself starts open)
+    // open: every finger clear of any object, and no pre-contact running (its approach starts open)
     bool open = !seen_.estimating;
-    for (int d = 0; d < app::kFingers; ++d) open = open && hand_.hand().truth(d).angle < kOpenAngle;
-    if (open) opened_ = true;
+    for (int d = 0; d < app::kFingers; ++d) {
+        const hand_emu::DigitTruth t = hand_.hand().truth(d);
+        open = open && t.angle < kOpenAngle;
+        if (t.torque > kTouchTorque) touched_ = true;
+    }
+    if (open && (serial_ == 0 || touched_)) {
+        hand_.place(++serial_);
+        touched_ = false;
+        if (hand_.object() != 0) placed_.store(placed_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+    }
 }
 
 void SlaveWorld::publish(rt::Nanos now) noexcept {

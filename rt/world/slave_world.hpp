@@ -3,10 +3,11 @@
 // "emulated"; the product gets a CAN bus, a device clock and an object placer from it and never
 // learns whether there is a world behind them.
 //
-// The experimenter watches what anyone in the lab sees: the slave's published view (a new
-// pre-contact started) and the hand itself (the fingers opened). A pre-contact that follows an
-// opening is a new object: the next of the trial list, or the one an "object NAME" command chose;
-// one without an opening is a retry on the same object.
+// The experimenter watches what anyone in the lab sees: the slave's published view (a pre-contact
+// running) and the hand itself. When the hand has opened after touching the object (or at start),
+// the next object goes in, whatever the condition (variable with a pre-contact, constant without):
+// the next of the trial list, or the one an "object NAME" command chose. A pre-contact retried
+// without opening the hand stays on the same object.
 #pragma once
 
 #include <atomic>
@@ -43,6 +44,7 @@ public:
 
     const EmulatedHand& hand() const noexcept { return hand_; }
     EmulatedHand& hand() noexcept { return hand_; }
+    // Objects put in the hand so far (taking the last one out, past the list, is not counted).
     std::uint32_t placed() const noexcept { return placed_.load(std::memory_order_relaxed); }
     void print_summary(std::FILE* out) const;
 
@@ -56,11 +58,14 @@ private:
     Chain chain_;
     app::SlaveViewRing* view_ = nullptr;
     app::SlaveView seen_{};
-    std::uint32_t precontacts_ = 0;  // the last pre-contact count seen
-    bool opened_ = true;             // the fingers were open since the last placement
+    std::uint32_t serial_ = 0;       // placements so far (EmulatedHand::place's serial)
+    bool touched_ = false;           // a finger touched the object since it was placed
     std::atomic<std::uint32_t> placed_{0};
-    // Open enough to take an object out: below every object's contact angle (docs/objects.md).
-    static constexpr double kOpenAngle = 0.40;
+    // Open enough to take an object out: well below every object's contact angle (0.45 rad and
+    // up, docs/objects.md), and below where a pre-contact's release leaves the fingers (about
+    // 0.4 rad on the plush doll), so the release is never taken for the end of a trial.
+    static constexpr double kOpenAngle = 0.25;
+    static constexpr double kTouchTorque = 0.005;  // N*m, 0.1 N at the 5 cm lever: a real touch
     ipc::ChannelWriter* tm_ = nullptr;
 };
 

@@ -22,11 +22,11 @@ struct Rig {
     app::SlaveApp* slave = nullptr;
     rt::LockstepRunner runner{42};
     std::string error;
+    world::RigSpec spec;  // set spec.demo (the operator's plan, squeezes) before build()
 
     // objects: the slave's [emulation] objects array; trials: how many the scripted operator runs.
     bool build(const char* objects, int trials, const char* master_extra = "", const char* slave_extra = "",
                unsigned seed = 1) {
-        world::RigSpec spec;
         spec.seed = seed;
         if (const char* s = std::getenv("SYS_SEED")) spec.seed = static_cast<unsigned>(std::atoi(s));
         spec.objects = objects;
@@ -37,10 +37,7 @@ struct Rig {
         if (!boxes.build(spec, &error)) return false;
         master = &boxes.master();
         slave = &boxes.slave();
-        const rt::StepLoop w = boxes.wire_loop();
-        runner.add(*w.step, w.config);
-        for (auto& l : boxes.slave_loops()) runner.add(*l.step, l.config);
-        for (auto& l : boxes.master_loops()) runner.add(*l.step, l.config);
+        boxes.add_loops(runner);
         monitor.rig = this;
         runner.add(monitor, rt::kMillisecond, 0, -2, "monitor");
         if (std::getenv("SYS_TRACE") != nullptr) {

@@ -1,0 +1,123 @@
+// Both conditions of the paper end to end in lockstep (issue 11 §2): the constant mapping exactly as
+// §4.2.2 ran it (k_p = 400 deg/m, no pre-contact), Exp. 1's explicit k_p per presentation (the
+// experimenter's `kp X`), the variable mapping beside them, the per-trial plan set while the rig runs,
+// and the rig's speed.
+#include <cmath>
+#include <cstdio>
+
+#include "control/kp.hpp"
+#include "tests/system/sys_rig.hpp"
+#include "tests/support/cmocka.hpp"
+
+using namespace teleop;
+using world::Condition;
+using world::TrialPlan;
+
+namespace {
+
+void print_trial(int i, const world::TrialResult& r) {
+    std::printf("trial %d: %s %s k_p=%.0f deg/m pc=%s K_m felt %.1f N/m (product %.1f) F@10mm %.2f N squeezes %d (%d fitted)",
+                i, r.done ? "done" : "TIMEOUT", world::to_string(r.plan.condition), r.k_p / control::kRadPerDeg,
+                control::to_string(r.precontact), r.k_m, r.k_m_product, r.f_at_d, r.squeezes, r.fitted);
+    for (int s = 0; s < r.squeezes && s < world::kMaxSqueezes; ++s) std::printf(" %.2fs", r.squeeze_s[static_cast<std::size_t>(s)]);
+    std::printf("\n");
+}
+
+void run_plan(sys_test::Rig& rig, rt::Nanos limit) {
+    const world::RigRunStats st = rig.boxes.run(rig.runner, limit);
+    std::printf("rig: %.1f s simulated in %.2f s CPU (%.1f x)\n", st.simulated_s, st.cpu_s, st.speed());
+    const world::DemoOperator& op = rig.boxes.demo();
+    for (int i = 0; i < op.trials_done(); ++i) print_trial(i, op.result(i));
+    assert_true(st.finished);
+}
+
+}  // namespace
+
+// §4.2.2's constant condition: no pre-contact at all, k_p = 400 deg/m, and still every object is
+// placed and squeezed (the world swaps the object when the hand opened, not at a pre-contact).
+static void constant_condition_has_no_precontact(void**) {
+    sys_test::Rig rig;
+    rig.spec.demo.plan[0].condition = Condition::kConstant;
+    rig.spec.demo.plan[1].condition = Condition::kConstant;
+    const bool built = rig.build(R"(["tennis-ball", "toy-egg"])", 2);
+    if (!built) std::fprintf(stderr, "build: %s\n", rig.error.c_str());
+    assert_true(built);
+    run_plan(rig, 120 * rt::kSecond);
+    const world::DemoOperator& op = rig.boxes.demo();
+    assert_int_equal(op.trials_done(), 2);
+    assert_int_equal(rig.master->control().counters().precontacts, 0);
+    assert_int_equal(rig.slave->control().counters().precontacts, 0);
+    assert_int_equal(rig.boxes.slave_world().placed(), 2);
+    for (int i = 0; i < 2; ++i) {
+        const world::TrialResult& r = op.result(i);
+        assert_true(r.done);
+        assert_true(r.plan.condition == Condition::kConstant);
+        assert_true(std::fabs(r.k_p / control::kRadPerDeg - 400.0) < 0.5);
+        assert_int_equal(r.squeezes, 3);
+        assert_true(r.fitted >= 2);
+        for (int s = 0; s < 3; ++s) assert_true(r.squeeze_s[static_cast<std::size_t>(s)] > 0.1);
+    }
+    assert_false(rig.master->control().variable_mapping());
+    // the same k_p on both: the harder object is felt harder (K_s 533 -> 695 on the paper's scale)
+    assert_true(op.result(1).k_m > op.result(0).k_m);
+}
+
+// Exp. 1's presentations: one object, k_p chosen per trial by the experimenter's `kp X`; with K_s
+// fixed the felt stiffness follows k_p (Eq. 13: dK_m/K_m = dk_p/k_p).
+static void explicit_kp_per_trial(void**) {
+    sys_test::Rig rig;
+    const double kp[] = {400.0, 560.0, 680.0};
+    for (int i = 0; i < 3; ++i) rig.spec.demo.plan[static_cast<std::size_t>(i)] = TrialPlan{Condition::kConstant, kp[i]};
+    const bool built = rig.build(R"(["ocean-ball", "ocean-ball", "ocean-ball"])", 3);
+    assert_true(built);
+    run_plan(rig, 150 * rt::kSecond);
+    const world::DemoOperator& op = rig.boxes.demo();
+    for (int i = 0; i < 3; ++i) {
+        const world::TrialResult& r = op.result(i);
+        assert_true(r.done);
+        assert_true(std::fabs(r.k_p / control::kRadPerDeg - kp[i]) < 0.5);
+        assert_true(r.fitted >= 2);
+        if (i > 0) assert_true(r.k_m > op.result(i - 1).k_m);
+    }
+    const double ratio = op.result(2).k_m / op.result(0).k_m;
+    std::printf("felt K_m at 680 / at 400 deg/m: %.3f (k_p ratio 1.700)\n", ratio);
+    assert_true(std::fabs(ratio - 1.7) < 0.25 * 1.7);
+    assert_int_equal(rig.master->control().counters().precontacts, 0);
+}
+
+// Variable, constant, variable on the same objects, the third trial's plan set while the rig runs
+// (as an adaptive procedure does), and five squeezes per trial.
+static void mixed_plan_set_while_running(void**) {
+    sys_test::Rig rig;
+    rig.spec.demo.squeezes = 5;
+    rig.spec.demo.plan[1].condition = Condition::kConstant;
+    const bool built = rig.build(R"(["tennis-ball", "tennis-ball", "tennis-ball"])", 3);
+    assert_true(built);
+    bool set = false, late = true;
+    const world::RigRunStats st = rig.boxes.run(rig.runner, 150 * rt::kSecond, [&](int done, world::DemoOperator& op) {
+        if (done == 0) set = op.set_plan(2, TrialPlan{Condition::kConstant, 520.0});
+        if (done == 1) late = op.set_plan(1, TrialPlan{});  // trial 1 is over: refused
+    });
+    std::printf("rig: %.1f s simulated in %.2f s CPU (%.1f x)\n", st.simulated_s, st.cpu_s, st.speed());
+    const world::DemoOperator& op = rig.boxes.demo();
+    for (int i = 0; i < op.trials_done(); ++i) print_trial(i, op.result(i));
+    assert_true(st.finished);
+    assert_true(set);
+    assert_false(late);
+    assert_true(op.result(0).precontact == control::PreContactState::kp_set);
+    assert_true(op.result(1).plan.condition == Condition::kConstant);
+    assert_true(op.result(2).plan.condition == Condition::kConstant);
+    assert_true(std::fabs(op.result(2).k_p / control::kRadPerDeg - 520.0) < 0.5);
+    assert_int_equal(rig.master->control().counters().precontacts, 1);
+    for (int i = 0; i < 3; ++i) assert_int_equal(op.result(i).squeezes, 5);
+    assert_true(st.speed() > 1.0);
+}
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(constant_condition_has_no_precontact),
+        cmocka_unit_test(explicit_kp_per_trial),
+        cmocka_unit_test(mixed_plan_set_while_running),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
