@@ -173,7 +173,7 @@ TSAN_TESTS  := $(addprefix build/tsan/tests/,$(MT_SUITES))
 -include $(shell find build -name '*.d' 2>/dev/null)
 
 # ---- goals ------------------------------------------------------------------------------------
-.PHONY: all deps layers test test-default test-asan test-tsan bench latency demo clean install list suite
+.PHONY: all deps layers test test-default test-asan test-tsan bench latency demo experiments clean install list suite
 
 all: $(BINS) $(TESTS)
 
@@ -226,6 +226,12 @@ DEMO_BINS := build/bin/teleopd build/bin/teleop-telemetry build/bin/teleop-plot 
 demo: deps
 	@$(MAKE) --no-print-directory $(DEMO_BINS)
 	@build/bin/teleop-demo
+
+# The paper's Exp. 1 and Exp. 2 with simulated participants on the full stack (docs/experiments.md).
+experiments: deps
+	@$(MAKE) --no-print-directory build/bin/teleop-experiment
+	@start=$$(date +%s); build/bin/teleop-experiment all --participants 10 --large 200 --seed 1 --out build/experiments && \
+	  echo "make experiments: $$(( $$(date +%s) - start )) s (results in build/experiments/)"
 
 # Install for the rig (docs/deploy.md): PREFIX for programs and docs, DESTDIR for staging.
 PREFIX  ?= /usr/local

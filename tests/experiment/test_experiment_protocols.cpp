@@ -78,7 +78,7 @@ void exp1_every_trial_by_the_rules(void**) {
         assert_true(r.correct == (r.answer == std::to_string(r.comparison_interval)));
         if (i + 1 < rows.size()) {
             const double next = rows[i + 1].delta_kp;
-            assert_true(next == std::max(40.0, r.delta_kp + (r.correct ? -40 : 40)));
+            assert_true(next == std::max(0.0, r.delta_kp + (r.correct ? -40 : 40)));
             const int d = r.correct ? -1 : 1;
             if (dir && d != dir) ++reversals;
             dir = d;

@@ -4,8 +4,9 @@
 // mean of the three reversal levels as a relative change Δk_p / k_p.
 //
 // The paper gives neither the starting Δk_p nor what happens at the bottom; ours: start at
-// `start` (default 400 °/m, a 100 % change), never below one step (Δk_p = 0 has no correct
-// answer), never above `max`. A run that reaches `max_trials` without three reversals ends there
+// `start` (default 400 °/m, a 100 % change), never below 0 (at Δk_p = 0 the comparison is still
+// the interval scored as correct, so an observer is right half the time and the run turns: a
+// floor above 0 lets a good observer sit at it without reversals), never above `max`. A run that reaches `max_trials` without three reversals ends there
 // and says so. 1-up 1-down converges where P(correct) = 0.5 (Levitt 1971), which in 2AFC is
 // chance: K_MRC measures where the run turned, not a detection level; Fig. 8's 91 % comes from the
 // detections counted per Δk_p.
@@ -19,7 +20,7 @@ struct StaircaseConfig {
     double reference_kp = 400.0;  // °/m
     double step = 40.0;           // °/m
     double start = 400.0;         // °/m, the first Δk_p
-    double min = 40.0, max = 800.0;
+    double min = 0.0, max = 800.0;
     int reversals = 3;
     int max_trials = 60;
 };

@@ -32,7 +32,7 @@ std::vector<TrialRow> select(const std::vector<TrialRow>& rows, const std::strin
 // ---- Exp. 1 ------------------------------------------------------------------------------------
 struct Exp1 {
     std::map<std::string, std::map<int, double>> kmrc;  // object -> participant -> K_MRC
-    int staircases = 0, converged = 0, violations = 0, trials = 0;
+    int staircases = 0, converged = 0, violations = 0, trials = 0, participants = 0;
     std::map<int, std::pair<int, int>> per_delta;       // Δk_p -> (n, correct)
     PsychometricFit fit;
     BootstrapCi ci;
@@ -46,6 +46,9 @@ Exp1 exp1_stats(const std::vector<TrialRow>& all) {
     std::map<std::pair<int, std::string>, std::vector<TrialRow>> runs;
     for (const TrialRow& r : select(all, "exp1", "staircase")) runs[{r.participant, r.object}].push_back(r);
     std::vector<double> every;
+    std::set<int> who;
+    for (const auto& [key, rs] : runs) who.insert(key.first);
+    e.participants = static_cast<int>(who.size());
     for (auto& [key, rs] : runs) {
         std::sort(rs.begin(), rs.end(), [](const TrialRow& a, const TrialRow& b) { return a.trial < b.trial; });
         StaircaseConfig c;
@@ -182,7 +185,7 @@ bool analyse(const std::string& dir, Summary* sum, std::string* error) {
     // Exp. 1
     const Exp1 e1 = exp1_stats(rig);
     if (e1.staircases > 0) {
-        sum->add("exp1_participants", std::to_string(e1.kmrc.empty() ? 0 : e1.kmrc.begin()->second.size()));
+        sum->add("exp1_participants", std::to_string(e1.participants));
         sum->add("exp1_staircases", std::to_string(e1.staircases));
         sum->add("exp1_staircases_converged", std::to_string(e1.converged));
         sum->add("exp1_staircase_rule_violations", std::to_string(e1.violations));
@@ -225,7 +228,7 @@ bool analyse(const std::string& dir, Summary* sum, std::string* error) {
     }
     const Exp1 l1 = exp1_stats(large);
     if (l1.staircases > 0) {
-        sum->add("exp1_large_participants", std::to_string(l1.kmrc.empty() ? 0 : l1.kmrc.begin()->second.size()));
+        sum->add("exp1_large_participants", std::to_string(l1.participants));
         sum->add("exp1_large_kmrc_mean", l1.kmrc_mean);
         const auto at = l1.per_delta.find(280);
         if (at != l1.per_delta.end()) {
@@ -329,7 +332,7 @@ bool analyse(const std::string& dir, Summary* sum, std::string* error) {
         std::map<std::string, std::map<std::string, std::pair<double, double>>> tab;
         for (const auto& [m, objs] : t)
             for (const auto& [o, s] : objs) tab[m][o] = {s.mean, s.sd};
-        plots.felt(tab, kExp2Objects);
+        if (!tab.empty()) plots.felt(tab, kExp2Objects);
         // Exp. 1's objects: the felt ratio at a 70 % change of k_p, what σ was fitted against
         const FeltTable e = felt_table(dir + "/felt.csv", "exp1");
         (void)e;

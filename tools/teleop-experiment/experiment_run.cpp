@@ -49,14 +49,18 @@ PresentationSpec spec_of(const RunOptions& o, const std::string& object, Mapping
 std::vector<BankJob> bank_jobs(const RunOptions& o, const experiment::ParticipantConfig& model) {
     std::vector<BankJob> jobs;
     unsigned n = 0;
+    // every staircase level when the large N samples them; else only what σ is fitted on
+    std::vector<double> levels;
+    for (double d = 0; d <= kMaxDelta; d += 40)
+        if (o.large > 0 || d == 0 || d == 280) levels.push_back(d);
     for (const std::string& obj : kExp1Objects)
-        for (double d = 0; d <= kMaxDelta; d += 40)
+        for (double d : levels)
             for (int s = 0; s < o.bank_seeds; ++s)
                 jobs.push_back({"exp1", spec_of(o, obj, Mapping::constant, kReferenceKp + d, 4, mix_seed(o.seed, 100, ++n)), ""});
     if (o.command == "exp1") return jobs;
     for (const std::string& obj : kExp2Objects)
         for (Mapping m : {Mapping::constant, Mapping::variable})
-            for (int s = 0; s < 3 * o.bank_seeds; ++s)
+            for (int s = 0; s < (o.large > 0 ? 3 : 1) * o.bank_seeds; ++s)
                 jobs.push_back({"exp2", spec_of(o, obj, m, kReferenceKp, model.max_grasps, mix_seed(o.seed, 200, ++n)), ""});
     if (!o.sweeps) return jobs;
     for (const Variant& v : kVariants)
@@ -106,20 +110,32 @@ std::vector<BankJob> equal_ratio_jobs(const RunOptions& o, const FeltBank& exp2,
     return jobs;
 }
 
+// A job's text without its "#sim" line (the felt CSV holds only rows).
+std::string rows_only(const std::string& t) {
+    std::string out;
+    std::istringstream in(t);
+    for (std::string line; std::getline(in, line);)
+        if (!line.empty() && line[0] != '#') out += line + "\n";
+    return out;
+}
+
 bool write_text(const std::string& path, const std::string& text) {
     std::ofstream f(path);
     f << text;
     return static_cast<bool>(f);
 }
 
-double sim_seconds(const std::vector<std::string>& outs) {
-    double s = 0;
+// The presentations' virtual and CPU seconds (the "#sim S CPU" line each job ends with).
+std::pair<double, double> sim_seconds(const std::vector<std::string>& outs) {
+    double s = 0, c = 0;
     for (const std::string& t : outs) {
         std::istringstream in(t);
-        for (std::string line; std::getline(in, line);)
-            if (line.rfind("#sim ", 0) == 0) s += std::atof(line.c_str() + 5);
+        for (std::string line; std::getline(in, line);) {
+            double a = 0, b = 0;
+            if (std::sscanf(line.c_str(), "#sim %lf %lf", &a, &b) == 2) { s += a; c += b; }
+        }
     }
-    return s;
+    return {s, c};
 }
 
 }  // namespace
@@ -144,12 +160,13 @@ bool run_experiments(const RunOptions& o, std::string* error) {
     std::string felt = std::string(kFeltHeader) + "\n";
     for (const std::string& t : outs) {
         add_to_banks(t, &banks);
-        felt += t;
+        felt += rows_only(t);
     }
     const double bank_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const double bank_sim = sim_seconds(outs);
-    params << "bank_presentations: " << jobs.size() << "\nbank_sim_s: " << bank_sim << "\nbank_wall_s: " << bank_wall
-           << "\nrig_sim_s_per_wall_s: " << bank_sim / bank_wall << " (" << o.jobs << " workers)\n";
+    const auto [bank_sim, bank_cpu] = sim_seconds(outs);
+    params << "bank_presentations: " << jobs.size() << "\nbank_sim_s: " << bank_sim << "\nbank_cpu_s: " << bank_cpu
+           << "\nbank_wall_s: " << bank_wall << " (" << o.jobs << " workers)\nrig_sim_s_per_cpu_s: " << bank_sim / bank_cpu
+           << "\nrig_sim_s_per_wall_s: " << bank_sim / bank_wall << "\n";
 
     // 2. σ on Exp. 1 only
     std::vector<std::pair<std::vector<double>, std::vector<double>>> pairs;
@@ -192,7 +209,7 @@ bool run_experiments(const RunOptions& o, std::string* error) {
     for (int j = 0; j < n1 + n2; ++j) trials += outs[static_cast<std::size_t>(j)];
     for (int j = n1 + n2; j < total; ++j) {
         add_to_banks(outs[static_cast<std::size_t>(j)], &banks);
-        felt += outs[static_cast<std::size_t>(j)];
+        felt += rows_only(outs[static_cast<std::size_t>(j)]);
     }
     params << "live_participants: " << o.participants << "\nlive_wall_s: "
            << std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count() << "\n";

@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstdio>
 
-#include "rt/lockstep_runner.hpp"
 #include "rt/world/lockstep_rig.hpp"
 
 namespace teleop::experiment_tool {
@@ -13,16 +12,14 @@ const char* to_string(Mapping m) noexcept { return m == Mapping::variable ? "var
 
 namespace {
 
-// The product's config for this presentation: the mapping as the station would set it (the
-// config keys of docs/config.md), the K_s scale biased for the estimator-error sweep.
+// The product's config for this presentation: Eq. (9)'s α and C (docs/config.md) and the K_s
+// scale biased for the estimator-error sweep. The condition and Exp. 1's k_p are the trial plan:
+// the experimenter's `mapping` and `kp X` commands (docs/experiments-rig.md), not config.
 std::string mapping_toml(const PresentationSpec& s) {
     const control::MappingConfig defaults;
     char buf[512];
-    std::snprintf(buf, sizeof buf,
-                  "[control.mapping]\nmode = \"%s\"\nkp_constant_deg_per_m = %.6g\nalpha_deg_per_m = %.6g\n"
-                  "c_deg_per_m = %.6g\nks_paper_per_si = %.9g\nkp_max_deg_per_m = %.6g\n",
-                  to_string(s.mapping), s.kp_deg_per_m, s.alpha, s.c, defaults.ks_paper_per_si * s.ks_bias,
-                  std::max(defaults.kp_max_deg_per_m, s.kp_deg_per_m));
+    std::snprintf(buf, sizeof buf, "[control.mapping]\nalpha_deg_per_m = %.6g\nc_deg_per_m = %.6g\nks_paper_per_si = %.9g\n",
+                  s.alpha, s.c, defaults.ks_paper_per_si * s.ks_bias);
     return buf;
 }
 
@@ -40,6 +37,8 @@ PresentationResult present(const PresentationSpec& spec) {
     rs.slave_extra = mapping_toml(spec);
     rs.demo.trials = 1;
     rs.demo.squeezes = std::clamp(spec.squeezes, 1, world::kMaxSqueezes);
+    rs.demo.plan[0] = spec.mapping == Mapping::variable ? world::TrialPlan{world::Condition::kVariable, 0.0}
+                                                        : world::TrialPlan{world::Condition::kConstant, spec.kp_deg_per_m};
     if (!rig.build(rs, &out.error)) return out;
     if (spec.link_delay_s > 0) {
         link::LinkFaults f;
@@ -48,13 +47,10 @@ PresentationResult present(const PresentationSpec& spec) {
         rig.wire().set_faults_b_to_a(f);
     }
     rt::LockstepRunner runner(spec.seed * 7919u + 42u);
-    const rt::StepLoop w = rig.wire_loop();
-    runner.add(*w.step, w.config);
-    for (auto& l : rig.slave_loops()) runner.add(*l.step, l.config);
-    for (auto& l : rig.master_loops()) runner.add(*l.step, l.config);
-    const rt::Nanos limit = 120 * rt::kSecond;
-    while (!rig.demo().finished() && runner.clock().now() < limit) runner.run_for(100 * rt::kMillisecond);
-    out.sim_s = rt::to_seconds(runner.clock().now());
+    rig.add_loops(runner);
+    const world::RigRunStats st = rig.run(runner, 120 * rt::kSecond, {}, 100 * rt::kMillisecond);
+    out.sim_s = st.simulated_s;
+    out.cpu_s = st.cpu_s;
     const world::DemoOperator& op = rig.demo();
     if (!op.finished() || op.trials_done() < 1) {
         out.error = std::string("the scripted operator did not finish (") + op.phase_name() + ")";
@@ -68,8 +64,6 @@ PresentationResult present(const PresentationSpec& spec) {
         return out;
     }
     const int n = std::min(r.squeezes, world::kMaxSqueezes);
-    // per-squeeze duration: the trial's time over its squeezes (the pre-contact counted in)
-    const double per = n > 0 ? (r.t_end - r.t_start) / n : 0.0;
     for (int i = 0; i < n; ++i) {
         const world::SqueezeFeel& t = r.felt[static_cast<std::size_t>(i)];
         Squeeze s;
@@ -77,7 +71,7 @@ PresentationResult present(const PresentationSpec& spec) {
         s.k_m = s.valid ? t.k_m : 0.0;
         s.f_at_d = std::isfinite(t.f_at_d) ? t.f_at_d : 0.0;
         s.k_m_product = r.product[static_cast<std::size_t>(i)].valid ? r.product[static_cast<std::size_t>(i)].k_m : 0.0;
-        s.duration_s = per;
+        s.duration_s = r.squeeze_s[static_cast<std::size_t>(i)];
         out.squeezes.push_back(s);
     }
     out.done = true;

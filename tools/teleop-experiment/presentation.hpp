@@ -29,7 +29,7 @@ struct Squeeze {
     double k_m = 0.0;       // N/m felt at the grip (ground truth fit); 0 if the fit was not valid
     double f_at_d = 0.0;    // N, terminal force at the fixed displacement (NaN -> 0)
     double k_m_product = 0.0;  // N/m, the product's own view, for the record
-    double duration_s = 0.0;   // s, this squeeze's share of the trial
+    double duration_s = 0.0;   // s, this grasp's time (decision to squeeze to release, rt/world)
     bool valid = false;
 };
 
@@ -39,6 +39,7 @@ struct PresentationResult {
     double kp_deg_per_m = 0.0;
     double ks_paper = 0.0;   // the pre-contact's estimate (variable mapping), 0 otherwise
     double sim_s = 0.0;      // virtual time the whole run took
+    double cpu_s = 0.0;      // and the CPU time it cost
     std::vector<Squeeze> squeezes;
 };
 

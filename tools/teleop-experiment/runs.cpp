@@ -44,7 +44,7 @@ std::string record_job(const BankJob& job) {
                       job.spec.kp_deg_per_m, job.spec.seed, r.kp_deg_per_m, r.ks_paper, i + 1, s.valid ? s.k_m : 0.0, s.f_at_d, s.k_m_product, s.duration_s);
         o << b;
     }
-    o << "#sim " << r.sim_s << "\n";  // virtual seconds this presentation took (the run's speed figure)
+    o << "#sim " << r.sim_s << " " << r.cpu_s << "\n";  // virtual seconds this presentation took (the run's speed figure)
     return o.str();
 }
 
