@@ -70,6 +70,7 @@ deps.tools/teleop-telemetry := ipc
 deps.tools/udp-relay        := ipc/link
 deps.tools/teleop-ctl       := ipc control rt/config
 deps.tools/teleop-hand-emu  := drivers/hand_emu
+deps.tools/teleop-station   := ipc control
 # test directories (each suite also links tests/support and -lcmocka)
 deps.tests/rt               := rt
 deps.tests/rt/config        := rt/config

@@ -7,6 +7,7 @@ PACKAGES=(
   libeigen3-dev libusb-1.0-0-dev libcmocka-dev libsodium-dev libtomlplusplus-dev
   libboost-dev rt-tests can-utils gnuplot-nox umockdev libumockdev-dev iproute2
   qemu-system-x86 busybox-static cpio
+  nlohmann-json3-dev chromium chromium-driver python3-selenium
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

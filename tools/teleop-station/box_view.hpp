@@ -1,0 +1,58 @@
+// One teleopd box seen through its telemetry segment, by polling: the newest sample of its 1 kHz
+// channel ("master" or "slave") and of "link", and every acknowledgement on "command". Fields are
+// found by name in the segment's own header (no compile-time knowledge of the writer's structs), so
+// a box of another build shows what it has and leaves the rest null. A segment that goes away (the
+// box stopped, crashed or restarted) is dropped and looked for again, once a second.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "ipc/command_layout.hpp"
+#include "ipc/telemetry_reader.hpp"
+
+namespace teleop::station {
+
+// Values of one sample by field name; missing fields are absent.
+struct Values {
+    std::vector<std::pair<std::string, double>> fields;
+    const double* get(const std::string& name) const;
+};
+
+class BoxView {
+public:
+    explicit BoxView(std::string segment, std::string main_channel);
+
+    // Drains what is new (never blocks); reopens a vanished segment at most once a second.
+    // Returns the acknowledgements read this time, oldest first.
+    std::vector<ipc::command::CommandAck> poll(double now_s);
+
+    bool live() const { return reader_.has_value(); }
+    const std::string& segment() const { return segment_; }
+    const std::string& status() const { return status_; }  // why not live, or "live"
+    const std::optional<Values>& main() const { return main_; }
+    const std::optional<Values>& link() const { return link_; }
+    const std::optional<ipc::command::CommandAck>& last_ack() const { return last_ack_; }
+    std::uint64_t samples_lost() const { return lost_; }
+
+private:
+    struct Channel {
+        ipc::ChannelCursor cursor;
+        std::vector<std::byte> buf;
+    };
+    void open(double now_s);
+    void close(const std::string& why);
+    static std::optional<Values> drain(Channel& c);
+
+    std::string segment_, main_name_, status_ = "not opened yet";
+    std::optional<ipc::SegmentReader> reader_;
+    std::optional<Channel> main_ch_, link_ch_, ack_ch_;
+    std::optional<Values> main_, link_;
+    std::optional<ipc::command::CommandAck> last_ack_;
+    double next_open_s_ = 0.0, next_check_s_ = 0.0;
+    std::uint64_t lost_ = 0;
+};
+
+}  // namespace teleop::station

@@ -1,0 +1,279 @@
+#include "tools/teleop-station/http_server.hpp"
+
+#include <array>
+#include <chrono>
+#include <cstdio>
+#include <deque>
+#include <memory>
+
+// GCC 12 flags Asio's own scheduler (scheduler.ipp, inlined here) with -Wnull-dereference; the
+// warning is about Boost's code, not ours, and cannot be silenced around the include alone.
+#pragma GCC diagnostic ignored "-Wnull-dereference"
+#include <boost/asio.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+
+namespace teleop::station {
+namespace {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+
+constexpr std::size_t kHeaderLimit = 8 * 1024, kBodyLimit = 64 * 1024, kMessageLimit = 16 * 1024;
+constexpr std::size_t kRepliesPerClient = 16;  // answers waiting to be written; beyond: oldest dropped
+
+std::string path_of(beast::string_view target) {
+    const std::string t(target);
+    return t.substr(0, t.find('?'));
+}
+
+// The token from "?token=", "Authorization: Bearer", or the cookie the pages set.
+bool token_ok(const http::request<http::string_body>& req, const std::string& token) {
+    if (token.empty()) return true;
+    const std::string t(req.target());
+    const std::size_t q = t.find("token=");
+    if (q != std::string::npos && (q == 0 || t[q - 1] == '?' || t[q - 1] == '&')) {
+        const std::string v = t.substr(q + 6, t.find('&', q) == std::string::npos ? std::string::npos : t.find('&', q) - q - 6);
+        if (v == token) return true;
+    }
+    if (req[http::field::authorization] == "Bearer " + token) return true;
+    const std::string cookie(req[http::field::cookie]);
+    return cookie.find("station_token=" + token) != std::string::npos;
+}
+
+http::response<http::string_body> make_response(const Answer& a, unsigned version, bool keep_alive) {
+    http::response<http::string_body> res{static_cast<http::status>(a.status), version};
+    res.set(http::field::server, "teleop-station");
+    res.set(http::field::content_type, a.content_type);
+    res.set(http::field::cache_control, "no-store");
+    res.keep_alive(keep_alive);
+    res.body() = a.body;
+    res.prepare_payload();
+    return res;
+}
+
+Answer error(unsigned status, const std::string& message) {
+    return {status, "application/json", "{\"error\":" + nlohmann::json(message).dump() + "}"};
+}
+
+class WsSession : public std::enable_shared_from_this<WsSession>, public Client {
+public:
+    WsSession(tcp::socket&& s, Station& st) : ws_(std::move(s)), station_(st) {}
+    ~WsSession() override { station_.remove(this); }
+
+    void run(http::request<http::string_body> req) {
+        websocket::stream_base::timeout t{};
+        t.handshake_timeout = std::chrono::seconds(10);
+        t.idle_timeout = std::chrono::seconds(20);  // a peer that answers no ping for 20 s is gone
+        t.keep_alive_pings = true;
+        ws_.set_option(t);
+        ws_.read_message_max(kMessageLimit);
+        ws_.set_option(websocket::stream_base::decorator([](websocket::response_type& r) { r.set(http::field::server, "teleop-station"); }));
+        req_ = std::move(req);
+        ws_.async_accept(req_, beast::bind_front_handler(&WsSession::on_accept, shared_from_this()));
+    }
+
+    void push_frame(std::shared_ptr<const std::string> frame) override {
+        if (!open_) return;
+        if (pending_) ++dropped_, ++station_.stats.frames_dropped;
+        pending_ = std::move(frame);
+        write_next();
+    }
+    void send_text(std::string text) override {
+        if (!open_) return;
+        if (replies_.size() >= kRepliesPerClient) replies_.pop_front(), ++station_.stats.replies_dropped;
+        replies_.push_back(std::move(text));
+        write_next();
+    }
+
+private:
+    void on_accept(beast::error_code ec) {
+        if (ec) return;
+        open_ = true;
+        ++station_.stats.ws_accepted;
+        station_.add(this);
+        read();
+    }
+    void read() { ws_.async_read(in_, beast::bind_front_handler(&WsSession::on_read, shared_from_this())); }
+    void on_read(beast::error_code ec, std::size_t) {
+        if (ec) return close(ec);
+        if (!ws_.got_text()) {
+            ++station_.stats.ws_bad_messages;
+            send_text(R"({"type":"error","error":"binary messages are not understood: send JSON text"})");
+        } else {
+            station_.on_message(*this, beast::buffers_to_string(in_.data()));
+        }
+        in_.consume(in_.size());
+        read();
+    }
+    void close(beast::error_code ec) {
+        if (!open_) return;
+        open_ = false;
+        ++station_.stats.ws_closed;
+        if (ec != websocket::error::closed && ec != net::error::eof && ec != beast::error::timeout &&
+            ec != net::error::connection_reset && ec != net::error::operation_aborted)
+            ++station_.stats.ws_protocol_errors;  // a malformed frame, an oversized message, ...
+        station_.remove(this);
+        pending_.reset(), replies_.clear();
+    }
+    void write_next() {
+        if (writing_ || !open_) return;
+        if (!replies_.empty()) {
+            text_ = std::move(replies_.front());
+            replies_.pop_front();
+            writing_ = true;
+            ws_.text(true);
+            ws_.async_write(net::buffer(text_), beast::bind_front_handler(&WsSession::on_write, shared_from_this()));
+        } else if (pending_) {
+            frame_ = std::move(pending_);
+            pending_.reset();
+            ++sent_;
+            tail_ = ",\"you\":{\"sent\":" + std::to_string(sent_) + ",\"dropped\":" + std::to_string(dropped_) + "}}";
+            writing_ = true;
+            ws_.text(true);
+            const std::array<net::const_buffer, 2> b{net::buffer(*frame_), net::buffer(tail_)};
+            ws_.async_write(b, beast::bind_front_handler(&WsSession::on_write, shared_from_this()));
+        }
+    }
+    void on_write(beast::error_code ec, std::size_t) {
+        writing_ = false;
+        frame_.reset();
+        if (ec) return close(ec);
+        write_next();
+    }
+
+    websocket::stream<beast::tcp_stream> ws_;
+    Station& station_;
+    http::request<http::string_body> req_;
+    beast::flat_buffer in_;
+    std::shared_ptr<const std::string> pending_, frame_;
+    std::deque<std::string> replies_;
+    std::string text_, tail_;
+    bool open_ = false, writing_ = false;
+    std::uint64_t sent_ = 0, dropped_ = 0;
+};
+
+class HttpSession : public std::enable_shared_from_this<HttpSession> {
+public:
+    HttpSession(tcp::socket&& s, Station& st, const ServerOptions& o) : stream_(std::move(s)), station_(st), options_(o) {}
+    void run() { read(); }
+
+private:
+    void read() {
+        parser_.emplace();
+        parser_->header_limit(kHeaderLimit);
+        parser_->body_limit(kBodyLimit);
+        stream_.expires_after(std::chrono::seconds(30));
+        http::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::on_read, shared_from_this()));
+    }
+    void on_read(beast::error_code ec, std::size_t) {
+        if (ec == http::error::end_of_stream || ec == beast::error::timeout || ec == net::error::connection_reset) return shutdown();
+        if (ec) {  // Beast's parser refused it: say why, then close (the stream is out of step)
+            ++station_.stats.http_requests, ++station_.stats.http_errors;
+            const unsigned status = ec == http::error::body_limit ? 413 : ec == http::error::header_limit ? 431 : 400;
+            return send(make_response(error(status, "bad HTTP request: " + ec.message()), 11, false));
+        }
+        http::request<http::string_body> req = parser_->release();
+        const std::string path = path_of(req.target());
+        const bool authorised = token_ok(req, options_.token);
+        if (websocket::is_upgrade(req)) {
+            ++station_.stats.http_requests;
+            Answer refuse;
+            if (path != "/ws") refuse = error(404, "no WebSocket at " + path + ": the station's is /ws");
+            else if (!authorised) refuse = error(401, "this station needs its token: ws://HOST/ws?token=...");
+            else if (station_.full()) refuse = error(503, "too many clients (" + std::to_string(station_.options().max_clients) + ")");
+            if (refuse.status != 200) {
+                ++station_.stats.http_errors;
+                if (refuse.status == 503) ++station_.stats.refused_clients;
+                return send(make_response(refuse, req.version(), false));
+            }
+            stream_.expires_never();
+            return std::make_shared<WsSession>(stream_.release_socket(), station_)->run(std::move(req));
+        }
+        const bool api = path.rfind("/api/", 0) == 0;
+        if (api && !authorised) {
+            ++station_.stats.http_requests, ++station_.stats.http_errors;
+            return send(make_response(error(401, "this station needs its token: ?token=... or Authorization: Bearer ..."), req.version(), false));
+        }
+        const unsigned version = req.version();
+        const bool keep = req.keep_alive();
+        const bool set_cookie = !options_.token.empty() && authorised && !api;
+        const std::string method(req.method_string());
+        stream_.expires_never();  // a command's answer may take up to its timeout
+        station_.handle(method, path, req.body(), [self = shared_from_this(), version, keep, set_cookie, token = options_.token](Answer a) {
+            auto res = make_response(a, version, keep);
+            if (set_cookie) res.set(http::field::set_cookie, "station_token=" + token + "; Path=/; SameSite=Strict; HttpOnly");
+            self->send(std::move(res));
+        });
+    }
+    void send(http::response<http::string_body> res) {
+        auto sp = std::make_shared<http::response<http::string_body>>(std::move(res));
+        stream_.expires_after(std::chrono::seconds(30));
+        http::async_write(stream_, *sp, [self = shared_from_this(), sp](beast::error_code ec, std::size_t) {
+            if (ec || sp->need_eof()) return self->shutdown();
+            self->read();
+        });
+    }
+    void shutdown() {
+        beast::error_code ignored;
+        stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+    }
+
+    beast::tcp_stream stream_;
+    Station& station_;
+    const ServerOptions& options_;
+    beast::flat_buffer buffer_;
+    std::optional<http::request_parser<http::string_body>> parser_;
+};
+
+void accept(tcp::acceptor& acceptor, Station& station, const ServerOptions& o) {
+    acceptor.async_accept([&acceptor, &station, &o](beast::error_code ec, tcp::socket s) {
+        if (!ec) std::make_shared<HttpSession>(std::move(s), station, o)->run();
+        if (ec != net::error::operation_aborted) accept(acceptor, station, o);
+    });
+}
+
+void tick(net::steady_timer& timer, Station& station, std::chrono::steady_clock::duration period) {
+    timer.expires_at(timer.expiry() + period);
+    timer.async_wait([&timer, &station, period](beast::error_code ec) {
+        if (ec) return;
+        // a stalled process resumes at the next period, not with a burst of catch-up ticks
+        if (timer.expiry() + period < std::chrono::steady_clock::now()) timer.expires_at(std::chrono::steady_clock::now());
+        station.tick(monotonic_s());
+        tick(timer, station, period);
+    });
+}
+
+}  // namespace
+
+int serve(Station& station, const ServerOptions& o) {
+    net::io_context io{1};
+    beast::error_code ec;
+    const auto address = net::ip::make_address(o.address, ec);
+    if (ec) return std::fprintf(stderr, "teleop-station: --listen %s: not an IP address\n", o.address.c_str()), 64;
+    tcp::acceptor acceptor(io);
+    const tcp::endpoint ep{address, o.port};
+    if (acceptor.open(ep.protocol(), ec), ec) return std::fprintf(stderr, "teleop-station: socket: %s\n", ec.message().c_str()), 1;
+    acceptor.set_option(net::socket_base::reuse_address(true), ec);
+    if (acceptor.bind(ep, ec), ec || (acceptor.listen(net::socket_base::max_listen_connections, ec), ec))
+        return std::fprintf(stderr, "teleop-station: cannot listen on %s:%u: %s\n", o.address.c_str(), o.port, ec.message().c_str()), 1;
+    std::printf("teleop-station: listening on http://%s:%u/\n", o.address.c_str(), acceptor.local_endpoint().port());
+    std::fflush(stdout);
+
+    accept(acceptor, station, o);
+    net::steady_timer timer(io, std::chrono::steady_clock::now());
+    const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(1.0 / station.options().rate_hz));
+    station.tick(monotonic_s());
+    tick(timer, station, period);
+    net::signal_set signals(io, SIGINT, SIGTERM);
+    signals.async_wait([&](beast::error_code, int) { io.stop(); });
+    io.run();
+    std::printf("teleop-station: stopped (%s)\n", station.stats.to_json().dump().c_str());
+    return 0;
+}
+
+}  // namespace teleop::station

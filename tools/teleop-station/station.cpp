@@ -1,0 +1,226 @@
+#include "tools/teleop-station/station.hpp"
+
+#include <ctime>
+
+#include "control/precontact.hpp"
+
+namespace teleop::station {
+
+using nlohmann::json;
+
+double monotonic_s() {
+    timespec t{};
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+json Stats::to_json() const {
+    return {{"frames", frames}, {"http_requests", http_requests}, {"http_errors", http_errors}, {"ws_accepted", ws_accepted},
+            {"ws_closed", ws_closed}, {"ws_bad_messages", ws_bad_messages}, {"ws_protocol_errors", ws_protocol_errors},
+            {"frames_dropped", frames_dropped}, {"replies_dropped", replies_dropped}, {"refused_clients", refused_clients}};
+}
+
+namespace {
+
+// The paper's screen (§3.1): the bar's scale and its two marks.
+constexpr double kFullScaleN = 10.0, kPreContactMaxN = 2.0, kGraspMaxN = 7.0;
+
+Answer json_answer(unsigned status, const json& j) { return {status, "application/json", j.dump()}; }
+Answer error_answer(unsigned status, const std::string& message) { return json_answer(status, {{"error", message}}); }
+
+json num(const Values& v, const char* name) {
+    const double* x = v.get(name);
+    return x ? json(*x) : json();
+}
+json bits(const Values& v, const char* name) {
+    const double* x = v.get(name);
+    if (!x) return json();
+    const auto b = static_cast<unsigned>(*x);
+    return json::array({(b & 1u) != 0, (b & 2u) != 0, (b & 4u) != 0});
+}
+template <class E>
+json enum_name(const Values& v, const char* name, E last) {
+    const double* x = v.get(name);
+    if (!x || *x < 0 || *x > static_cast<double>(last)) return json();
+    return control::to_string(static_cast<E>(static_cast<int>(*x)));
+}
+
+json master_json(const BoxView& b) {
+    json j = {{"segment", b.segment()}, {"live", b.live()}, {"status", b.status()}};
+    if (!b.live() || !b.main()) return j;
+    const Values& m = *b.main();
+    j["t_ns"] = num(m, "t_ns");
+    j["f"] = {num(m, "f1"), num(m, "f2"), num(m, "f3")};
+    j["f_m"] = num(m, "f_m");
+    j["contact"] = bits(m, "contact");
+    j["selected"] = bits(m, "selected");
+    j["link_up"] = num(m, "link_up") == json(1.0);
+    j["homed"] = num(m, "homed") == json(1.0);
+    j["precontact"] = enum_name(m, "precontact", control::PreContactState::aborted);
+    j["abort"] = enum_name(m, "abort", control::PreContactAbort::cancelled);
+    j["k_p_deg_per_m"] = num(m, "k_p_deg_per_m");
+    const json conf = num(m, "ks_confidence");
+    j["ks_confidence"] = conf;
+    j["ks_paper"] = conf.is_number() && conf.get<double>() > 0 ? num(m, "ks_paper") : json();  // once known
+    j["targets"] = {num(m, "target1"), num(m, "target2"), num(m, "target3"), num(m, "target_spread")};
+    return j;
+}
+
+json slave_json(const BoxView& b) {
+    json j = {{"segment", b.segment()}, {"live", b.live()}, {"status", b.status()}};
+    if (!b.live() || !b.main()) return j;
+    const Values& s = *b.main();
+    j["t_ns"] = num(s, "t_ns");
+    j["q"] = {num(s, "q1"), num(s, "q2"), num(s, "q3")};
+    j["q_spread"] = num(s, "q_spread");
+    j["contact"] = bits(s, "contact");
+    j["f"] = {num(s, "f1"), num(s, "f2"), num(s, "f3")};
+    return j;
+}
+
+const char* link_state_name(double s) { return s == 1.0 ? "up" : s == 2.0 ? "lost" : s == 0.0 ? "down" : "?"; }
+
+}  // namespace
+
+Station::Station(StationOptions o, Assets assets)
+    : options_(std::move(o)), assets_(std::move(assets)), master_(options_.master, "master"), slave_(options_.slave, "slave"),
+      commands_({options_.master, options_.slave}) {}
+
+json Station::config_json() const {
+    return {{"force_full_scale_n", kFullScaleN}, {"marks_n", {kPreContactMaxN, kGraspMaxN}},
+            {"camera", options_.camera_url.empty() ? json() : json(options_.camera_url)}, {"rate_hz", options_.rate_hz},
+            {"boxes", {{"master", options_.master}, {"slave", options_.slave}}}, {"version", 1}};
+}
+
+json Station::frame_json() const {
+    json j = {{"type", "frame"}, {"seq", stats.frames}, {"t_unix_ns", unix_ns()}, {"master", master_json(master_)},
+              {"slave", slave_json(slave_)}};
+    json link = {{"state", "unknown"}};
+    const BoxView& lb = master_.live() ? master_ : slave_;
+    if (lb.live() && lb.link())
+        if (const double* s = lb.link()->get("state")) link = {{"state", link_state_name(*s)}, {"rtt_mean_us", num(*lb.link(), "rtt_mean_us")}};
+    if (!master_.live() && !slave_.live()) link["state"] = "no box";
+    j["link"] = link;
+    j["mapping"] = master_.last_ack() ? json(master_.last_ack()->variable_mapping ? "variable" : "constant") : json();
+    json acks = json::object();
+    if (master_.last_ack()) acks["master"] = ack_json(*master_.last_ack());
+    if (slave_.last_ack()) acks["slave"] = ack_json(*slave_.last_ack());
+    j["last_ack"] = acks;
+    j["session"] = session_ ? json({{"dir", session_->dir()}, {"trials", session_->summary()["trials"]}}) : json();
+    j["station"] = {{"clients", clients_.size()}, {"frames_dropped", stats.frames_dropped}};
+    return j;
+}
+
+void Station::record_acks(const std::string& box, const std::vector<ipc::command::CommandAck>& acks) {
+    commands_.on_acks(box, acks);
+    if (session_)
+        for (const auto& a : acks) session_->log_event({{"event", "ack"}, {"ack", ack_json(a)}});
+}
+
+void Station::tick(double now_s) {
+    now_s_ = now_s;
+    const bool master_was_live = master_.live();
+    record_acks("master", master_.poll(now_s));
+    record_acks("slave", slave_.poll(now_s));
+    commands_.expire(now_s);
+    if (!master_was_live) asked_status_ = false;
+    // The mapping is known from the box's last acknowledgement: ask once if it holds none yet.
+    if (master_.live() && !master_.last_ack() && !asked_status_) {
+        asked_status_ = true;
+        CommandRequest status{"master", ipc::command::Kind::status, 0.0, {}, "status"};
+        commands_.submit(status, now_s, [](int, json) {});
+    }
+    ++stats.frames;
+    std::string text = frame_json().dump();
+    text.pop_back();  // the closing brace: each client adds its own counters (Client::push_frame)
+    last_frame_ = std::make_shared<const std::string>(std::move(text));
+    for (Client* c : clients_) c->push_frame(last_frame_);
+}
+
+void Station::command(const json& j, std::function<void(int, json)> done) {
+    CommandRequest r;
+    std::string why;
+    if (!parse_command(j, &r, &why)) return done(400, {{"error", why}});
+    if (session_) session_->log_event({{"event", "command"}, {"box", r.box}, {"text", r.text}});
+    Station* self = this;
+    commands_.submit(r, now_s_, [self, done = std::move(done)](int status, json answer) {
+        if (self->session_) self->session_->log_event({{"event", "answer"}, {"status", status}, {"answer", answer}});
+        done(status, std::move(answer));
+    });
+}
+
+void Station::session_route(const std::string& path, const std::string& body, Reply& reply) {
+    const json j = json::parse(body, nullptr, false);
+    if (j.is_discarded()) return reply(error_answer(400, "malformed JSON in the request body"));
+    std::string why;
+    if (path == "/api/session/start") {
+        if (session_) return reply(error_answer(409, "a session is open (" + session_->dir() + "): end it first"));
+        session_ = Session::start(options_.sessions_dir, j, options_.context, &why);
+        if (!session_) return reply(error_answer(400, why));
+        return reply(json_answer(200, session_->summary()));
+    }
+    if (!session_) return reply(error_answer(409, "no session is open: start one first"));
+    if (path == "/api/session/trial") {
+        json written;
+        if (!session_->add_trial(j, &written, &why)) return reply(error_answer(400, why));
+        return reply(json_answer(200, written));
+    }
+    if (!session_->end(&why)) return reply(error_answer(500, why));
+    json s = session_->summary();
+    session_.reset();
+    reply(json_answer(200, s));
+}
+
+void Station::handle(const std::string& method, const std::string& path, const std::string& body, Reply reply) {
+    ++stats.http_requests;
+    const Reply counted = [this, reply = std::move(reply)](Answer a) {
+        if (a.status >= 400) ++stats.http_errors;
+        reply(std::move(a));
+    };
+    const bool get = method == "GET", post = method == "POST";
+    static const char* const kPosts[] = {"/api/command", "/api/session/start", "/api/session/trial", "/api/session/end"};
+    for (const char* p : kPosts)
+        if (path == p) {
+            if (!post) return counted(error_answer(405, path + " takes POST with a JSON body"));
+            if (path == "/api/command") {
+                const json j = json::parse(body, nullptr, false);
+                if (j.is_discarded()) return counted(error_answer(400, "malformed JSON in the request body"));
+                return command(j, [counted](int status, json a) { counted(json_answer(static_cast<unsigned>(status), a)); });
+            }
+            Reply r = counted;
+            return session_route(path, body, r);
+        }
+    if (!get) return counted(error_answer(405, method + " " + path + ": only GET here"));
+    if (path == "/api/state") return counted({200, "application/json", last_frame_ ? *last_frame_ + "}" : frame_json().dump()});
+    if (path == "/api/config") return counted(json_answer(200, config_json()));
+    if (path == "/api/stats") return counted(json_answer(200, stats.to_json()));
+    if (path == "/api/session") return counted(json_answer(200, session_ ? session_->summary() : json()));
+    if (const Asset* a = assets_.find(path)) return counted({200, a->content_type, a->body});
+    counted(error_answer(404, "no such page: " + path + " (pages: " + assets_.names() +
+                                  "; api: /api/state, /api/config, /api/stats, /api/session, POST /api/command, "
+                                  "POST /api/session/{start,trial,end}; WebSocket: /ws)"));
+}
+
+void Station::on_message(Client& c, const std::string& text) {
+    const json j = json::parse(text, nullptr, false);
+    const auto bad = [&](const std::string& why) {
+        ++stats.ws_bad_messages;
+        c.send_text(json({{"type", "error"}, {"error", why}}).dump());
+    };
+    if (j.is_discarded()) return bad("malformed JSON: the message is not JSON");
+    if (!j.is_object() || !j.contains("type") || !j["type"].is_string())
+        return bad("a message is a JSON object with a \"type\": \"command\" or \"ping\"");
+    const std::string type = j["type"];
+    if (type == "ping") return c.send_text(R"({"type":"pong"})");
+    if (type != "command") return bad("unknown message type '" + type + "' (\"command\" or \"ping\")");
+    // The client may be gone when the box answers: answers go to it only while it is registered.
+    Client* who = &c;
+    command(j, [this, who](int status, json a) {
+        if (!clients_.count(who)) return;
+        a["type"] = "answer";
+        a["status"] = status;
+        who->send_text(a.dump());
+    });
+}
+
+}  // namespace teleop::station
