@@ -1,0 +1,139 @@
+#!/usr/bin/python3
+"""Drives headless Chromium (Debian's chromium + chromium-driver, python3-selenium) through the
+station's two pages for tests/station/test_station_browser.cpp, which judges what this reports:
+
+  browser_check.py --url http://127.0.0.1:PORT --shots DIR --out RESULT.json
+
+It reads what the page shows (never the telemetry: the suite compares), clicks, takes the
+screenshots, and writes RESULT.json; exit 0 when every step ran, 1 with "error" set otherwise.
+Waits poll the page's state with bounds, never a fixed sleep before a check."""
+import argparse, json, sys, time
+from selenium import webdriver
+from selenium.webdriver.chrome.options import Options
+from selenium.webdriver.chrome.service import Service
+from selenium.webdriver.common.by import By
+from selenium.webdriver.support.ui import Select
+
+READ_BARS = """
+const out = {};
+for (const k of ['f1', 'f2', 'f3', 'fm']) {
+  const bar = document.getElementById('bar-' + k), fill = bar.querySelector('.fill');
+  const marks = {};
+  for (const m of bar.querySelectorAll('.mark'))
+    marks[m.dataset.n] = 1 - (m.offsetTop + m.offsetHeight) / bar.clientHeight;
+  out[k] = { value: bar.dataset.value === '' ? null : Number(bar.dataset.value), t_ns: bar.dataset.tNs,
+             text: bar.querySelector('.value').textContent, frac: fill.offsetHeight / bar.clientHeight,
+             height_px: bar.clientHeight, marks };
+}
+return out;
+"""
+
+
+def wait(what, cond, bound_s=60.0):
+    end = time.monotonic() + bound_s
+    while True:
+        v = cond()
+        if v:
+            return v
+        if time.monotonic() > end:
+            raise RuntimeError('timed out (%g s) waiting for %s' % (bound_s, what))
+        time.sleep(0.02)
+
+
+def text(d, id_):
+    return d.find_element(By.ID, id_).text
+
+
+def click_and_ack(d, button_id):
+    before = d.find_element(By.ID, 'ack').get_attribute('data-seq') or ''
+    d.find_element(By.ID, button_id).click()
+    wait('the acknowledgement of ' + button_id,
+         lambda: d.find_element(By.ID, 'ack').get_attribute('data-status') and
+         not text(d, 'ack').startswith('sending') and
+         (d.find_element(By.ID, 'ack').get_attribute('data-seq') or '') != before, 30)
+    a = d.find_element(By.ID, 'ack')
+    return {'text': a.text, 'status': int(a.get_attribute('data-status')), 'seq': a.get_attribute('data-seq')}
+
+
+def run(a, r):
+    o = Options()
+    for arg in ('--headless=new', '--no-sandbox', '--disable-gpu', '--window-size=1280,800', '--hide-scrollbars'):
+        o.add_argument(arg)
+    d = webdriver.Chrome(service=Service('/usr/bin/chromedriver'), options=o)
+    try:
+        d.get(a.url + '/')
+        wait('a live master with the link up', lambda: 'link up' in text(d, 'conn'), 90)
+        wait('a force frame', lambda: d.find_element(By.ID, 'bar-f1').get_attribute('data-t-ns'))
+        r['readings'] = []
+        for _ in range(a.readings):
+            t0 = time.monotonic_ns()
+            bars = d.execute_script(READ_BARS)
+            t1 = time.monotonic_ns()
+            r['readings'].append({'before_ns': t0, 'after_ns': t1, 'bars': bars})
+            time.sleep(0.05)  # spacing between readings, not a wait for a result
+        r['hand_source'] = text(d, 'hand-source')
+        d.save_screenshot(a.shots + '/operator.png')
+
+        d.find_element(By.ID, 'toggle-hand').click()
+        r['hand_hidden'] = {'hand_displayed': d.find_element(By.ID, 'hand').is_displayed(),
+                            'note_displayed': d.find_element(By.ID, 'hand-hidden').is_displayed()}
+        d.find_element(By.ID, 'toggle-hand').click()
+        r['hand_shown_again'] = d.find_element(By.ID, 'hand').is_displayed()
+
+        r['mapping_constant'] = click_and_ack(d, 'cmd-mapping-constant')
+        wait('the mapping shown as constant', lambda: text(d, 'st-mapping') == 'constant', 30)
+        kp = d.find_element(By.ID, 'kp-value')
+        kp.clear()
+        kp.send_keys('440')
+        r['kp_440'] = click_and_ack(d, 'cmd-kp')
+        wait('k_p shown as 440', lambda: text(d, 'st-kp') == '440 deg/m', 30)
+        r['mapping_variable'] = click_and_ack(d, 'cmd-mapping-variable')
+        r['kp_refused'] = click_and_ack(d, 'cmd-kp')  # k_p under the variable mapping: wrong state
+        r['shown_state'] = {k: text(d, k) for k in ('st-link', 'st-precontact', 'st-abort', 'st-ks', 'st-kp', 'st-mapping')}
+        d.save_screenshot(a.shots + '/operator-commands.png')
+
+        d.get(a.url + '/experimenter')
+        wait('the experimenter page', lambda: text(d, 'conn') == 'master live')
+        p = d.find_element(By.ID, 'participant')
+        p.clear()
+        p.send_keys('browser-test')
+        s = d.find_element(By.ID, 'seed')
+        s.clear()
+        s.send_keys('7')
+        d.find_element(By.ID, 'session-start').click()
+        wait('the session open', lambda: text(d, 'session-status').startswith('open'), 30)
+        Select(d.find_element(By.ID, 't-object')).select_by_visible_text('tennis-ball')
+        Select(d.find_element(By.ID, 't-answer')).select_by_visible_text('tennis-ball')
+        d.find_element(By.ID, 'trial-record').click()
+        wait('trial 1 recorded', lambda: text(d, 'trial-status').startswith('trial 1 recorded'), 30)
+        r['trial_status'] = text(d, 'trial-status')
+        d.save_screenshot(a.shots + '/experimenter.png')
+        d.find_element(By.ID, 'session-end').click()
+        wait('the session ended', lambda: 'session ended' in text(d, 'log'), 30)
+        r['browser_log'] = [e['message'] for e in d.get_log('browser')]
+    finally:
+        d.quit()
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--url', required=True)
+    ap.add_argument('--shots', required=True)
+    ap.add_argument('--out', required=True)
+    ap.add_argument('--readings', type=int, default=20)
+    a = ap.parse_args()
+    r = {}
+    code = 0
+    try:
+        run(a, r)
+    except Exception as e:  # the suite prints it; any failure of a step is a failed test
+        r['error'] = '%s: %s' % (type(e).__name__, e)
+        code = 1
+    with open(a.out, 'w') as f:
+        json.dump(r, f, indent=1)
+    print(json.dumps(r)[:4000])
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())
