@@ -8,6 +8,7 @@ PACKAGES=(
   libboost-dev rt-tests can-utils gnuplot-nox umockdev libumockdev-dev iproute2
   qemu-system-x86 busybox-static cpio
   psignifit
+  nlohmann-json3-dev chromium chromium-driver python3-selenium
 )
 missing=()
 for p in "${PACKAGES[@]}"; do
