@@ -96,6 +96,7 @@ tools.test_link_relay         := udp-relay
 tools.test_rt_latency_format  := teleop-latency
 tools.test_ipc_telemetry_tool := teleop-telemetry
 tools.test_sys_ctl            := teleopd teleop-ctl
+tools.test_experiment_run     := teleop-experiment
 
 # ---- discovery --------------------------------------------------------------------------------
 SRC_ROOTS   := rt drivers control ipc tools tests

@@ -6,7 +6,7 @@
 
 namespace teleop::experiment {
 
-const std::vector<std::string>& trial_columns() {
+const std::vector<std::string>& model_row_columns() {
     static const std::vector<std::string> c{"experiment", "source", "participant", "mapping", "object", "phase",
                                             "trial", "reference_kp", "delta_kp", "comparison_interval", "answer",
                                             "correct", "grasps", "time_s", "kp_deg_per_m", "ks_paper", "felt_km",
@@ -38,7 +38,7 @@ bool write_trials(const std::string& path, const std::vector<TrialRow>& rows, st
         *error = "cannot write " + path;
         return false;
     }
-    for (std::size_t i = 0; i < trial_columns().size(); ++i) f << (i ? "," : "") << trial_columns()[i];
+    for (std::size_t i = 0; i < model_row_columns().size(); ++i) f << (i ? "," : "") << model_row_columns()[i];
     f << '\n';
     for (const TrialRow& r : rows) f << csv_row(r) << '\n';
     return static_cast<bool>(f);
@@ -69,7 +69,7 @@ bool read_trials(const std::string& path, std::vector<TrialRow>* rows, std::stri
     const std::vector<std::string> head = split(line);
     std::map<std::string, std::size_t> at;
     for (std::size_t i = 0; i < head.size(); ++i) at[head[i]] = i;
-    for (const std::string& c : trial_columns())
+    for (const std::string& c : model_row_columns())
         if (!at.count(c)) {
             *error = path + ": no column '" + c + "'";
             return false;

@@ -32,7 +32,7 @@ struct TrialRow {
     double percept = 0;       // the model's decision variable (a real participant leaves it 0)
 };
 
-const std::vector<std::string>& trial_columns();
+const std::vector<std::string>& model_row_columns();
 std::string csv_row(const TrialRow& r);
 bool write_trials(const std::string& path, const std::vector<TrialRow>& rows, std::string* error);
 bool read_trials(const std::string& path, std::vector<TrialRow>* rows, std::string* error);

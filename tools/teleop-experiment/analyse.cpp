@@ -3,12 +3,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
 
 #include "tools/experiment/psychometric.hpp"
+#include "tools/experiment/session_io.hpp"
 #include "tools/experiment/staircase.hpp"
 #include "tools/experiment/stats.hpp"
 #include "tools/teleop-experiment/plots.hpp"
@@ -20,7 +22,7 @@ using namespace experiment;
 
 namespace {
 
-bool exists(const std::string& p) { return std::ifstream(p).good(); }
+bool exists(const std::string& p) { return std::filesystem::exists(p); }
 
 std::vector<TrialRow> select(const std::vector<TrialRow>& rows, const std::string& experiment, const std::string& phase) {
     std::vector<TrialRow> out;
@@ -169,8 +171,9 @@ FeltTable felt_table(const std::string& path, const std::string& condition) {
 
 bool analyse(const std::string& dir, Summary* sum, std::string* error) {
     std::vector<TrialRow> rig, large, sweep;
-    if (!read_trials(dir + "/trials.csv", &rig, error)) return false;
-    if (exists(dir + "/trials_large.csv") && !read_trials(dir + "/trials_large.csv", &large, error)) return false;
+    // the session records (the station's format: simulated and real participants alike)
+    if (!read_sessions(dir + "/sessions-rig", &rig, error)) return false;
+    if (exists(dir + "/sessions-large") && !read_sessions(dir + "/sessions-large", &large, error)) return false;
     if (exists(dir + "/trials_sweep.csv") && !read_trials(dir + "/trials_sweep.csv", &sweep, error)) return false;
     {
         std::ifstream p(dir + "/params.txt");

@@ -10,8 +10,10 @@
 
 namespace teleop::experiment_tool {
 
-// dir holds trials.csv (required), and when present trials_large.csv, felt.csv, sweep.csv and
-// params.txt (the run's `key: value` lines, e.g. the fitted σ). Returns false with *error.
+// dir holds sessions-rig/ (required: one session record per participant, the station's format,
+// tools/experiment/session_record.hpp), and when present sessions-large/, felt.csv,
+// trials_sweep.csv and params.txt (the run's `key: value` lines, e.g. the fitted σ). A real
+// study's sessions copied into DIR/sessions-rig/ are analysed the same way. False with *error.
 bool analyse(const std::string& dir, experiment::Summary* summary, std::string* error);
 
 }  // namespace teleop::experiment_tool

@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "tools/experiment/session_io.hpp"
 #include "tools/experiment/stats.hpp"
 #include "tools/teleop-experiment/pool.hpp"
 #include "tools/teleop-experiment/runs.hpp"
@@ -63,7 +64,8 @@ std::vector<BankJob> bank_jobs(const RunOptions& o, const experiment::Participan
             for (int s = 0; s < (o.large > 0 ? 3 : 1) * o.bank_seeds; ++s)
                 jobs.push_back({"exp2", spec_of(o, obj, m, kReferenceKp, model.max_grasps, mix_seed(o.seed, 200, ++n)), ""});
     if (!o.sweeps) return jobs;
-    for (const Variant& v : kVariants)
+    for (const Variant& v : kVariants) {
+        if (v.delay_s > 0 && !o.delay_sweep) continue;
         for (const std::string& obj : kExp2Objects)
             for (int s = 0; s < o.bank_seeds; ++s) {
                 PresentationSpec p = spec_of(o, obj, Mapping::variable, kReferenceKp, 6, mix_seed(o.seed, 300, ++n));
@@ -73,6 +75,7 @@ std::vector<BankJob> bank_jobs(const RunOptions& o, const experiment::Participan
                 p.link_delay_s = v.delay_s;
                 jobs.push_back({v.name, p, ""});
             }
+    }
     return jobs;
 }
 
@@ -108,6 +111,18 @@ std::vector<BankJob> equal_ratio_jobs(const RunOptions& o, const FeltBank& exp2,
     std::snprintf(buf, sizeof buf, "R %.2f per neighbour: ", r);
     *note = buf + desc;
     return jobs;
+}
+
+// The sum of a job tag's numbers ("#failed N", "#presentations N") over the jobs' texts.
+long tagged(const std::vector<std::string>& outs, const char* tag) {
+    long n = 0;
+    const std::string t = std::string("#") + tag + " ";
+    for (const std::string& o : outs) {
+        std::istringstream in(o);
+        for (std::string line; std::getline(in, line);)
+            if (line.rfind(t, 0) == 0) n += std::atol(line.c_str() + t.size());
+    }
+    return n;
 }
 
 // A job's text without its "#sim" line (the felt CSV holds only rows).
@@ -146,6 +161,7 @@ bool run_experiments(const RunOptions& o, std::string* error) {
     live.seed = o.seed;
     live.staircase.reference_kp = kReferenceKp;
     live.staircase.max = kMaxDelta;
+    live.staircase.start = o.staircase_start;
     std::ostringstream params;
     const std::string scratch = o.out + "/.jobs";
     mkdir(scratch.c_str(), 0755);
@@ -164,9 +180,10 @@ bool run_experiments(const RunOptions& o, std::string* error) {
     }
     const double bank_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const auto [bank_sim, bank_cpu] = sim_seconds(outs);
+    const long bank_failed = tagged(outs, "failed");
     params << "bank_presentations: " << jobs.size() << "\nbank_sim_s: " << bank_sim << "\nbank_cpu_s: " << bank_cpu
            << "\nbank_wall_s: " << bank_wall << " (" << o.jobs << " workers)\nrig_sim_s_per_cpu_s: " << bank_sim / bank_cpu
-           << "\nrig_sim_s_per_wall_s: " << bank_sim / bank_wall << "\n";
+           << "\nrig_sim_s_per_wall_s: " << bank_sim / bank_wall << "\nbank_presentations_failed: " << bank_failed << "\n";
 
     // 2. σ on Exp. 1 only
     std::vector<std::pair<std::vector<double>, std::vector<double>>> pairs;
@@ -204,9 +221,12 @@ bool run_experiments(const RunOptions& o, std::string* error) {
     }, scratch, error);
     if (outs.empty() && total > 0) return false;
     std::string trials;
-    for (const std::string& c : experiment::trial_columns()) trials += (trials.empty() ? "" : ",") + c;
+    for (const std::string& c : experiment::model_row_columns()) trials += (trials.empty() ? "" : ",") + c;
     trials += "\n";
-    for (int j = 0; j < n1 + n2; ++j) trials += outs[static_cast<std::size_t>(j)];
+    for (int j = 0; j < n1 + n2; ++j) trials += rows_only(outs[static_cast<std::size_t>(j)]);
+    const std::vector<std::string> live_outs(outs.begin(), outs.begin() + n1 + n2);
+    params << "live_presentations: " << tagged(live_outs, "presentations") << "\nlive_presentations_failed: "
+           << tagged(live_outs, "failed") << "\n";
     for (int j = n1 + n2; j < total; ++j) {
         add_to_banks(outs[static_cast<std::size_t>(j)], &banks);
         felt += rows_only(outs[static_cast<std::size_t>(j)]);
@@ -230,12 +250,22 @@ bool run_experiments(const RunOptions& o, std::string* error) {
         };
         add("alpha=0 (constant)", banks["exp2"], "constant");
         add("alpha=1.5 C=-200 (Eq. 14)", banks["exp2"], "variable");
-        for (const Variant& v : kVariants) add(v.name, banks[v.name], "variable");
+        for (const Variant& v : kVariants)
+            if (banks.count(v.name)) add(v.name, banks[v.name], "variable");
         if (banks.count("equal-ratio")) add("equal-ratio", banks["equal-ratio"], "equal-ratio");
     }
     params << "seed: " << o.seed << "\n";
-    if (!write_text(o.out + "/felt.csv", felt) || !write_text(o.out + "/trials.csv", trials) ||
-        !experiment::write_trials(o.out + "/trials_large.csv", large, error) ||
+    // the per-trial record: the station's session format (what the analysis reads), and the
+    // model's own rows beside it (grasps, felt K_m, percepts)
+    std::vector<TrialRow> rig;
+    if (!write_text(o.out + "/trials_model.csv", trials) || !experiment::read_trials(o.out + "/trials_model.csv", &rig, error) ||
+        !experiment::write_sessions(o.out + "/sessions-rig", rig, o.seed, error) ||
+        !experiment::write_sessions(o.out + "/sessions-large", large, o.seed, error)) {
+        if (error->empty()) *error = "cannot write the results in " + o.out;
+        return false;
+    }
+    if (!write_text(o.out + "/felt.csv", felt) ||
+        !experiment::write_trials(o.out + "/trials_model_large.csv", large, error) ||
         !experiment::write_trials(o.out + "/trials_sweep.csv", sweep, error) || !write_text(o.out + "/params.txt", params.str())) {
         if (error->empty()) *error = "cannot write the results in " + o.out;
         return false;

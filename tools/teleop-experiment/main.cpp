@@ -2,6 +2,7 @@
 // stack in lockstep (issue 11 §3-5; docs/experiments.md).
 //   teleop-experiment exp1|exp2|all [--participants N] [--large N] [--seed S] [--out DIR]
 //                     [--jobs W] [--bank-seeds N] [--no-sweeps] [--sigma X] [--objects FILE]
+//                     [--staircase-start DELTA_KP] [--delay-sweep]
 //   teleop-experiment analyse [--out DIR]
 #include <chrono>
 #include <cmath>
@@ -24,7 +25,8 @@ namespace {
 int usage() {
     std::fprintf(stderr,
                  "usage: teleop-experiment exp1|exp2|all|analyse [--participants N] [--large N] [--seed S]\n"
-                 "       [--out DIR] [--jobs W] [--bank-seeds N] [--no-sweeps] [--sigma X] [--objects FILE]\n");
+                 "       [--out DIR] [--jobs W] [--bank-seeds N] [--no-sweeps] [--sigma X] [--objects FILE]\n"
+                 "       [--staircase-start DELTA_KP] [--delay-sweep]\n");
     return 64;
 }
 
@@ -63,7 +65,9 @@ int main(int argc, char** argv) {
         else if (a == "--jobs") o.jobs = static_cast<int>(value(1, 256));
         else if (a == "--bank-seeds") o.bank_seeds = static_cast<int>(value(1, 100));
         else if (a == "--sigma") o.sigma = value(0, 10);
+        else if (a == "--staircase-start") o.staircase_start = value(0, 560);
         else if (a == "--no-sweeps") o.sweeps = false;
+        else if (a == "--delay-sweep") o.delay_sweep = true;
         else if (a == "--out" && i + 1 < argc) o.out = argv[++i];
         else if (a == "--objects" && i + 1 < argc) o.objects_file = argv[++i];
         else {
@@ -91,6 +95,6 @@ int main(int argc, char** argv) {
     sum.add("run_cpu_s", cpu(self) + cpu(kids), 1);
     sum.write(o.out + "/summary.txt");
     sum.print(stdout);
-    std::printf("(trials: %s/trials.csv, summary: %s/summary.txt)\n", o.out.c_str(), o.out.c_str());
+    std::printf("(sessions: %s/sessions-rig/, model rows: %s/trials_model.csv, summary: %s/summary.txt)\n", o.out.c_str(), o.out.c_str(), o.out.c_str());
     return 0;
 }

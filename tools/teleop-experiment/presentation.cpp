@@ -48,7 +48,7 @@ PresentationResult present(const PresentationSpec& spec) {
     }
     rt::LockstepRunner runner(spec.seed * 7919u + 42u);
     rig.add_loops(runner);
-    const world::RigRunStats st = rig.run(runner, 120 * rt::kSecond, {}, 100 * rt::kMillisecond);
+    const world::RigRunStats st = rig.run(runner, 60 * rt::kSecond, {}, 100 * rt::kMillisecond);
     out.sim_s = st.simulated_s;
     out.cpu_s = st.cpu_s;
     const world::DemoOperator& op = rig.demo();

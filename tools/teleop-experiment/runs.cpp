@@ -34,7 +34,7 @@ std::string record_job(const BankJob& job) {
         std::fprintf(stderr, "teleop-experiment: %s %s %s k_p %.0f seed %u: %s (left out of the bank)\n",
                      job.condition.c_str(), job.spec.object.c_str(), to_string(job.spec.mapping),
                      job.spec.kp_deg_per_m, job.spec.seed, r.error.c_str());
-        return "";
+        return "#failed 1\n";
     }
     for (std::size_t i = 0; i < r.squeezes.size(); ++i) {
         const Squeeze& s = r.squeezes[i];
@@ -87,8 +87,8 @@ std::string rows_csv(const std::vector<TrialRow>& rows) {
 }
 
 // A presentation on the full stack for a live participant: its own seed for each call.
-experiment::Present live_present(const LiveConfig& c, unsigned stream, int participant, int* counter) {
-    return [&c, stream, participant, counter](const Stimulus& s) {
+experiment::Present live_present(const LiveConfig& c, unsigned stream, int participant, int* counter, int* failed) {
+    return [&c, stream, participant, counter, failed](const Stimulus& s) {
         PresentationSpec p;
         p.object = s.object;
         p.objects_file = c.objects_file;
@@ -101,6 +101,7 @@ experiment::Present live_present(const LiveConfig& c, unsigned stream, int parti
         out.ok = r.done;
         out.kp_deg_per_m = r.kp_deg_per_m;
         out.ks_paper = r.ks_paper;
+        if (!r.done) ++*failed;
         if (!r.done)
             std::fprintf(stderr, "teleop-experiment: participant %d %s %s: %s\n", participant, s.object.c_str(),
                          s.mapping.c_str(), r.error.c_str());
@@ -139,18 +140,20 @@ std::vector<TrialRow> exp2_for(Participant& p, const LiveConfig& c, int particip
 
 std::string live_exp1(const LiveConfig& c, int participant) {
     Participant p(c.model, mix_seed(c.seed, 1, static_cast<unsigned>(participant)));
-    int counter = 0;
-    return rows_csv(exp1_for(p, c, participant, live_present(c, 1, participant, &counter), "rig"));
+    int counter = 0, failed = 0;
+    const std::string rows = rows_csv(exp1_for(p, c, participant, live_present(c, 1, participant, &counter, &failed), "rig"));
+    return rows + "#failed " + std::to_string(failed) + "\n#presentations " + std::to_string(counter) + "\n";
 }
 
 std::string live_exp2(const LiveConfig& c, int participant) {
     // the same person as in Exp. 1 (same noise stream seed), a new session
     Participant p(c.model, mix_seed(c.seed, 2, static_cast<unsigned>(participant)));
-    int counter = 0;
+    int counter = 0, failed = 0;
     // each participant ran both mappings; half start with each (the paper does not say which first)
     std::vector<std::string> m{"variable", "constant"};
     if (participant % 2 == 0) std::swap(m[0], m[1]);
-    return rows_csv(exp2_for(p, c, participant, live_present(c, 2, participant, &counter), "rig", m));
+    const std::string rows = rows_csv(exp2_for(p, c, participant, live_present(c, 2, participant, &counter, &failed), "rig", m));
+    return rows + "#failed " + std::to_string(failed) + "\n#presentations " + std::to_string(counter) + "\n";
 }
 
 std::vector<TrialRow> bank_exp1(const FeltBank& bank, const LiveConfig& c, int first, int n) {
