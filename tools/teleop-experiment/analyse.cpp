@@ -1,6 +1,7 @@
 #include "tools/teleop-experiment/analyse.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -139,10 +140,18 @@ Exp2 exp2_stats(const std::vector<TrialRow>& all, const std::string& mapping) {
     return e;
 }
 
-std::string key_name(std::string s) {
-    for (char& c : s)
-        if (c == '-' || c == ' ' || c == '=' || c == '.') c = '_';
-    return s;
+// A summary key from a name: letters and digits kept, a minus before a digit spelled "m",
+// anything else one underscore ("C=-400" -> "C_m400", "alpha=1.5 C=-200 (Eq. 14)" -> ...).
+std::string key_name(const std::string& s) {
+    std::string k;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+        const char c = s[i];
+        if (std::isalnum(static_cast<unsigned char>(c))) k += c;
+        else if (c == '-' && i + 1 < s.size() && std::isdigit(static_cast<unsigned char>(s[i + 1])) && (k.empty() || k.back() == '_')) k += 'm';
+        else if (!k.empty() && k.back() != '_') k += '_';
+    }
+    while (!k.empty() && k.back() == '_') k.pop_back();
+    return k;
 }
 
 // ---- felt K_m ------------------------------------------------------------------------------------
