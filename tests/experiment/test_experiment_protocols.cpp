@@ -9,6 +9,7 @@
 #include "tools/experiment/bank.hpp"
 #include "tools/experiment/protocols.hpp"
 #include "tools/experiment/record.hpp"
+#include "tools/experiment/session_io.hpp"
 #include "tools/experiment/stats.hpp"
 #include "tests/support/cmocka.hpp"
 
@@ -189,6 +190,47 @@ void record_round_trip(void**) {
     std::remove(path);
 }
 
+// The simulated rows in the station's session record and back: what the analysis needs survives.
+void session_record_round_trip(void**) {
+    Synthetic rig;
+    Participant p({0.3}, 13);
+    std::vector<TrialRow> rows = run_exp1(p, "ocean", {}, [&](const Stimulus& s) { return rig(s); }, {7, "rig", 5});
+    const std::size_t n1 = rows.size();
+    for (const TrialRow& r : run_exp2(p, "constant", {"doll", "ocean", "tennis", "egg"}, {}, [&](const Stimulus& s) { return rig(s); }, {7, "rig", 6}))
+        rows.push_back(r);
+    char dir[] = "/tmp/teleop-sessions-XXXXXX";
+    assert_non_null(mkdtemp(dir));
+    std::string error;
+    assert_true(write_sessions(std::string(dir) + "/s", rows, 1, &error));
+    std::vector<TrialRow> back;
+    assert_true(read_sessions(std::string(dir) + "/s", &back, &error));
+    assert_int_equal(back.size(), rows.size());
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+        const TrialRow &a = rows[i], &b = back[i];
+        assert_int_equal(b.participant, 7);
+        assert_string_equal(a.phase.c_str(), b.phase.c_str());
+        assert_string_equal(a.object.c_str(), b.object.c_str());
+        assert_string_equal(a.mapping.c_str(), b.mapping.c_str());
+        assert_int_equal(a.correct, b.correct);
+        assert_true(std::fabs(a.time_s - b.time_s) < 1e-6);
+        if (i < n1) {
+            assert_true(a.delta_kp == b.delta_kp && a.reference_kp == b.reference_kp);
+            assert_int_equal(a.comparison_interval, b.comparison_interval);
+            assert_string_equal(a.answer.c_str(), b.answer.c_str());
+        } else {
+            assert_string_equal(a.answer.c_str(), b.answer.c_str());
+        }
+    }
+    // a file that is not a session record is refused, naming it
+    std::FILE* f = std::fopen((std::string(dir) + "/s/p0007/trials.csv").c_str(), "w");
+    std::fprintf(f, "trial,experiment\n1,exp1\n");
+    std::fclose(f);
+    assert_false(read_sessions(std::string(dir) + "/s", &back, &error));
+    std::printf("%s\n", error.c_str());
+    assert_true(error.find("header") != std::string::npos);
+    std::system((std::string("rm -rf ") + dir).c_str());
+}
+
 }  // namespace
 
 int main() {
@@ -196,6 +238,6 @@ int main() {
         cmocka_unit_test(staircase_rules), cmocka_unit_test(exp1_every_trial_by_the_rules),
         cmocka_unit_test(exp2_training_then_five_trials), cmocka_unit_test(noiseless_participant),
         cmocka_unit_test(sigma_fit_recovers_the_closed_form), cmocka_unit_test(bank_draws_recorded_runs),
-        cmocka_unit_test(record_round_trip)};
+        cmocka_unit_test(record_round_trip), cmocka_unit_test(session_record_round_trip)};
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

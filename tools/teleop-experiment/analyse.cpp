@@ -241,6 +241,8 @@ bool analyse(const std::string& dir, Summary* sum, std::string* error) {
     const Exp1 l1 = exp1_stats(large);
     if (l1.staircases > 0) {
         sum->add("exp1_large_participants", std::to_string(l1.participants));
+        sum->add("exp1_large_staircases_converged", std::to_string(l1.converged) + " of " + std::to_string(l1.staircases));
+        sum->add("exp1_large_staircase_rule_violations", std::to_string(l1.violations));
         sum->add("exp1_large_kmrc_mean", l1.kmrc_mean);
         const auto at = l1.per_delta.find(280);
         if (at != l1.per_delta.end()) {
