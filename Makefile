@@ -55,6 +55,7 @@ deps.drivers/falcon         := drivers/usb rt
 deps.drivers/falcon_emu     := drivers/falcon
 deps.tools/common           := ipc
 deps.tests/support          :=
+deps.tools/experiment       :=
 # programs
 deps.rt/teleopd             := rt/app rt/world
 deps.tools/bench-can        := drivers/hand_emu
@@ -72,6 +73,8 @@ deps.tools/udp-relay        := ipc/link
 deps.tools/teleop-ctl       := ipc control rt/config
 deps.tools/teleop-hand-emu  := drivers/hand_emu
 deps.tools/teleop-soak      := rt/world tests/support
+deps.tools/teleop-experiment := tools/experiment rt/world
+deps.tools/teleop-station   := ipc control
 # test directories (each suite also links tests/support and -lcmocka)
 deps.tests/rt               := rt
 deps.tests/rt/config        := rt/config
@@ -86,6 +89,7 @@ deps.tests/system           := rt/world tools/common
 deps.tests/tools            :=
 deps.tests/rt-tier          := drivers/hand_emu
 deps.tests/world            := rt/world
+deps.tests/experiment       := tools/experiment
 
 # ---- programs a suite runs ----------------------------------------------------------------------
 # Built (default variant, which is what every variant's suite runs) before the suite, in every variant.
@@ -95,6 +99,7 @@ tools.test_rt_latency_format  := teleop-latency
 tools.test_ipc_telemetry_tool := teleop-telemetry
 tools.test_sys_ctl            := teleopd teleop-ctl
 tools.test_ipc_command_access := teleop-ctl
+tools.test_experiment_run     := teleop-experiment
 
 # ---- discovery --------------------------------------------------------------------------------
 SRC_ROOTS   := rt drivers control ipc tools tests
@@ -175,7 +180,7 @@ TSAN_TESTS  := $(addprefix build/tsan/tests/,$(MT_SUITES))
 -include $(shell find build -name '*.d' 2>/dev/null)
 
 # ---- goals ------------------------------------------------------------------------------------
-.PHONY: all deps layers test test-default test-asan test-tsan bench latency demo clean install list suite
+.PHONY: all deps layers test test-default test-asan test-tsan bench latency demo experiments clean install list suite
 
 all: $(BINS) $(TESTS)
 
@@ -229,6 +234,12 @@ DEMO_BINS := build/bin/teleopd build/bin/teleop-telemetry build/bin/teleop-plot 
 demo: deps
 	@$(MAKE) --no-print-directory $(DEMO_BINS)
 	@build/bin/teleop-demo
+
+# The paper's Exp. 1 and Exp. 2 with simulated participants on the full stack (docs/experiments.md).
+experiments: deps
+	@$(MAKE) --no-print-directory build/bin/teleop-experiment
+	@start=$$(date +%s); build/bin/teleop-experiment all --participants 10 --large 200 --seed 1 --out build/experiments && \
+	  echo "make experiments: $$(( $$(date +%s) - start )) s (results in build/experiments/)"
 
 # Install for the rig (docs/deploy.md): PREFIX for programs and docs, DESTDIR for staging.
 PREFIX  ?= /usr/local
