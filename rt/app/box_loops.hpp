@@ -1,5 +1,6 @@
-// How a box describes its loops: every loop of both boxes ticks at the 1 kHz of §3.1 (the period
-// below is the one home of that rate), described once as an rt::StepLoop for either runner, and
+// How a box describes its loops: every loop of both boxes ticks at one period, the 1 kHz of §3.1
+// unless `rt.period_us` says otherwise (only a machine that cannot run 1 kHz loops, the rt tier
+// under software emulation, docs/rt-tier.md), described once as an rt::StepLoop for either runner;
 // the control core's tick-counted times are derived from that period at wiring time.
 #pragma once
 
@@ -9,22 +10,26 @@
 
 namespace teleop::app {
 
-inline constexpr rt::Nanos kTickPeriod = rt::kMillisecond;
+// The one home of the box's loop period.
+inline rt::Nanos tick_period(const config::RtSettings& r) {
+    return static_cast<rt::Nanos>(r.period_us) * rt::kMicrosecond;
+}
 
-inline rt::StepLoop box_loop(rt::Step* step, const char* name, const config::LoopRt& r) {
+inline rt::StepLoop box_loop(rt::Step* step, const char* name, const config::RtSettings& rt,
+                             const config::LoopRt& r) {
     rt::StepLoop l;
     l.step = step;
     l.config.name = name;
-    l.config.period = kTickPeriod;
+    l.config.period = tick_period(rt);
     l.config.priority = r.priority;
     l.config.cpu = r.cpu;
     return l;
 }
 
 // `c` with the tick rate of the loops that feed the estimator and run the pre-contact.
-inline control::ControlConfig at_tick_rate(control::ControlConfig c) {
-    c.estimator.tick_rate_hz = rt::rate_hz(kTickPeriod);
-    c.precontact.tick_rate_hz = rt::rate_hz(kTickPeriod);
+inline control::ControlConfig at_tick_rate(control::ControlConfig c, const config::RtSettings& rt) {
+    c.estimator.tick_rate_hz = rt::rate_hz(tick_period(rt));
+    c.precontact.tick_rate_hz = rt::rate_hz(tick_period(rt));
     return c;
 }
 

@@ -39,7 +39,7 @@ std::unique_ptr<MasterApp> MasterApp::create(const config::TeleopConfig& cfg, Ma
     if (!make_link(cfg, opt.datagram, opt.nonce_seed, &app->link_, error)) return nullptr;
 
     MasterControlConfig mc;
-    mc.control = at_tick_rate(cfg.control);
+    mc.control = at_tick_rate(cfg.control, cfg.rt);
     mc.variable_mapping = cfg.mapping == config::Mapping::kVariable;
     DeviceClock& clock = opt.clock != nullptr ? *opt.clock : app->loop_time_;
     app->falcon_io_ = std::make_unique<FalconIo>(*app->driver_, clock, app->grip_, app->force_);
@@ -54,8 +54,8 @@ std::string MasterApp::start() { return driver_->start(); }
 std::vector<rt::StepLoop> MasterApp::loops() {
     const config::RtSettings& r = cfg_.rt;
     return {
-        box_loop(falcon_io_.get(), "falcon-io", r.io),
-        box_loop(commanded_.get(), "master-link", r.link),
+        box_loop(falcon_io_.get(), "falcon-io", r, r.io),
+        box_loop(commanded_.get(), "master-link", r, r.link),
     };
 }
 

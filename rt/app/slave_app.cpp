@@ -32,7 +32,7 @@ std::unique_ptr<SlaveApp> SlaveApp::create(const config::TeleopConfig& cfg, Slav
     if (!make_link(cfg, opt.datagram, opt.nonce_seed, &app->link_, error)) return nullptr;
 
     SlaveControlConfig scc;
-    scc.control = at_tick_rate(cfg.control);
+    scc.control = at_tick_rate(cfg.control, cfg.rt);
     scc.finger_lever_m = cfg.finger_lever_m;
     DeviceClock& clock = opt.clock != nullptr ? *opt.clock : app->loop_time_;
     app->hand_io_ = std::make_unique<HandIo>(*app->hand_, clock, app->hand_samples_, app->setpoints_);
@@ -49,9 +49,9 @@ std::string SlaveApp::start() { return hand_->start(); }
 std::vector<rt::StepLoop> SlaveApp::loops() {
     const config::RtSettings& r = cfg_.rt;
     return {
-        box_loop(commanded_io_.get(), "hand-io", r.io),
-        box_loop(control_.get(), "slave-link", r.link),
-        box_loop(estimator_.get(), "estimator", r.estimator),
+        box_loop(commanded_io_.get(), "hand-io", r, r.io),
+        box_loop(control_.get(), "slave-link", r, r.link),
+        box_loop(estimator_.get(), "estimator", r, r.estimator),
     };
 }
 
@@ -87,7 +87,7 @@ void SlaveApp::shutdown(const rt::RtPlan& plan, rt::Step* device_loop) noexcept 
     // (with an emulated world, the world's chain runs in that loop: rt/world/chain.hpp).
     rt::Step& io = device_loop != nullptr ? *device_loop : static_cast<rt::Step&>(*hand_io_);
     HoldThenIdle seq(io, hand_samples_, setpoints_);
-    rt::StepLoop l = box_loop(&seq, "hand-shutdown", cfg_.rt.io);
+    rt::StepLoop l = box_loop(&seq, "hand-shutdown", cfg_.rt, cfg_.rt.io);
     l.config.max_ticks = HoldThenIdle::kHoldTicks + HoldThenIdle::kIdleTicks;
     rt::PeriodicRunner runner(plan);
     runner.add(*l.step, l.config);

@@ -11,7 +11,7 @@ namespace teleop::app {
 control::FingerGuardConfig hand_guard_config(const SlaveControlConfig& cfg) noexcept {
     const control::ForceConfig& force = cfg.control.force;
     control::FingerGuardConfig g;
-    g.tick_s = 1e-3;  // the control loop's period
+    g.tick_s = 1.0 / cfg.control.precontact.tick_rate_hz;  // the control loop's period (app::at_tick_rate)
     for (int d = 0; d < kAxes; ++d) {
         const auto u = static_cast<std::size_t>(d);
         const bool spread = d == barrett::kSpreadDigit;

@@ -49,6 +49,7 @@ struct RtSettings {
     LoopRt estimator{70, 3};
     LoopRt telemetry{0, -1};
     std::uint32_t stall_trip_ms = 500;  // the rate supervisor trips on a gap between ticks this long
+    std::uint32_t period_us = 1000;     // every box loop's period: 1 kHz (§3.1); longer only under emulation
 };
 
 struct LinkSettings {

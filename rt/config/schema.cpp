@@ -81,6 +81,9 @@ std::vector<Spec> schema(TeleopConfig& c) {
         loop("rt.telemetry.priority", &c.rt.telemetry.priority, false),
         loop("rt.telemetry.cpu", &c.rt.telemetry.cpu, true),
         u32("rt.stall_trip_ms", &c.rt.stall_trip_ms, 20, 60000),
+        // Never shorter than the 1 ms of §3.1 (the hand's CAN schedule fills 1 Mbit/s at 1 kHz,
+        // docs/can-schedule.md); at most 10 ms, where the emulated Falcon's step still integrates.
+        u32("rt.period_us", &c.rt.period_us, 1000, 10000),
 
         Spec{"telemetry.name", Type::kString, &c.telemetry_name},
         Spec{"can.log_file", Type::kPath, &c.can_log_file},

@@ -121,7 +121,7 @@ void DemoOperator::finish_trial(const MasterView& v, bool timed_out) noexcept {
 }
 
 OperatorAction DemoOperator::tick(const MasterView& v) noexcept {
-    const double dt = 1e-3;
+    const double dt = cfg_.tick_s;
     t_ += dt;
     t_phase_ += dt;
     OperatorAction out;

@@ -39,6 +39,7 @@ struct DemoOperatorConfig {
     double open_angle = 0.35;     // rad: the hand is open again (objects touch from 0.45 rad)
     double kp_settle_s = 0.6;     // wait after k_p is decided (the ramp is 0.5 s)
     double timeout_s = 40.0;      // per trial: give up, record it as failed
+    double tick_s = 1e-3;         // s between two tick() calls: the master's loop period (rt.period_us)
     int precontact_attempts = 3;  // an aborted pre-contact is tried again, up to this many in all
 };
 

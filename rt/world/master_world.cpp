@@ -1,5 +1,7 @@
 #include "rt/world/master_world.hpp"
 
+#include "rt/app/box_loops.hpp"
+
 namespace teleop::world {
 
 std::unique_ptr<MasterWorld> MasterWorld::create(const config::TeleopConfig& cfg, DemoOperatorConfig demo,
@@ -11,6 +13,7 @@ std::unique_ptr<MasterWorld> MasterWorld::create(const config::TeleopConfig& cfg
     if (cfg.emulation.op == config::Operator::kExp2) {
         demo.button_of = app::MasterControlConfig{}.button_of;  // the station's buttons (docs/mapping.md)
         demo.trials = cfg.emulation.trials;
+        demo.tick_s = rt::to_seconds(app::tick_period(cfg.rt));
         w->operator_ = std::make_unique<DemoOperator>(demo);
     }
     return w;

@@ -1,0 +1,49 @@
+// rt.period_us: both boxes with every loop at 5 ms (200 Hz, what the rt tier runs under software
+// emulation, docs/rt-tier.md) in lockstep. The loops take the period, and what is counted in ticks
+// follows it: the scripted operator's clock, the finger guard's rate limit, the control core's
+// tick rate; the caps hold. Not asserted, printed: the Exp. 2 trial's outcome. At 200 Hz the
+// pre-contact does not complete (the contact filter and the estimator count ticks tuned at 1 kHz:
+// the true pre-contact force went to 2.65 N over its 2 N cap and the pre-contact aborted, December
+// 2026), which is why the period is for the rt tier's link checks only (docs/config.md).
+#include <cstdio>
+
+#include "tests/system/sys_rig.hpp"
+#include "tests/support/cmocka.hpp"
+
+using namespace teleop;
+
+static void loops_at_200_hz(void**) {
+    sys_test::Rig rig;
+    const bool built = rig.build(R"(["tennis-ball"])", 1, "period_us = 5000\n", "period_us = 5000\n");
+    if (!built) std::fprintf(stderr, "build: %s\n", rig.error.c_str());
+    assert_true(built);
+    for (const auto& l : rig.boxes.master_loops()) assert_int_equal(l.config.period, 5 * rt::kMillisecond);
+    for (const auto& l : rig.boxes.slave_loops()) assert_int_equal(l.config.period, 5 * rt::kMillisecond);
+
+    const bool done = rig.run(60 * rt::kSecond);
+    const world::DemoOperator& op = rig.boxes.demo();
+    const auto& m = rig.monitor;
+    std::printf("operator: %s after %.1f s, %d trials\n", op.phase_name(), rt::to_seconds(rig.runner.clock().now()),
+                op.trials_done());
+    assert_true(done);
+    assert_int_equal(op.trials_done(), 1);
+    const world::TrialResult& r = op.result(0);
+    const double now_s = rt::to_seconds(rig.runner.clock().now());
+    std::printf("trial: %s pc=%s K_s=%.1f k_p=%.0f deg/m squeezes=%d %.1f-%.1f s; max finger %.2f N (pre-contact "
+                "%.2f N true), max F_m %.2f N\n",
+                r.done ? "done" : "TIMEOUT", control::to_string(r.precontact), r.ks_paper, r.k_p / control::kRadPerDeg,
+                r.squeezes, r.t_start, r.t_end, m.max_finger_force, m.max_true_precontact_force, m.max_f_m);
+    // the operator's clock is the loops' (5 ms a tick), not 1 ms a tick: its trial ended (done or
+    // at its 40 s time-out) a few seconds of virtual time before the script did
+    assert_true(r.t_end <= now_s);
+    assert_true(r.t_end > now_s - 10.0);
+    assert_true(m.max_finger_force < 7.0 + 0.5);  // the grasp cap (§3.3) with the 1 kHz suite's margin
+    assert_true(m.max_f_m <= 8.9);
+}
+
+int main() {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(loops_at_200_hz),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
