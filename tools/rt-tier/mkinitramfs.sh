@@ -8,12 +8,16 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 . "$here/kernel.env"
 out=$1
+# the package fetch-kernel.sh chose: the pinned one, or the fallback it announced
+[ -s "${RT_OUT:-build/rt}/kernel.selected" ] && . "${RT_OUT:-build/rt}/kernel.selected"
 root=${RT_OUT:-build/rt}/root
 kver=${RT_KERNEL_PKG#linux-image-}
 moddir=${RT_OUT:-build/rt}/kernel/lib/modules/$kver
 MODULES=(can can-raw can-dev vcan veth sch_netem virtio_blk virtio_pci)  # virtio: the results disk
 PROJECT_BINS=(build/bin/teleopd build/bin/teleop-hand-emu build/bin/teleop-telemetry build/bin/teleop-keygen
               build/bin/teleop-latency build/tests/test_rt_vcan)
+# RT_EXTRA_BINS: more of the project's programs, e.g. the benches for the profile suite
+PROJECT_BINS+=(${RT_EXTRA_BINS:-})
 HOST_BINS=(/usr/sbin/ip /usr/sbin/tc /usr/bin/candump /usr/bin/cangen /usr/bin/cyclictest)
 
 rm -rf "$root"
@@ -45,7 +49,7 @@ copy_with_libs() {  # $1 binary, $2 destination dir in the image
 for b in "${PROJECT_BINS[@]}"; do copy_with_libs "$b" /bin; done
 for b in "${HOST_BINS[@]}"; do copy_with_libs "$b" /usr/bin; done
 cp "$here/init" "$root/init"
-cp "$here"/vm-*.sh "$here"/*.toml "$root/rt/"
+cp "$here"/vm-*.sh "$here"/*.awk "$here"/*.toml "$root/rt/"
 cp "$here/../deploy/objects.toml" "$root/etc/teleop/objects.toml"
 chmod +x "$root/init"
 echo "$RT_KERNEL_PKG $RT_KERNEL_VERSION" > "$root/etc/rt-kernel"
