@@ -20,6 +20,7 @@ std::unique_ptr<SlaveApp> SlaveApp::create(const config::TeleopConfig& cfg, Slav
 
     barrett::HandConfig hc;
     hc.can_log_path = cfg.can_log_file;
+    hc.probe_timeout = static_cast<rt::Nanos>(cfg.hand_probe_timeout_ms) * rt::kMillisecond;
     can::Bus* bus = opt.bus;
     if (bus == nullptr) {
         auto sc = can::SocketCanBus::open(cfg.hand.can_interface, error);

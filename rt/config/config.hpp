@@ -95,6 +95,7 @@ struct TeleopConfig {
     control::ControlConfig control = control_defaults();
     std::string falcon_firmware;   // the user's Novint firmware file; "" = must already run
     double finger_lever_m = control::kFingerLeverM;  // joint torque -> fingertip force F_si = tau / lever
+    std::uint32_t hand_probe_timeout_ms = 5;  // slave start-up: wait this long for each puck id (LB3: 5 ms)
     Emulation emulation;
 };
 

@@ -59,6 +59,7 @@ std::vector<Spec> schema(TeleopConfig& c) {
         Spec{"devices.falcon", Type::kFalcon, &c.falcon},
         Spec{"devices.falcon_firmware", Type::kPath, &c.falcon_firmware},
         closed("devices.finger_lever_m", &c.finger_lever_m, 0.01, 0.2),
+        u32("devices.hand_probe_timeout_ms", &c.hand_probe_timeout_ms, 5, 200),
 
         Spec{"link.peer", Type::kIpv4, &c.link.peer},
         port("link.peer_port", &c.link.peer_port),
