@@ -45,6 +45,9 @@ void usage(FILE* out) {
                  "  --duration S   stop after S seconds (default: until SIGINT/SIGTERM)\n"
                  "  --priority P   run at SCHED_FIFO priority P (1-99; default: SCHED_OTHER), so the\n"
                  "                 pucks answer in time on a loaded machine\n"
+                 "  --idle-wait-ms M  with no frame on the emulated bus, wait up to M ms (1-20, default 1)\n"
+                 "                 for the next one; the pucks' 1 kHz physics then catches up in one\n"
+                 "                 step. Saves wake-ups where they are dear (software emulation)\n"
                  "  --check-log FILE  measure the hand's 1 kHz schedule in a candump -l log (the project's\n"
                  "                 parser); fails on an unparsable line or less than --min-seconds\n"
                  "                 (default 10) of streaming\n"
@@ -88,6 +91,7 @@ int main(int argc, char** argv) {
     hand_emu::HandEmuConfig hc;
     double duration_s = 0, min_stream_s = 10;
     int priority = 0;
+    long idle_wait_ms = 1;
     std::string check_path;
     std::string objects_path = "/etc/teleop/objects.toml", object_name;
     for (int i = 1; i < argc; ++i) {
@@ -110,6 +114,10 @@ int main(int argc, char** argv) {
             char* end = nullptr;
             priority = static_cast<int>(std::strtol(argv[++i], &end, 10));
             if (*end != '\0' || priority < 1 || priority > 99) return std::fprintf(stderr, "teleop-hand-emu: --priority wants 1-99, got '%s'\n", argv[i]), 2;
+        } else if (a == "--idle-wait-ms" && has_value) {
+            char* end = nullptr;
+            idle_wait_ms = std::strtol(argv[++i], &end, 10);
+            if (*end != '\0' || idle_wait_ms < 1 || idle_wait_ms > 20) return std::fprintf(stderr, "teleop-hand-emu: --idle-wait-ms wants 1-20, got '%s'\n", argv[i]), 2;
         } else if (a == "--objects" && has_value) {
             objects_path = argv[++i];
         } else if (a == "--object" && has_value) {
@@ -175,19 +183,27 @@ int main(int argc, char** argv) {
                 hc.object != nullptr ? hc.object->name.c_str() : "none");
     std::fflush(stdout);
 
-    // The bus's virtual time follows CLOCK_MONOTONIC: wait for a host frame or the hand's next
-    // timer (at most 1 ms), carry the frames onto the bus, run the bus up to now. Never less than
-    // kMinNap: behind time, one advance_to catches up anyway, and at SCHED_FIFO a loop that never
-    // sleeps would starve everything else on its CPU.
+    // The bus's virtual time follows CLOCK_MONOTONIC: wait for a host frame or the bus's next
+    // event (at most 1 ms), run the bus up to now, carry the frames onto it (stamped with their
+    // arrival), run it again. Never less than kMinNap: behind time, one advance_to catches up
+    // anyway, and at SCHED_FIFO a loop that never sleeps would starve everything else on its CPU.
+    // While no frame is queued or on the wire, the only events are the pucks' physics timers, which
+    // nothing outside sees until a request comes: with --idle-wait-ms they run in one batch then.
     const rt::Nanos t0 = mono();
     const rt::Nanos end = duration_s > 0 ? t0 + static_cast<rt::Nanos>(duration_s * 1e9) : 0;
+    const rt::Nanos idle_wait = idle_wait_ms * rt::kMillisecond;
     while (!g_stop && (end == 0 || mono() < end)) {
+        // quiet: no frame on the wire (its wire time would grow) and none queued at any node
+        bool quiet = bus.busy_until(bus.now() + 1) == bus.busy_until(bus.now());
+        for (int port = 0; port < can::EmuBus::kMaxPorts && quiet; ++port) quiet = bus.pending_tx(port) == 0;
         const rt::Nanos wait = bus.next_event_time() - (mono() - t0);
         constexpr rt::Nanos kMinNap = 50 * rt::kMicrosecond;
-        const rt::Nanos nap = std::clamp<rt::Nanos>(wait, kMinNap, rt::kMillisecond);
+        const rt::Nanos nap = quiet && idle_wait > rt::kMillisecond ? idle_wait
+                                                                    : std::clamp<rt::Nanos>(wait, kMinNap, rt::kMillisecond);
         pollfd p{fd, POLLIN, 0};
         const timespec ts{0, static_cast<long>(nap)};
         ::ppoll(&p, 1, &ts, nullptr);
+        bus.advance_to(mono() - t0);
         bridge.pump();
         bus.advance_to(mono() - t0);
     }
