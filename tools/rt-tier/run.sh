@@ -14,6 +14,7 @@ t_start=$(date +%s)
 fail() { echo "test-rt: FAIL: $*"; echo "test-rt: $(( $(date +%s) - t_start )) s"; exit 1; }
 
 "$here/fetch-kernel.sh" || fail "kernel package"
+. "$out/kernel.selected"   # the pinned package, or the fallback fetch-kernel.sh announced
 kver=${RT_KERNEL_PKG#linux-image-}
 vmlinuz="$out/kernel/boot/vmlinuz-$kver"
 "$here/mkinitramfs.sh" "$out/initrd.gz" || fail "initramfs"
@@ -31,18 +32,40 @@ fi
 # idle=halt: teleopd holds /dev/cpu_dma_latency at 0, which makes cpuidle poll instead of halt;
 # a polling idle vCPU would take the host CPU the emulated working one needs. No isolcpus: an
 # isolated vCPU takes no unpinned process, and the emulated machine needs both for the rig.
+# clocksource=tsc tsc=reliable: under software emulation the kernel distrusts the TSC and falls
+# back to the HPET, which the vDSO cannot read, so every clock_gettime became a system call and
+# an emulated MMIO read (profile suite: 72 % of the CPU in the kernel with two boxes running; 27 %
+# with the TSC). qemu's emulated TSC follows the host's clock, which is steady.
 console="$out/console.log"
 rm -f "$out/results.img" && truncate -s 64M "$out/results.img"   # the VM's /dev/vda, for files
 echo "test-rt: booting $kver under qemu (software emulation, timeout ${timeout_s} s)"
 timeout "$timeout_s" qemu-system-x86_64 -m 1024 -smp 2 -nographic -no-reboot -monitor none ${RT_QEMU_OPTS:-} \
   -kernel "$vmlinuz" -initrd "$out/initrd.gz" -drive "file=$out/results.img,format=raw,if=virtio" \
-  -append "console=ttyS0 quiet panic=-1 idle=halt ${RT_APPEND:-}" > "$console" 2>&1 < /dev/null
+  -append "console=ttyS0 quiet panic=-1 idle=halt clocksource=tsc tsc=reliable rt.budget=$((timeout_s - 50)) ${RT_APPEND:-}" > "$console" 2>&1 < /dev/null
 qrc=$?
 tr -d '\r' < "$console" > "$console.tmp" && mv "$console.tmp" "$console"
 [ $qrc -eq 124 ] && echo "test-rt: qemu timed out after ${timeout_s} s"
 
+# The netem suite's recordings from the results disk, judged here by vm-netem.sh's netem_judge
+# (the same awk the VM has; busybox awk on the emulated CPU took minutes over the CSVs).
+netem_host() {
+  local dir=$out/netem f rc
+  rm -rf "$dir"; mkdir -p "$dir"
+  for f in windows master-master.csv slave-slave.csv master-link.csv slave-link.csv; do
+    tar -xOf "$out/results.img" "netem-$f" > "$dir/$f" 2>/dev/null || { echo "test-rt: netem: $f is not on the results disk"; return 1; }
+  done
+  (NETEM_DIR=$dir NETEM_AWK=$here/netem-eval.awk; . "$here/vm-netem.sh"; netem_judge) > "$dir/rows.txt"; rc=$?
+  sed 's/^/test-rt: netem: /' "$dir/rows.txt"
+  # the fault matrix as markdown table rows (docs/faults.md takes them from a green run)
+  { sed -n 's/^RT-NETEM-HEADER /| /p' "$dir/rows.txt" | sed 's/|/ | /g; s/$/ |/'
+    sed -n 's/^RT-NETEM /| /p' "$dir/rows.txt" | sed 's/|/ | /g; s/$/ |/'; } | sed 's/^ | /| /; s/  */ /g' > "$out/faults-rows.md"
+  echo "test-rt: fault matrix rows in $out/faults-rows.md"
+  return $rc
+}
+
 status=0; slow=""
 grep '^RT-KERNEL' "$console" | sed 's/^RT-KERNEL/test-rt: VM kernel:/'
+grep '^RT-INFO' "$console" | sed 's/^RT-INFO /test-rt: /'
 plan=$(sed -n 's/^RT-PLAN //p' "$console" | head -n1)
 [ -n "$plan" ] || { echo "test-rt: no RT-PLAN line on the console (see $console)"; status=1; }
 for s in $plan; do
@@ -51,6 +74,8 @@ for s in $plan; do
   echo "test-rt: suite ${line#RT-RESULT }"
   case $line in
     "RT-RESULT $s PASS"*) ;;
+    "RT-RESULT $s DATA"*)
+      if netem_host; then echo "test-rt: suite $s PASS (judged on the host)"; else echo "test-rt: suite $s FAIL (judged on the host)"; status=1; fi ;;
     "RT-RESULT $s SLOW"*) slow="$slow $s"; sed -n "/^RT-RESULT $s /,/^RT-/p" "$console" | grep '^    | ' | tail -n 12;;
     *) status=1; sed -n "/^RT-RESULT $s /,/^RT-/p" "$console" | grep '^    | ';;
   esac
@@ -67,16 +92,10 @@ elif [[ " $plan " == *" can-log "* ]]; then
   echo "test-rt: no candump log came out of the VM"; status=1
 fi
 
-# the fault matrix as markdown table rows (docs/faults.md takes them from a green run)
-if grep -q '^RT-NETEM ' "$console"; then
-  { sed -n 's/^RT-NETEM-HEADER /| /p' "$console" | sed 's/|/ | /g; s/$/ |/'
-    sed -n 's/^RT-NETEM /| /p' "$console" | sed 's/|/ | /g; s/$/ |/'; } | sed 's/^ | /| /; s/  */ /g' > "$out/faults-rows.md"
-  echo "test-rt: fault matrix rows in $out/faults-rows.md:"; sed 's/^/test-rt:   /' "$out/faults-rows.md"
-fi
 
 echo "test-rt: console log $console; $(( $(date +%s) - t_start )) s in all (limit 300 s)"
 if [ -n "$slow" ]; then
-  echo "test-rt: NOT PROVEN on this machine:$slow (the emulated CPU missed the 1 kHz deadlines; docs/rt-tier.md)"
+  echo "test-rt: NOT PROVEN on this machine:$slow (the emulated CPUs missed the loops' deadlines: the host too loaded, see the vCPU speed probe; docs/rt-tier.md)"
   [ "${RT_STRICT:-0}" = 1 ] && status=1
 fi
 [ $status -eq 0 ] && echo "test-rt: PASS${slow:+ (except the suites not proven above)}" || echo "test-rt: FAIL"

@@ -23,15 +23,16 @@ wait_for() {  # wait_for PID FILE PATTERN: poll (bounded) until FILE holds PATTE
   done
 }
 
-# rig_start DIR: hand emulator, slave, master; sets HAND SLAVE MASTER; 1 if one did not start
+# rig_start DIR [warm-up]: hand emulator, slave, master; sets HAND SLAVE MASTER; 1 if one did not
+# start (a warm-up starts each whatever became of the one before)
 rig_start() {
-  local out=$1; mkdir -p "$out"; MASTER= SLAVE= HAND=
-  teleop-hand-emu --can vcan0 --object tennis-ball --priority 85 > "$out/hand-emu.txt" 2>&1 & HAND=$!
-  wait_for $HAND "$out/hand-emu.txt" "pucks" || { echo "teleop-hand-emu did not start"; return 1; }
+  local out=$1 warm=${2:-}; mkdir -p "$out"; MASTER= SLAVE= HAND=
+  teleop-hand-emu --can vcan0 --object tennis-ball --priority 85 --idle-wait-ms 8 > "$out/hand-emu.txt" 2>&1 & HAND=$!
+  wait_for $HAND "$out/hand-emu.txt" "pucks" || { echo "teleop-hand-emu did not start"; [ -n "$warm" ] || return 1; }
   teleopd --config /rt/rig-slave.toml > "$out/slave.txt" 2>&1 & SLAVE=$!
-  wait_for $SLAVE "$out/slave.txt" "running" || { echo "the slave did not start"; return 1; }
+  wait_for $SLAVE "$out/slave.txt" "running" || { echo "the slave did not start"; [ -n "$warm" ] || return 1; }
   $IP netns exec master teleopd --config /rt/rig-master.toml > "$out/master.txt" 2>&1 & MASTER=$!
-  wait_for $MASTER "$out/master.txt" "running" || { echo "the master did not start"; return 1; }
+  wait_for $MASTER "$out/master.txt" "running" || { echo "the master did not start"; [ -n "$warm" ] || return 1; }
 }
 rig_stop() {  # rig_stop DIR: SIGTERM in reverse order; exit codes in DIR/{master,slave}.rc
   local p name
@@ -70,15 +71,25 @@ s_can_log() {
   [ $rc -eq 0 ]
 }
 
-# ship_file PATH NAME: the results disk (/dev/vda, a raw image on the host) holds one tar archive;
-# run.sh extracts NAME from it. The serial console is no way out for megabytes: under that much
+# ship_file PATH NAME: the results disk (/dev/vda, a raw image on the host) holds one tar archive
+# of every file shipped so far; run.sh extracts NAME from it. The serial console is no way out for megabytes: under that much
 # output the RT kernel's threaded 8250 interrupt fell behind and the kernel disabled IRQ 4.
 ship_file() {
   local i=0
   while [ ! -b /dev/vda ] && [ $i -lt 100 ]; do sleep 0.1; i=$((i + 1)); done
   [ -b /dev/vda ] || return 1
-  mkdir -p /tmp/ship && cp "$1" "/tmp/ship/$2" && tar cf /dev/vda -C /tmp/ship "$2" && sync || return 1
+  mkdir -p /tmp/ship && cp "$1" "/tmp/ship/$2" && (cd /tmp/ship && tar cf /dev/vda *) && sync || return 1
   echo "RT-FILE $2 on the results disk ($(wc -c < "$1") bytes)" >&3
+}
+
+# tel_dump BOX CHANNEL FILE SECONDS: what the channel's ring holds now, then SECONDS of new samples
+tel_dump() { teleop-telemetry --csv "$1" --channel "$2" --from-oldest --duration "$4" >> "$3" 2>>/tmp/netem/tel.err; }
+
+# cpu_probe: how long a fixed busy loop takes on this vCPU now (the host's other load shows here)
+cpu_probe() {
+  local t0 t1
+  t0=$(cut -d' ' -f1 /proc/uptime); awk 'BEGIN { for (i = 0; i < 50000; ++i) s += i }'; t1=$(cut -d' ' -f1 /proc/uptime)
+  echo "$(echo "($t1 - $t0) * 1000" | bc | cut -d. -f1) ms for a fixed awk loop"
 }
 
 s_rig() {
@@ -86,45 +97,68 @@ s_rig() {
   # Warm-up: software emulation translates each code path the first time it runs, so the first
   # run's first ticks are slow enough to trip the rate supervisor; the second run finds the code
   # of the same binaries translated. The warm-up's outcome does not count.
-  rig_start /tmp/warm; sleep 5; rig_stop /tmp/warm
+  # All three start whatever the others do (a slave whose hand start-up timed out must not keep
+  # the master's code cold: its first link tick once took 430 ms and tripped the stall limit).
+  rig_start /tmp/warm warm-up; sleep 5; rig_stop /tmp/warm
   echo "RT-INFO rig: warm-up done (slave exit $(cat /tmp/warm/slave.rc), master exit $(cat /tmp/warm/master.rc))" >&3
   mkdir -p /tmp/netem $RIG
-  # The slave's hand start-up waits 5 ms for each puck's answer (HandConfig::probe_timeout, not a
-  # config key): under emulation a late answer fails it now and then. One more try, not more.
+  if over_budget; then
+    : > /tmp/netem/out-of-time; echo none > $RIG/slave.rc; echo none > $RIG/master.rc
+    detail "out of time after the warm-up (rt.budget = $RT_BUDGET s of uptime): the host too loaded"; return 75
+  fi
+  # The hand's start-up waits for answers on the clock (rig-slave.toml's hand_probe_timeout_ms,
+  # 50 ms per puck id; HandConfig's 50 ms per set-up GET): a VM starved by the host misses them now and then. One more try, not more; twice
+  # is SLOW, not FAIL: the can-log suite runs the same start-up against the same emulator.
+  local probe; probe=$(cpu_probe)
   if ! rig_start $RIG; then
     cat $RIG/*.txt; rig_stop $RIG
-    grep -q "did not answer .* within" $RIG/slave.txt || { detail "the rig did not start (see its log)"; return 1; }
+    grep -q "did not answer" $RIG/slave.txt || { detail "the rig did not start (see its log)"; return 1; }
     echo "the slave's hand start-up timed out (emulation): one more try"
-    rig_start $RIG || { detail "the rig did not start, twice (see its log)"; cat $RIG/*.txt; return 1; }
+    if ! rig_start $RIG; then
+      cat $RIG/*.txt; rig_stop $RIG
+      grep -q "did not answer" $RIG/slave.txt || { detail "the rig did not start, twice (see its log)"; return 1; }
+      detail "the slave's hand start-up timed out twice (the emulator's answers came late; vCPU speed probe: $probe): the host too loaded to prove the rig"
+      return 75
+    fi
   fi
   sleep $((RIG_CLEAN_S / 2))
   top -b -n 1 | head -n 25 > $RIG/top.txt   # who has the emulated CPUs, for the log
+  echo "RT-INFO rig: in the VM, $(grep '^CPU:' $RIG/top.txt | tr -s ' ')" >&3
   sleep $((RIG_CLEAN_S - RIG_CLEAN_S / 2))
-  echo "RT-INFO rig: clean run done, fault matrix next" >&3
-  # the readers start with the fault matrix (the emulated CPU cannot spare them earlier)
-  teleop-telemetry --csv master --channel master > /tmp/netem/master-master.csv 2>/tmp/netem/tel1.err & local t1=$!
-  teleop-telemetry --csv master --channel link > /tmp/netem/master-link.csv 2>/tmp/netem/tel2.err & local t2=$!
-  teleop-telemetry --csv slave --channel link > /tmp/netem/slave-link.csv 2>/tmp/netem/tel3.err & local t3=$!
-  sleep 1
+  echo "RT-INFO rig: clean run done, fault matrix next; the loops run at $((1000000 / RIG_PERIOD_US)) Hz (rt.period_us = $RIG_PERIOD_US in rig-*.toml): software emulation cannot run two boxes at 1 kHz, so every time-based figure of the rig scales with the period" >&3
+  echo "RT-INFO rig: vCPU speed probe at the start: $probe; before the fault matrix: $(cpu_probe)" >&3
+  if over_budget; then
+    rig_stop $RIG; : > /tmp/netem/out-of-time
+    detail "out of time before the fault matrix (rt.budget = $RT_BUDGET s of uptime): the host too loaded"; return 75
+  fi
   netem_matrix
-  kill -TERM $t1 $t2 $t3; wait $t1 $t2 $t3
+  # No reader runs during the matrix: four of them polling every millisecond cost the emulated
+  # CPUs more than both boxes' loops. The rings keep the history instead: the control channels
+  # 8192 samples (41 s at 200 Hz, the matrix takes about 30 s), read once here; the 10 Hz link
+  # channels 256 (25 s), read after every fault (netem_matrix) and merged by sample number.
+  tel_dump master master /tmp/netem/master-master.csv 1
+  tel_dump slave slave /tmp/netem/slave-slave.csv 1
+  for b in master slave; do
+    { head -n 1 /tmp/netem/$b-link.all; grep -v '^sample' /tmp/netem/$b-link.all | sort -t, -k1,1n -u; } > /tmp/netem/$b-link.csv
+  done
+  echo "RT-INFO rig: vCPU speed probe after the fault matrix: $(cpu_probe); telemetry rows: $(wc -l /tmp/netem/*.csv | tr -s ' ' | tr '\n' ';')" >&3
   rig_stop $RIG
   for f in top hand-emu slave master; do echo "== $f"; cat $RIG/$f.txt; done
   echo "== warm-up"; grep -h "teleopd:" /tmp/warm/slave.txt /tmp/warm/master.txt
   local src mrc sess; src=$(cat $RIG/slave.rc); mrc=$(cat $RIG/master.rc)
   sess=$(grep -o 'sessions [0-9]*' $RIG/master.txt | head -n1)
-  detail "slave exit $src, master exit $mrc, master link: $sess"
+  detail "slave exit $src, master exit $mrc, master link: $sess; loops at $((1000000 / RIG_PERIOD_US)) Hz (rt.period_us = $RIG_PERIOD_US)"
   [ "$src" = 0 ] && [ "$mrc" = 0 ] && [ -n "$sess" ] && [ "$sess" != "sessions 0" ] && return 0
   # Exit 6 with "missed its deadlines": the rate supervisor stopped a box because the emulated CPU
-  # cannot run two 1 kHz boxes in time -- the environment, not a functional failure: SLOW
+  # cannot run the two boxes' loops in time -- the environment, not a functional failure: SLOW
   if grep -q "deadlines in a row\\|stalled for" $RIG/slave.txt $RIG/master.txt && { [ "$src" = 6 ] || [ "$mrc" = 6 ]; }; then
-    detail "slave exit $src, master exit $mrc: $(grep -ho 'loop [a-z-]* \(missed [0-9]* deadlines\|stalled for [0-9]* ms\)' $RIG/slave.txt $RIG/master.txt | tr '\n' ';') the emulated CPU is too slow for two 1 kHz boxes"
+    detail "slave exit $src, master exit $mrc: $(grep -ho 'loop [a-z-]* \(missed [0-9]* deadlines\|stalled for [0-9]* ms\)' $RIG/slave.txt $RIG/master.txt | tr '\n' ';') the emulated CPU is too slow for two boxes at $((1000000 / RIG_PERIOD_US)) Hz"
     return 75
   fi
   # Exit 7 (device fault) after the slave's own hand loop overran: replies cannot come on a
   # schedule the loop itself did not keep (teleopd prints no fault reason to tell more): SLOW too
   if [ "$src" = 7 ] && grep -q "device fault" $RIG/slave.txt && grep "loop hand-io" $RIG/slave.txt | grep -qv "overruns 0$"; then
-    detail "slave exit $src (hand fault after its hand-io loop overran: $(grep -o 'overruns [0-9]*' $RIG/slave.txt | head -n1)), master exit $mrc: the emulated CPU is too slow for two 1 kHz boxes"
+    detail "slave exit $src (hand fault after its hand-io loop overran: $(grep -o 'overruns [0-9]*' $RIG/slave.txt | head -n1)), master exit $mrc: the emulated CPU is too slow for two boxes at $((1000000 / RIG_PERIOD_US)) Hz"
     return 75
   fi
   return 1

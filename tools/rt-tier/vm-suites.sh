@@ -9,6 +9,10 @@ RT_SUITES="modules realtime vcan hand-emu can-log rig netem rt-enforce latency c
 # rt.only=a,b on the kernel command line (RT_APPEND="rt.only=vcan" tools/rt-tier/run.sh) runs a subset
 only=$(sed -n 's/.*rt\.only=\([^ ]*\).*/\1/p' /proc/cmdline)
 [ -n "$only" ] && RT_SUITES=$(echo "$only" | tr ',' ' ')
+# rt.budget=S (run.sh: its qemu timeout less what the later suites need): the rig stops by this
+# uptime, SLOW, rather than let the timeout end the whole run
+RT_BUDGET=$(sed -n 's/.*rt\.budget=\([0-9]*\).*/\1/p' /proc/cmdline); RT_BUDGET=${RT_BUDGET:-200}
+over_budget() { [ "$(cut -d. -f1 /proc/uptime)" -ge "$RT_BUDGET" ]; }
 echo "RT-PLAN $RT_SUITES"
 
 suite() {
@@ -20,6 +24,8 @@ suite() {
   local took; took=$(echo "$t1 - $t0" | bc)
   if [ $rc -eq 0 ]; then
     echo "RT-RESULT $name PASS $(cat /tmp/detail) [${took} s]"
+  elif [ $rc -eq 76 ]; then  # recorded here, judged on the host (run.sh)
+    echo "RT-RESULT $name DATA $(cat /tmp/detail) [${took} s]"
   elif [ $rc -eq 75 ]; then  # the emulated machine too slow to prove it (see docs/rt-tier.md)
     echo "RT-RESULT $name SLOW $(cat /tmp/detail) [${took} s]"
     tail -n 40 "/tmp/$name.log" | sed 's/^/    | /'
@@ -62,5 +68,6 @@ s_hand_emu() {
 . /rt/vm-rig.sh
 . /rt/vm-netem.sh
 . /rt/vm-rt.sh
+. /rt/vm-profile.sh
 
 for s in $RT_SUITES; do suite "$s" "s_$(echo "$s" | tr '-' '_')"; done
