@@ -41,7 +41,7 @@ rm -f "$out/results.img" && truncate -s 64M "$out/results.img"   # the VM's /dev
 echo "test-rt: booting $kver under qemu (software emulation, timeout ${timeout_s} s)"
 timeout "$timeout_s" qemu-system-x86_64 -m 1024 -smp 2 -nographic -no-reboot -monitor none ${RT_QEMU_OPTS:-} \
   -kernel "$vmlinuz" -initrd "$out/initrd.gz" -drive "file=$out/results.img,format=raw,if=virtio" \
-  -append "console=ttyS0 quiet panic=-1 idle=halt clocksource=tsc tsc=reliable rt.budget=$((timeout_s - 50)) ${RT_APPEND:-}" > "$console" 2>&1 < /dev/null
+  -append "console=ttyS0 quiet panic=-1 idle=halt clocksource=tsc tsc=reliable rt.budget=$((timeout_s - 90)) ${RT_APPEND:-}" > "$console" 2>&1 < /dev/null
 qrc=$?
 tr -d '\r' < "$console" > "$console.tmp" && mv "$console.tmp" "$console"
 [ $qrc -eq 124 ] && echo "test-rt: qemu timed out after ${timeout_s} s"

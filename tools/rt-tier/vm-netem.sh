@@ -35,6 +35,7 @@ netem_matrix() {  # runs inside s_rig; writes /tmp/netem/windows: name|args|t_be
   echo "$NETEM_FAULTS" | while IFS='|' read -r name args hold; do
     [ -n "$name" ] || continue
     if over_budget; then echo "netem: out of time (rt.budget) before $name"; : > /tmp/netem/out-of-time; break; fi
+    kill -0 "$SLAVE" 2>/dev/null && kill -0 "$MASTER" 2>/dev/null || { echo "netem: a box stopped, no $name"; break; }
     local before on off
     before=$(uptime_ns)
     # the slave's egress first: from here no report reaches the master (what the blackout times)

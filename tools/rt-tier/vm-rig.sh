@@ -3,7 +3,7 @@
 # network namespace "master"; a veth pair joins them (10.0.0.1 master, 10.0.0.2 slave). One run:
 # can-utils' candump -l records vcan0 for the first RIG_CLEAN_S seconds, then vm-netem.sh's fault
 # matrix runs on the veth pair while teleop-telemetry records both boxes. Sourced by vm-suites.sh.
-RIG_CLEAN_S=${RIG_CLEAN_S:-6}
+RIG_CLEAN_S=${RIG_CLEAN_S:-4}
 RIG=/tmp/rig
 
 rig_up() {  # the namespaces and the veth pair
@@ -99,7 +99,7 @@ s_rig() {
   # of the same binaries translated. The warm-up's outcome does not count.
   # All three start whatever the others do (a slave whose hand start-up timed out must not keep
   # the master's code cold: its first link tick once took 430 ms and tripped the stall limit).
-  rig_start /tmp/warm warm-up; sleep 5; rig_stop /tmp/warm
+  rig_start /tmp/warm warm-up; sleep 3; rig_stop /tmp/warm
   echo "RT-INFO rig: warm-up done (slave exit $(cat /tmp/warm/slave.rc), master exit $(cat /tmp/warm/master.rc))" >&3
   mkdir -p /tmp/netem $RIG
   if over_budget; then
