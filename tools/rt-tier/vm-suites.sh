@@ -58,8 +58,9 @@ s_vcan() {
 s_hand_emu() {
   teleop-hand-emu --version && teleop-hand-emu --help >/dev/null || return 1
   teleop-hand-emu --can vcan9 && { detail "no error for a missing interface"; return 1; }
-  teleop-hand-emu --can vcan0 & local pid=$!
-  sleep 1
+  # SIGTERM once it runs (its banner comes after the handlers): a bare sleep lost that race on a loaded host
+  teleop-hand-emu --can vcan0 > /tmp/hand-emu-term.txt 2>&1 & local pid=$!
+  wait_for $pid /tmp/hand-emu-term.txt "pucks" || { detail "teleop-hand-emu did not start"; return 1; }
   kill -TERM $pid; wait $pid; local rc=$?
   [ $rc -eq 0 ] || { detail "SIGTERM: exit $rc"; return 1; }
   detail "--version, --help, missing interface refused, SIGTERM exit 0"
