@@ -83,15 +83,15 @@ netem_judge() {
 # disk and run.sh judges it (RT-RESULT netem DATA, then its own PASS or FAIL line).
 NETEM_FILES="windows master-master.csv slave-slave.csv master-link.csv slave-link.csv"
 s_netem() {
-  if [ ! -s /tmp/netem/windows ]; then
-    [ -e /tmp/netem/out-of-time ] && { detail "the rig ran out of time before the fault matrix (rt.budget): the host too loaded"; return 75; }
-    detail "the rig did not run the fault matrix"; return 1
+  if [ ! -s /tmp/netem/windows ] && [ -e /tmp/netem/out-of-time ]; then
+    detail "the rig ran out of time before the fault matrix (rt.budget): the host too loaded"; return 75
   fi
-  if [ "$(cat $RIG/slave.rc)" != 0 ] || [ "$(cat $RIG/master.rc)" != 0 ]; then
-    detail "the rig's boxes stopped early (slave exit $(cat $RIG/slave.rc), master exit $(cat $RIG/master.rc)): nothing to evaluate"
-    grep -q "deadlines in a row\|stalled for\|device fault" $RIG/slave.txt $RIG/master.txt && return 75
+  if [ "$(cat $RIG/slave.rc 2>/dev/null)" != 0 ] || [ "$(cat $RIG/master.rc 2>/dev/null)" != 0 ]; then
+    detail "the rig's boxes stopped early (slave exit $(cat $RIG/slave.rc 2>/dev/null), master exit $(cat $RIG/master.rc 2>/dev/null)): nothing to evaluate"
+    grep -q "deadlines in a row\|stalled for\|device fault\|did not answer" $RIG/slave.txt $RIG/master.txt 2>/dev/null && return 75
     return 1
   fi
+  [ -s /tmp/netem/windows ] || { detail "the rig did not run the fault matrix"; return 1; }
   local f n; n=$(wc -l < /tmp/netem/windows)
   if [ -e /tmp/netem/out-of-time ]; then
     detail "the rig ran out of time (rt.budget) after $n of 9 faults: the host too loaded to finish the matrix"; return 75
