@@ -49,6 +49,7 @@ struct RtSettings {
     LoopRt estimator{70, 3};
     LoopRt telemetry{0, -1};
     std::uint32_t stall_trip_ms = 500;  // the rate supervisor trips on a gap between ticks this long
+    std::uint32_t period_us = 1000;     // every box loop's period: 1 kHz (§3.1); longer only under emulation
 };
 
 struct LinkSettings {
@@ -96,6 +97,7 @@ struct TeleopConfig {
     control::ControlConfig control = control_defaults();
     std::string falcon_firmware;   // the user's Novint firmware file; "" = must already run
     double finger_lever_m = control::kFingerLeverM;  // joint torque -> fingertip force F_si = tau / lever
+    std::uint32_t hand_probe_timeout_ms = 5;  // slave start-up: wait this long for each puck id (LB3: 5 ms)
     Emulation emulation;
 };
 

@@ -59,6 +59,7 @@ std::vector<Spec> schema(TeleopConfig& c) {
         Spec{"devices.falcon", Type::kFalcon, &c.falcon},
         Spec{"devices.falcon_firmware", Type::kPath, &c.falcon_firmware},
         closed("devices.finger_lever_m", &c.finger_lever_m, 0.01, 0.2),
+        u32("devices.hand_probe_timeout_ms", &c.hand_probe_timeout_ms, 5, 200),
 
         Spec{"link.peer", Type::kIpv4, &c.link.peer},
         port("link.peer_port", &c.link.peer_port),
@@ -81,6 +82,9 @@ std::vector<Spec> schema(TeleopConfig& c) {
         loop("rt.telemetry.priority", &c.rt.telemetry.priority, false),
         loop("rt.telemetry.cpu", &c.rt.telemetry.cpu, true),
         u32("rt.stall_trip_ms", &c.rt.stall_trip_ms, 20, 60000),
+        // Never shorter than the 1 ms of §3.1 (the hand's CAN schedule fills 1 Mbit/s at 1 kHz,
+        // docs/can-schedule.md); at most 10 ms, where the emulated Falcon's step still integrates.
+        u32("rt.period_us", &c.rt.period_us, 1000, 10000),
 
         Spec{"telemetry.name", Type::kString, &c.telemetry_name},
         Spec{"can.log_file", Type::kPath, &c.can_log_file},

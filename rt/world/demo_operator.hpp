@@ -71,6 +71,7 @@ struct DemoOperatorConfig {
     double swap_angle = 0.20;     // rad: a trial ends with the hand this open, so the experimenter can swap (SlaveWorld)
     double kp_settle_s = 0.6;     // wait after k_p is decided (the ramp is 0.5 s); constant: k_p unchanged this long
     double timeout_s = 40.0;      // per trial: give up, record it as failed
+    double tick_s = 1e-3;         // s between two tick() calls: the master's loop period (rt.period_us)
     int precontact_attempts = 3;  // an aborted pre-contact is tried again, up to this many in all
     std::array<TrialPlan, kMaxTrials> plan{};  // per trial; default all variable
 };
