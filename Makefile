@@ -73,7 +73,7 @@ deps.tools/teleop-hand-emu  := drivers/hand_emu
 # test directories (each suite also links tests/support and -lcmocka)
 deps.tests/rt               := rt
 deps.tests/rt/config        := rt/config
-deps.tests/rt/app           := rt/app
+deps.tests/rt/app           := rt/app rt/world
 deps.tests/ipc              := ipc
 deps.tests/ipc/link         := ipc/link
 deps.tests/control          := control drivers/hand_emu

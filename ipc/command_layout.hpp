@@ -14,6 +14,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "ipc/telemetry_record.hpp"
+
 namespace teleop::ipc::command {
 
 // "TELEOPCM" read as a little-endian u64.
@@ -73,18 +75,30 @@ static_assert(sizeof(CommandRecord) == 64 && offsetof(CommandRecord, value) == 1
 static_assert((kCapacity & (kCapacity - 1)) == 0);
 
 // The acknowledgement, one telemetry sample on the box's "command" channel per record drained
-// (accepted or refused), with the box's command-related state after it.
-struct CommandAck {
-    std::int64_t t_ns;
-    std::uint64_t seq;
-    std::uint8_t kind, reason, variable_mapping, precontact;  // precontact: control::PreContactState
-    std::uint8_t placed_object, next_object, box, pad0;       // objects: hand_emu::ObjectId; box: 1 master, 2 slave
-    double value;                   // the record's value, echoed
-    double k_p_deg_per_m;           // master: k_p target after the command
-    double kp_min_deg_per_m, kp_max_deg_per_m;  // master: the accepted range
-    std::uint64_t accepted, refused, malformed;  // totals since start
-};
-static_assert(sizeof(CommandAck) == 80);
+// (accepted or refused), with the box's command-related state after it. Declared once (format:
+// ipc/telemetry_record.hpp); filled by acknowledge() (command_drain.cpp) from `now`, the `record`,
+// the handler's verdict `why` and `state` (CommandState), and the drain's `totals`.
+#define TELEOP_COMMAND_ACK(F, A, P)                                                                               \
+    F(std::int64_t, t_ns, now, "ns", "the tick's time")                                                           \
+    F(std::uint64_t, seq, record.seq, "", "the record's number (1, 2, ... per teleopd run)")                       \
+    F(std::uint8_t, kind, record.kind < kKinds ? record.kind : 0, "", "the command (`ipc::command::Kind`: 1 precontact, 2 mapping, 3 kp, 4 object, 5 stop, 6 status; 0 one this box does not know)") \
+    F(std::uint8_t, reason, why, "", "0 accepted, else why refused (the reasons below)")                          \
+    F(std::uint8_t, variable_mapping, state.variable_mapping, "", "master: 1 under the variable mapping, 0 the constant one, once the command is applied") \
+    F(std::uint8_t, precontact, state.precontact, "", "master: the pre-contact machine's state (`control::PreContactState`; a pre-contact starts on the tick after its ack, so that ack still shows the state before it)") \
+    F(std::uint8_t, placed_object, state.placed_object, "", "slave with the emulated hand: the object in the hand (`hand_emu::ObjectId`, 0 none)") \
+    F(std::uint8_t, next_object, state.next_object, "", "slave with the emulated hand: the object chosen for the next placement (0 the trial list's)") \
+    F(std::uint8_t, box, state.box, "", "1 master, 2 slave")                                                      \
+    P(pad0, 1)                                                                                                    \
+    F(double, value, record.value, "", "the record's value, echoed (kp: deg/m; mapping: 0 constant, 1 variable)") \
+    F(double, k_p_deg_per_m, state.k_p_deg_per_m, "deg/m", "master: the k_p ramp's target once the command is applied") \
+    F(double, kp_min_deg_per_m, state.kp_min_deg_per_m, "deg/m", "master: the accepted k_p range, low end")       \
+    F(double, kp_max_deg_per_m, state.kp_max_deg_per_m, "deg/m", "master: the accepted k_p range, high end")      \
+    F(std::uint64_t, accepted, totals.accepted, "", "commands accepted since the box started")                    \
+    F(std::uint64_t, refused, totals.refused, "", "commands refused since the box started")                       \
+    F(std::uint64_t, malformed, totals.malformed, "", "malformed records since the box started (also counted refused)")
+
+struct CommandAck { TELEOP_TM_STRUCT(TELEOP_COMMAND_ACK) };
+static_assert(sizeof(CommandAck) == 80 && offsetof(CommandAck, box) == 22 && offsetof(CommandAck, value) == 24);
 
 inline constexpr std::uint8_t kBoxMaster = 1, kBoxSlave = 2;
 

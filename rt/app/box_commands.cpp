@@ -3,7 +3,6 @@
 
 namespace teleop::app {
 
-using ipc::command::CommandAck;
 using ipc::command::CommandRecord;
 using ipc::command::Kind;
 using ipc::command::Reason;
@@ -54,19 +53,19 @@ Reason MasterCommands::apply(const CommandRecord& r) noexcept {
     }
 }
 
-Reason MasterCommands::handle(const CommandRecord& r, CommandAck& ack) noexcept {
+Reason MasterCommands::handle(const CommandRecord& r, ipc::CommandState& state) noexcept {
     const Reason why = apply(r);
-    ack.box = ipc::command::kBoxMaster;
-    ack.variable_mapping = control_.variable_mapping() ? 1 : 0;
-    ack.precontact = static_cast<std::uint8_t>(control_.view().precontact);
-    ack.k_p_deg_per_m = control_.kp_target() / control::kRadPerDeg;
-    ack.kp_min_deg_per_m = mapping_.kp_min_deg_per_m;
-    ack.kp_max_deg_per_m = mapping_.kp_max_deg_per_m;
+    state.box = ipc::command::kBoxMaster;
+    state.variable_mapping = control_.variable_mapping() ? 1 : 0;
+    state.precontact = static_cast<std::uint8_t>(control_.view().precontact);
+    state.k_p_deg_per_m = control_.kp_target() / control::kRadPerDeg;
+    state.kp_min_deg_per_m = mapping_.kp_min_deg_per_m;
+    state.kp_max_deg_per_m = mapping_.kp_max_deg_per_m;
     return why;
 }
 
-Reason SlaveCommands::handle(const CommandRecord& r, CommandAck& ack) noexcept {
-    ack.box = ipc::command::kBoxSlave;
+Reason SlaveCommands::handle(const CommandRecord& r, ipc::CommandState& state) noexcept {
+    state.box = ipc::command::kBoxSlave;
     Reason why = common(r);
     if (why == kUndecided) {
         if (static_cast<Kind>(r.kind) != Kind::object) why = Reason::not_this_box;
@@ -74,8 +73,8 @@ Reason SlaveCommands::handle(const CommandRecord& r, CommandAck& ack) noexcept {
         else why = world_->place_next(r.object) ? Reason::accepted : Reason::unknown_object;
     }
     if (world_ != nullptr) {
-        ack.placed_object = world_->placed_object();
-        ack.next_object = world_->next_object();
+        state.placed_object = world_->placed_object();
+        state.next_object = world_->next_object();
     }
     return why;
 }

@@ -34,7 +34,7 @@ class MasterCommands final : public BoxCommands {
 public:
     MasterCommands(MasterControl& control, const control::MappingConfig& mapping) noexcept
         : control_(control), mapping_(mapping) {}
-    ipc::command::Reason handle(const ipc::command::CommandRecord& r, ipc::command::CommandAck& ack) noexcept override;
+    ipc::command::Reason handle(const ipc::command::CommandRecord& r, ipc::CommandState& state) noexcept override;
 
 private:
     ipc::command::Reason apply(const ipc::command::CommandRecord& r) noexcept;
@@ -45,7 +45,7 @@ private:
 class SlaveCommands final : public BoxCommands {
 public:
     explicit SlaveCommands(ObjectWorld* world) noexcept : world_(world) {}  // nullptr on the rig
-    ipc::command::Reason handle(const ipc::command::CommandRecord& r, ipc::command::CommandAck& ack) noexcept override;
+    ipc::command::Reason handle(const ipc::command::CommandRecord& r, ipc::CommandState& state) noexcept override;
 
 private:
     ObjectWorld* world_;

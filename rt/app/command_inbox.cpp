@@ -13,20 +13,10 @@ void CommandedLoop::step(rt::Nanos now) noexcept {
     if (drain_) drain_->drain(now);
     CommandRecord r;
     for (std::uint32_t i = 0; i < kDrainPerTick && inbox_.try_pop(r); ++i) {
-        CommandAck ack{};
-        ack.t_ns = now;
-        ack.seq = r.seq;
-        ack.kind = static_cast<std::uint8_t>(r.kind < kKinds ? r.kind : 0);
-        ack.value = r.value;
-        const Reason why = handler_.handle(r, ack);
-        ack.reason = static_cast<std::uint8_t>(why);
-        if (why == Reason::accepted) ++inbox_counters_.accepted;
-        else ++inbox_counters_.refused;
-        const ipc::CommandCounters c = counters();
-        ack.accepted = c.accepted;
-        ack.refused = c.refused;
-        ack.malformed = c.malformed;
-        if (acks_ != nullptr) acks_->write_as(ack);
+        ipc::CommandState state;
+        const Reason why = handler_.handle(r, state);
+        inbox_counters_.count(why);
+        if (acks_ != nullptr) acks_->write_as(ipc::acknowledge(now, r, why, state, counters()));
     }
     inner_.step(now);
 }

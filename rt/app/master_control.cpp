@@ -142,8 +142,7 @@ void MasterControl::send(rt::Nanos now) noexcept {
     link::MasterCommand c;
     c.mode = view_.mode;
     c.command = link::CommandKind::kTargets;
-    for (int i = 0; i < kFingers; ++i)
-        if (view_.selected[static_cast<std::size_t>(i)]) c.select |= static_cast<std::uint8_t>(1u << i);
+    c.select = finger_bits(view_.selected);
     if (mapper_.targets().spread_selected) c.select |= 0x08;
     c.finger = view_.target;
     c.k_p = view_.k_p;
@@ -155,27 +154,7 @@ void MasterControl::send(rt::Nanos now) noexcept {
 void MasterControl::publish(rt::Nanos now) noexcept {
     if (tm_control_ != nullptr) {
         MasterSample t{};
-        t.t_ns = now;
-        t.mode = static_cast<std::uint8_t>(view_.mode);
-        t.precontact = static_cast<std::uint8_t>(view_.precontact);
-        t.abort = static_cast<std::uint8_t>(view_.abort);
-        for (int i = 0; i < kFingers; ++i) {
-            const auto u = static_cast<std::size_t>(i);
-            if (view_.selected[u]) t.selected |= static_cast<std::uint8_t>(1u << i);
-            if (view_.contact[u]) t.contact |= static_cast<std::uint8_t>(1u << i);
-        }
-        t.homed = view_.homed;
-        t.link_up = view_.link_up;
-        t.slave_state = static_cast<std::uint8_t>(view_.slave_state);
-        t.grip_x = view_.grip[0]; t.grip_y = view_.grip[1]; t.grip_z = view_.grip[2];
-        t.target1 = view_.target[0]; t.target2 = view_.target[1]; t.target3 = view_.target[2];
-        t.target_spread = view_.target[3];
-        t.f1 = view_.finger_force[0]; t.f2 = view_.finger_force[1]; t.f3 = view_.finger_force[2];
-        t.f_m = view_.f_m;
-        t.force_scale = view_.force_scale;
-        t.k_p_deg_per_m = view_.k_p / control::kRadPerDeg;
-        t.ks_paper = view_.ks_paper;
-        t.ks_confidence = view_.ks_confidence;
+        TELEOP_TM_FILL(t, TELEOP_MASTER_SAMPLE);
         tm_control_->write_as(t);
     }
     if (tm_link_ != nullptr && counters_.ticks % 100 == 0) tm_link_->write_as(link_sample(now, link_));

@@ -14,6 +14,14 @@ namespace teleop::app {
 using control::kAxes;
 using control::kFingers;
 
+// Bit i set for finger i: the finger masks of the wire and of telemetry.
+inline std::uint8_t finger_bits(const std::array<bool, kFingers>& on) noexcept {
+    std::uint8_t bits = 0;
+    for (int i = 0; i < kFingers; ++i)
+        if (on[static_cast<std::size_t>(i)]) bits |= static_cast<std::uint8_t>(1u << i);
+    return bits;
+}
+
 // Slave: hand I/O loop -> control loop, every tick.
 struct HandSample {
     rt::Nanos t = 0;

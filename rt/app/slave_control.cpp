@@ -154,11 +154,8 @@ void SlaveControl::send(rt::Nanos now, bool estimating) noexcept {
 
     link::SlaveReport r;
     r.state = view_.state;
-    for (int i = 0; i < kFingers; ++i) {
-        const auto u = static_cast<std::size_t>(i);
-        r.force[u] = view_.force[u];
-        if (view_.contact[u]) r.contact |= static_cast<std::uint8_t>(1u << i);
-    }
+    r.force = view_.force;
+    r.contact = finger_bits(view_.contact);
     r.angle = sample_.angle;
     const bool current = control::of_object(reported_.valid != 0, reported_.precontact_serial, object_.serial);
     r.k_s = current ? reported_.ks_si : 0.0;
@@ -172,28 +169,9 @@ void SlaveControl::send(rt::Nanos now, bool estimating) noexcept {
 
 void SlaveControl::publish(rt::Nanos now, bool estimating) noexcept {
     if (tm_control_ != nullptr) {
+        const control::GuardCounters& guard = guard_.counters();
         SlaveSample t{};
-        t.t_ns = now;
-        t.state = static_cast<std::uint8_t>(view_.state);
-        t.mode = static_cast<std::uint8_t>(view_.mode);
-        for (int i = 0; i < kFingers; ++i)
-            if (view_.contact[static_cast<std::size_t>(i)]) t.contact |= static_cast<std::uint8_t>(1u << i);
-        t.estimating = estimating ? 1 : 0;
-        t.q1 = sample_.angle[0]; t.q2 = sample_.angle[1]; t.q3 = sample_.angle[2]; t.q_spread = sample_.angle[3];
-        t.tau1 = sample_.torque[0]; t.tau2 = sample_.torque[1]; t.tau3 = sample_.torque[2];
-        t.f1 = view_.force[0]; t.f2 = view_.force[1]; t.f3 = view_.force[2];
-        t.target1 = view_.applied[0]; t.target2 = view_.applied[1]; t.target3 = view_.applied[2];
-        t.target_spread = view_.applied[3];
-        t.ks_si = view_.stiffness.ks_si;
-        t.ks_paper = view_.stiffness.ks_paper;
-        t.ks_confidence = view_.stiffness.confidence;
-        t.k_p = view_.k_p;
-        const control::GuardCounters& g = guard_.counters();
-        t.guard_rejected = g.rejected;
-        t.guard_range = g.range;
-        t.guard_rate = g.rate;
-        t.guard_force_cap = g.force_cap;
-        t.guard_coordination = g.coordination;
+        TELEOP_TM_FILL(t, TELEOP_SLAVE_SAMPLE);
         tm_control_->write_as(t);
     }
     if (tm_link_ != nullptr && counters_.ticks % 100 == 0) tm_link_->write_as(link_sample(now, link_));

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "ipc/link/endpoint.hpp"
+#include "ipc/telemetry_record.hpp"
 #include "ipc/telemetry_schema.hpp"
 #include "ipc/telemetry_writer.hpp"
 #include "rt/app/telemetry_records.hpp"
@@ -26,11 +27,8 @@ struct LoopsSample { TELEOP_TM_STRUCT(TELEOP_LOOPS_SAMPLE) };
 ipc::Schema slave_schema();
 ipc::Schema master_schema();
 
-// One row of docs/teleopd.md's field tables, from the same declaration as the records.
-struct FieldDoc {
-    std::string channel, field, unit, meaning;
-};
-std::vector<FieldDoc> field_docs();
+// The rows of docs/teleopd.md's field tables for these channels, from the same declaration.
+std::vector<ipc::FieldDoc> field_docs();
 
 // Fills a LinkSample from the endpoint; call from the link's own thread.
 LinkSample link_sample(std::int64_t t_ns, const link::Endpoint& e) noexcept;

@@ -34,15 +34,10 @@ bool Chores::take_signals() noexcept {
 
 void Chores::publish_loops(rt::Nanos now) noexcept {
     const rt::PeriodicRunner& r = *in_.runner;
+    static const rt::LoopCounters kNoLoop{};  // the record's slots past the box's loops read 0
+    auto loop = [&r](std::size_t i) -> const rt::LoopCounters& { return i < r.size() ? r.counters(i) : kNoLoop; };
     app::LoopsSample s{};
-    s.t_ns = now;
-    for (std::size_t i = 0; i < r.size() && i < 4; ++i) {
-        const rt::LoopCounters& c = r.counters(i);
-        s.latency_last_us[i] = 1e-3 * static_cast<double>(c.last_latency.load(std::memory_order_relaxed));
-        s.latency_max_us[i] = 1e-3 * static_cast<double>(c.max_latency.load(std::memory_order_relaxed));
-        s.ticks[i] = c.ticks.load(std::memory_order_relaxed);
-        s.overruns[i] = c.overruns.load(std::memory_order_relaxed);
-    }
+    TELEOP_TM_FILL(s, TELEOP_LOOPS_SAMPLE);
     in_.box->loops_channel().write_as(s);
 }
 

@@ -49,13 +49,10 @@ void SlaveWorld::experimenter() noexcept {
 
 void SlaveWorld::publish(rt::Nanos now) noexcept {
     if (tm_ == nullptr) return;
+    const hand_emu::HandEmu& h = hand_.hand();
+    const hand_emu::DigitTruth truth[] = {h.truth(0), h.truth(1), h.truth(2)};
     WorldSample w{};
-    w.t_ns = now;
-    w.object = hand_.object();
-    w.placed = placed_.load(std::memory_order_relaxed);
-    const hand_emu::DigitTruth t1 = hand_.hand().truth(0), t2 = hand_.hand().truth(1), t3 = hand_.hand().truth(2);
-    w.true_tau1 = t1.torque; w.true_tau2 = t2.torque; w.true_tau3 = t3.torque;
-    w.true_q1 = t1.angle; w.true_q2 = t2.angle; w.true_q3 = t3.angle;
+    TELEOP_TM_FILL(w, TELEOP_WORLD_SAMPLE);
     tm_->write_as(w);
 }
 

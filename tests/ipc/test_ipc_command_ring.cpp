@@ -57,8 +57,8 @@ CommandWriter open_writer(const std::string& name) {
 // Accepts everything but kind none and unknown kinds; remembers what it saw.
 struct Recorder final : CommandHandler {
     std::vector<CommandRecord> seen;
-    Reason handle(const CommandRecord& r, CommandAck& ack) noexcept override {
-        ack.k_p_deg_per_m = 123.0;
+    Reason handle(const CommandRecord& r, CommandState& state) noexcept override {
+        state.k_p_deg_per_m = 123.0;
         if (r.kind == 0 || r.kind >= kKinds) return Reason::unknown_kind;
         if (seen.size() < seen.capacity()) seen.push_back(r);
         return Reason::accepted;

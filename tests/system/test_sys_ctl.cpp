@@ -220,7 +220,7 @@ static void the_world_places_a_chosen_object_once(void**) {
     using ipc::command::Kind;
     using ipc::command::Reason;
     ipc::command::CommandRecord r{};
-    ipc::command::CommandAck ack{};
+    ipc::CommandState ack{};
     app::SlaveCommands rig(nullptr);
     r.kind = static_cast<std::uint32_t>(Kind::object);
     std::strcpy(r.object, "tennis-ball");

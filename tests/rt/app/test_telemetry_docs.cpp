@@ -1,7 +1,8 @@
-// docs/teleopd.md's telemetry field tables are kept in step with the records' one declaration
-// (rt/app/telemetry_records.hpp): each channel's table lists exactly its published fields, in
-// layout order, each with its unit and meaning; and the schemas teleopd writes carry the same
-// fields, each at its member's offset inside a struct of the layout telemetry readers know.
+// The telemetry field tables in docs/ are kept in step with the records' one declaration (the
+// product's in rt/app/telemetry_records.hpp, the command channel's in ipc/command_layout.hpp, the
+// world's in rt/world/world_telemetry.hpp): each channel's table lists exactly its published
+// fields, in layout order, each with its unit and meaning; and the schemas teleopd writes carry the
+// same fields, each at its member's offset inside a struct of the layout telemetry readers know.
 #include <cstddef>
 #include <cstdio>
 #include <fstream>
@@ -10,7 +11,9 @@
 #include <string>
 #include <vector>
 
+#include "ipc/command_drain.hpp"
 #include "rt/app/telemetry.hpp"
+#include "rt/world/world_telemetry.hpp"
 // cmocka.h defines fail() as a macro: include it after the standard headers.
 #include "tests/support/md_table.hpp"
 #include "tests/support/cmocka.hpp"
@@ -20,26 +23,54 @@ using namespace teleop;
 namespace {
 
 using teleop::test::cells;
-using teleop::test::trim;
 
-std::string row_of(const app::FieldDoc& d) {
+// Where the tables live: the product's and the world's channels in docs/teleopd.md, the command
+// channel's in docs/commands.md beside the command segment it acknowledges.
+constexpr const char* kDocs[] = {"docs/teleopd.md", "docs/commands.md"};
+
+std::vector<ipc::FieldDoc> all_field_docs() {
+    std::vector<ipc::FieldDoc> out = app::field_docs();
+    for (const auto& more : {ipc::command_field_docs(), world::world_field_docs()})
+        out.insert(out.end(), more.begin(), more.end());
+    return out;
+}
+
+// Every channel a box can publish: the product's, the command acknowledgements, the world's.
+std::vector<ipc::Schema> all_schemas() {
+    std::vector<ipc::Schema> out{app::slave_schema(), app::master_schema()};
+    for (ipc::Schema& s : out) ipc::add_command_channel(s);
+    world::add_world_channel(out[0]);
+    return out;
+}
+
+std::string row_of(const ipc::FieldDoc& d) {
     return "| `" + d.field + "` | " + (d.unit.empty() ? "" : d.unit + " ") + "| " + d.meaning + " |";
 }
 
-// Channel -> its table's rows (cells), read under the heading "### Channel `NAME`".
-std::map<std::string, std::vector<std::vector<std::string>>> doc_tables(const char* path) {
-    std::ifstream in(path);
-    std::map<std::string, std::vector<std::vector<std::string>>> out;
-    std::string line, channel;
-    while (std::getline(in, line)) {
-        const std::string head = "### Channel `";
-        if (line.rfind(head, 0) == 0) {
-            channel = line.substr(head.size(), line.find('`', head.size()) - head.size());
-            out[channel];
-        } else if (line.rfind("#", 0) == 0) {
-            channel.clear();
-        } else if (!channel.empty() && line.rfind("| `", 0) == 0) {
-            out[channel].push_back(cells(line));
+struct Table {
+    std::string file;
+    std::vector<std::vector<std::string>> rows;
+};
+using Tables = std::map<std::string, Table>;
+
+// Channel -> its table's rows (cells), read under the headings "### Channel `NAME`".
+Tables doc_tables() {
+    Tables out;
+    for (const char* path : kDocs) {
+        std::ifstream in(path);
+        if (!in) fail_msg("cannot read %s", path);
+        std::string line, channel;
+        while (std::getline(in, line)) {
+            const std::string head = "### Channel `";
+            if (line.rfind(head, 0) == 0) {
+                channel = line.substr(head.size(), line.find('`', head.size()) - head.size());
+                if (out.count(channel) != 0) fail_msg("%s: a second table for channel %s", path, channel.c_str());
+                out[channel].file = path;
+            } else if (line.rfind("#", 0) == 0) {
+                channel.clear();
+            } else if (!channel.empty() && line.rfind("| `", 0) == 0) {
+                out[channel].rows.push_back(cells(line));
+            }
         }
     }
     return out;
@@ -48,29 +79,28 @@ std::map<std::string, std::vector<std::vector<std::string>>> doc_tables(const ch
 }  // namespace
 
 static void every_published_field_has_its_row_in_order(void**) {
-    const auto tables = doc_tables("docs/teleopd.md");
-    assert_false(tables.empty());
+    const Tables tables = doc_tables();
     std::map<std::string, std::size_t> next;
     int wrong = 0;
-    for (const app::FieldDoc& d : app::field_docs()) {
+    for (const ipc::FieldDoc& d : all_field_docs()) {
         auto t = tables.find(d.channel);
         if (t == tables.end()) {
-            std::printf("docs/teleopd.md has no \"### Channel `%s`\" table\n", d.channel.c_str());
+            if (next[d.channel]++ == 0) std::printf("docs/ has no \"### Channel `%s`\" table\n", d.channel.c_str());
             ++wrong;
             continue;
         }
         const std::size_t i = next[d.channel]++;
         const std::vector<std::string> want = cells(row_of(d));
-        if (i >= t->second.size() || t->second[i] != want) {
-            std::printf("docs/teleopd.md, channel %s, row %zu should be:\n%s\n", d.channel.c_str(), i + 1,
+        if (i >= t->second.rows.size() || t->second.rows[i] != want) {
+            std::printf("%s, channel %s, row %zu should be:\n%s\n", t->second.file.c_str(), d.channel.c_str(), i + 1,
                         row_of(d).c_str());
             ++wrong;
         }
     }
-    for (const auto& [channel, rows] : tables)
-        if (rows.size() != next[channel]) {
-            std::printf("docs/teleopd.md, channel %s: %zu rows, the record publishes %zu fields\n", channel.c_str(),
-                        rows.size(), next[channel]);
+    for (const auto& [channel, table] : tables)
+        if (table.rows.size() != next[channel]) {
+            std::printf("%s, channel %s: %zu rows, the record publishes %zu fields\n", table.file.c_str(),
+                        channel.c_str(), table.rows.size(), next[channel]);
             ++wrong;
         }
     assert_int_equal(wrong, 0);
@@ -78,15 +108,18 @@ static void every_published_field_has_its_row_in_order(void**) {
 
 static void the_schemas_publish_what_the_docs_list(void**) {
     std::map<std::string, std::vector<std::string>> docs;
-    for (const app::FieldDoc& d : app::field_docs()) docs[d.channel].push_back(d.field + " " + d.unit);
-    for (const ipc::Schema& s : {app::slave_schema(), app::master_schema()}) {
+    for (const ipc::FieldDoc& d : all_field_docs()) docs[d.channel].push_back(d.field + " " + d.unit);
+    std::size_t channels = 0;
+    for (const ipc::Schema& s : all_schemas()) {
         assert_false(s.validate().has_value());
         for (const ipc::ChannelSpec& ch : s.channels()) {
             std::vector<std::string> got;
             for (const ipc::FieldSpec& f : ch.fields) got.push_back(f.name + " " + f.unit);
-            assert_true(got == docs[ch.name]);
+            if (got != docs[ch.name]) fail_msg("channel %s: the schema's fields are not the declaration's", ch.name.c_str());
+            ++channels;
         }
     }
+    assert_int_equal(channels, 4 + 4 + 1);  // slave, link, loops, command, world; master, link, loops, command
 }
 
 // The layouts every telemetry reader that copies a record (tests, tools) was built against.
@@ -100,6 +133,10 @@ static void the_layouts_stay(void**) {
     assert_int_equal(offsetof(app::LinkSample, success_rate), 16);
     assert_int_equal(sizeof(app::LoopsSample), 136);
     assert_int_equal(offsetof(app::LoopsSample, overruns), 104);
+    assert_int_equal(sizeof(ipc::command::CommandAck), 80);
+    assert_int_equal(offsetof(ipc::command::CommandAck, value), 24);
+    assert_int_equal(sizeof(world::WorldSample), 64);
+    assert_int_equal(offsetof(world::WorldSample, true_tau1), 16);
     const ipc::Schema s = app::slave_schema();
     const ipc::FieldSpec* f = s.channels()[2].find("overruns_3");
     assert_non_null(f);
