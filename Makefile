@@ -166,6 +166,10 @@ BINS        := $(addprefix build/bin/,$(PROGS))
 TESTS       := $(addprefix build/tests/,$(SUITES))
 ASAN_TESTS  := $(addprefix build/asan/tests/,$(SUITES))
 TSAN_TESTS  := $(addprefix build/tsan/tests/,$(MT_SUITES))
+# What tests/run-suites.sh runs: the suites this Makefile knows, never a stale binary in build/.
+RUN_TESTS      := $(addprefix default:,$(TESTS))
+RUN_ASAN_TESTS := $(addprefix asan:,$(ASAN_TESTS))
+RUN_TSAN_TESTS := $(addprefix tsan:,$(TSAN_TESTS))
 
 -include $(shell find build -name '*.d' 2>/dev/null)
 
@@ -186,7 +190,7 @@ layers:
 NPROC := $(shell nproc 2>/dev/null || echo 2)
 test: deps layers
 	@$(MAKE) --no-print-directory $(if $(filter -j%,$(MAKEFLAGS)),,-j$(NPROC)) all $(ASAN_TESTS) $(TSAN_TESTS)
-	@status=0; tests/run-suites.sh build/tests:default build/asan/tests:asan build/tsan/tests:tsan || status=1; \
+	@status=0; tests/run-suites.sh $(RUN_TESTS) $(RUN_ASAN_TESTS) $(RUN_TSAN_TESTS) || status=1; \
 	 rt=0; $(MAKE) --no-print-directory test-rt || { rt=1; status=1; }; \
 	 read p f < build/suites.tally; \
 	 echo "make test ran the CMocka suites ($$p passed, $$f failed) and the real-kernel tier ($$([ $$rt = 0 ] && echo PASS || echo FAIL))"; \
@@ -199,13 +203,13 @@ test-rt: deps $(RT_BINS)
 	@tools/rt-tier/run.sh
 
 test-default: $(TESTS)
-	@tests/run-suites.sh build/tests:default
+	@tests/run-suites.sh $(RUN_TESTS)
 
 test-asan: $(ASAN_TESTS)
-	@tests/run-suites.sh build/asan/tests:asan
+	@tests/run-suites.sh $(RUN_ASAN_TESTS)
 
 test-tsan: $(TSAN_TESTS)
-	@tests/run-suites.sh build/tsan/tests:tsan
+	@tests/run-suites.sh $(RUN_TSAN_TESTS)
 
 # one suite in every variant it has: make suite S=test_spsc_ring_mt
 suite: build/tests/$(S) build/asan/tests/$(S) $(if $(filter %_mt,$(S)),build/tsan/tests/$(S))
