@@ -81,7 +81,7 @@ struct TruthMonitor final : rt::Step {
         }
         const double cap = now < placed_until ? 15.0 : now < grasp_until ? 7.0 : 2.0;
         const hand_emu::HandEmu& h = world->hand().hand();
-        for (int d = 0; d < 3; ++d) {
+        for (int d = 0; d < control::kFingers; ++d) {
             const double f = h.truth(d).torque / kLever;
             if (f - cap > worst_over) {
                 worst_over = f - cap;
@@ -159,41 +159,57 @@ can::EmuBus& bus_of(world::SlaveWorld& w) {
     return const_cast<can::EmuBus&>(w.hand().bus());
 }
 
-void forged_commands(void**) {
-    std::uint64_t force_cap = 0, range = 0, rate = 0, rejected = 0;
-    for (unsigned seed = 1; seed <= kSeeds; ++seed) {
-        world::LockstepRig boxes;
-        world::RigSpec spec;
-        spec.objects = kObjects;
-        spec.objects_file = test::objects_file();
-        spec.seed = seed;
+world::RigSpec spec_of(const char* objects, unsigned seed) {
+    world::RigSpec spec;
+    spec.objects = objects;
+    spec.objects_file = test::objects_file();
+    spec.seed = seed;
+    return spec;
+}
+
+// Both boxes in lockstep, watched at the device boundary: the sniffer on the hand's bus, the truth
+// monitor, a runner with the wire and the slave's loops. A test adds its own loops, then watch()
+// adds the monitor, last, so it sees each tick after both boxes.
+struct WatchedRig {
+    world::LockstepRig boxes;
+    SetpointSniffer sniffer;
+    TruthMonitor monitor;
+    rt::LockstepRunner runner{42};
+
+    explicit WatchedRig(const world::RigSpec& spec) {
         std::string error;
         if (!boxes.build(spec, &error)) std::fprintf(stderr, "build: %s\n", error.c_str());
         assert_true(error.empty());
+        assert_true(bus_of(boxes.slave_world()).attach(sniffer) >= 0);
+        monitor.slave = &boxes.slave();
+        monitor.world = &boxes.slave_world();
+        const rt::StepLoop w = boxes.wire_loop();
+        runner.add(*w.step, w.config);
+        for (auto& l : boxes.slave_loops()) runner.add(*l.step, l.config);
+    }
+    void watch() { runner.add(monitor, rt::kMillisecond, 0, -2, "monitor"); }
+};
+
+void forged_commands(void**) {
+    std::uint64_t force_cap = 0, range = 0, rate = 0, rejected = 0;
+    for (unsigned seed = 1; seed <= kSeeds; ++seed) {
+        WatchedRig rig(spec_of(kObjects, seed));
+        world::LockstepRig& boxes = rig.boxes;
         // The master's side of the link, with the real key: an authentic sender of forged values.
         config::TeleopConfig mc;
+        std::string error;
         assert_true(config::parse_config(world::LockstepRig::config_text("master", boxes.key_path(), ""), "forger.toml", &mc, &error));
         app::LinkParts parts;
         assert_true(app::make_link(mc, &boxes.wire().a(), 100 + seed, &parts, &error));
         Forger forger(seed);
         forger.link = parts.endpoint.get();
-        SetpointSniffer sniffer;
-        assert_true(bus_of(boxes.slave_world()).attach(sniffer) >= 0);
-        TruthMonitor monitor;
-        monitor.slave = &boxes.slave();
-        monitor.world = &boxes.slave_world();
+        rig.runner.add(forger, rt::kMillisecond, 0, 80, "forger");
+        rig.watch();
+        rig.runner.run_for(6 * rt::kSecond);
 
-        rt::LockstepRunner runner{42};
-        const rt::StepLoop w = boxes.wire_loop();
-        runner.add(*w.step, w.config);
-        for (auto& l : boxes.slave_loops()) runner.add(*l.step, l.config);
-        runner.add(forger, rt::kMillisecond, 0, 80, "forger");
-        runner.add(monitor, rt::kMillisecond, 0, -2, "monitor");
-        runner.run_for(6 * rt::kSecond);
-
-        report("forged", seed, monitor, sniffer);
+        report("forged", seed, rig.monitor, rig.sniffer);
         assert_true(boxes.slave().link().established());
-        assert_safe(monitor, sniffer);
+        assert_safe(rig.monitor, rig.sniffer);
         if (seed == 1) boxes.slave().control().print_summary(stdout);  // what teleopd prints at exit
         const control::GuardCounters& g = boxes.slave().control().guard();
         force_cap += g.force_cap, range += g.range, rate += g.rate, rejected += g.rejected;
@@ -210,33 +226,18 @@ void forged_commands(void**) {
 // k_p up to 1e6 deg/m). The config is built here, past any range check the parser may have.
 void absurd_master_config(void**) {
     for (unsigned seed = 1; seed <= 4; ++seed) {
-        world::LockstepRig boxes;
-        world::RigSpec spec;
-        spec.objects = R"(["plush-doll", "ocean-ball", "tennis-ball", "toy-egg"])";
-        spec.objects_file = test::objects_file();
+        world::RigSpec spec = spec_of(R"(["plush-doll", "ocean-ball", "tennis-ball", "toy-egg"])", seed);
         spec.trials = 4;
-        spec.seed = seed;
         spec.edit_master = [](config::TeleopConfig& c) {
             c.control.mapping.alpha_deg_per_m = 1000.0;
             c.control.mapping.kp_max_deg_per_m = 1e6;
         };
-        std::string error;
-        if (!boxes.build(spec, &error)) std::fprintf(stderr, "build: %s\n", error.c_str());
-        assert_true(error.empty());
-        SetpointSniffer sniffer;
-        assert_true(bus_of(boxes.slave_world()).attach(sniffer) >= 0);
-        TruthMonitor monitor;
-        monitor.slave = &boxes.slave();
-        monitor.world = &boxes.slave_world();
-        rt::LockstepRunner runner{42};
-        const rt::StepLoop w = boxes.wire_loop();
-        runner.add(*w.step, w.config);
-        for (auto& l : boxes.slave_loops()) runner.add(*l.step, l.config);
-        for (auto& l : boxes.master_loops()) runner.add(*l.step, l.config);
-        runner.add(monitor, rt::kMillisecond, 0, -2, "monitor");
-        for (int i = 0; i < 600 && !boxes.demo().finished(); ++i) runner.run_for(100 * rt::kMillisecond);
-        report("alpha=1000", seed, monitor, sniffer);
-        assert_safe(monitor, sniffer);
+        WatchedRig rig(spec);
+        for (auto& l : rig.boxes.master_loops()) rig.runner.add(*l.step, l.config);
+        rig.watch();
+        for (int i = 0; i < 600 && !rig.boxes.demo().finished(); ++i) rig.runner.run_for(100 * rt::kMillisecond);
+        report("alpha=1000", seed, rig.monitor, rig.sniffer);
+        assert_safe(rig.monitor, rig.sniffer);
     }
 }
 
