@@ -87,7 +87,9 @@ deps.tests/world            := rt/world
 
 # ---- programs a suite runs ----------------------------------------------------------------------
 # Built (default variant, which is what every variant's suite runs) before the suite, in every variant.
-tools.test_sys_teleopd        := teleopd udp-relay
+tools.test_sys_teleopd_config := teleopd
+tools.test_sys_teleopd_link   := teleopd udp-relay
+tools.test_sys_teleopd_faults := teleopd
 tools.test_link_relay         := udp-relay
 tools.test_rt_latency_format  := teleop-latency
 tools.test_ipc_telemetry_tool := teleop-telemetry
