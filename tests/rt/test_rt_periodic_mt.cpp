@@ -94,24 +94,33 @@ static void releases_stay_on_the_grid_and_overruns_skip_ahead(void**) {
     assert_int_equal(runner.latency(0).count(), 60);
 }
 
+namespace {
+
+LoopConfig loop(const char* name, Nanos period, int priority, std::uint64_t max_ticks) {
+    LoopConfig c;
+    c.name = name;
+    c.period = period;
+    c.priority = priority;
+    c.max_ticks = max_ticks;
+    return c;
+}
+
+// Two loops on one runner, run until both reached their tick counts.
+void run_both(PeriodicRunner& runner, SlowStep& a, const LoopConfig& ca, SlowStep& b, const LoopConfig& cb) {
+    runner.add(a, ca);
+    runner.add(b, cb);
+    assert_string_equal(runner.start().c_str(), "");
+    runner.join();
+}
+
+}  // namespace
+
 static void several_loops_at_their_own_rates(void**) {
     SlowStep fast(200, 0), slow(200, 0);
     PeriodicRunner runner(best_effort_plan());
-    LoopConfig a;
-    a.name = "fast";
-    a.period = kMillisecond;
-    a.priority = 80;
-    a.max_ticks = 200;
-    LoopConfig b = a;
-    b.name = "slow";
-    b.period = 5 * kMillisecond;
-    b.priority = 70;
-    b.max_ticks = 40;
+    LoopConfig b = loop("slow", 5 * kMillisecond, 70, 40);
     b.cpu = 0;
-    runner.add(fast, a);
-    runner.add(slow, b);
-    assert_string_equal(runner.start().c_str(), "");
-    runner.join();
+    run_both(runner, fast, loop("fast", kMillisecond, 80, 200), slow, b);
     assert_int_equal(runner.counters(0).ticks.load(), 200);
     assert_int_equal(runner.counters(1).ticks.load(), 40);
     assert_int_equal(fast.nows[0], slow.nows[0]);  // one common start, phase 0
@@ -132,19 +141,7 @@ static void several_loops_at_their_own_rates(void**) {
 static void a_priority_0_loop_runs_sched_other_beside_fifo_loops(void**) {
     SlowStep fifo_step(20, 0), other_step(20, 0);
     PeriodicRunner runner(best_effort_plan());
-    LoopConfig a;
-    a.name = "fifo";
-    a.priority = 80;
-    a.max_ticks = 20;
-    LoopConfig b = a;
-    b.name = "chores";
-    b.period = 10 * kMillisecond;
-    b.priority = 0;
-    b.max_ticks = 5;
-    runner.add(fifo_step, a);
-    runner.add(other_step, b);
-    assert_string_equal(runner.start().c_str(), "");
-    runner.join();
+    run_both(runner, fifo_step, loop("fifo", kMillisecond, 80, 20), other_step, loop("chores", 10 * kMillisecond, 0, 5));
     assert_int_equal(runner.counters(1).ticks.load(), 5);
     assert_int_equal(other_step.policy, SCHED_OTHER);
     assert_int_equal(other_step.priority, 0);
