@@ -5,43 +5,23 @@
 
 #include "rt/app/master_app.hpp"
 #include "rt/app/telemetry.hpp"
-#include "rt/teleopd/box_app.hpp"
+#include "rt/teleopd/role_box.hpp"
 #include "rt/teleopd/exit_codes.hpp"
 #include "rt/world/master_world.hpp"
 
 namespace teleop::teleopd {
 namespace {
 
-class MasterBox final : public BoxApp {
+class MasterBox final : public RoleBox<app::MasterApp, world::MasterWorld> {
 public:
     bool build(const config::TeleopConfig& cfg, std::string* error) {
-        app::MasterOptions mo;
-        if (cfg.falcon.emulated) {
-            world_ = world::MasterWorld::create(cfg, {}, error);
-            if (!world_) return false;
-            mo = world_->options();
-        }
-        app_ = app::MasterApp::create(cfg, mo, error);
-        if (!app_) return false;
-        if (world_) world_->attach(*app_);
-        return true;
+        return RoleBox::build(cfg, cfg.falcon.emulated, [&] { return world::MasterWorld::create(cfg, {}, error); }, error);
     }
 
-    std::string start() override { return app_->start(); }
     ipc::Schema schema() const override { return app::master_schema(); }
     const char* control_channel() const override { return "master"; }
-    void attach_telemetry(ipc::ChannelWriter* control, ipc::ChannelWriter* link) noexcept override {
-        app_->control().attach_telemetry(control, link);
-    }
-    void attach_commands(ipc::CommandRing& ring, ipc::ChannelWriter* acks) override { app_->attach_commands(ring, acks); }
-
-    std::vector<rt::StepLoop> loops() override { return world_ ? world_->loops(app_->loops()) : app_->loops(); }
-    void trip() noexcept override { app_->control().trip(); }
-    bool device_fault() const noexcept override { return app_->control().device_fault(); }
-    bool stop_requested() const noexcept override { return app_->stop_requested(); }
     bool script_done() const noexcept override { return world_ && world_->script_done(); }
     void request_precontact() noexcept override { app_->request_precontact(); }
-    const link::Endpoint& link() const noexcept override { return app_->link(); }
 
     void shutdown(const rt::RtPlan&) noexcept override { app_->shutdown(); }  // zero force, close the Falcon
     void print_summary(std::FILE* out) const override {
@@ -50,10 +30,6 @@ public:
                      c.precontacts, c.kp_changes);
     }
     bool write_results(const std::string& path, std::string* error) const override;
-
-private:
-    std::unique_ptr<world::MasterWorld> world_;  // built first; none on the rig
-    std::unique_ptr<app::MasterApp> app_;
 };
 
 // With the scripted operator: one CSV row per trial.

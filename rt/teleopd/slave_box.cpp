@@ -2,7 +2,7 @@
 // (world::SlaveWorld, and its "world" telemetry channel) when `devices.hand = "emulated"`.
 #include "rt/app/slave_app.hpp"
 #include "rt/app/telemetry.hpp"
-#include "rt/teleopd/box_app.hpp"
+#include "rt/teleopd/role_box.hpp"
 #include "rt/teleopd/exit_codes.hpp"
 #include "rt/world/slave_world.hpp"
 #include "rt/world/world_telemetry.hpp"
@@ -10,32 +10,22 @@
 namespace teleop::teleopd {
 namespace {
 
-class SlaveBox final : public BoxApp {
+class SlaveBox final : public RoleBox<app::SlaveApp, world::SlaveWorld> {
 public:
     bool build(const config::TeleopConfig& cfg, std::string* error, int* exit_code) {
-        app::SlaveOptions so;
-        if (cfg.hand.emulated) {
+        return RoleBox::build(cfg, cfg.hand.emulated, [&] {
             *exit_code = kConfig;  // the emulated world's objects file and names are config (exit 2)
-            world_ = world::SlaveWorld::create(cfg, error);
-            if (!world_) return false;
-            *exit_code = kLink;
-            so = world_->options();
-        }
-        app_ = app::SlaveApp::create(cfg, so, error);
-        if (!app_) return false;
-        if (world_) world_->attach(*app_);
-        return true;
+            auto world = world::SlaveWorld::create(cfg, error);
+            if (world) *exit_code = kLink;
+            return world;
+        }, error);
     }
 
-    std::string start() override { return app_->start(); }
     ipc::Schema schema() const override { return app::slave_schema(); }
     void add_world_channel(ipc::Schema& s) const override {
         if (world_) world::add_world_channel(s);
     }
     const char* control_channel() const override { return "slave"; }
-    void attach_telemetry(ipc::ChannelWriter* control, ipc::ChannelWriter* link) noexcept override {
-        app_->control().attach_telemetry(control, link);
-    }
     std::string attach_world_telemetry(ipc::Segment& seg) override {
         if (!world_) return "";
         auto w = seg.writer("world");
@@ -44,14 +34,7 @@ public:
         world_->attach_telemetry(&world_tm_);
         return "";
     }
-    void attach_commands(ipc::CommandRing& ring, ipc::ChannelWriter* acks) override { app_->attach_commands(ring, acks); }
-
-    std::vector<rt::StepLoop> loops() override { return world_ ? world_->loops(app_->loops()) : app_->loops(); }
-    void trip() noexcept override { app_->control().trip(); }
-    bool device_fault() const noexcept override { return app_->control().device_fault(); }
-    bool stop_requested() const noexcept override { return app_->stop_requested(); }
     void flush_logs() noexcept override { app_->flush_log(); }
-    const link::Endpoint& link() const noexcept override { return app_->link(); }
 
     // Hold, then idle; with the world, its step still runs before each shutdown tick.
     void shutdown(const rt::RtPlan& plan) noexcept override {
@@ -63,8 +46,6 @@ public:
     }
 
 private:
-    std::unique_ptr<world::SlaveWorld> world_;  // built first; none on the rig
-    std::unique_ptr<app::SlaveApp> app_;
     ipc::ChannelWriter world_tm_;
 };
 
