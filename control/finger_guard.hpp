@@ -43,7 +43,7 @@ struct FingerGuardConfig {
     // rad of drive (worm output) ahead of the measured link angle per N at the fingertip: lever /
     // drive stiffness. At the cap a finger's set-point goes no further than angle + cap * this.
     // 0 = the measured angle itself (stricter, but the finger then chatters off and on the cap).
-    double compliance_rad_per_n = kFingerLeverM / 15.0;  // the emulator's k_d; the wiring sets it
+    double compliance_rad_per_n = kFingerLeverM / kDriveStiffnessNmPerRad;  // the wiring sets it
     // Over cap + noise_margin_n (by the filtered force) the set-point aims overcap_gain N below the
     // cap per N of excess, so a finger far over its cap (a mode flip, a stiffer drive than modelled)
     // comes down within tens of ms. The margin is ~2 sigma of the filtered force's noise, so a finger

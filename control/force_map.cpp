@@ -19,7 +19,7 @@ FalconForce ForceMapper::tick(const std::array<double, kFingers>& finger_force_n
         // F_si < 15 N (§3.3); a pulling (negative) reading is strain-gauge offset, not contact.
         sum += std::clamp(f, 0.0, cfg_.finger_force_clamp_n);
     }
-    double f_m = cfg_.k_f * sum / 3.0;  // Eq. (12): divided by 3, the paper's isotropic-grasp mean
+    double f_m = cfg_.k_f * sum / kFingers;  // Eq. (12): divided by 3, the paper's isotropic-grasp mean
     if (f_m > cfg_.falcon_force_limit_n) {
         ++counters_.falcon_limited;
         f_m = cfg_.falcon_force_limit_n;

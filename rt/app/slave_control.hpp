@@ -25,9 +25,7 @@ namespace teleop::app {
 struct SlaveControlConfig {
     control::ControlConfig control;
     double finger_lever_m = control::kFingerLeverM;  // joint torque -> fingertip force F_si = tau / lever
-    // The digit's drive compliance, N·m/rad: the real BH8-280's is UNCONFIRMED (docs/barretthand.md);
-    // this is the value the emulated hand models (drivers/hand_emu HandEmuConfig::drive_stiffness).
-    double drive_stiffness_nm_per_rad = 15.0;
+    double drive_stiffness_nm_per_rad = control::kDriveStiffnessNmPerRad;  // the digit's k_d (hand_shape.hpp)
 };
 
 // The guard for the BH8-280: its joint ranges, its pucks' velocity limits, its drive's compliance,
