@@ -228,6 +228,22 @@ static void relations_between_keys(void**) {
     assert_true(err.find('\n') == std::string::npos);
 }
 
+// The estimator banks over one unknown at a time: estimating n needs the contact angle given, and
+// both are keys, so a config can choose either (docs/estimator.md).
+static void one_estimator_bank_at_a_time(void**) {
+    const std::string m = kMaster + "[control.estimator]\n";
+    expect_error(m + "exponent_mode = \"estimated\"\nmeasure = \"secant_at_torque\"\n",
+                 "teleop.toml: key 'control.estimator.onset_mode': estimate either n (exponent_mode) or the contact "
+                 "angle (onset_mode), not both, got 1 (the default)");
+    TeleopConfig c;
+    std::string err;
+    assert_true(parse_config(m + "exponent_mode = \"estimated\"\nmeasure = \"secant_at_torque\"\nonset_mode = \"given\"\n",
+                             "teleop.toml", &c, &err));
+    assert_int_equal(static_cast<int>(c.control.estimator.onset_mode), static_cast<int>(teleop::control::OnsetMode::given));
+    assert_string_equal(parse_error(m + "onset_mode = \"guessed\"\n").c_str(),
+                        "teleop.toml:8: key 'control.estimator.onset_mode': must be one of \"given\", \"estimated\", got \"guessed\" (a string)");
+}
+
 static void ports_from_1(void**) {
     std::string m = kMaster;
     m.replace(m.find("bind_port = 47800"), 17, "bind_port = 0");
@@ -244,6 +260,7 @@ int main() {
         cmocka_unit_test(absurd_gains_are_refused),
         cmocka_unit_test(caps_never_above_the_hardware),
         cmocka_unit_test(relations_between_keys),
+        cmocka_unit_test(one_estimator_bank_at_a_time),
         cmocka_unit_test(ports_from_1),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
