@@ -54,6 +54,23 @@ private:
     Nanos slow_for_;
 };
 
+LoopConfig loop(const char* name, Nanos period, int priority, std::uint64_t max_ticks) {
+    LoopConfig c;
+    c.name = name;
+    c.period = period;
+    c.priority = priority;
+    c.max_ticks = max_ticks;
+    return c;
+}
+
+// Two loops on one runner, run until both reached their tick counts.
+void run_both(PeriodicRunner& runner, SlowStep& a, const LoopConfig& ca, SlowStep& b, const LoopConfig& cb) {
+    runner.add(a, ca);
+    runner.add(b, cb);
+    assert_string_equal(runner.start().c_str(), "");
+    runner.join();
+}
+
 }  // namespace
 
 static void releases_stay_on_the_grid_and_overruns_skip_ahead(void**) {
@@ -62,12 +79,7 @@ static void releases_stay_on_the_grid_and_overruns_skip_ahead(void**) {
     step.slow_every = 10;
     step.slow_phase = 3;
     PeriodicRunner runner(best_effort_plan());
-    LoopConfig c;
-    c.name = "slow";
-    c.period = period;
-    c.priority = 80;
-    c.max_ticks = 60;
-    runner.add(step, c);
+    runner.add(step, loop("slow", period, 80, 60));
     assert_string_equal(runner.start().c_str(), "");
     runner.join();
     assert_true(runner.finished());
@@ -93,27 +105,6 @@ static void releases_stay_on_the_grid_and_overruns_skip_ahead(void**) {
     assert_true(exec.quantile(0.99) <= exec.max());
     assert_int_equal(runner.latency(0).count(), 60);
 }
-
-namespace {
-
-LoopConfig loop(const char* name, Nanos period, int priority, std::uint64_t max_ticks) {
-    LoopConfig c;
-    c.name = name;
-    c.period = period;
-    c.priority = priority;
-    c.max_ticks = max_ticks;
-    return c;
-}
-
-// Two loops on one runner, run until both reached their tick counts.
-void run_both(PeriodicRunner& runner, SlowStep& a, const LoopConfig& ca, SlowStep& b, const LoopConfig& cb) {
-    runner.add(a, ca);
-    runner.add(b, cb);
-    assert_string_equal(runner.start().c_str(), "");
-    runner.join();
-}
-
-}  // namespace
 
 static void several_loops_at_their_own_rates(void**) {
     SlowStep fast(200, 0), slow(200, 0);
@@ -204,16 +195,8 @@ static void supervisor_trips_a_loop_that_keeps_overrunning(void**) {
     sc.trip_after_misses = 10;
     RateSupervisor sup(sc, rec);
     PeriodicRunner runner(best_effort_plan());
-    LoopConfig c;
-    c.name = "overrunning";
-    c.period = period;
-    c.priority = 80;
-    c.max_ticks = 30;
-    LoopConfig s;
-    s.name = "supervisor";
-    s.period = 10 * kMillisecond;
-    s.priority = 0;
-    s.max_ticks = 20;
+    const LoopConfig c = loop("overrunning", period, 80, 30);
+    const LoopConfig s = loop("supervisor", 10 * kMillisecond, 0, 20);
     const std::size_t loop = runner.add(step, c);
     sup.watch("overrunning", runner.counters(loop), period);
     runner.add(sup, s);

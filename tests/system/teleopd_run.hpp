@@ -95,6 +95,28 @@ inline std::string lone_slave(const Scratch& s, const std::string& file, int por
 
 inline const char* const kGood = "role = \"slave\"\n[devices]\nhand = \"emulated\"\n[link]\npeer = \"127.0.0.1\"\nkey_file = \"link.key\"\n";
 
+// Starts teleopd on `cfg` (at most `duration_s`), its output in DIR/NAME.log.
+inline tools::Child start_box(const Scratch& s, const std::string& name, const std::string& cfg, int duration_s = 30) {
+    std::string err;
+    tools::Child c = tools::spawn(name, {bin("teleopd"), "--config", cfg, "--duration", std::to_string(duration_s)},
+                                  s.dir + "/" + name + ".log", &err);
+    if (c.pid < 0) fail_msg("%s", err.c_str());
+    return c;
+}
+
+// Waits (20 s at most) for `c`, started by start_box, to exit by itself; kills it if it does not.
+// Returns its output, printed; *exited says whether it exited by itself.
+inline std::string output_at_exit(const Scratch& s, const std::string& name, tools::Child& c, bool* exited) {
+    *exited = tools::wait_for(c, 20);
+    if (!*exited) {
+        tools::signal(c, SIGKILL);
+        tools::wait_for(c, 5);
+    }
+    const std::string out = s.read(name + ".log");
+    std::printf("%s", out.c_str());
+    return out;
+}
+
 // The suites' main: the boxes' instance locks in a directory of this run (not /run/teleop, where
 // every run's pid-named segments would leave a lock file): the default's logic is the same.
 template <std::size_t N>

@@ -18,17 +18,13 @@ static void a_frozen_box_trips_the_supervisor(void**) {
     Scratch s;
     const std::string seg = "stl-" + std::to_string(getpid());
     const std::string cfg = lone_slave(s, "slave.toml", 47940, seg, "stall_trip_ms = 300\n");
-    std::string err;
-    tools::Child c = tools::spawn("slave", {sys_test::bin("teleopd"), "--config", cfg, "--duration", "30"},
-                                  s.dir + "/slave.log", &err);
+    tools::Child c = start_box(s, "slave", cfg);
     assert_true(wait_for_ticks(seg, 500, c));
     tools::signal(c, SIGSTOP);
     std::this_thread::sleep_for(std::chrono::seconds(1));  // the fault itself: a 1 s freeze
     tools::signal(c, SIGCONT);
-    const bool exited = tools::wait_for(c, 20);
-    if (!exited) { tools::signal(c, SIGKILL); tools::wait_for(c, 5); }
-    const std::string out = s.read("slave.log");
-    std::printf("%s", out.c_str());
+    bool exited = false;
+    const std::string out = output_at_exit(s, "slave", c, &exited);
     assert_true(exited);
     assert_int_equal(c.status, teleopd::kTripped);
     assert_non_null(strstr(out.c_str(), "stalled for"));
@@ -47,9 +43,7 @@ static void a_second_instance_never_harms_the_running_one(void**) {
     const std::string can = "[can]\nlog_file = \"can.log\"\n";
     const std::string first = lone_slave(s, "first.toml", 47950, seg, "", can);
     const std::string second = lone_slave(s, "second.toml", 47960, seg, "", can);
-    std::string err;
-    tools::Child a = tools::spawn("first", {sys_test::bin("teleopd"), "--config", first, "--duration", "60"},
-                                  s.dir + "/first.log", &err);
+    tools::Child a = start_box(s, "first", first, 60);
     assert_true(wait_for_ticks(seg, 300, a));
     std::string log_before;
     for (int i = 0; i < 200 && count(log_before = s.read("can.log"), " 001#05\n") == 0; ++i)
@@ -88,15 +82,11 @@ static void a_truncated_segment_stops_the_slave_safely(void**) {
     Scratch s;
     const std::string seg = "trn-" + std::to_string(getpid());
     const std::string cfg = lone_slave(s, "slave.toml", 47990, seg);
-    std::string err;
-    tools::Child c = tools::spawn("slave", {sys_test::bin("teleopd"), "--config", cfg, "--duration", "30"},
-                                  s.dir + "/slave.log", &err);
+    tools::Child c = start_box(s, "slave", cfg);
     assert_true(wait_for_ticks(seg, 300, c));
     assert_int_equal(truncate(ipc::segment_path(seg).c_str(), 0), 0);
-    const bool exited = tools::wait_for(c, 20);
-    if (!exited) { tools::signal(c, SIGKILL); tools::wait_for(c, 5); }
-    const std::string out = s.read("slave.log");
-    std::printf("%s", out.c_str());
+    bool exited = false;
+    const std::string out = output_at_exit(s, "slave", c, &exited);
     assert_true(exited);
     assert_int_equal(c.status, teleopd::kTelemetry);
     assert_non_null(strstr(out.c_str(), "was truncated by another process: safe state, stopping"));
