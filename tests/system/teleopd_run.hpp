@@ -131,3 +131,10 @@ int run_teleopd_suite(const CMUnitTest (&tests)[N]) {
 }
 
 }  // namespace sys_test
+
+// A teleopd suite's main(): TELEOPD_SUITE_MAIN(cmocka_unit_test(a), cmocka_unit_test(b), ...).
+#define TELEOPD_SUITE_MAIN(...)                                                                           \
+    int main() {                                                                                          \
+        const struct CMUnitTest tests[] = {__VA_ARGS__};                                                  \
+        return sys_test::run_teleopd_suite(tests);                                                        \
+    }

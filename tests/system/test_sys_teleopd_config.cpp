@@ -117,11 +117,7 @@ static void special_files_are_refused_at_start(void**) {
     }
 }
 
-int main() {
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(bad_configs_exit_2_with_their_message),
-        cmocka_unit_test(preflight_reports_every_line),
-        cmocka_unit_test(special_files_are_refused_at_start),
-    };
-    return run_teleopd_suite(tests);
-}
+TELEOPD_SUITE_MAIN(
+    cmocka_unit_test(bad_configs_exit_2_with_their_message),
+    cmocka_unit_test(preflight_reports_every_line),
+    cmocka_unit_test(special_files_are_refused_at_start))

@@ -93,11 +93,7 @@ static void a_truncated_segment_stops_the_slave_safely(void**) {
     assert_non_null(strstr(out.c_str(), "hand: max finger force"));
 }
 
-int main() {
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(a_frozen_box_trips_the_supervisor),
-        cmocka_unit_test(a_second_instance_never_harms_the_running_one),
-        cmocka_unit_test(a_truncated_segment_stops_the_slave_safely),
-    };
-    return run_teleopd_suite(tests);
-}
+TELEOPD_SUITE_MAIN(
+    cmocka_unit_test(a_frozen_box_trips_the_supervisor),
+    cmocka_unit_test(a_second_instance_never_harms_the_running_one),
+    cmocka_unit_test(a_truncated_segment_stops_the_slave_safely))

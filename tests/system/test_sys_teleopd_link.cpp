@@ -124,11 +124,7 @@ static void two_network_namespaces_over_veth(void**) {
     std::system(teardown.c_str());
 }
 
-int main() {
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(two_processes_over_loopback),
-        cmocka_unit_test(two_processes_through_a_faulty_relay),
-        cmocka_unit_test(two_network_namespaces_over_veth),
-    };
-    return run_teleopd_suite(tests);
-}
+TELEOPD_SUITE_MAIN(
+    cmocka_unit_test(two_processes_over_loopback),
+    cmocka_unit_test(two_processes_through_a_faulty_relay),
+    cmocka_unit_test(two_network_namespaces_over_veth))
