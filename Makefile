@@ -78,7 +78,7 @@ deps.tools/teleop-station   := ipc control
 # test directories (each suite also links tests/support and -lcmocka)
 deps.tests/rt               := rt
 deps.tests/rt/config        := rt/config
-deps.tests/rt/app           := rt/app
+deps.tests/rt/app           := rt/app rt/world
 deps.tests/ipc              := ipc
 deps.tests/ipc/link         := ipc/link
 deps.tests/control          := control drivers/hand_emu
@@ -93,7 +93,9 @@ deps.tests/experiment       := tools/experiment
 
 # ---- programs a suite runs ----------------------------------------------------------------------
 # Built (default variant, which is what every variant's suite runs) before the suite, in every variant.
-tools.test_sys_teleopd        := teleopd udp-relay
+tools.test_sys_teleopd_config := teleopd
+tools.test_sys_teleopd_link   := teleopd udp-relay
+tools.test_sys_teleopd_faults := teleopd
 tools.test_link_relay         := udp-relay
 tools.test_rt_latency_format  := teleop-latency
 tools.test_ipc_telemetry_tool := teleop-telemetry
@@ -176,6 +178,10 @@ BINS        := $(addprefix build/bin/,$(PROGS))
 TESTS       := $(addprefix build/tests/,$(SUITES))
 ASAN_TESTS  := $(addprefix build/asan/tests/,$(SUITES))
 TSAN_TESTS  := $(addprefix build/tsan/tests/,$(MT_SUITES))
+# What tests/run-suites.sh runs: the suites this Makefile knows, never a stale binary in build/.
+RUN_TESTS      := $(addprefix default:,$(TESTS))
+RUN_ASAN_TESTS := $(addprefix asan:,$(ASAN_TESTS))
+RUN_TSAN_TESTS := $(addprefix tsan:,$(TSAN_TESTS))
 
 -include $(shell find build -name '*.d' 2>/dev/null)
 
@@ -196,7 +202,7 @@ layers:
 NPROC := $(shell nproc 2>/dev/null || echo 2)
 test: deps layers
 	@$(MAKE) --no-print-directory $(if $(filter -j%,$(MAKEFLAGS)),,-j$(NPROC)) all $(ASAN_TESTS) $(TSAN_TESTS)
-	@status=0; tests/run-suites.sh build/tests:default build/asan/tests:asan build/tsan/tests:tsan || status=1; \
+	@status=0; tests/run-suites.sh $(RUN_TESTS) $(RUN_ASAN_TESTS) $(RUN_TSAN_TESTS) || status=1; \
 	 rt=0; $(MAKE) --no-print-directory test-rt || { rt=1; status=1; }; \
 	 fz=0; $(MAKE) --no-print-directory fuzz-check || { fz=1; status=1; }; \
 	 read p f < build/suites.tally; \
@@ -210,13 +216,13 @@ test-rt: deps $(RT_BINS)
 	@tools/rt-tier/run.sh
 
 test-default: $(TESTS)
-	@tests/run-suites.sh build/tests:default
+	@tests/run-suites.sh $(RUN_TESTS)
 
 test-asan: $(ASAN_TESTS)
-	@tests/run-suites.sh build/asan/tests:asan
+	@tests/run-suites.sh $(RUN_ASAN_TESTS)
 
 test-tsan: $(TSAN_TESTS)
-	@tests/run-suites.sh build/tsan/tests:tsan
+	@tests/run-suites.sh $(RUN_TSAN_TESTS)
 
 # one suite in every variant it has: make suite S=test_spsc_ring_mt
 suite: build/tests/$(S) build/asan/tests/$(S) $(if $(filter %_mt,$(S)),build/tsan/tests/$(S))
