@@ -47,8 +47,8 @@ bool become(uid_t uid, gid_t gid, const std::vector<gid_t>& groups) {
 }
 
 struct Accept final : CommandHandler {
-    Reason handle(const CommandRecord& r, CommandAck& ack) noexcept override {
-        ack.box = kBoxMaster;
+    Reason handle(const CommandRecord& r, ipc::CommandState& state) noexcept override {
+        state.box = kBoxMaster;
         return r.kind == static_cast<std::uint32_t>(Kind::status) ? Reason::accepted : Reason::unknown_kind;
     }
 };

@@ -56,7 +56,7 @@ int main(int argc, char** argv) {
         if (std::strcmp(argv[i], "--ticks") == 0) ticks = std::atoll(argv[i + 1]);
     // 12 trials on a 16-name list: a pre-contact tried again takes the next name (the emulated
     // world places an object per pre-contact), so the list needs room for retries.
-    constexpr int kTrials = 12, kListed = world::DemoOperator::kMaxTrials;
+    constexpr int kTrials = 12, kListed = world::kMaxTrials;
     long long done_ticks = 0;
     long rss_warm = -1, rss_max = 0;
     int fds_warm = -1, fds_max = 0, round = 0, trials = 0, failed = 0;
