@@ -66,17 +66,18 @@ bool MasterBox::write_results(const std::string& path, std::string* error) const
         return false;
     }
     const world::DemoOperator& op = *world_->demo();
-    f << "trial,condition,kp_plan_deg_per_m,done,precontact,abort,ks_si,ks_paper,ks_confidence,k_p_deg_per_m,k_m_n_per_m,k_m_product_n_per_m,f_at_d_n,squeezes,fitted,attempts,"
-         "max_finger_force_n,max_f_m_n,t_start_s,t_end_s,squeeze_s_mean\n";
+    f << "trial,done,precontact,abort,ks_si,ks_paper,ks_confidence,k_p_deg_per_m,k_m_n_per_m,k_m_product_n_per_m,f_at_d_n,squeezes,fitted,attempts,"
+         "max_finger_force_n,max_f_m_n,t_start_s,t_end_s,squeeze_s_mean,condition,kp_plan_deg_per_m\n";
     for (int i = 0; i < op.trials_done(); ++i) {
         const world::TrialResult& r = op.result(i);
         double grasp = 0;
         const int n = std::min(r.squeezes, world::kMaxSqueezes);
         for (int k = 0; k < n; ++k) grasp += r.squeeze_s[static_cast<std::size_t>(k)];
-        f << i + 1 << ',' << world::to_string(r.plan.condition) << ',' << r.plan.kp_deg_per_m << ',' << (r.done ? 1 : 0) << ',' << control::to_string(r.precontact) << ','
+        f << i + 1 << ',' << (r.done ? 1 : 0) << ',' << control::to_string(r.precontact) << ','
           << control::to_string(r.abort) << ',' << r.ks_si << ',' << r.ks_paper << ',' << r.ks_confidence << ','
           << r.k_p / control::kRadPerDeg << ',' << r.k_m << ',' << r.k_m_product << ',' << r.f_at_d << ',' << r.squeezes << ',' << r.fitted << ',' << r.attempts << ',' << r.max_finger_force << ','
-          << r.max_f_m << ',' << r.t_start << ',' << r.t_end << ',' << (n ? grasp / n : 0.0) << '\n';
+          << r.max_f_m << ',' << r.t_start << ',' << r.t_end << ',' << (n ? grasp / n : 0.0) << ','
+          << world::to_string(r.plan.condition) << ',' << r.plan.kp_deg_per_m << '\n';
     }
     return static_cast<bool>(f);
 }

@@ -132,7 +132,7 @@ static void bad_configs_exit_2_with_their_message(void**) {
     expect_config_error(s, std::string(kGood) + best_effort + "[emulation]\nobjects = [\"tennis-ball\"]\n",
                         "cannot read object file " + s.dir + "/objects.toml");
     expect_config_error(s, std::string(kGood) + "[emulation]\nobjects = [\"tennis_ball\"]\n",
-                        "bad.toml:8: key 'emulation.objects': must be an array of 1 to 16 object names, kebab-case ids");
+                        "bad.toml:8: key 'emulation.objects': must be an array of 1 to 128 object names, kebab-case ids");
     expect_config_error(s, std::string(kGood) + "[rt]\nio = { priority = 120 }\n", "key 'rt.io.priority'");
     // a config that parses but names a key file that is not one: the link, exit 5
     const std::string p = s.write("nokey.toml", std::string("role = \"slave\"\n[devices]\nhand = \"emulated\"\n[link]\npeer = \"127.0.0.1\"\nkey_file = \"nokey\"\n[rt]\npolicy = \"best_effort\"\n") +
