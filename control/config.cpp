@@ -133,6 +133,8 @@ std::string validate(const ForceConfig& c) {
         return bad("force.grasp_cap_n", c.grasp_cap_n, "must be in (0, finger_force_clamp_n]");
     if (!finite_pos(c.precontact_cap_n) || c.precontact_cap_n > c.grasp_cap_n)
         return bad("force.precontact_cap_n", c.precontact_cap_n, "must be in (0, grasp_cap_n]");
+    if (c.feedback_window < 1 || c.feedback_window > 64)
+        return bad("force.feedback_window", c.feedback_window, "must be in [1, 64] ticks");
     return {};
 }
 

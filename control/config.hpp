@@ -118,6 +118,10 @@ struct ForceConfig {
     double falcon_force_limit_n = std::numeric_limits<double>::infinity();
     double grasp_cap_n = 7.0;            // fingers stop closing at the maximum grasp force (§3.1)
     double precontact_cap_n = 2.0;       // ... and at the pre-contact force (§2.2)
+    // Ticks of the moving mean of the finger forces the slave reports for Eq. (12) (the guard and
+    // contact keep ContactConfig::filter_window): 10 ticks = 5 fresh strain samples, 4.5 ms of lag
+    // instead of 9.5. At 20 the egg's squeeze rang and lost 35 % of its felt K_m (docs/felt.md).
+    int feedback_window = 10;
 };
 
 struct PreContactConfig {

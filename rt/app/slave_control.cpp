@@ -45,7 +45,10 @@ SlaveControl::SlaveControl(const SlaveControlConfig& cfg, link::Endpoint& link, 
       view_out_(view_out),
       contact_{control::ContactDetector(cfg.control.contact), control::ContactDetector(cfg.control.contact),
                control::ContactDetector(cfg.control.contact)},
-      guard_(hand_guard_config(cfg)) {}
+      guard_(hand_guard_config(cfg)),
+      compliance_rad_per_n_(hand_guard_config(cfg).compliance_rad_per_n),
+      feedback_{control::MovingMean(cfg.control.force.feedback_window), control::MovingMean(cfg.control.force.feedback_window),
+                control::MovingMean(cfg.control.force.feedback_window)} {}
 
 void SlaveControl::follow(const link::MasterCommand& cmd) noexcept {
     view_.mode = cmd.mode;
@@ -57,6 +60,27 @@ void SlaveControl::follow(const link::MasterCommand& cmd) noexcept {
     control::GuardCommand g;
     g.precontact = cmd.mode == link::Mode::kPreContact;
     g.target = cmd.finger;
+    // The finger's drive compliance: under a fingertip force F the link sits F * c behind the
+    // motor the servo positions, so the operator felt the object in series with the drive (the
+    // egg lost 26 % of its K_m, docs/felt.md). A finger in contact is set F * c ahead (F the
+    // feedback's shorter mean, c the guard's), so the link, what touches the object, is where the
+    // master put it. The guard's force cap still bounds the set-point at angle + cap * c.
+    for (int i = 0; i < kFingers; ++i) {
+        const auto u = static_cast<std::size_t>(i);
+        if (view_.contact[u] && feedback_force_[u] > 0.0) g.target[u] += feedback_force_[u] * compliance_rad_per_n_;
+    }
+    // The puck's position servo follows its set-point with a first-order lag (5 ms in the
+    // emulator): lead the set-point by that much of the targets' velocity (smoothed over 5 ms), so
+    // the finger is where the master put it now, not 5 ms ago. Each ms of loop delay let the egg's
+    // squeeze ring at 8 Hz against the operator's hand (docs/felt.md). The guard bounds the result.
+    for (int i = 0; i < kFingers; ++i) {
+        const auto u = static_cast<std::size_t>(i);
+        const double v = have_prev_target_ ? (cmd.finger[u] - prev_target_[u]) / 1e-3 : 0.0;
+        target_velocity_[u] += 0.2 * (v - target_velocity_[u]);
+        prev_target_[u] = cmd.finger[u];
+        g.target[u] += cfg_.servo_lead_s * target_velocity_[u];
+    }
+    have_prev_target_ = true;
     g.k_p = cmd.k_p;
     g.may_close = co.may_close;
     control::GuardReadings r;
@@ -81,7 +105,10 @@ void SlaveControl::observe(const HandSample& h, bool estimating) noexcept {
     e.estimating = estimating ? 1 : 0;
     for (int i = 0; i < kFingers; ++i) {
         const auto u = static_cast<std::size_t>(i);
-        if ((h.torque_valid >> i) & 1u) contact_[u].update(h.torque[u], h.angle[u]);
+        if ((h.torque_valid >> i) & 1u) {
+            contact_[u].update(h.torque[u], h.angle[u]);
+            feedback_force_[u] = feedback_[u].update(h.torque[u]) / cfg_.finger_lever_m;
+        }
         view_.contact[u] = contact_[u].in_contact();
         // filtered torque: one raw strain sample carries ±0.4 N of noise at the fingertip
         view_.force[u] = contact_[u].filtered_torque() / cfg_.finger_lever_m;
@@ -115,7 +142,11 @@ void SlaveControl::step(rt::Nanos now) noexcept {
             setpoint_.action = HandAction::kHold;
             break;
         case control::HandDecision::follow:
-            if (d.resync) guard_.reset(sample_.angle);  // new session: start from where we are
+            if (d.resync) {  // new session: start from where we are
+                guard_.reset(sample_.angle);
+                have_prev_target_ = false;
+                target_velocity_ = {};
+            }
             follow(link_.command());
             break;
         case control::HandDecision::hold:
@@ -156,7 +187,7 @@ void SlaveControl::send(rt::Nanos now, bool estimating) noexcept {
     r.state = view_.state;
     for (int i = 0; i < kFingers; ++i) {
         const auto u = static_cast<std::size_t>(i);
-        r.force[u] = view_.force[u];
+        r.force[u] = feedback_force_[u];  // Eq. (12)'s F_si: the shorter mean
         if (view_.contact[u]) r.contact |= static_cast<std::uint8_t>(1u << i);
     }
     r.angle = sample_.angle;

@@ -14,6 +14,7 @@
 #include "control/contact.hpp"
 #include "control/decisions.hpp"
 #include "control/finger_guard.hpp"
+#include "control/force_filter.hpp"
 #include "ipc/link/endpoint.hpp"
 #include "rt/app/estimator_loop.hpp"
 #include "rt/app/messages.hpp"
@@ -28,6 +29,9 @@ struct SlaveControlConfig {
     // The digit's drive compliance, N·m/rad: the real BH8-280's is UNCONFIRMED (docs/barretthand.md);
     // this is the value the emulated hand models (drivers/hand_emu HandEmuConfig::drive_stiffness).
     double drive_stiffness_nm_per_rad = 15.0;
+    // The pucks' position servo's time constant, s: the emulated one's (1/kServoRate at the default
+    // KP, drivers/hand_emu/puck_emu.cpp); the real puck's is UNCONFIRMED. Set-points lead by this.
+    double servo_lead_s = 0.005;
 };
 
 // The guard for the BH8-280: its joint ranges, its pucks' velocity limits, its drive's compliance,
@@ -100,6 +104,12 @@ private:
     SlaveViewRing& view_out_;
     std::array<control::ContactDetector, kFingers> contact_;
     control::FingerGuard guard_;
+    double compliance_rad_per_n_;  // the drive's, lever / k_d: set-points lead the link by F * this
+    // the forces reported to the master for Eq. (12): a shorter mean than contact's (control/force_filter.hpp)
+    std::array<control::MovingMean, kFingers> feedback_;
+    std::array<double, kFingers> feedback_force_{};  // N
+    std::array<double, kFingers> prev_target_{}, target_velocity_{};  // rad, rad/s: the servo lead
+    bool have_prev_target_ = false;
     HandSample sample_{};
     bool have_sample_ = false;
     bool have_applied_ = false;

@@ -94,6 +94,9 @@ struct TeleopConfig {
     std::string can_log_file;    // "" = no CAN log
     Mapping mapping = Mapping::kVariable;
     control::ControlConfig control = control_defaults();
+    // Where control.mapping.ks_paper_per_si came from: date, objects, values (teleop-demo
+    // --calibrate writes both); "" = not calibrated, the code's fallback (docs/mapping.md).
+    std::string ks_calibration;
     std::string falcon_firmware;   // the user's Novint firmware file; "" = must already run
     double finger_lever_m = control::kFingerLeverM;  // joint torque -> fingertip force F_si = tau / lever
     Emulation emulation;

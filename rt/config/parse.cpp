@@ -214,6 +214,13 @@ private:
                 return bad(s, path, "must be a name of 1 to 200 letters, digits, '.', '_' or '-'", n);
             *static_cast<std::string*>(s.field) = *str;
             return;
+        case Type::kNote: {  // free text for people: printable ASCII, one line
+            bool printable = str && str->size() <= 400;
+            for (char ch : str ? *str : std::string()) printable = printable && ch >= 0x20 && ch < 0x7f;
+            if (!printable) return bad(s, path, "must be one line of at most 400 printable ASCII characters", n);
+            *static_cast<std::string*>(s.field) = *str;
+            return;
+        }
         case Type::kPath:
             if (!str) return bad(s, path, "must be a file path (a string)", n);
             if (str->empty() && std::string(s.path) == "link.key_file") return bad(s, path, "must not be empty", n);

@@ -100,6 +100,7 @@ std::vector<Spec> schema(TeleopConfig& c) {
         closed("control.mapping.kp_max_deg_per_m", &m.kp_max_deg_per_m, 10, 5000),
         closed("control.mapping.kp_ramp_s", &m.kp_ramp_s, 0, 10),
         positive("control.mapping.ks_paper_per_si", &m.ks_paper_per_si, 10000),
+        Spec{"control.mapping.ks_calibration", Type::kNote, &c.ks_calibration},
         closed("control.mapping.spread_kp_deg_per_m", &m.spread_kp_deg_per_m, 10, 5000),
         closed("control.mapping.close_sign", &m.close_sign, -1, 1),
         positive("control.mapping.finger_max_deg", &m.finger_max_deg, 140),
@@ -111,6 +112,7 @@ std::vector<Spec> schema(TeleopConfig& c) {
         num("control.force.falcon_force_limit_n", &f.falcon_force_limit_n, 0, kOpen, falcon::kMaxForceN, kClosed, falcon_why()),
         num("control.force.grasp_cap_n", &f.grasp_cap_n, 0, kOpen, kHandFingerForceMaxN, kClosed, kHandWhy),
         num("control.force.precontact_cap_n", &f.precontact_cap_n, 0, kOpen, kHandFingerForceMaxN, kClosed, kHandWhy),
+        integer("control.force.feedback_window", &f.feedback_window, 1, 64),
 
         integer("control.contact.filter_window", &k.filter_window, 1, 64),
         positive("control.contact.on_torque", &k.on_torque, 1),  // the strain gauge's ±1 N·m

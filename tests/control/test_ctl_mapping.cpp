@@ -47,6 +47,37 @@ void kp_is_clamped(void**) {
     assert_true(near(s.target(), 1200.0 * kDeg));
 }
 
+// Eq. (14) reaches k_p = 0 at K_s = 400 - 400/1.5 = 133.3 and is negative below (a very soft
+// object, or a bad estimate): the clamp holds every K_s <= (kp_min - C)/alpha = 200 at kp_min, so
+// k_p is never <= 0, monotone in K_s, and those objects differ to the operator through K_s only.
+void eq14_nonpositive_region_is_clamped(void**) {
+    const MappingConfig cfg;
+    const KpLaw law{cfg};
+    const double zero_at = -cfg.c_deg_per_m / cfg.alpha_deg_per_m;  // 133.3
+    assert_true(near(zero_at, 400.0 - 400.0 / 1.5, 1e-9));
+    const double floor_until = (cfg.kp_min_deg_per_m - cfg.c_deg_per_m) / cfg.alpha_deg_per_m;  // 200
+    for (double ks : {-1000.0, -1.0, 0.0, 100.0, zero_at, 150.0, floor_until})
+        assert_true(near(law.variable(ks), cfg.kp_min_deg_per_m * kDeg));
+    assert_true(law.variable(floor_until + 1.0) > cfg.kp_min_deg_per_m * kDeg);
+    double prev = 0.0;
+    for (double ks = -200.0; ks <= 1500.0; ks += 0.5) {
+        const double kp = law.variable(ks);
+        assert_true(kp > 0.0);
+        assert_true(kp >= prev);
+        prev = kp;
+    }
+    // a lower floor moves the flat part, never to 0: the config refuses kp_min <= 0
+    MappingConfig low;
+    low.kp_min_deg_per_m = 10.0;
+    assert_true(near(KpLaw{low}.variable(zero_at), 10.0 * kDeg));
+    low.kp_min_deg_per_m = 0.0;
+    assert_false(validate(low).empty());
+    // the scheduler refuses a non-positive k_p outright (the guard refuses it again on the slave)
+    KpScheduler s{cfg, 1000.0};
+    s.request(0.0);
+    assert_int_equal(static_cast<int>(s.rejected_requests()), 1);
+}
+
 void kp_ramps_between_grasps(void**) {
     KpScheduler s{MappingConfig{}, 1000.0};  // 0.5 s ramp
     assert_true(near(s.current(), 400.0 * kDeg));
@@ -252,6 +283,7 @@ int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(eq14_worked_examples),
         cmocka_unit_test(kp_is_clamped),
+        cmocka_unit_test(eq14_nonpositive_region_is_clamped),
         cmocka_unit_test(kp_ramps_between_grasps),
         cmocka_unit_test(eq6_mean_of_contacting_fingers),
         cmocka_unit_test(eq6_bar_on_the_mean),

@@ -30,7 +30,7 @@ struct Rig {
         spec.seed = seed;
         if (const char* s = std::getenv("SYS_SEED")) spec.seed = static_cast<unsigned>(std::atoi(s));
         spec.objects = objects;
-        spec.objects_file = test::objects_file();
+        if (spec.objects_file.empty()) spec.objects_file = test::objects_file();
         spec.trials = trials;
         spec.master_extra = master_extra;
         spec.slave_extra = slave_extra;

@@ -4,9 +4,12 @@
 // records both segments as CSV. For each object: pre-contact, K_s, k_p (Eq. 14), three squeezes.
 // Prints the table and the link and loop statistics, writes CSV, CAN log and PNG plots under
 // build/demo/, and exits 0 only if every stage worked.
+#include <chrono>
 #include <climits>
+#include <ctime>
 #include <csignal>
 #include <cstdio>
+#include <algorithm>
 #include <fstream>
 #include <string>
 #include <sys/stat.h>
@@ -16,6 +19,7 @@
 #include "ipc/link/auth.hpp"
 #include "rt/config/config.hpp"
 #include "tools/common/child.hpp"
+#include "rt/world/ks_calibration.hpp"
 #include "tools/teleop-demo/report.hpp"
 
 using namespace teleop;
@@ -52,16 +56,60 @@ bool plot(const std::string& csv, const std::string& png, const std::string& y, 
     std::vector<std::string> a = {path("build/bin/teleop-plot"), "--csv", csv, "--out", png, "--y", y, "--title", title};
     if (!y2.empty()) { a.push_back("--y2"); a.push_back(y2); }
     tools::Child c = tools::spawn("teleop-plot", a, path("build/demo/plot.log"), &err);
-    return c.pid > 0 && tools::wait_for(c, 30) && c.status == 0 && lines_of(png) > 0;
+    return c.pid > 0 && tools::wait_for(c, 60) && c.status == 0 && lines_of(png) > 0;
+}
+
+// --calibrate [--config FILE] [--dry-run]: the K_s scale from the pre-contacts on the config's
+// objects (each name once, in order), written into FILE's [control.mapping] (docs/mapping.md).
+int calibrate(int argc, char** argv) {
+    std::string cfg_path = path("tools/deploy/demo-slave.toml");
+    bool dry = false;
+    for (int i = 2; i < argc; ++i) {
+        const std::string a = argv[i];
+        if (a == "--config" && i + 1 < argc) cfg_path = argv[++i];
+        else if (a == "--dry-run") dry = true;
+        else {
+            std::fprintf(stderr, "usage: teleop-demo --calibrate [--config SLAVE.toml] [--dry-run]\n");
+            return 64;
+        }
+    }
+    config::TeleopConfig sc;
+    std::string err;
+    if (!config::load_config(cfg_path, &sc, &err)) { std::fprintf(stderr, "%s\n", err.c_str()); return 2; }
+    std::vector<std::string> objects;
+    for (const std::string& o : sc.emulation.objects)
+        if (std::find(objects.begin(), objects.end(), o) == objects.end()) objects.push_back(o);
+    if (objects.empty()) { std::fprintf(stderr, "%s: no emulation.objects to calibrate on\n", cfg_path.c_str()); return 2; }
+    char date[16];
+    const std::time_t now = std::time(nullptr);
+    std::strftime(date, sizeof date, "%Y-%m-%d", std::gmtime(&now));
+    world::Calibration c;
+    if (!world::run_calibration(sc, objects, date, &c, &err)) { std::fprintf(stderr, "%s\n", err.c_str()); return 1; }
+    for (std::size_t i = 0; i < objects.size(); ++i)
+        std::printf("%-16s K_s %.4f (SI) -> %.1f (paper, new scale)\n", objects[i].c_str(), c.ks_si[i], c.ks_si[i] * c.ks_paper_per_si);
+    std::printf("median %.4f -> ks_paper_per_si = %.6g (was %.6g)\n", c.median_si, c.ks_paper_per_si, sc.control.mapping.ks_paper_per_si);
+    if (dry) return 0;
+    std::string text;
+    {
+        std::ifstream in(cfg_path);
+        for (std::string l; std::getline(in, l);) text += l + "\n";
+    }
+    std::ofstream o(cfg_path);
+    o << world::with_calibration(text, c);
+    if (!o) { std::fprintf(stderr, "cannot write %s\n", cfg_path.c_str()); return 1; }
+    std::printf("wrote %s [control.mapping]\n", cfg_path.c_str());
+    return 0;
 }
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+    const auto t0 = std::chrono::steady_clock::now();
     char exe[PATH_MAX] = {};
     const ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
     g_root = std::string(exe, n > 0 ? static_cast<std::size_t>(n) : 0);
     for (int i = 0; i < 3; ++i) g_root = g_root.substr(0, g_root.rfind('/'));  // bin, build, checkout
+    if (argc > 1 && std::string(argv[1]) == "--calibrate") return calibrate(argc, argv);
     const std::string out = path("build/demo");
     mkdir(out.c_str(), 0755);
     for (const char* f : {"can.log", "trials.csv", "slave.csv", "master.csv"}) unlink((out + "/" + f).c_str());
@@ -76,11 +124,11 @@ int main() {
     if (failures) return 1;
 
     const std::string teleopd = path("build/bin/teleopd"), tele = path("build/bin/teleop-telemetry");
-    tools::Child slave = tools::spawn("slave", {teleopd, "--config", scfg, "--duration", "90"}, out + "/slave.log", &err);
+    tools::Child slave = tools::spawn("slave", {teleopd, "--config", scfg, "--duration", "130"}, out + "/slave.log", &err);
     stage(slave.pid > 0 && tools::wait_for_segment(sc.telemetry_name, 20, slave), "slave teleopd up (emulated hand homed, streaming)");
     tools::Child rec_s = tools::spawn("recorder", {tele, "--csv", sc.telemetry_name, "--channel", "slave", "--from-oldest"},
                                     out + "/slave.csv", &err);
-    tools::Child master = tools::spawn("master", {teleopd, "--config", mcfg, "--duration", "90", "--results", out + "/trials.csv"},
+    tools::Child master = tools::spawn("master", {teleopd, "--config", mcfg, "--duration", "120", "--results", out + "/trials.csv"},
                                      out + "/master.log", &err);
     stage(master.pid > 0 && tools::wait_for_segment(mc.telemetry_name, 20, master), "master teleopd up (emulated Falcon)");
     tools::Child rec_m = tools::spawn("recorder", {tele, "--csv", mc.telemetry_name, "--channel", "master", "--from-oldest"},
@@ -88,7 +136,7 @@ int main() {
     std::printf("     running the scripted operator over %zu objects ...\n", sc.emulation.objects.size());
     std::fflush(stdout);
 
-    const bool master_done = tools::wait_for(master, 100);
+    const bool master_done = tools::wait_for(master, 125);
     if (!master_done) { tools::signal(master, SIGINT); tools::wait_for(master, 5); }
     stage(master_done && master.status == 0, "master finished the trials (exit " + std::to_string(master.status) + ")");
     tools::signal(slave, SIGINT);
@@ -99,7 +147,7 @@ int main() {
     std::vector<demo::TrialRow> rows;
     const bool have = demo::read_trials(out + "/trials.csv", &rows, &err);
     stage(have && rows.size() == static_cast<std::size_t>(mc.emulation.trials), "trial results " + out + "/trials.csv" + (have ? "" : ": " + err));
-    if (have) stage(demo::print_table(stdout, sc, mc, rows, 0.10) == 0, "every trial: pre-contact set k_p, 3 squeezes, K_s within 10%");
+    if (have) stage(demo::print_table(stdout, sc, mc, rows, 0.10) == 0, "every trial: variable (pre-contact set k_p, K_s within 10%) and constant, 3 squeezes each");
 
     std::printf("\nslave:\n");
     print_matching(out + "/slave.log");
@@ -114,6 +162,7 @@ int main() {
     plots = plot(out + "/master.csv", out + "/master_grip.png", "grip_z", "f_m", "master: grip z [m], feedback force F_m [N]") && plots;
     plots = plot(out + "/master.csv", out + "/master_kp.png", "k_p_deg_per_m", "ks_paper", "master: k_p [deg/m], K_s (paper scale)") && plots;
     stage(plots, "plots " + out + "/{slave_forces,slave_angles,master_grip,master_kp}.png");
-    std::printf("%s\n", failures == 0 ? "demo: every stage worked" : "demo: FAILED");
+    const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("%s (%.0f s)\n", failures == 0 ? "demo: every stage worked" : "demo: FAILED", took);
     return failures == 0 ? 0 : 1;
 }

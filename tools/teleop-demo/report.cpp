@@ -44,7 +44,7 @@ bool read_trials(const std::string& path, std::vector<TrialRow>* rows, std::stri
     };
     const char* wanted[] = {"trial", "done", "precontact", "abort", "ks_si", "ks_paper", "ks_confidence",
                             "k_p_deg_per_m", "k_m_n_per_m", "k_m_product_n_per_m", "f_at_d_n", "squeezes",
-                            "fitted", "attempts", "max_finger_force_n", "max_f_m_n"};
+                            "fitted", "attempts", "max_finger_force_n", "max_f_m_n", "condition"};
     int c[std::size(wanted)];
     for (std::size_t i = 0; i < std::size(wanted); ++i) {
         c[i] = col(wanted[i]);
@@ -80,6 +80,7 @@ bool read_trials(const std::string& path, std::vector<TrialRow>* rows, std::stri
         r.attempts = std::stoi(at(13));
         r.max_force = std::stod(at(14));
         r.max_fm = std::stod(at(15));
+        r.condition = at(16);
         rows->push_back(r);
     }
     return true;
@@ -95,37 +96,52 @@ int print_table(std::FILE* out, const config::TeleopConfig& slave, const config:
         std::fprintf(out, "%s\n", error.c_str());
         return rows.empty() ? 1 : static_cast<int>(rows.size());
     }
-    std::fprintf(out,
-                 "\n%-16s %9s %9s %7s %8s %10s %10s %8s %8s %9s %s\n", "object", "true K_s", "est K_s", "error",
-                 "k_p", "K_m var", "K_m const", "dK_m var", "dK_m con", "felt K_m", "pre-contact");
-    std::fprintf(out, "%-16s %9s %9s %7s %8s %10s %10s %8s %8s %9s\n", "", "(paper)", "(paper)", "", "(deg/m)",
-                 "k_f*k_p*K_s", "(k_p=400)", "to prev", "to prev", "(N/m)");
+    // trial i ran on the i-th object of the slave's list; pair each variable trial with the
+    // constant trial on the same object
+    std::vector<std::size_t> var, con;
+    for (std::size_t i = 0; i < rows.size(); ++i) (rows[i].condition == "constant" ? con : var).push_back(i);
+    auto object_of = [&](std::size_t i) -> const hand_emu::HuntCrossley* {
+        return i < slave.emulation.objects.size() ? objects.find(slave.emulation.objects[i]) : nullptr;
+    };
+    std::fprintf(out, "\n%-16s %8s %8s %6s %6s | %9s %9s %8s %8s | %9s %8s | %s\n", "object", "true K_s", "est K_s",
+                 "error", "k_p", "felt K_m", "felt K_m", "dK_m", "dK_m", "formula", "formula", "pre-contact");
+    std::fprintf(out, "%-16s %8s %8s %6s %6s | %9s %9s %8s %8s | %9s %8s |\n", "", "(paper)", "(paper)", "", "(deg/m)",
+                 "variable", "constant", "variable", "constant", "k_f*k_p*K_s", "dK_m var");
+    std::fprintf(out, "%-16s %8s %8s %6s %6s | %9s %9s %8s %8s | %9s %8s |\n", "", "", "", "", "", "(N/m)", "(N/m)",
+                 "measured", "measured", "", "");
     int bad = 0;
-    double prev_var = 0, prev_const = 0;
-    for (std::size_t i = 0; i < rows.size(); ++i) {
-        const TrialRow& r = rows[i];
-        const hand_emu::HuntCrossley* o =
-            i < slave.emulation.objects.size() ? objects.find(slave.emulation.objects[i]) : nullptr;
-        const double truth = o ? m.ks_to_paper(true_ks_si(*o, slave.control.estimator)) : 0.0;
+    double prev_var = 0, prev_con = 0, prev_formula = 0;
+    for (std::size_t j = 0; j < var.size(); ++j) {
+        const TrialRow& r = rows[var[j]];
+        const hand_emu::HuntCrossley* o = object_of(var[j]);
+        const TrialRow* c = nullptr;
+        for (std::size_t k : con)
+            if (object_of(k) == o) { c = &rows[k]; break; }
+        // the slave's scale: it converts K_s (aggregate_stiffness), the calibration is in its config
+        const double truth = o ? slave.control.mapping.ks_to_paper(true_ks_si(*o, slave.control.estimator)) : 0.0;
         const double err = truth > 0 ? (r.ks_paper - truth) / truth : 0.0;
-        // Eq. (12): F_m = k_f * F_s, so K_m = k_f * k_p * K_s (docs/mapping.md); the paper-scale product
-        const double km_var = k_f * r.kp_deg * r.ks_paper;
-        const double km_const = k_f * m.kp_constant_deg_per_m * r.ks_paper;
-        const bool ok = r.done && r.precontact == "kp_set" && r.squeezes >= 3 && r.fitted >= 1 && o &&
-                        std::fabs(err) <= max_error;
-        bad += ok ? 0 : 1;
+        const double formula = k_f * r.kp_deg * r.ks_paper;  // Eq. (12): K_m = k_f*k_p*K_s, paper-scale product
+        const bool ok_var = r.done && r.precontact == "kp_set" && r.squeezes >= 3 && r.fitted >= 1 && o &&
+                            std::fabs(err) <= max_error;
+        const bool ok_con = c == nullptr || (c->done && c->squeezes >= 3 && c->fitted >= 1);
+        bad += (ok_var ? 0 : 1) + (ok_con ? 0 : 1);
         const std::string tries = r.attempts > 1 ? " (attempt " + std::to_string(r.attempts) + ")" : "";
-        std::fprintf(out, "%-16s %9.1f %9.1f %6.1f%% %8.0f %10.0f %10.0f %8s %8s %9.1f %s%s%s%s\n",
-                     o ? o->label.c_str() : "?", truth, r.ks_paper, 100.0 * err, r.kp_deg, km_var, km_const,
-                     i ? pct(km_var, prev_var).c_str() : "", i ? pct(km_const, prev_const).c_str() : "", r.km_felt,
-                     r.precontact.c_str(), tries.c_str(), r.abort == "none" ? "" : (": " + r.abort).c_str(),
-                     ok ? "" : "  <- FAILED");
-        prev_var = km_var;
-        prev_const = km_const;
+        const double kc = c ? c->km_felt : 0.0;
+        std::fprintf(out, "%-16s %8.1f %8.1f %5.1f%% %6.0f | %9.1f %9.1f %8s %8s | %9.0f %8s | %s%s%s%s\n",
+                     o ? o->label.c_str() : "?", truth, r.ks_paper, 100.0 * err, r.kp_deg, r.km_felt, kc,
+                     j ? pct(r.km_felt, prev_var).c_str() : "", j && c ? pct(kc, prev_con).c_str() : "", formula,
+                     j ? pct(formula, prev_formula).c_str() : "", r.precontact.c_str(), tries.c_str(),
+                     r.abort == "none" ? "" : (": " + r.abort).c_str(), ok_var && ok_con ? "" : "  <- FAILED");
+        prev_var = r.km_felt;
+        prev_con = kc;
+        prev_formula = formula;
     }
+    if (var.empty()) ++bad;
     std::fprintf(out, "K_s in the paper's scale (Eq. 14 median = 400; %.2f per SI unit of the estimator's measure).\n"
-                      "dK_m: relative change of K_m from the previous (softer) object; Exp. 1 found 70%% detectable.\n",
-                 m.ks_paper_per_si);
+                      "felt K_m: slope of the motors' force on the hand against the grip's true z, mean of the squeezes\n"
+                      "(constant: k_p = %.0f deg/m, no pre-contact). dK_m: relative change from the previous (softer)\n"
+                      "object; Exp. 1 found 70%% detectable. formula: k_f*k_p*K_s from the estimate, not measured.\n",
+                 slave.control.mapping.ks_paper_per_si, m.kp_constant_deg_per_m);
     return bad;
 }
 
