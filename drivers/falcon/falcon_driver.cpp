@@ -37,7 +37,9 @@ std::string validate(const FalconConfig& c) {
 }
 
 FalconDriver::FalconDriver(usb::Opener& opener, FalconConfig cfg)
-    : opener_(opener), cfg_(std::move(cfg)), fk_guess_(cfg_.initial_guess) {}
+    : opener_(opener), cfg_(std::move(cfg)), fk_(cfg_.geometry, cfg_.fk) {
+    fk_.reset(cfg_.initial_guess);
+}
 
 FalconDriver::~FalconDriver() { stop(); }
 
@@ -54,8 +56,9 @@ std::string FalconDriver::start() {
     sample_.fault = Fault::none;
     fault_msg_[0] = '\0';
     consecutive_missed_ = 0;
-    have_previous_ = have_jacobian_ = false;
-    fk_guess_ = cfg_.initial_guess;
+    have_previous_ = false;
+    fk_ = FkTracker(cfg_.geometry, cfg_.fk);
+    fk_.reset(cfg_.initial_guess);
     force_.setZero();
     return {};
 }
@@ -114,10 +117,10 @@ Command FalconDriver::next_command() noexcept {
     c.homing_mode = !homed;
     c.leds = homed ? cfg_.leds_homed : cfg_.leds_unhomed;
     const bool may_push = sample_.fault == Fault::none && (homed || cfg_.force_before_homed) &&
-                          have_jacobian_ && sample_.position_valid;
+                          fk_.inverse_ok() && sample_.position_valid;
     if (may_push && force_.squaredNorm() > 0.0) {
         MotorCommands m;
-        if (force_to_commands(J_, force_, cfg_.force, m)) {
+        if (force_to_commands_from_inverse(fk_.jacobian_inverse(), force_, cfg_.force, m)) {
             c.motor = m.motor;
             if (m.saturated) ++counters_.saturated_commands;
         }
@@ -202,21 +205,25 @@ void FalconDriver::on_reply(const Reply& r, rt::Nanos now) noexcept {
     sample_.homed = r.all_homed();
     const Vec3 theta(encoder_to_theta(r.encoder[0]), encoder_to_theta(r.encoder[1]),
                      encoder_to_theta(r.encoder[2]));
-    Vec3 p;
-    Mat3 J;
-    const FkResult fk = forward_kinematics(cfg_.geometry, theta, fk_guess_, p, cfg_.fk, &J);
+    const FkResult fk = fk_.update(theta);
     sample_.fk_iterations = fk.iterations;
     if (!fk.converged) {
         ++counters_.fk_failures;
         sample_.position_valid = false;  // the old position stays, flagged (libnifalcon hid this)
         return;
     }
+    const Vec3& p = fk_.position();
     if (have_previous_ && sample_.position_valid) {
-        const double dt = rt::to_seconds(now - last_reply_time_);
-        if (dt > 0.0) {
-            const double tau = 1.0 / (2.0 * kPi * cfg_.velocity_cutoff_hz);
-            const double alpha = dt / (dt + tau);
-            sample_.velocity += alpha * ((p - sample_.position) / dt - sample_.velocity);
+        const rt::Nanos gap = now - last_reply_time_;
+        if (gap > 0) {
+            if (gap != filter_gap_) {  // the gain depends on the gap only: 1 ms every tick
+                const double dt = rt::to_seconds(gap);
+                const double tau = 1.0 / (2.0 * kPi * cfg_.velocity_cutoff_hz);
+                filter_gap_ = gap;
+                filter_alpha_ = dt / (dt + tau);
+                filter_alpha_per_s_ = filter_alpha_ / dt;
+            }
+            sample_.velocity += filter_alpha_per_s_ * (p - sample_.position) - filter_alpha_ * sample_.velocity;
         }
     } else {
         sample_.velocity.setZero();
@@ -225,9 +232,6 @@ void FalconDriver::on_reply(const Reply& r, rt::Nanos now) noexcept {
     last_reply_time_ = now;
     sample_.position = p;
     sample_.position_valid = true;
-    fk_guess_ = p;
-    J_ = J;
-    have_jacobian_ = J_.allFinite();
 }
 
 }  // namespace teleop::falcon

@@ -12,6 +12,7 @@
 #include "drivers/falcon/codec.hpp"
 #include "drivers/falcon/firmware_loader.hpp"
 #include "drivers/falcon/force_limit.hpp"
+#include "drivers/falcon/fk_tracker.hpp"
 #include "drivers/falcon/force_map.hpp"
 #include "drivers/falcon/frame_buffer.hpp"
 #include "drivers/falcon/ftdi.hpp"
@@ -105,12 +106,12 @@ private:
     FalconCounters counters_;
     Command last_command_{};
     Vec3 force_{0, 0, 0};
-    Mat3 J_ = Mat3::Identity();
-    bool have_jacobian_ = false;
+    FkTracker fk_;  // last solution, its Jacobian and inverse (the force map's J⁻ᵀ)
     int consecutive_missed_ = 0;
     rt::Nanos last_reply_time_ = 0;
     bool have_previous_ = false;
-    Vec3 fk_guess_{0, 0, 0.11};
+    rt::Nanos filter_gap_ = 0;  // the velocity low-pass's gains for this gap between replies
+    double filter_alpha_ = 0, filter_alpha_per_s_ = 0;
     char fault_msg_[256] = "not started";
 };
 

@@ -20,6 +20,13 @@ bool force_to_commands(const Mat3& J, const Vec3& force, const ForceMapConfig& c
     if (!force.allFinite() || !J.allFinite()) return false;
     Mat3 Jinv;
     if (!invert(J, Jinv)) return false;
+    return force_to_commands_from_inverse(Jinv, force, cfg, out);
+}
+
+bool force_to_commands_from_inverse(const Mat3& Jinv, const Vec3& force, const ForceMapConfig& cfg,
+                                    MotorCommands& out) noexcept {
+    out = MotorCommands{};
+    if (!force.allFinite() || !Jinv.allFinite()) return false;
     const Vec3 tau = Jinv.transpose() * force;  // τ = J⁻ᵀ·F
     Vec3 raw = -cfg.command_scale * tau;
     const double peak = raw.cwiseAbs().maxCoeff();

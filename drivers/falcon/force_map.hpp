@@ -32,6 +32,9 @@ struct MotorCommands {
 // zero commands) when J is singular or F is not finite.
 bool force_to_commands(const Mat3& J, const Vec3& force, const ForceMapConfig& cfg,
                        MotorCommands& out) noexcept;
+// The same from J⁻¹ (the driver's FK keeps it): no inversion in the tick.
+bool force_to_commands_from_inverse(const Mat3& J_inverse, const Vec3& force, const ForceMapConfig& cfg,
+                                    MotorCommands& out) noexcept;
 
 // The inverse, used by the emulator and by tests: commands → force at the grip, F = Jᵀ·τ.
 Vec3 commands_to_force(const Mat3& J, const std::array<std::int16_t, 3>& motor,

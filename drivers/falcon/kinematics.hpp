@@ -28,10 +28,20 @@ struct Geometry {
 
 struct LegAngles {
     double theta1 = 0, theta2 = 0, theta3 = 0;
-    // cos/sin of the three, as the IK finds them (the Jacobian reuses them: no more trig).
-    double c1 = 1, s1 = 0, c2 = 1, s2 = 0, c3 = 1, s3 = 0;
+    // cos/sin of the three, as the IK finds them (the Jacobian reuses them: no more trig), and
+    // t = tan(θ1/2), the root of the IK's quadratic (the FK compares arm angles through it).
+    double c1 = 1, s1 = 0, c2 = 1, s2 = 0, c3 = 1, s3 = 0, t1 = 0;
+    double uc = 0, reach = 0;  // u + c and d + e + b·sinθ3: what leg_t leaves for finish_legs
 };
 using Legs = std::array<LegAngles, 3>;
+
+// cos φ_i, sin φ_i of the three legs, computed once from a Geometry: the 1 kHz tick and the
+// emulator's substeps then take no sine or cosine of a constant.
+struct LegFrames {
+    std::array<double, 3> cos_phi{1, 1, 1}, sin_phi{0, 0, 0};
+    LegFrames() = default;
+    explicit LegFrames(const Geometry& g) noexcept;
+};
 
 // Encoders: 320 slots ×4 quadrature = 1280 counts per motor turn, capstan 0.01425 m driving a
 // 0.110 m sector: 0.0364347°/count (the fact sheet's 0.036435° rounded); 35° at count 0.
@@ -46,11 +56,20 @@ inline double theta_to_counts(double theta) noexcept { return (theta - kThetaAtZ
 // square root or arccos argument out of range); `legs` is then unspecified.
 bool inverse_kinematics(const Geometry& g, const Vec3& p, Legs& legs) noexcept;
 bool arm_angles(const Geometry& g, const Vec3& p, Vec3& theta1) noexcept;
+// The same without inverse trigonometry: fills t1 and the cosines and sines only (θ1..θ3 are
+// left NaN); what the FK solver, the Jacobian and the emulator's mechanism need.
+bool leg_trig(const Geometry& g, const LegFrames& fr, const Vec3& p, Legs& legs) noexcept;
+// leg_trig in two halves, for the FK: leg_t finds t1, c3, s3 and checks the reach (one division
+// and two square roots per leg: enough to judge a Newton trial); finish_legs adds c1, s1, c2, s2
+// (the Jacobian's part) once a point is kept.
+bool leg_t(const Geometry& g, const LegFrames& fr, const Vec3& p, Legs& legs) noexcept;
+void finish_legs(const Geometry& g, Legs& legs) noexcept;
 
 // Stamper eq. 4.11-4.13: θ̇1 = J·ṗ [rad/m], row i = JF_i / JI_i with
 // JF_i = [cosθ2 sinθ3 cosφ − cosθ3 sinφ, cosθ3 cosφ + cosθ2 sinθ3 sinφ, sinθ2 sinθ3],
 // JI_i = a·sin(θ2 − θ1)·sinθ3. (libnifalcon writes sin²θ2 in the third column: a bug.)
 void jacobian(const Geometry& g, const Legs& legs, Mat3& J) noexcept;
+void jacobian(const Geometry& g, const LegFrames& fr, const Legs& legs, Mat3& J) noexcept;
 bool jacobian(const Geometry& g, const Vec3& p, Mat3& J) noexcept;
 
 struct FkConfig {
@@ -66,10 +85,9 @@ struct FkResult {
     double residual_rad = 0;  // final ‖Δθ1‖
 };
 
-// Forward kinematics by damped Newton from `guess` (the previous solution): step J⁻¹·Δθ,
-// halved while the residual does not shrink. `p` is written only when converged; otherwise the
-// caller learns it (libnifalcon silently keeps the old position).
-// `J_out`, if given, receives the Jacobian at the solution (saves the caller an IK).
+// Forward kinematics by damped Newton from `guess`: a one-shot FkTracker (fk_tracker.hpp) reset
+// to `guess`. `p` is written only when converged; otherwise the caller learns it (libnifalcon
+// silently keeps the old position). `J_out`, if given, receives the Jacobian at the solution.
 FkResult forward_kinematics(const Geometry& g, const Vec3& theta1, const Vec3& guess, Vec3& p,
                             const FkConfig& cfg = {}, Mat3* J_out = nullptr) noexcept;
 

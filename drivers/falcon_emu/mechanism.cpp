@@ -6,7 +6,7 @@
 namespace teleop::falcon_emu {
 
 Mechanism::Mechanism(const falcon::Geometry& g, const MechanismParams& p) noexcept
-    : geometry_(g), params_(p) {
+    : geometry_(g), frames_(g), params_(p) {
     reset(p_);
 }
 
@@ -16,9 +16,9 @@ void Mechanism::reset(const Vec3& position) noexcept {
     motor_force_.setZero();
     hand_force_.setZero();
     falcon::Legs legs;
-    if (falcon::inverse_kinematics(geometry_, p_, legs)) {
-        falcon::jacobian(geometry_, legs, J_);
-        for (int i = 0; i < 3; ++i) theta1_[i] = legs[static_cast<std::size_t>(i)].theta1;
+    if (falcon::leg_trig(geometry_, frames_, p_, legs)) {
+        falcon::jacobian(geometry_, frames_, legs, J_);
+        for (int i = 0; i < 3; ++i) theta1_[i] = 2 * std::atan(legs[static_cast<std::size_t>(i)].t1);
     }
 }
 
@@ -35,6 +35,8 @@ void Mechanism::advance(double dt, const std::array<std::int16_t, 3>& motor, con
     if (!(dt > 0.0)) return;
     const int n = std::max(1, params_.substeps);
     const double h = dt / n;
+    falcon::Legs legs;
+    bool moved = false;
     for (int k = 0; k < n; ++k) {
         motor_force_ = force_for(motor);
         hand_force_ = hand.holding
@@ -62,8 +64,8 @@ void Mechanism::advance(double dt, const std::array<std::int16_t, 3>& motor, con
                 ++stop_hits_;
             }
         }
-        falcon::Legs legs;
-        if (!falcon::inverse_kinematics(geometry_, p_new, legs)) {
+        falcon::Legs trial;
+        if (!falcon::leg_trig(geometry_, frames_, p_new, trial)) {
             // A leg at the end of its reach: the grip stops where it was.
             v_new.setZero();
             ++stop_hits_;
@@ -72,9 +74,13 @@ void Mechanism::advance(double dt, const std::array<std::int16_t, 3>& motor, con
         }
         p_ = p_new;
         v_ = v_new;
-        falcon::jacobian(geometry_, legs, J_);
-        for (int i = 0; i < 3; ++i) theta1_[i] = legs[static_cast<std::size_t>(i)].theta1;
+        legs = trial;
+        falcon::jacobian(geometry_, frames_, legs, J_);
+        moved = true;
     }
+    // The arm angles of the last accepted substep (the encoders read them once per step).
+    if (moved)
+        for (int i = 0; i < 3; ++i) theta1_[i] = 2 * std::atan(legs[static_cast<std::size_t>(i)].t1);
 }
 
 }  // namespace teleop::falcon_emu

@@ -57,6 +57,7 @@ public:
 
 private:
     falcon::Geometry geometry_;
+    falcon::LegFrames frames_;  // cos/sin φ once, not per substep
     MechanismParams params_;
     Vec3 p_{0, 0, 0.11}, v_{0, 0, 0};
     Vec3 motor_force_{0, 0, 0}, hand_force_{0, 0, 0}, theta1_{0, 0, 0};

@@ -1,7 +1,10 @@
 // bench-falcon: CPU cost of the Falcon driver's 1 kHz tick (decode, forward kinematics,
 // Jacobian, force → commands, encode) against a replay device that hands back prepared replies
 // of a moving grip, so only the driver's own work is timed. Prints key: value lines; each figure
-// is the median of several runs; the baseline is the bare codec (encode + decode) in the same run.
+// is the median of several runs; baselines in the same runs: the bare codec (encode + decode),
+// the kinematics alone done the one-shot way, and libnifalcon's Stamper kinematics (its FK from
+// the previous solution + getForces) on the same replies, when build/peer/libfalcon_peer.so is
+// there (tools/bench-falcon/peer/build-peer.sh).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -10,8 +13,10 @@
 #include <vector>
 
 #include "drivers/falcon/falcon_driver.hpp"
+#include "drivers/falcon/fk_tracker.hpp"
 #include "drivers/falcon_emu/falcon_emulator.hpp"
 #include "drivers/usb/emulated_device.hpp"
+#include "tools/bench-falcon/peer.hpp"
 
 using namespace teleop;
 using namespace teleop::falcon;
@@ -24,10 +29,16 @@ double cpu_ns() {
     return static_cast<double>(ts.tv_sec) * 1e9 + static_cast<double>(ts.tv_nsec);
 }
 
-// Replies of a grip moving on a 30 mm circle at 1 Hz with a 20 mm z swing (≈0.2 m/s).
-std::vector<Frame> trajectory(int n, double speed_scale) {
+// A grip moving on a 30 mm circle at 1 Hz with a 20 mm z swing (≈0.2 m/s): the true points,
+// their exact arm angles and the replies (encoders rounded to counts).
+struct Trajectory {
+    std::vector<Vec3> points, theta;
+    std::vector<Frame> frames;
+};
+
+Trajectory trajectory(int n, double speed_scale) {
     const Geometry g;
-    std::vector<Frame> out;
+    Trajectory out;
     for (int k = 0; k < n; ++k) {
         const double t = k * 1e-3 * speed_scale;
         const Vec3 p(0.03 * std::cos(2 * kPi * t), 0.03 * std::sin(2 * kPi * t), 0.12 + 0.02 * std::sin(2 * kPi * 0.5 * t));
@@ -38,9 +49,19 @@ std::vector<Frame> trajectory(int n, double speed_scale) {
         r.homed = kAllHomed;
         Frame f;
         encode_reply(r, f);
-        out.push_back(f);
+        out.points.push_back(p);
+        out.theta.push_back(th);
+        out.frames.push_back(f);
     }
     return out;
+}
+
+Vec3 bench_force(int i) { return Vec3(0.5 * std::sin(i * 1e-3), 1.0, -0.5); }
+
+Vec3 encoder_theta(const Frame& f) {
+    Reply r;
+    decode_reply(f.data(), r);
+    return Vec3(encoder_to_theta(r.encoder[0]), encoder_to_theta(r.encoder[1]), encoder_to_theta(r.encoder[2]));
 }
 
 class ReplayDevice final : public usb::Device {
@@ -117,7 +138,7 @@ TickResult run_driver(const std::vector<Frame>& frames, int ticks) {
     for (int i = 0; i < 200; ++i) drv.step(now += rt::kMillisecond);  // warm FK and caches
     const double t0 = cpu_ns();
     for (int i = 0; i < ticks; ++i) {
-        drv.set_force(Vec3(0.5 * std::sin(i * 1e-3), 1.0, -0.5));
+        drv.set_force(bench_force(i));
         drv.step(now += rt::kMillisecond);
         r.iterations.push_back(drv.sample().fk_iterations);
     }
@@ -127,6 +148,94 @@ TickResult run_driver(const std::vector<Frame>& frames, int ticks) {
         std::exit(1);
     }
     return r;
+}
+
+// libnifalcon's kinematics per tick on the same replies and forces: getPosition + getForces.
+double run_peer(bench_falcon::Peer& peer, const std::vector<Frame>& frames, int ticks) {
+    peer.restart();
+    int cmd[3];
+    double pos[3];
+    auto one = [&](int i) {
+        Reply r;
+        decode_reply(frames[static_cast<std::size_t>(i) % frames.size()].data(), r);
+        const int enc[3] = {r.encoder[0], r.encoder[1], r.encoder[2]};
+        const Vec3 F = bench_force(i);
+        const double f[3] = {F.x(), F.y(), F.z()};
+        peer.tick(enc, f, cmd, pos);
+    };
+    for (int i = 0; i < 200; ++i) one(i);
+    const double t0 = cpu_ns();
+    for (int i = 0; i < ticks; ++i) one(i);
+    return (cpu_ns() - t0) / ticks;
+}
+
+// Kinematics alone (no I/O), two ways on the same replies: the tracker (warm start from the
+// kept solution, chord steps, J⁻¹ reused by the force map) and one-shot (Newton from the
+// previous position with its own Jacobian, then the force map inverting J again).
+double run_kinematics(const Trajectory& tr, int ticks, bool tracker) {
+    const Geometry g;
+    const FkConfig cfg;
+    const ForceMapConfig fm;
+    std::vector<Vec3> theta;
+    for (const Frame& f : tr.frames) theta.push_back(encoder_theta(f));
+    FkTracker fk(g, cfg);
+    fk.reset(Vec3(0, 0, 0.11));
+    Vec3 p(0, 0, 0.11);
+    MotorCommands m;
+    volatile int sink = 0;
+    const double t0 = cpu_ns();
+    for (int i = 0; i < ticks; ++i) {
+        const Vec3& th = theta[static_cast<std::size_t>(i) % theta.size()];
+        if (tracker) {
+            fk.update(th);
+            force_to_commands_from_inverse(fk.jacobian_inverse(), bench_force(i), fm, m);
+        } else {
+            Mat3 J;
+            forward_kinematics(g, th, p, p, cfg, &J);
+            force_to_commands(J, bench_force(i), fm, m);
+        }
+        sink = sink + m.motor[0];
+    }
+    return (cpu_ns() - t0) / ticks;
+}
+
+// Worst ‖FK(IK(p)) − p‖ along the trajectory, the tracker following it tick by tick on the exact
+// (unquantised) arm angles: the FK's own error, apart from the encoders' resolution.
+double fk_roundtrip_error(const Trajectory& tr) {
+    FkTracker fk(Geometry{}, FkConfig{});
+    fk.reset(Vec3(0, 0, 0.11));
+    double worst = 0;
+    for (std::size_t k = 0; k < tr.points.size(); ++k) {
+        if (!fk.update(tr.theta[k]).converged) return INFINITY;
+        worst = std::max(worst, (fk.position() - tr.points[k]).norm());
+    }
+    return worst;
+}
+
+// Worst distance from the true point through the encoders' rounding: ours and libnifalcon's.
+double encoder_error(const Trajectory& tr, bench_falcon::Peer* peer) {
+    FkTracker fk(Geometry{}, FkConfig{});
+    fk.reset(Vec3(0, 0, 0.11));
+    if (peer != nullptr) peer->restart();
+    double worst = 0;
+    for (std::size_t k = 0; k < tr.points.size(); ++k) {
+        Vec3 p;
+        if (peer != nullptr) {
+            Reply r;
+            decode_reply(tr.frames[k].data(), r);
+            const int enc[3] = {r.encoder[0], r.encoder[1], r.encoder[2]};
+            const double f[3] = {0, 0, 0};
+            int cmd[3];
+            double pos[3];
+            peer->tick(enc, f, cmd, pos);
+            p = Vec3(pos[0], pos[1], pos[2]);
+        } else {
+            fk.update(encoder_theta(tr.frames[k]));
+            p = fk.position();
+        }
+        if (k >= 200) worst = std::max(worst, (p - tr.points[k]).norm());  // after both settle
+    }
+    return worst;
 }
 
 double run_codec(const std::vector<Frame>& frames, int ticks) {
@@ -166,24 +275,44 @@ double run_lockstep(int ticks) {
 
 int main() {
     const int ticks = 20000, runs = 7;
-    const auto normal = trajectory(4000, 1.0);
-    const auto fast = trajectory(4000, 5.0);  // ≈1 m/s: a flick of the wrist
-    std::vector<double> tick_ns, codec_ns, fast_ns, lock_ns;
+    const Trajectory normal = trajectory(4000, 1.0);
+    const Trajectory fast = trajectory(4000, 5.0);  // ≈1 m/s: a flick of the wrist
+    bench_falcon::Peer peer;
+    std::vector<double> tick_ns, codec_ns, fast_ns, lock_ns, peer_ns, over_peer, kin_ns, oneshot_ns;
     std::vector<int> iters, fast_iters;
     for (int r = 0; r < runs; ++r) {
-        TickResult a = run_driver(normal, ticks);
+        TickResult a = run_driver(normal.frames, ticks);
         tick_ns.push_back(a.ns_per_tick);
         iters.insert(iters.end(), a.iterations.begin(), a.iterations.end());
-        TickResult b = run_driver(fast, ticks);
+        if (peer.available()) {
+            peer_ns.push_back(run_peer(peer, normal.frames, ticks));
+            over_peer.push_back(a.ns_per_tick / peer_ns.back());
+        }
+        kin_ns.push_back(run_kinematics(normal, ticks, true));
+        oneshot_ns.push_back(run_kinematics(normal, ticks, false));
+        TickResult b = run_driver(fast.frames, ticks);
         fast_ns.push_back(b.ns_per_tick);
         fast_iters.insert(fast_iters.end(), b.iterations.begin(), b.iterations.end());
-        codec_ns.push_back(run_codec(normal, ticks));
+        codec_ns.push_back(run_codec(normal.frames, ticks));
         lock_ns.push_back(run_lockstep(5000));
     }
     const double tick = median(tick_ns), codec = median(codec_ns);
     std::printf("falcon_tick_cpu_ns: %.0f\n", tick);
+    std::printf("falcon_fk_roundtrip_err_m: %.2g\n", std::max(fk_roundtrip_error(normal), fk_roundtrip_error(fast)));
     std::printf("falcon_fk_iterations_p99: %d\n", percentile(iters, 0.99));
     std::printf("falcon_fk_iterations_max: %d\n", percentile(iters, 1.0));
+    std::printf("falcon_kinematics_cpu_ns: %.0f\n", median(kin_ns));
+    std::printf("falcon_kinematics_oneshot_cpu_ns: %.0f\n", median(oneshot_ns));
+    std::printf("falcon_fk_err_vs_truth_m: %.2g\n", encoder_error(normal, nullptr));
+    if (peer.available()) {
+        std::printf("falcon_peer_available: 1\n");
+        std::printf("falcon_peer_kinematics_cpu_ns: %.0f\n", median(peer_ns));
+        std::printf("falcon_tick_over_peer: %.3f\n", median(over_peer));
+        std::printf("falcon_peer_fk_err_vs_truth_m: %.2g\n", encoder_error(normal, &peer));
+    } else {
+        std::printf("falcon_peer_available: 0\n");
+        std::fprintf(stderr, "bench-falcon: no libnifalcon peer: %s\n", peer.why_not().c_str());
+    }
     std::printf("falcon_codec_cpu_ns: %.0f\n", codec);
     std::printf("falcon_tick_over_codec: %.1f\n", tick / codec);
     std::printf("falcon_tick_fast_cpu_ns: %.0f\n", median(fast_ns));

@@ -1,8 +1,10 @@
 // Kinematics: IK against the fact sheet's derived counts, IK/FK round trip over the workspace,
 // Stamper's Jacobian against finite differences, FK non-convergence, force → commands.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
+#include "drivers/falcon/fk_tracker.hpp"
 #include "drivers/falcon/force_map.hpp"
 #include "drivers/falcon/kinematics.hpp"
 // cmocka.h defines macros (fail, ...) that clash with Eigen and <iostream>: include it last.
@@ -136,6 +138,66 @@ static void fk_reports_non_convergence(void**) {
     assert_false(r.converged);
 }
 
+static void fk_rejects_angles_a_turn_away(void**) {
+    // Through t = tan(θ/2) an angle 2π away looks the same; the FK must not take it.
+    const Geometry g;
+    Vec3 th;
+    assert_true(arm_angles(g, Vec3(0.01, 0.02, 0.12), th));
+    Vec3 out(1, 2, 3);
+    for (int i = 0; i < 3; ++i) {
+        Vec3 q = th;
+        q[i] += 2 * kPi;
+        assert_false(forward_kinematics(g, q, Vec3(0, 0, 0.11), out).converged);
+        assert_true(out == Vec3(1, 2, 3));
+    }
+}
+
+static void tracker_follows_a_motion(void**) {
+    // A 30 mm circle with a z swing at 1 m/s, 6000 ticks (past the 1024-tick re-anchoring of the
+    // measured angles' tangents): every tick converges within 3 steps, as exactly as one-shot.
+    const Geometry g;
+    FkTracker fk(g, FkConfig{});
+    fk.reset(Vec3(0, 0, 0.11));
+    double worst = 0;
+    int worst_it = 0;
+    for (int k = 0; k < 6000; ++k) {
+        const double t = k * 5e-3;
+        const Vec3 p(0.03 * std::cos(2 * kPi * t), 0.03 * std::sin(2 * kPi * t), 0.12 + 0.02 * std::sin(kPi * t));
+        Vec3 th;
+        assert_true(arm_angles(g, p, th));
+        const FkResult r = fk.update(th);
+        assert_true(r.converged);
+        if (k > 0) worst_it = std::max(worst_it, r.iterations);
+        worst = std::fmax(worst, (fk.position() - p).norm());
+        // J and J⁻¹ kept for the force map belong to the solution.
+        Mat3 J;
+        assert_true(jacobian(g, fk.position(), J));
+        assert_true((J - fk.jacobian()).norm() <= 1e-9 * J.norm());
+        assert_true((fk.jacobian() * fk.jacobian_inverse() - Mat3::Identity()).norm() < 1e-9);
+    }
+    std::printf("# tracker: worst round trip %.3g m, at most %d steps a tick\n", worst, worst_it);
+    assert_true(worst <= 1e-8);
+    assert_true(worst_it <= 3);
+}
+
+static void tracker_keeps_last_solution_on_failure(void**) {
+    const Geometry g;
+    FkTracker fk(g, FkConfig{});
+    fk.reset(Vec3(0, 0, 0.11));
+    Vec3 th;
+    assert_true(arm_angles(g, Vec3(0.01, 0, 0.12), th));
+    assert_true(fk.update(th).converged);
+    const Vec3 kept = fk.position();
+    assert_false(fk.update(Vec3(2.5, -1.0, 0.3)).converged);
+    assert_false(fk.update(Vec3(NAN, 0, 0)).converged);
+    assert_true(fk.position() == kept);
+    assert_true(fk.solved());
+    Vec3 th2;
+    assert_true(arm_angles(g, Vec3(0.012, 0.001, 0.121), th2));
+    assert_true(fk.update(th2).converged);  // and it picks up again
+    assert_true((fk.position() - Vec3(0.012, 0.001, 0.121)).norm() < 1e-8);
+}
+
 static void force_commands_match_fact_sheet(void**) {
     const Geometry g;
     Mat3 J;
@@ -199,6 +261,9 @@ int main() {
         cmocka_unit_test(jacobian_matches_finite_differences),
         cmocka_unit_test(jacobian_third_column_is_not_sin2_theta2),
         cmocka_unit_test(fk_reports_non_convergence),
+        cmocka_unit_test(fk_rejects_angles_a_turn_away),
+        cmocka_unit_test(tracker_follows_a_motion),
+        cmocka_unit_test(tracker_keeps_last_solution_on_failure),
         cmocka_unit_test(force_commands_match_fact_sheet),
         cmocka_unit_test(saturation_keeps_direction),
         cmocka_unit_test(bad_force_input),
