@@ -32,10 +32,12 @@
 //     run they are a snapshot that may be stale by the time it returns (they never exceed [0, N]).
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <type_traits>
+#include <utility>
 
 namespace teleop::ipc {
 
@@ -67,6 +69,46 @@ public:
         slots_[head & kMask] = item;
         head_.store(head + 1, std::memory_order_release);
         return true;
+    }
+
+    // Producer side, a batch: stores up to n items (as many as fit) and publishes them with one
+    // release store of head_, so a streaming producer hands the consumer whole cache lines of
+    // items instead of one index update per item. Returns how many were stored (0 when full).
+    std::size_t try_push_n(const T* items, std::size_t n) noexcept {
+        const std::uint64_t head = head_.load(std::memory_order_relaxed);
+        std::uint64_t room = N - (head - tail_cache_);
+        if (room < n) {
+            tail_cache_ = tail_.load(std::memory_order_acquire);
+            room = N - (head - tail_cache_);
+        }
+        const std::size_t k = n < room ? n : static_cast<std::size_t>(room);
+        copy_in(items, head & kMask, k);
+        if (k != 0) head_.store(head + k, std::memory_order_release);
+        return k;
+    }
+
+    // Consumer side, a batch: takes what is available (one acquire of head_ at most) up to max
+    // items and frees them with one release store of tail_. Returns how many (0 when empty).
+    std::size_t try_pop_n(T* out, std::size_t max) noexcept {
+        const std::uint64_t tail = tail_.load(std::memory_order_relaxed);
+        if (head_cache_ - tail < max) head_cache_ = head_.load(std::memory_order_acquire);
+        const std::uint64_t avail = head_cache_ - tail;
+        const std::size_t k = max < avail ? max : static_cast<std::size_t>(avail);
+        copy_out(out, tail & kMask, k);
+        if (k != 0) tail_.store(tail + k, std::memory_order_release);
+        return k;
+    }
+
+    // Consumer side: hands every available item to f(const T&) in order, in place (no copy out),
+    // then frees them all with one release store; returns how many. f must not touch the ring.
+    template <class F>
+    std::size_t consume_all(F&& f) noexcept(noexcept(f(std::declval<const T&>()))) {
+        const std::uint64_t tail = tail_.load(std::memory_order_relaxed);
+        head_cache_ = head_.load(std::memory_order_acquire);
+        const std::uint64_t head = head_cache_;
+        for (std::uint64_t i = tail; i != head; ++i) f(static_cast<const T&>(slots_[i & kMask]));
+        if (head != tail) tail_.store(head, std::memory_order_release);
+        return static_cast<std::size_t>(head - tail);
     }
 
     // Consumer side. False when the ring is empty (out is untouched).
@@ -106,6 +148,23 @@ public:
 
 private:
     static constexpr std::uint64_t kMask = N - 1;
+
+    // k items between a flat array and the slots from `first` on, in at most two contiguous runs
+    // (the second after the wrap), so they are copied as blocks.
+    static std::size_t first_run(std::uint64_t first, std::size_t k) noexcept {
+        const std::size_t to_end = static_cast<std::size_t>(N - first);
+        return to_end < k ? to_end : k;
+    }
+    void copy_in(const T* in, std::uint64_t first, std::size_t k) noexcept {
+        const std::size_t run = first_run(first, k);
+        std::copy(in, in + run, slots_ + first);
+        std::copy(in + run, in + k, slots_);
+    }
+    void copy_out(T* out, std::uint64_t first, std::size_t k) const noexcept {
+        const std::size_t run = first_run(first, k);
+        std::copy(slots_ + first, slots_ + first + run, out);
+        std::copy(slots_, slots_ + (k - run), out + run);
+    }
 
     alignas(kCacheLine) std::atomic<std::uint64_t> head_{0};
     alignas(kCacheLine) std::uint64_t tail_cache_ = 0;  // producer's view of tail_

@@ -84,6 +84,45 @@ static void front_and_pop(void**) {
     assert_null(ring.front());
 }
 
+static void batch_calls(void**) {
+    SpscRing<int, 8> ring;
+    int in[12], out[12];
+    for (int i = 0; i < 12; ++i) in[i] = 100 + i;
+    assert_int_equal(ring.try_push_n(in, 5), 5);
+    assert_int_equal(ring.try_pop_n(out, 3), 3);  // fewer than available: the rest stays
+    for (int i = 0; i < 3; ++i) assert_int_equal(out[i], 100 + i);
+    // 2 left at slots 3, 4: 6 more fit (wrapping past slot 7), the 7th is refused.
+    assert_int_equal(ring.try_push_n(in + 5, 7), 6);
+    assert_true(ring.full());
+    assert_int_equal(ring.try_push_n(in, 1), 0);
+    int seen = 0, next = 103;
+    assert_int_equal(ring.consume_all([&](const int& v) {
+        assert_int_equal(v, next++);
+        ++seen;
+    }),
+                     8);
+    assert_int_equal(seen, 8);
+    assert_true(ring.empty());
+    assert_int_equal(ring.try_pop_n(out, 4), 0);
+    assert_int_equal(ring.consume_all([](const int&) { fail(); }), 0);
+    // Single and batch calls interleave at every offset of the wrap.
+    int pushed = 0, popped = 0;
+    for (int round = 0; round < 200; ++round) {
+        const int n = 1 + round % 8;
+        for (int i = 0; i < n; ++i) in[i] = pushed + i;
+        assert_int_equal(ring.try_push_n(in, static_cast<std::size_t>(n)), n);
+        pushed += n;
+        if (round % 2 == 0) {
+            int v = 0;
+            assert_true(ring.try_pop(v));
+            assert_int_equal(v, popped++);
+        }
+        const std::size_t got = ring.try_pop_n(out, 8);
+        for (std::size_t i = 0; i < got; ++i) assert_int_equal(out[i], popped++);
+        assert_true(ring.empty());
+    }
+}
+
 // 3 + 8 + 4*8 + 5 bytes: not a multiple of 8, larger than a register, with padding inside.
 struct Odd {
     char tag[3];
@@ -128,6 +167,7 @@ int main() {
         cmocka_unit_test(fills_to_capacity_then_refuses),
         cmocka_unit_test(wraps_around_many_times),
         cmocka_unit_test(front_and_pop),
+        cmocka_unit_test(batch_calls),
         cmocka_unit_test(carries_odd_sized_items_intact),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);

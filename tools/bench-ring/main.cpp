@@ -7,6 +7,7 @@
 //               ring 2, A pops the reply (the rigtorp SPSCQueue benchmark method).
 // Prints `key: value` lines; the two ratios are ours divided by boost's.
 #include <pthread.h>
+#include <time.h>
 #include <sched.h>
 
 #include <algorithm>
@@ -42,6 +43,17 @@ template <std::size_t N>
 bool push(Boost<N>& q, Item v) { return q.push(v); }
 template <std::size_t N>
 bool pop(Boost<N>& q, Item& v) { return q.pop(v); }
+
+// The batch calls of both: one index update per batch (boost's push(const T*, n), pop(T*, n)).
+template <std::size_t N>
+std::size_t push_n(Ours<N>& q, const Item* v, std::size_t n) { return q.try_push_n(v, n); }
+template <std::size_t N>
+std::size_t pop_n(Ours<N>& q, Item* v, std::size_t n) { return q.try_pop_n(v, n); }
+template <std::size_t N>
+std::size_t push_n(Boost<N>& q, const Item* v, std::size_t n) { return q.push(v, n); }
+template <std::size_t N>
+std::size_t pop_n(Boost<N>& q, Item* v, std::size_t n) { return q.pop(v, n); }
+constexpr std::size_t kBatch = 64;  // items per batch call: 8 cache lines of uint64
 
 // Touches every slot once, single-threaded, so neither queue pays first-touch page faults inside
 // a timed region (ours zero-fills its slots at construction, boost leaves them untouched).
@@ -103,6 +115,83 @@ double throughput(Q* q, std::size_t capacity, std::uint64_t items, int cpu_produ
     const auto t1 = Clock::now();
     producer.join();
     return static_cast<double>(items) / std::chrono::duration<double>(t1 - t0).count();
+}
+
+// Items per second with the batch calls on both sides (up to kBatch items per call).
+template <class Q>
+double throughput_batch(Q* q, std::size_t capacity, std::uint64_t items, int cpu_producer, int cpu_consumer) {
+    warm(*q, capacity);
+    alignas(64) std::atomic<int> ready{0};
+    std::thread producer([q, items, cpu_producer, &ready] {
+        pin_or_count(cpu_producer);
+        ready.fetch_add(1);
+        while (ready.load() != 2) {
+        }
+        Item buf[kBatch];
+        for (Item i = 0; i < items;) {
+            const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(kBatch, items - i));
+            for (std::size_t k = 0; k < n; ++k) buf[k] = i + k;
+            std::size_t done = 0;
+            while (done < n) done += push_n(*q, buf + done, n - done);
+            i += n;
+        }
+    });
+    pin_or_count(cpu_consumer);
+    ready.fetch_add(1);
+    while (ready.load() != 2) {
+    }
+    const auto t0 = Clock::now();
+    Item buf[kBatch], expect = 0;
+    while (expect < items) {
+        const std::size_t n = pop_n(*q, buf, kBatch);
+        for (std::size_t k = 0; k < n; ++k, ++expect)
+            if (buf[k] != expect) {
+                std::fprintf(stderr, "bench-ring: batch order broken\n");
+                std::exit(1);
+            }
+    }
+    const auto t1 = Clock::now();
+    producer.join();
+    return static_cast<double>(items) / std::chrono::duration<double>(t1 - t0).count();
+}
+
+std::uint64_t mono_ns() {
+    timespec ts{};
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000u + static_cast<std::uint64_t>(ts.tv_nsec);
+}
+
+// One item every millisecond (the loops' rate), the consumer spinning on try_pop: ns from the
+// push to the pop that returns it, each item carrying its push time. Returns the sorted samples.
+template <class Q>
+std::vector<double> handoff_1khz(Q* q, int items, int cpu_producer, int cpu_consumer) {
+    std::atomic<bool> done{false};
+    std::thread producer([q, items, cpu_producer, &done] {
+        pin_or_count(cpu_producer);
+        timespec next{};
+        clock_gettime(CLOCK_MONOTONIC, &next);
+        for (int i = 0; i < items; ++i) {
+            next.tv_nsec += 1'000'000;
+            if (next.tv_nsec >= 1'000'000'000) {
+                next.tv_nsec -= 1'000'000'000;
+                ++next.tv_sec;
+            }
+            clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
+            while (!push(*q, mono_ns())) {
+            }
+        }
+        done.store(true);
+    });
+    pin_or_count(cpu_consumer);
+    std::vector<double> lat;
+    lat.reserve(static_cast<std::size_t>(items));
+    Item v = 0;
+    while (static_cast<int>(lat.size()) < items) {
+        if (pop(*q, v)) lat.push_back(static_cast<double>(mono_ns() - v));
+    }
+    producer.join();
+    std::sort(lat.begin(), lat.end());
+    return lat;
 }
 
 // Nanoseconds per round trip over two queues.
@@ -167,7 +256,8 @@ constexpr std::uint64_t kSmallCapacity = 1024;
 constexpr std::uint64_t kSmallItems = 1'000'000;
 
 struct Samples {
-    std::vector<double> ours_tp, boost_tp, ours_rtt, boost_rtt;
+    std::vector<double> ours_tp, boost_tp, ours_rtt, boost_rtt, ours_btp, boost_btp;
+    std::vector<double> ours_handoff_p50, boost_handoff_p50, ours_handoff_p99, boost_handoff_p99;
 };
 
 // One run = one measurement of each queue, back to back, the order alternating between runs,
@@ -188,6 +278,25 @@ Samples measure(const Options& o) {
             } else {
                 s.boost_tp.push_back(throughput(boost.get(), N, o.items, o.cpu_a, o.cpu_b));
             }
+        }
+    }
+    for (std::uint64_t r = 0; r < o.runs; ++r) {
+        for (int k = 0; k < 2; ++k) {
+            if ((k == 0) == (r % 2 == 0)) {
+                s.ours_btp.push_back(throughput_batch(ours.get(), N, o.items, o.cpu_a, o.cpu_b));
+            } else {
+                s.boost_btp.push_back(throughput_batch(boost.get(), N, o.items, o.cpu_a, o.cpu_b));
+            }
+        }
+    }
+    // The hand-off at 1 kHz: a few runs of 200 items (0.2 s each) are enough for p50/p99.
+    for (std::uint64_t r = 0; r < std::min<std::uint64_t>(o.runs, 3); ++r) {
+        for (int k = 0; k < 2; ++k) {
+            const bool ours_turn = (k == 0) == (r % 2 == 0);
+            const std::vector<double> lat = ours_turn ? handoff_1khz(ours.get(), 200, o.cpu_a, o.cpu_b)
+                                                      : handoff_1khz(boost.get(), 200, o.cpu_a, o.cpu_b);
+            (ours_turn ? s.ours_handoff_p50 : s.boost_handoff_p50).push_back(lat[lat.size() / 2]);
+            (ours_turn ? s.ours_handoff_p99 : s.boost_handoff_p99).push_back(lat[lat.size() * 99 / 100]);
         }
     }
     for (std::uint64_t r = 0; r < o.runs; ++r) {
@@ -247,6 +356,15 @@ void report(const char* prefix, const Options& o, const Samples& s) {
     std::printf("%sitems_per_run: %llu\n", prefix, static_cast<unsigned long long>(o.items));
     std::printf("%sring_throughput_items_per_s: %.4g\n", prefix, tp_ours);
     std::printf("%sboost_throughput_items_per_s: %.4g\n", prefix, tp_boost);
+    std::printf("%sring_batch_throughput_items_per_s: %.4g\n", prefix, median(s.ours_btp));
+    std::printf("%sboost_batch_throughput_items_per_s: %.4g\n", prefix, median(s.boost_btp));
+    std::printf("%sring_batch_throughput_ratio_vs_boost: %.3f\n", prefix, median(s.ours_btp) / median(s.boost_btp));
+    std::printf("%sring_handoff_1khz_ns_p50: %.0f\n", prefix, median(s.ours_handoff_p50));
+    std::printf("%sring_handoff_1khz_ns_p99: %.0f\n", prefix, median(s.ours_handoff_p99));
+    std::printf("%sboost_handoff_1khz_ns_p50: %.0f\n", prefix, median(s.boost_handoff_p50));
+    std::printf("%sboost_handoff_1khz_ns_p99: %.0f\n", prefix, median(s.boost_handoff_p99));
+    std::printf("%sring_handoff_1khz_ratio_vs_boost: %.3f\n", prefix,
+                median(s.ours_handoff_p50) / median(s.boost_handoff_p50));
     std::printf("%sring_rtt_ns: %.1f\n", prefix, rtt_ours);
     std::printf("%sboost_rtt_ns: %.1f\n", prefix, rtt_boost);
     // Median of the per-run ratios (each run's pair measured back to back): less sensitive to
