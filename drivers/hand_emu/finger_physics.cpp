@@ -1,5 +1,7 @@
 #include "drivers/hand_emu/finger_physics.hpp"
 
+#include <cmath>
+
 namespace teleop::hand_emu {
 
 FingerPhysics::FingerPhysics(const FingerParams& p, double q0) noexcept : p_(p) {
@@ -12,18 +14,30 @@ FingerPhysics::FingerPhysics(const FingerParams& p, double q0) noexcept : p_(p) 
 double FingerPhysics::solve_link(double q_drive, double q_prev, double dt) const noexcept {
     if (object_ == nullptr || q_drive <= contact_) return q_drive;
     // Quasi-static link: drive spring against the object, k_d·(q_d − q) = τ_obj(q, (q − q_prev)/dt).
-    // The left side falls and the right side rises with q, so bisection finds the one root.
+    // f(q) = k_d·(q_d − q) − τ_obj falls with q and changes sign on [contact, q_d], so there is
+    // one root. Newton's method inside that bracket (a bisection step whenever Newton would leave
+    // it) reaches it in a handful of Hunt-Crossley evaluations where plain bisection took 50,
+    // each with a pow: the emulated hand's largest cost in lockstep (docs/performance.md).
+    const HuntCrossley& o = *object_;
     double lo = contact_, hi = q_drive;
-    for (int i = 0; i < 50; ++i) {
-        const double mid = 0.5 * (lo + hi);
-        const double spring = p_.drive_stiffness * (q_drive - mid);
-        const double obj = contact_torque(*object_, mid - contact_, (mid - q_prev) / dt);
-        if (spring > obj)
-            lo = mid;
+    double q = q_prev > lo && q_prev < hi ? q_prev : 0.5 * (lo + hi);  // last tick's link angle
+    for (int i = 0; i < 60; ++i) {
+        const double x = q - contact_, xdot = (q - q_prev) / dt;
+        const double xn = x > 0.0 ? std::pow(x, o.n) : 0.0;
+        const double raw = o.k * xn + o.lambda * xn * xdot;  // contact_torque before its clamp at 0
+        const double f = p_.drive_stiffness * (q_drive - q) - (raw > 0.0 ? raw : 0.0);
+        if (f > 0.0)
+            lo = q;
         else
-            hi = mid;
+            hi = q;
+        const double dtau = raw > 0.0 && x > 0.0 ? o.n * xn / x * (o.k + o.lambda * xdot) + o.lambda * xn / dt : 0.0;
+        double next = q + f / (p_.drive_stiffness + dtau);  // f' = −(k_d + dτ/dq)
+        if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+        const bool done = std::fabs(next - q) <= 1e-14 || hi - lo <= 1e-15;
+        q = next;
+        if (done) break;
     }
-    return 0.5 * (lo + hi);
+    return q;
 }
 
 void FingerPhysics::step(double dt, double motor_torque_units) noexcept {

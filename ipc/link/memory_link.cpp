@@ -20,8 +20,10 @@ std::size_t MemoryLink::in_flight() const noexcept {
 bool MemoryLink::enqueue(bool to_b, const std::uint8_t* data, std::size_t len, const PeerAddr& from,
                          rt::Nanos at, Direction* dir) noexcept {
     if (len > kMaxDatagram) len = kMaxDatagram;
-    for (Slot& s : slots_) {
+    for (std::size_t i = 0; i < slots_.size(); ++i) {
+        Slot& s = slots_[i];
         if (s.used) continue;
+        if (i + 1 > used_end_) used_end_ = i + 1;
         s.used = true;
         s.to_b = to_b;
         s.at = at;
@@ -80,8 +82,11 @@ IoStatus MemoryLink::send_from(bool from_a, const std::uint8_t* data, std::size_
 
 IoStatus MemoryLink::recv_at(bool at_b, std::uint8_t* buf, std::size_t cap, std::size_t* len,
                              PeerAddr* from) noexcept {
+    // Only [0, used_end_) can hold datagrams (enqueue takes the first free slot): the scan stays
+    // as short as what is in flight, not the whole 1024-slot queue on every poll.
     Slot* best = nullptr;
-    for (Slot& s : slots_) {
+    for (std::size_t i = 0; i < used_end_; ++i) {
+        Slot& s = slots_[i];
         if (!s.used || s.to_b != at_b || s.at > now_) continue;
         if (!best || s.at < best->at || (s.at == best->at && s.order < best->order)) best = &s;
     }
@@ -90,6 +95,7 @@ IoStatus MemoryLink::recv_at(bool at_b, std::uint8_t* buf, std::size_t cap, std:
     *len = best->len;
     *from = best->from;
     best->used = false;
+    while (used_end_ > 0 && !slots_[used_end_ - 1].used) --used_end_;
     ++dir_[at_b ? 0 : 1].stats.delivered;
     return IoStatus::kOk;
 }

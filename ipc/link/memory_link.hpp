@@ -88,6 +88,7 @@ private:
     PeerAddr addr_[2];
     Direction dir_[2];  // 0: a -> b, 1: b -> a
     std::vector<Slot> slots_;
+    std::size_t used_end_ = 0;  // every used slot lies below it
     std::uint64_t order_ = 0;
     rt::Nanos now_ = 0;
     End a_, b_;

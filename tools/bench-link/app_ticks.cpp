@@ -1,10 +1,11 @@
 #include "tools/bench-link/app_ticks.hpp"
 
+#include <cstdlib>
 #include <ctime>
 #include <memory>
 
-#include "rt/world/lockstep_rig.hpp"
 #include "rt/lockstep_runner.hpp"
+#include "rt/world/lockstep_rig.hpp"
 #include "tests/support/objects_file.hpp"  // the objects file in the source tree, as the suites find it
 
 namespace teleop::bench {
@@ -16,56 +17,111 @@ double now_us() {
     return 1e6 * static_cast<double>(ts.tv_sec) + 1e-3 * static_cast<double>(ts.tv_nsec);
 }
 
-// Times the wrapped step into *acc (and *device when it is the box's device loop).
+double cpu_s() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+// Times the wrapped step into *acc.
 struct Timed final : rt::Step {
     rt::Step* inner;
     double* acc;
-    double* device;
-    Timed(rt::Step* s, double* a, double* d) : inner(s), acc(a), device(d) {}
+    Timed(rt::Step* s, double* a) : inner(s), acc(a) {}
     void step(rt::Nanos now) noexcept override {
         const double t0 = now_us();
         inner->step(now);
-        const double dt = now_us() - t0;
-        *acc += dt;
-        if (device) *device += dt;
+        *acc += now_us() - t0;
     }
 };
 
-}  // namespace
+// The device loop as the rig runs it (world first, then the product's I/O step), each half
+// timed on its own.
+struct TimedDeviceLoop final : rt::Step {
+    rt::Step* world;
+    rt::Step* io;
+    double* world_acc;
+    double* io_acc;
+    TimedDeviceLoop(rt::Step* w, rt::Step* i, double* wa, double* ia) : world(w), io(i), world_acc(wa), io_acc(ia) {}
+    void step(rt::Nanos now) noexcept override {
+        const double t0 = now_us();
+        world->step(now);
+        const double t1 = now_us();
+        io->step(now);
+        *world_acc += t1 - t0;
+        *io_acc += now_us() - t1;
+    }
+};
 
-bool app_ticks(double seconds, AppTicks* out, std::string* error) {
-    world::LockstepRig rig;
+bool build(world::LockstepRig& rig, std::string* error) {
     world::RigSpec spec;
     spec.objects = R"(["plush-doll", "ocean-ball", "tennis-ball", "toy-egg"])";
     spec.objects_file = test::objects_file();
     spec.trials = 4;
-    if (!rig.build(spec, error)) return false;
-    double m_acc = 0, s_acc = 0, m_dev = 0, s_dev = 0;
-    std::vector<std::unique_ptr<Timed>> timed;
+    return rig.build(spec, error);
+}
+
+// One box: its world + product loops, timed, into the runner; accumulators in out->loops.
+void add_box(rt::LockstepRunner& runner, const char* box, rt::Step& world, std::vector<rt::StepLoop> product,
+             AppTicks* out, std::vector<double>& acc, std::vector<std::unique_ptr<rt::Step>>& keep) {
+    const std::size_t first = out->loops.size();
+    out->loops.push_back({std::string(box) + "/world", true, {}});
+    for (const rt::StepLoop& l : product) out->loops.push_back({std::string(box) + "/" + l.config.name, false, {}});
+    if (out->loops.size() > acc.capacity()) std::abort();  // would move what the timers point at
+    acc.resize(out->loops.size(), 0.0);
+    for (std::size_t i = 0; i < product.size(); ++i) {
+        double* a = &acc[first + 1 + i];
+        if (i == 0)
+            keep.push_back(std::make_unique<TimedDeviceLoop>(&world, product[0].step, &acc[first], a));
+        else
+            keep.push_back(std::make_unique<Timed>(product[i].step, a));
+        runner.add(*keep.back(), product[i].config);
+    }
+}
+
+}  // namespace
+
+bool app_ticks(double seconds, AppTicks* out, std::string* error) {
+    const int ticks = static_cast<int>(seconds * 1000);
+    {
+        world::LockstepRig rig;
+        if (!build(rig, error)) return false;
+        rt::LockstepRunner runner(42);
+        const rt::StepLoop w = rig.wire_loop();
+        runner.add(*w.step, w.config);
+        std::vector<double> acc;
+        acc.reserve(64);  // the timers hold pointers into it: it must never reallocate
+        std::vector<std::unique_ptr<rt::Step>> keep;
+        const std::size_t slave_first = out->loops.size();
+        add_box(runner, "slave", rig.slave_world(), rig.slave().loops(), out, acc, keep);
+        const std::size_t master_first = out->loops.size();
+        add_box(runner, "master", rig.master_world(), rig.master().loops(), out, acc, keep);
+        for (int i = 0; i < ticks; ++i) {
+            std::fill(acc.begin(), acc.end(), 0.0);
+            runner.run_for(rt::kMillisecond);
+            double s = 0, m = 0;
+            for (std::size_t k = 0; k < acc.size(); ++k) {
+                out->loops[k].us.push_back(acc[k]);
+                (k < master_first ? s : m) += acc[k];
+            }
+            out->slave_us.push_back(s);
+            out->master_us.push_back(m);
+            out->slave_device_us.push_back(acc[slave_first] + acc[slave_first + 1]);
+            out->master_device_us.push_back(acc[master_first] + acc[master_first + 1]);
+        }
+    }
+    // The speed-up as the suites and the demo run the rig: its own loops, no timers in them.
+    world::LockstepRig rig;
+    if (!build(rig, error)) return false;
     rt::LockstepRunner runner(42);
     const rt::StepLoop w = rig.wire_loop();
     runner.add(*w.step, w.config);
-    bool first = true;
-    for (const rt::StepLoop& l : rig.slave_loops()) {
-        timed.push_back(std::make_unique<Timed>(l.step, &s_acc, first ? &s_dev : nullptr));
-        runner.add(*timed.back(), l.config);
-        first = false;
-    }
-    first = true;
-    for (const rt::StepLoop& l : rig.master_loops()) {
-        timed.push_back(std::make_unique<Timed>(l.step, &m_acc, first ? &m_dev : nullptr));
-        runner.add(*timed.back(), l.config);
-        first = false;
-    }
-    const int ticks = static_cast<int>(seconds * 1000);
-    for (int i = 0; i < ticks; ++i) {
-        m_acc = s_acc = m_dev = s_dev = 0;
-        runner.run_for(rt::kMillisecond);
-        out->master_us.push_back(m_acc);
-        out->slave_us.push_back(s_acc);
-        out->master_device_us.push_back(m_dev);
-        out->slave_device_us.push_back(s_dev);
-    }
+    for (const rt::StepLoop& l : rig.slave_loops()) runner.add(*l.step, l.config);
+    for (const rt::StepLoop& l : rig.master_loops()) runner.add(*l.step, l.config);
+    const double c0 = cpu_s();
+    runner.run_for(static_cast<rt::Nanos>(ticks) * rt::kMillisecond);
+    const double cpu = cpu_s() - c0;
+    out->lockstep_speedup = cpu > 0 ? seconds / cpu : 0;
     return true;
 }
 

@@ -253,5 +253,24 @@ int main(int argc, char** argv) {
     std::printf("slave_tick_p99_us: %.2f\n", percentile(at.slave_us, 0.99));
     std::printf("slave_device_loop_us: %.2f\n", median(at.slave_device_us));
     std::printf("tick_note: a tick is the sum of a box's loops for 1 ms; the device loops include the emulated devices' physics\n");
+    // Each loop on its own (wall time of its steps per 1 ms in lockstep, one thread): the
+    // product's loops apart from the emulated world (devices' physics, operator, objects).
+    double worst_p99 = 0;
+    std::string worst_name;
+    for (const teleop::bench::LoopTimes& l : at.loops) {
+        std::string id = l.name;
+        for (char& c : id)
+            if (c == '/' || c == '-') c = '_';
+        const double p50 = percentile(l.us, 0.5), p99 = percentile(l.us, 0.99);
+        std::printf("%s_%s_us_p50: %.2f\n", l.world ? "world" : "loop", id.c_str(), p50);
+        std::printf("%s_%s_us_p99: %.2f\n", l.world ? "world" : "loop", id.c_str(), p99);
+        if (!l.world && p99 > worst_p99) {
+            worst_p99 = p99;
+            worst_name = l.name;
+        }
+    }
+    std::printf("product_tick_cpu_us_p99_max: %.2f\n", worst_p99);
+    std::printf("product_tick_p99_max_loop: %s\n", worst_name.c_str());
+    std::printf("lockstep_speedup: %.1f\n", at.lockstep_speedup);
     return bad == 0 ? 0 : 1;
 }
