@@ -1,10 +1,12 @@
 // The object file's loader (drivers/hand_emu/objects_file.cpp): the deployed file and the
 // estimator suites' set load with every field; each kind of bad file gets its own message naming
 // the file, the line and the key, as the config parser's do.
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <string>
 
+#include "drivers/hand_emu/finger_physics.hpp"
 #include "drivers/hand_emu/objects.hpp"
 #include "tests/support/objects_file.hpp"
 #include "tests/support/cmocka.hpp"
@@ -142,6 +144,40 @@ static void each_bad_field_has_its_message(void**) {
     assert_non_null(strstr(two.c_str(), "\nt.toml:17: key 'object[2].n' (b)"));
 }
 
+// The finger's link solve (Newton inside the bisection bracket) meets its equation: the drive
+// spring's torque equals the object's Hunt-Crossley torque at the solved angle and rate, for soft
+// and hard objects, closing fast and slow, opening, and at the clutch.
+static void finger_link_solve_meets_its_equation(void**) {
+    const double exps[] = {1.0, 1.27, 1.5, 2.3};
+    const double ks[] = {0.05, 2.5, 60.0};
+    int contacts = 0;
+    for (double n : exps)
+        for (double k : ks) {
+            HuntCrossley o;
+            o.k = k;
+            o.n = n;
+            o.lambda = 0.3 * k;
+            hand_emu::FingerParams p{};
+            p.counts_per_rad = 60000;
+            p.q_max = 2.4;
+            p.units_per_nm = 100;
+            hand_emu::FingerPhysics f(p, 0.44);
+            f.set_object(&o, 0.45);
+            double worst = 0;
+            for (int i = 0; i < 3000; ++i) {
+                const double cmd = i < 2000 ? 40.0 + 30.0 * std::sin(i * 0.01) : -60.0;  // close, then open
+                f.step(1e-3, cmd);
+                const hand_emu::FingerState& st = f.state();
+                if (!st.in_contact) continue;
+                ++contacts;
+                const double obj = hand_emu::contact_torque(o, st.q - 0.45, st.q_dot);
+                worst = std::fmax(worst, std::fabs(st.torque - obj) / std::fmax(1.0, std::fabs(obj)));
+            }
+            assert_true(worst < 1e-9);
+        }
+    assert_true(contacts > 1000);  // the scenario does press the objects
+}
+
 static void missing_file_names_it(void**) {
     ObjectTable t;
     std::string error;
@@ -156,6 +192,7 @@ int main() {
         cmocka_unit_test(good_text_in_memory),
         cmocka_unit_test(each_bad_field_has_its_message),
         cmocka_unit_test(missing_file_names_it),
+        cmocka_unit_test(finger_link_solve_meets_its_equation),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
