@@ -38,7 +38,10 @@ bool leg_t(const Geometry& g, const LegFrames& fr, const Vec3& p, Legs& legs) no
         const double u = p.x() * cp + p.y() * sp - g.r;
         const double v = -p.x() * sp + p.y() * cp - g.s;
         const double c3 = (v + g.f) * inv_b;
-        const double s3 = std::sqrt(std::fmax(1.0 - c3 * c3, 0.0));  // θ3 ∈ (0, π): the Falcon's branch
+        // θ3 ∈ (0, π): the Falcon's branch. Out-of-reach arguments are clamped here (a ternary, not
+        // std::fmax, which is a libm call) and flagged below.
+        const double s3sq = 1.0 - c3 * c3;
+        const double s3 = std::sqrt(s3sq > 0.0 ? s3sq : 0.0);
         // Closure of the leg in the u-w plane, as a quadratic in t = tan(θ1/2) (§5 step 3).
         const double L = de + g.b * s3;
         const double K = w * w + u * u + 2 * g.c * u + k0 - L * L;
@@ -46,7 +49,7 @@ bool leg_t(const Geometry& g, const LegFrames& fr, const Vec3& p, Legs& legs) no
         const double L1 = -2 * two_a * w;
         const double L2 = K + two_a * u + two_ac;
         const double disc = L1 * L1 - 4 * L0 * L2;
-        const double t = (-L1 - std::sqrt(std::fmax(disc, 0.0))) / (2 * L2);
+        const double t = (-L1 - std::sqrt(disc > 0.0 ? disc : 0.0)) / (2 * L2);
         // cosθ2 = (u + c − a·cosθ1)/L with cosθ1 = (1 − t²)/(1 + t²) must lie in [−1, 1].
         const double tt = 1 + t * t;
         const double c2L = (u + g.c) * tt - g.a * (1 - t * t);
