@@ -1,18 +1,14 @@
 // bench-ring: teleop::ipc::SpscRing against boost::lockfree::spsc_queue, in the same run, with the
 // same item type (std::uint64_t) and the same usable capacity, producer and consumer pinned to two
-// CPUs. Two measurements, each repeated --runs times with the two queues alternating (so a burst
-// of load from other processes hits both), reported as medians:
-//   throughput  items/s through one ring, producer pushing as fast as it can, consumer popping;
-//   round trip  ns per ping-pong: thread A pushes into ring 1, thread B pops it and pushes into
-//               ring 2, A pops the reply (the rigtorp SPSCQueue benchmark method).
-// Prints `key: value` lines; the two ratios are ours divided by boost's.
-#include <pthread.h>
-#include <time.h>
-#include <sched.h>
-
+// CPUs. Four measurements (tools/bench-ring/harness.hpp), each repeated --runs times with the two
+// queues alternating (so a burst of load from other processes hits both), reported as medians:
+//   throughput        items/s through one ring, producer pushing as fast as it can, consumer popping;
+//   batch throughput  the same with both queues' batch calls (up to 64 items per call);
+//   1 kHz hand-off    ns from a push to its pop, one item every millisecond (3 runs);
+//   round trip        ns per ping-pong: thread A pushes into ring 1, thread B pops it and pushes
+//                     into ring 2, A pops the reply (the rigtorp SPSCQueue benchmark method).
+// Prints `key: value` lines; the ratios are ours divided by boost's.
 #include <algorithm>
-#include <atomic>
-#include <boost/lockfree/spsc_queue.hpp>
 #include <cerrno>
 #include <chrono>
 #include <cstdint>
@@ -24,207 +20,11 @@
 #include <thread>
 #include <vector>
 
-#include "ipc/spsc_ring.hpp"
+#include "tools/bench-ring/harness.hpp"
 
 namespace {
 
-using Item = std::uint64_t;
-
-template <std::size_t N>
-using Ours = teleop::ipc::SpscRing<Item, N>;
-template <std::size_t N>
-using Boost = boost::lockfree::spsc_queue<Item, boost::lockfree::capacity<N>>;
-
-template <std::size_t N>
-bool push(Ours<N>& q, Item v) { return q.try_push(v); }
-template <std::size_t N>
-bool pop(Ours<N>& q, Item& v) { return q.try_pop(v); }
-template <std::size_t N>
-bool push(Boost<N>& q, Item v) { return q.push(v); }
-template <std::size_t N>
-bool pop(Boost<N>& q, Item& v) { return q.pop(v); }
-
-// The batch calls of both: one index update per batch (boost's push(const T*, n), pop(T*, n)).
-template <std::size_t N>
-std::size_t push_n(Ours<N>& q, const Item* v, std::size_t n) { return q.try_push_n(v, n); }
-template <std::size_t N>
-std::size_t pop_n(Ours<N>& q, Item* v, std::size_t n) { return q.try_pop_n(v, n); }
-template <std::size_t N>
-std::size_t push_n(Boost<N>& q, const Item* v, std::size_t n) { return q.push(v, n); }
-template <std::size_t N>
-std::size_t pop_n(Boost<N>& q, Item* v, std::size_t n) { return q.pop(v, n); }
-constexpr std::size_t kBatch = 64;  // items per batch call: 8 cache lines of uint64
-
-// Touches every slot once, single-threaded, so neither queue pays first-touch page faults inside
-// a timed region (ours zero-fills its slots at construction, boost leaves them untouched).
-template <class Q>
-void warm(Q& q, std::size_t capacity) {
-    Item v = 0;
-    for (std::size_t i = 0; i < capacity; ++i) (void)push(q, i);
-    while (pop(q, v)) {
-    }
-}
-
-bool pin_to(int cpu) {
-    cpu_set_t set;
-    CPU_ZERO(&set);
-    CPU_SET(cpu, &set);
-    return pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0;
-}
-
-std::atomic<int> g_pin_failures{0};
-
-void pin_or_count(int cpu) {
-    if (!pin_to(cpu)) g_pin_failures.fetch_add(1, std::memory_order_relaxed);
-}
-
-using Clock = std::chrono::steady_clock;
-
-// Items per second through one queue.
-template <class Q>
-double throughput(Q* q, std::size_t capacity, std::uint64_t items, int cpu_producer, int cpu_consumer) {
-    warm(*q, capacity);
-    // Own cache line for the start flag; the producer gets q and items by value, so its loop
-    // never reads the consumer's stack (a harness-made false sharing that would skew one queue).
-    alignas(64) std::atomic<int> ready{0};
-    std::thread producer([q, items, cpu_producer, &ready] {
-        pin_or_count(cpu_producer);
-        ready.fetch_add(1);
-        while (ready.load() != 2) {
-        }
-        for (Item i = 0; i < items; ++i) {
-            while (!push(*q, i)) {
-            }
-        }
-    });
-    pin_or_count(cpu_consumer);
-    ready.fetch_add(1);
-    while (ready.load() != 2) {
-    }
-    const auto t0 = Clock::now();
-    Item v = 0, expect = 0;
-    while (expect < items) {
-        if (!pop(*q, v)) continue;
-        if (v != expect) {
-            std::fprintf(stderr, "bench-ring: order broken (%llu != %llu)\n",
-                         static_cast<unsigned long long>(v), static_cast<unsigned long long>(expect));
-            std::exit(1);
-        }
-        ++expect;
-    }
-    const auto t1 = Clock::now();
-    producer.join();
-    return static_cast<double>(items) / std::chrono::duration<double>(t1 - t0).count();
-}
-
-// Items per second with the batch calls on both sides (up to kBatch items per call).
-template <class Q>
-double throughput_batch(Q* q, std::size_t capacity, std::uint64_t items, int cpu_producer, int cpu_consumer) {
-    warm(*q, capacity);
-    alignas(64) std::atomic<int> ready{0};
-    std::thread producer([q, items, cpu_producer, &ready] {
-        pin_or_count(cpu_producer);
-        ready.fetch_add(1);
-        while (ready.load() != 2) {
-        }
-        Item buf[kBatch];
-        for (Item i = 0; i < items;) {
-            const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(kBatch, items - i));
-            for (std::size_t k = 0; k < n; ++k) buf[k] = i + k;
-            std::size_t done = 0;
-            while (done < n) done += push_n(*q, buf + done, n - done);
-            i += n;
-        }
-    });
-    pin_or_count(cpu_consumer);
-    ready.fetch_add(1);
-    while (ready.load() != 2) {
-    }
-    const auto t0 = Clock::now();
-    Item buf[kBatch], expect = 0;
-    while (expect < items) {
-        const std::size_t n = pop_n(*q, buf, kBatch);
-        for (std::size_t k = 0; k < n; ++k, ++expect)
-            if (buf[k] != expect) {
-                std::fprintf(stderr, "bench-ring: batch order broken\n");
-                std::exit(1);
-            }
-    }
-    const auto t1 = Clock::now();
-    producer.join();
-    return static_cast<double>(items) / std::chrono::duration<double>(t1 - t0).count();
-}
-
-std::uint64_t mono_ns() {
-    timespec ts{};
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return static_cast<std::uint64_t>(ts.tv_sec) * 1'000'000'000u + static_cast<std::uint64_t>(ts.tv_nsec);
-}
-
-// One item every millisecond (the loops' rate), the consumer spinning on try_pop: ns from the
-// push to the pop that returns it, each item carrying its push time. Returns the sorted samples.
-template <class Q>
-std::vector<double> handoff_1khz(Q* q, int items, int cpu_producer, int cpu_consumer) {
-    std::atomic<bool> done{false};
-    std::thread producer([q, items, cpu_producer, &done] {
-        pin_or_count(cpu_producer);
-        timespec next{};
-        clock_gettime(CLOCK_MONOTONIC, &next);
-        for (int i = 0; i < items; ++i) {
-            next.tv_nsec += 1'000'000;
-            if (next.tv_nsec >= 1'000'000'000) {
-                next.tv_nsec -= 1'000'000'000;
-                ++next.tv_sec;
-            }
-            clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
-            while (!push(*q, mono_ns())) {
-            }
-        }
-        done.store(true);
-    });
-    pin_or_count(cpu_consumer);
-    std::vector<double> lat;
-    lat.reserve(static_cast<std::size_t>(items));
-    Item v = 0;
-    while (static_cast<int>(lat.size()) < items) {
-        if (pop(*q, v)) lat.push_back(static_cast<double>(mono_ns() - v));
-    }
-    producer.join();
-    std::sort(lat.begin(), lat.end());
-    return lat;
-}
-
-// Nanoseconds per round trip over two queues.
-template <class Q>
-double round_trip(Q* ping, Q* pong, std::uint64_t trips, int cpu_a, int cpu_b) {
-    std::thread echo([ping, pong, trips, cpu_b] {
-        pin_or_count(cpu_b);
-        Item v = 0;
-        for (std::uint64_t i = 0; i < trips; ++i) {
-            while (!pop(*ping, v)) {
-            }
-            while (!push(*pong, v)) {
-            }
-        }
-    });
-    pin_or_count(cpu_a);
-    // Warm-up: both threads scheduled and pinned before the clock starts.
-    Item v = 0;
-    while (!push(*ping, 0)) {
-    }
-    while (!pop(*pong, v)) {
-    }
-    const auto t0 = Clock::now();
-    for (std::uint64_t i = 1; i < trips; ++i) {
-        while (!push(*ping, i)) {
-        }
-        while (!pop(*pong, v)) {
-        }
-    }
-    const auto t1 = Clock::now();
-    echo.join();
-    return std::chrono::duration<double, std::nano>(t1 - t0).count() / static_cast<double>(trips - 1);
-}
+using namespace bench_ring;
 
 // The 1-minute load average: on a shared machine it says how much the figures can be trusted.
 double load_average() {
