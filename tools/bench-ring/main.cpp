@@ -1,17 +1,14 @@
 // bench-ring: teleop::ipc::SpscRing against boost::lockfree::spsc_queue, in the same run, with the
 // same item type (std::uint64_t) and the same usable capacity, producer and consumer pinned to two
-// CPUs. Two measurements, each repeated --runs times with the two queues alternating (so a burst
-// of load from other processes hits both), reported as medians:
-//   throughput  items/s through one ring, producer pushing as fast as it can, consumer popping;
-//   round trip  ns per ping-pong: thread A pushes into ring 1, thread B pops it and pushes into
-//               ring 2, A pops the reply (the rigtorp SPSCQueue benchmark method).
-// Prints `key: value` lines; the two ratios are ours divided by boost's.
-#include <pthread.h>
-#include <sched.h>
-
+// CPUs. Four measurements (tools/bench-ring/harness.hpp), each repeated --runs times with the two
+// queues alternating (so a burst of load from other processes hits both), reported as medians:
+//   throughput        items/s through one ring, producer pushing as fast as it can, consumer popping;
+//   batch throughput  the same with both queues' batch calls (up to 64 items per call);
+//   1 kHz hand-off    ns from a push to its pop, one item every millisecond (3 runs);
+//   round trip        ns per ping-pong: thread A pushes into ring 1, thread B pops it and pushes
+//                     into ring 2, A pops the reply (the rigtorp SPSCQueue benchmark method).
+// Prints `key: value` lines; the ratios are ours divided by boost's.
 #include <algorithm>
-#include <atomic>
-#include <boost/lockfree/spsc_queue.hpp>
 #include <cerrno>
 #include <chrono>
 #include <cstdint>
@@ -23,119 +20,11 @@
 #include <thread>
 #include <vector>
 
-#include "ipc/spsc_ring.hpp"
+#include "tools/bench-ring/harness.hpp"
 
 namespace {
 
-using Item = std::uint64_t;
-
-template <std::size_t N>
-using Ours = teleop::ipc::SpscRing<Item, N>;
-template <std::size_t N>
-using Boost = boost::lockfree::spsc_queue<Item, boost::lockfree::capacity<N>>;
-
-template <std::size_t N>
-bool push(Ours<N>& q, Item v) { return q.try_push(v); }
-template <std::size_t N>
-bool pop(Ours<N>& q, Item& v) { return q.try_pop(v); }
-template <std::size_t N>
-bool push(Boost<N>& q, Item v) { return q.push(v); }
-template <std::size_t N>
-bool pop(Boost<N>& q, Item& v) { return q.pop(v); }
-
-// Touches every slot once, single-threaded, so neither queue pays first-touch page faults inside
-// a timed region (ours zero-fills its slots at construction, boost leaves them untouched).
-template <class Q>
-void warm(Q& q, std::size_t capacity) {
-    Item v = 0;
-    for (std::size_t i = 0; i < capacity; ++i) (void)push(q, i);
-    while (pop(q, v)) {
-    }
-}
-
-bool pin_to(int cpu) {
-    cpu_set_t set;
-    CPU_ZERO(&set);
-    CPU_SET(cpu, &set);
-    return pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0;
-}
-
-std::atomic<int> g_pin_failures{0};
-
-void pin_or_count(int cpu) {
-    if (!pin_to(cpu)) g_pin_failures.fetch_add(1, std::memory_order_relaxed);
-}
-
-using Clock = std::chrono::steady_clock;
-
-// Items per second through one queue.
-template <class Q>
-double throughput(Q* q, std::size_t capacity, std::uint64_t items, int cpu_producer, int cpu_consumer) {
-    warm(*q, capacity);
-    // Own cache line for the start flag; the producer gets q and items by value, so its loop
-    // never reads the consumer's stack (a harness-made false sharing that would skew one queue).
-    alignas(64) std::atomic<int> ready{0};
-    std::thread producer([q, items, cpu_producer, &ready] {
-        pin_or_count(cpu_producer);
-        ready.fetch_add(1);
-        while (ready.load() != 2) {
-        }
-        for (Item i = 0; i < items; ++i) {
-            while (!push(*q, i)) {
-            }
-        }
-    });
-    pin_or_count(cpu_consumer);
-    ready.fetch_add(1);
-    while (ready.load() != 2) {
-    }
-    const auto t0 = Clock::now();
-    Item v = 0, expect = 0;
-    while (expect < items) {
-        if (!pop(*q, v)) continue;
-        if (v != expect) {
-            std::fprintf(stderr, "bench-ring: order broken (%llu != %llu)\n",
-                         static_cast<unsigned long long>(v), static_cast<unsigned long long>(expect));
-            std::exit(1);
-        }
-        ++expect;
-    }
-    const auto t1 = Clock::now();
-    producer.join();
-    return static_cast<double>(items) / std::chrono::duration<double>(t1 - t0).count();
-}
-
-// Nanoseconds per round trip over two queues.
-template <class Q>
-double round_trip(Q* ping, Q* pong, std::uint64_t trips, int cpu_a, int cpu_b) {
-    std::thread echo([ping, pong, trips, cpu_b] {
-        pin_or_count(cpu_b);
-        Item v = 0;
-        for (std::uint64_t i = 0; i < trips; ++i) {
-            while (!pop(*ping, v)) {
-            }
-            while (!push(*pong, v)) {
-            }
-        }
-    });
-    pin_or_count(cpu_a);
-    // Warm-up: both threads scheduled and pinned before the clock starts.
-    Item v = 0;
-    while (!push(*ping, 0)) {
-    }
-    while (!pop(*pong, v)) {
-    }
-    const auto t0 = Clock::now();
-    for (std::uint64_t i = 1; i < trips; ++i) {
-        while (!push(*ping, i)) {
-        }
-        while (!pop(*pong, v)) {
-        }
-    }
-    const auto t1 = Clock::now();
-    echo.join();
-    return std::chrono::duration<double, std::nano>(t1 - t0).count() / static_cast<double>(trips - 1);
-}
+using namespace bench_ring;
 
 // The 1-minute load average: on a shared machine it says how much the figures can be trusted.
 double load_average() {
@@ -167,7 +56,8 @@ constexpr std::uint64_t kSmallCapacity = 1024;
 constexpr std::uint64_t kSmallItems = 1'000'000;
 
 struct Samples {
-    std::vector<double> ours_tp, boost_tp, ours_rtt, boost_rtt;
+    std::vector<double> ours_tp, boost_tp, ours_rtt, boost_rtt, ours_btp, boost_btp;
+    std::vector<double> ours_handoff_p50, boost_handoff_p50, ours_handoff_p99, boost_handoff_p99;
 };
 
 // One run = one measurement of each queue, back to back, the order alternating between runs,
@@ -188,6 +78,25 @@ Samples measure(const Options& o) {
             } else {
                 s.boost_tp.push_back(throughput(boost.get(), N, o.items, o.cpu_a, o.cpu_b));
             }
+        }
+    }
+    for (std::uint64_t r = 0; r < o.runs; ++r) {
+        for (int k = 0; k < 2; ++k) {
+            if ((k == 0) == (r % 2 == 0)) {
+                s.ours_btp.push_back(throughput_batch(ours.get(), N, o.items, o.cpu_a, o.cpu_b));
+            } else {
+                s.boost_btp.push_back(throughput_batch(boost.get(), N, o.items, o.cpu_a, o.cpu_b));
+            }
+        }
+    }
+    // The hand-off at 1 kHz: a few runs of 200 items (0.2 s each) are enough for p50/p99.
+    for (std::uint64_t r = 0; r < std::min<std::uint64_t>(o.runs, 3); ++r) {
+        for (int k = 0; k < 2; ++k) {
+            const bool ours_turn = (k == 0) == (r % 2 == 0);
+            const std::vector<double> lat = ours_turn ? handoff_1khz(ours.get(), 200, o.cpu_a, o.cpu_b)
+                                                      : handoff_1khz(boost.get(), 200, o.cpu_a, o.cpu_b);
+            (ours_turn ? s.ours_handoff_p50 : s.boost_handoff_p50).push_back(lat[lat.size() / 2]);
+            (ours_turn ? s.ours_handoff_p99 : s.boost_handoff_p99).push_back(lat[lat.size() * 99 / 100]);
         }
     }
     for (std::uint64_t r = 0; r < o.runs; ++r) {
@@ -247,6 +156,15 @@ void report(const char* prefix, const Options& o, const Samples& s) {
     std::printf("%sitems_per_run: %llu\n", prefix, static_cast<unsigned long long>(o.items));
     std::printf("%sring_throughput_items_per_s: %.4g\n", prefix, tp_ours);
     std::printf("%sboost_throughput_items_per_s: %.4g\n", prefix, tp_boost);
+    std::printf("%sring_batch_throughput_items_per_s: %.4g\n", prefix, median(s.ours_btp));
+    std::printf("%sboost_batch_throughput_items_per_s: %.4g\n", prefix, median(s.boost_btp));
+    std::printf("%sring_batch_throughput_ratio_vs_boost: %.3f\n", prefix, median(s.ours_btp) / median(s.boost_btp));
+    std::printf("%sring_handoff_1khz_ns_p50: %.0f\n", prefix, median(s.ours_handoff_p50));
+    std::printf("%sring_handoff_1khz_ns_p99: %.0f\n", prefix, median(s.ours_handoff_p99));
+    std::printf("%sboost_handoff_1khz_ns_p50: %.0f\n", prefix, median(s.boost_handoff_p50));
+    std::printf("%sboost_handoff_1khz_ns_p99: %.0f\n", prefix, median(s.boost_handoff_p99));
+    std::printf("%sring_handoff_1khz_ratio_vs_boost: %.3f\n", prefix,
+                median(s.ours_handoff_p50) / median(s.boost_handoff_p50));
     std::printf("%sring_rtt_ns: %.1f\n", prefix, rtt_ours);
     std::printf("%sboost_rtt_ns: %.1f\n", prefix, rtt_boost);
     // Median of the per-run ratios (each run's pair measured back to back): less sensitive to
