@@ -71,6 +71,7 @@ deps.tools/udp-relay        := ipc/link
 deps.tools/teleop-ctl       := ipc control rt/config
 deps.tools/teleop-hand-emu  := drivers/hand_emu
 deps.tools/teleop-station   := ipc control
+deps.tools/bench-station     := ipc ipc/link drivers/hand_emu tools/common tests/support
 # test directories (each suite also links tests/support and -lcmocka)
 deps.tests/rt               := rt
 deps.tests/rt/config        := rt/config
@@ -84,6 +85,7 @@ deps.tests/drivers/falcon   := drivers/falcon_emu
 deps.tests/system           := rt/world tools/common
 deps.tests/tools            :=
 deps.tests/rt-tier          := drivers/hand_emu
+deps.tests/station          := ipc ipc/link drivers/hand_emu tools/common
 
 # ---- programs a suite runs ----------------------------------------------------------------------
 # Built (default variant, which is what every variant's suite runs) before the suite, in every variant.
@@ -92,6 +94,8 @@ tools.test_link_relay         := udp-relay
 tools.test_rt_latency_format  := teleop-latency
 tools.test_ipc_telemetry_tool := teleop-telemetry
 tools.test_sys_ctl            := teleopd teleop-ctl
+tools.test_station_browser    := teleopd teleop-station
+tools.test_station_input      := teleopd teleop-station
 
 # ---- discovery --------------------------------------------------------------------------------
 SRC_ROOTS   := rt drivers control ipc tools tests
@@ -212,7 +216,7 @@ suite: build/tests/$(S) build/asan/tests/$(S) $(if $(filter %_mt,$(S)),build/tsa
 	@for b in $^; do echo "== $$b"; $$b || exit 1; done
 
 BENCHES := $(filter build/bin/bench-%,$(BINS))
-bench: deps $(BENCHES)
+bench: deps $(BENCHES) build/bin/teleopd build/bin/teleop-station  # bench-station runs both
 	@for b in $(BENCHES); do echo "== $$b"; $$b || exit 1; done
 
 latency: deps build/bin/teleop-latency

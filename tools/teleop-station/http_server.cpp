@@ -24,7 +24,8 @@ namespace net = boost::asio;
 using tcp = net::ip::tcp;
 
 constexpr std::size_t kHeaderLimit = 8 * 1024, kBodyLimit = 64 * 1024, kMessageLimit = 16 * 1024;
-constexpr std::size_t kRepliesPerClient = 16;  // answers waiting to be written; beyond: oldest dropped
+constexpr std::size_t kRepliesPerClient = 16;
+constexpr int kSocketSendBuffer = 32 * 1024;  // about 20 frames; Linux doubles it  // answers waiting to be written; beyond: oldest dropped
 
 std::string path_of(beast::string_view target) {
     const std::string t(target);
@@ -72,6 +73,10 @@ public:
         t.keep_alive_pings = true;
         ws_.set_option(t);
         ws_.read_message_max(kMessageLimit);
+        // A small kernel buffer: what a lagging browser has not taken stays in our one-frame slot
+        // (replaced by newer frames), not in seconds of stale frames queued in the socket.
+        beast::error_code ignored;
+        ws_.next_layer().socket().set_option(net::socket_base::send_buffer_size(kSocketSendBuffer), ignored);
         ws_.set_option(websocket::stream_base::decorator([](websocket::response_type& r) { r.set(http::field::server, "teleop-station"); }));
         req_ = std::move(req);
         ws_.async_accept(req_, beast::bind_front_handler(&WsSession::on_accept, shared_from_this()));

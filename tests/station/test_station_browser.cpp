@@ -1,0 +1,176 @@
+// The station's pages in a real browser: a running emulated rig (teleopd pair on loopback, the
+// scripted Exp. 2 operator on the master), teleop-station in front of it, and headless Chromium
+// driven by tests/station/browser_check.py. The script reports what the page shows; this suite
+// judges it against the master's telemetry, recorded here while the browser runs: every force the
+// bars show is the telemetry's sample it names, drawn to scale within a pixel, and recent; the 2 N
+// and 7 N marks sit where those forces would; hiding the hand hides it; the command buttons change
+// the box's state (seen in its telemetry); the experimenter's session leaves its files.
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <unordered_map>
+
+#include "tests/station/station_rig.hpp"
+#include "tools/experiment/session_record.hpp"
+#include "tests/support/cmocka.hpp"  // last: it defines fail()
+
+using namespace station_test;
+using nlohmann::json;
+
+namespace {
+
+constexpr double kFramePeriodMs = 1000.0 / 30.0;  // the station's default rate
+
+struct Recorded {
+    std::unordered_map<std::int64_t, std::array<double, 4>> by_t;  // t_ns -> f1 f2 f3 f_m
+};
+
+// Drains the master's channel into `out` until the child exits (bounded): the record the page is judged by.
+bool record_while(const std::string& segment, Child& child, double bound_s, Recorded& out) {
+    auto r = teleop::ipc::SegmentReader::open(segment);
+    if (!r) return false;
+    auto c = r.value().cursor("master", teleop::ipc::ChannelCursor::Start::oldest);
+    if (!c) return false;
+    const auto& spec = c.value().spec();
+    const teleop::ipc::FieldSpec* f[4] = {spec.find("f1"), spec.find("f2"), spec.find("f3"), spec.find("f_m")};
+    const teleop::ipc::FieldSpec* t = spec.find("t_ns");
+    std::vector<std::byte> buf(spec.effective_sample_bytes());
+    bool exited = false;
+    teleop::test::wait_until([&] {
+        while (c.value().next(buf.data()) == teleop::ipc::ChannelCursor::Poll::sample)
+            out.by_t[static_cast<std::int64_t>(teleop::ipc::field_value(*t, buf.data()))] = {
+                teleop::ipc::field_value(*f[0], buf.data()), teleop::ipc::field_value(*f[1], buf.data()),
+                teleop::ipc::field_value(*f[2], buf.data()), teleop::ipc::field_value(*f[3], buf.data())};
+        exited = teleop::tools::wait_for(child, 0.005);
+        return exited;
+    }, bound_s);
+    if (c.value().lost() > 0) fail_msg("the test's own telemetry record lost %llu samples", static_cast<unsigned long long>(c.value().lost()));
+    return exited;
+}
+
+std::string read_text(const std::string& path) {
+    std::ifstream in(path);
+    std::ostringstream s;
+    s << in.rdbuf();
+    return s.str();
+}
+
+}  // namespace
+
+static void the_pages_show_the_rig_and_drive_it(void**) {
+    Scratch s;
+    const std::string tag = std::to_string(getpid());
+    Rig rig = start_rig(s, tag, "operator = \"exp2\"\ntrials = 16",
+                        "objects = [\"plush-doll\", \"ocean-ball\", \"tennis-ball\", \"toy-egg\"]");
+    if (rig.http_port < 0) fail_msg("%s", rig.why.c_str());
+    assert_true(master_shows(rig.seg_m, [](auto v) { return v("link_up") == 1.0; }));
+    const json cfg = json_of(http(rig.http_port, "GET", "/api/config"));
+    const double full = cfg["force_full_scale_n"];
+
+    const std::string shots = sys_test::repo_root() + "/docs/station";
+    std::string err;
+    Child browser = start(s, "browser", {"/usr/bin/python3", sys_test::repo_root() + "/tests/station/browser_check.py", "--url",
+                                         "http://127.0.0.1:" + std::to_string(rig.http_port), "--shots", shots, "--out", s.dir + "/result.json"},
+                          &err);
+    if (browser.pid < 0) fail_msg("%s", err.c_str());
+    Recorded rec;
+    const bool done = record_while(rig.seg_m, browser, 400, rec);
+    std::printf("%s\n", s.read("browser.log").substr(0, 3000).c_str());
+    if (!done) fail_msg("browser_check.py did not finish within 400 s");
+    const json r = json::parse(read_text(s.dir + "/result.json"), nullptr, false);
+    if (r.is_discarded() || r.contains("error") || browser.status != 0)
+        fail_msg("browser_check.py failed (exit %d): %s", browser.status, r.is_discarded() ? "no result" : r.value("error", "?").c_str());
+
+    // The bars: each shows the sample it names, to scale; the marks at 2 N and 7 N.
+    std::vector<double> staleness_ms;
+    int nonzero = 0;
+    for (const json& reading : r["readings"]) {
+        const std::int64_t before = reading["before_ns"], after = reading["after_ns"];
+        int i = 0;
+        for (const char* k : {"f1", "f2", "f3", "fm"}) {
+            const json& b = reading["bars"][k];
+            const std::int64_t t = std::stoll(b["t_ns"].get<std::string>());
+            const auto it = rec.by_t.find(t);
+            if (it == rec.by_t.end()) fail_msg("bar %s names sample t_ns %lld, which the master never published", k, static_cast<long long>(t));
+            const double want = it->second[static_cast<std::size_t>(i++)], shown = b["value"];
+            if (shown != want) fail_msg("bar %s shows %.9g N, the telemetry's sample %lld has %.9g N", k, shown, static_cast<long long>(t), want);
+            const double px = 1.0 / b["height_px"].get<double>();  // one pixel, as a fraction of the bar
+            const double drawn = b["frac"].get<double>(), scaled = std::clamp(want / full, 0.0, 1.0);
+            if (std::fabs(drawn - scaled) > px + 1e-9) fail_msg("bar %s drawn at %.4f of its height, %.3f N is %.4f", k, drawn, want, scaled);
+            for (const double n : {2.0, 7.0}) {
+                const double at = b["marks"][std::to_string(static_cast<int>(n))].get<double>() * full;
+                if (std::fabs(at - n) > full * px) fail_msg("bar %s: the %g N mark is drawn at %.3f N", k, n, at);
+            }
+            if (t > after) fail_msg("bar %s shows a sample from after the reading", k);
+            if (std::fabs(want) > 0.5) ++nonzero;
+        }
+        staleness_ms.push_back(std::max<double>(0.0, static_cast<double>(before - std::stoll(reading["bars"]["f1"]["t_ns"].get<std::string>())) * 1e-6));
+    }
+    assert_true(staleness_ms.size() >= 10);
+    assert_true(nonzero > 0);  // the operator squeezed while we looked: not a page of zeros
+    std::sort(staleness_ms.begin(), staleness_ms.end());
+    const double best = staleness_ms.front(), median = staleness_ms[staleness_ms.size() / 2];
+    std::printf("bar staleness at reading start: best %.1f ms, median %.1f ms, worst %.1f ms (frame %.1f ms)\n", best,
+                median, staleness_ms.back(), kFramePeriodMs);
+    // One frame, plus what a loaded shared machine adds to a browser's round trip.
+    if (best > kFramePeriodMs + 15.0) fail_msg("no reading showed a sample within one frame (%.1f ms) of its time: best %.1f ms", kFramePeriodMs, best);
+
+    // The hand toggles; the commands changed the box.
+    assert_false(r["hand_hidden"]["hand_displayed"].get<bool>());
+    assert_true(r["hand_hidden"]["note_displayed"].get<bool>());
+    assert_true(r["hand_shown_again"].get<bool>());
+    assert_int_equal(r["mapping_constant"]["status"].get<int>(), 200);
+    assert_int_equal(r["kp_440"]["status"].get<int>(), 200);
+    assert_int_equal(r["kp_refused"]["status"].get<int>(), 409);
+    assert_non_null(strstr(r["kp_refused"]["text"].get<std::string>().c_str(), "refused: wrong state"));
+    assert_non_null(strstr(r["hand_source"].get<std::string>().c_str(), "measured"));
+
+    // The experimenter's session: one trial, fsync'd, and the sidecar.
+    const std::string dir = s.dir + "/sessions/browser-test-exp2-seed7";
+    const std::string csv = read_text(dir + "/" + teleop::experiment::kTrialsFile);
+    assert_true(csv.rfind(teleop::experiment::csv_header(), 0) == 0);
+    const std::string row = csv.substr(teleop::experiment::csv_header().size());
+    teleop::experiment::TrialRecord t;
+    std::string why;
+    if (!teleop::experiment::parse_row(row.substr(0, row.find('\n')), t, &why)) fail_msg("trials.csv row: %s", why.c_str());
+    assert_int_equal(t.trial, 1);
+    assert_string_equal(t.object.c_str(), "tennis-ball");
+    assert_string_equal(t.answer.c_str(), "tennis-ball");
+    assert_int_equal(t.correct, 1);
+    assert_string_equal(t.source.c_str(), "station");
+    const json side = json::parse(read_text(dir + "/" + teleop::experiment::kSidecarFile), nullptr, false);
+    assert_false(side.is_discarded());
+    assert_string_equal(side["participant"].get<std::string>().c_str(), "browser-test");
+    assert_int_equal(side["seed"].get<int>(), 7);
+    assert_string_equal(side["git_revision"].get<std::string>().c_str(), "test-revision");
+    assert_true(side["config_hash"].get<std::string>().rfind("sha256:", 0) == 0);
+    assert_true(side["end_unix_ns"].is_number());
+    assert_true(side["start_unix_ns"].get<std::int64_t>() <= side["end_unix_ns"].get<std::int64_t>());
+}
+
+static void the_commands_reached_the_box(void**) {
+    // A fresh pair for the box side of the commands: the page's clicks as the box sees them.
+    Scratch s;
+    Rig rig = start_rig(s, std::to_string(getpid()) + "b", "seed = 1", "objects = [\"ocean-ball\"]");
+    if (rig.http_port < 0) fail_msg("%s", rig.why.c_str());
+    assert_true(master_shows(rig.seg_m, [](auto v) { return v("link_up") == 1.0; }));
+    HttpReply a = http(rig.http_port, "POST", "/api/command", R"({"command":"mapping","value":"constant"})");
+    assert_int_equal(a.status, 200);
+    a = http(rig.http_port, "POST", "/api/command", R"({"command":"kp","value":440})");
+    assert_int_equal(a.status, 200);
+    assert_true(master_shows(rig.seg_m, [](auto v) { return std::fabs(v("k_p_deg_per_m") - 440.0) < 1e-6; }));
+    a = http(rig.http_port, "POST", "/api/command", R"({"command":"object","value":"tennis-ball"})");
+    assert_int_equal(a.status, 200);
+    assert_int_equal(json_of(a)["next_object"].get<int>(), 3);  // the world's third object
+}
+
+int main() {
+    const CMUnitTest tests[] = {
+        cmocka_unit_test_teardown(the_pages_show_the_rig_and_drive_it, stop_all),
+        cmocka_unit_test_teardown(the_commands_reached_the_box, stop_all),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
