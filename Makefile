@@ -231,7 +231,7 @@ demo: deps
 # Install for the rig (docs/deploy.md): PREFIX for programs and docs, DESTDIR for staging.
 PREFIX  ?= /usr/local
 DESTDIR ?=
-INSTALL_BINS := teleopd teleop-telemetry teleop-keygen teleop-latency teleop-plot
+INSTALL_BINS := teleopd teleop-telemetry teleop-keygen teleop-latency teleop-plot teleop-station
 install: $(addprefix build/bin/,$(INSTALL_BINS))
 	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/sbin $(DESTDIR)$(PREFIX)/share/doc/teleop \
 	           $(DESTDIR)/etc/systemd/system $(DESTDIR)/etc/udev/rules.d $(DESTDIR)/usr/lib/tmpfiles.d $(DESTDIR)/etc/teleop
@@ -244,6 +244,8 @@ install: $(addprefix build/bin/,$(INSTALL_BINS))
 	install -m 0644 tools/deploy/teleop.conf.tmpfiles $(DESTDIR)/usr/lib/tmpfiles.d/teleop.conf
 	for c in master.toml slave.toml objects.toml; do [ -e $(DESTDIR)/etc/teleop/$$c ] || install -m 0640 tools/deploy/$$c $(DESTDIR)/etc/teleop/; done
 	install -m 0644 docs/*.md $(DESTDIR)$(PREFIX)/share/doc/teleop/
+	install -d $(DESTDIR)$(PREFIX)/share/teleop/station
+	install -m 0644 tools/teleop-station/www/* $(DESTDIR)$(PREFIX)/share/teleop/station/
 
 list:
 	@echo "modules: $(LIB_MODULES)"; echo "programs: $(PROGS)"; echo "suites: $(SUITES)"

@@ -2,7 +2,7 @@
 """Drives headless Chromium (Debian's chromium + chromium-driver, python3-selenium) through the
 station's two pages for tests/station/test_station_browser.cpp, which judges what this reports:
 
-  browser_check.py --url http://127.0.0.1:PORT --shots DIR --out RESULT.json
+  browser_check.py --url http://127.0.0.1:PORT --shots DIR --out RESULT.json [--ready FILE]
 
 It reads what the page shows (never the telemetry: the suite compares), clicks, takes the
 screenshots, and writes RESULT.json; exit 0 when every step ran, 1 with "error" set otherwise.
@@ -62,6 +62,8 @@ def run(a, r):
     d = webdriver.Chrome(service=Service('/usr/bin/chromedriver'), options=o)
     try:
         d.get(a.url + '/')
+        if a.ready:  # the suite starts the rig's scripted run now: Chromium's start-up is not part of it
+            open(a.ready, 'w').close()
         wait('a live master with the link up', lambda: 'link up' in text(d, 'conn'), 90)
         wait('a force frame', lambda: d.find_element(By.ID, 'bar-f1').get_attribute('data-t-ns'))
         r['readings'] = []
@@ -93,7 +95,8 @@ def run(a, r):
         d.save_screenshot(a.shots + '/operator-commands.png')
 
         d.get(a.url + '/experimenter')
-        wait('the experimenter page', lambda: text(d, 'conn') == 'master live')
+        # the scripted run may be over by now (the recorder does not need the master)
+        wait('the experimenter page', lambda: text(d, 'conn') != 'connecting')
         p = d.find_element(By.ID, 'participant')
         p.clear()
         p.send_keys('browser-test')
@@ -120,7 +123,8 @@ def main():
     ap.add_argument('--url', required=True)
     ap.add_argument('--shots', required=True)
     ap.add_argument('--out', required=True)
-    ap.add_argument('--readings', type=int, default=20)
+    ap.add_argument('--readings', type=int, default=12)
+    ap.add_argument('--ready', help='a file to create once the browser shows the page')
     a = ap.parse_args()
     r = {}
     code = 0

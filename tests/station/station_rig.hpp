@@ -84,9 +84,18 @@ bool master_shows(const std::string& segment, Want want, double bound_s = 30) {
     }, bound_s);
 }
 
-// Starts the boxes (the slave only if slave_emulation is not null) and the station.
+// Starts the master box (its config written by start_rig); false and rig.why if it did not come up.
+inline bool start_master(const Scratch& s, Rig& rig) {
+    std::string err;
+    Child master = start(s, "master", {sys_test::bin("teleopd"), "--config", s.dir + "/master.toml", "--duration", "600"}, &err);
+    if (master.pid < 0 || !teleop::tools::wait_for_segment(rig.seg_m, 30, master)) return rig.why = "master did not start: " + err + s.read("master.log"), false;
+    return true;
+}
+
+// Starts the boxes (the slave only if slave_emulation is not null; the master later, by
+// start_master, if master_now is false) and the station.
 inline Rig start_rig(const Scratch& s, const std::string& tag, const std::string& master_emulation, const char* slave_emulation,
-                     const std::vector<std::string>& station_args = {}) {
+                     const std::vector<std::string>& station_args = {}, bool master_now = true) {
     Rig rig;
     rig.seg_m = "st-m-" + tag, rig.seg_s = "st-s-" + tag;
     const int pm = ephemeral_udp_port(), ps = ephemeral_udp_port();
@@ -97,8 +106,7 @@ inline Rig start_rig(const Scratch& s, const std::string& tag, const std::string
         if (slave.pid < 0 || !teleop::tools::wait_for_segment(rig.seg_s, 30, slave)) return rig.why = "slave did not start: " + err + s.read("slave.log"), rig;
     }
     const std::string mc = s.write("master.toml", sys_test::box_config("master", "127.0.0.1", pm, "127.0.0.1", ps, rig.seg_m, master_emulation));
-    Child master = start(s, "master", {sys_test::bin("teleopd"), "--config", mc, "--duration", "600"}, &err);
-    if (master.pid < 0 || !teleop::tools::wait_for_segment(rig.seg_m, 30, master)) return rig.why = "master did not start: " + err + s.read("master.log"), rig;
+    if (master_now && !start_master(s, rig)) return rig;
     std::vector<std::string> argv{sys_test::bin("teleop-station"), "--listen", "127.0.0.1:0", "--master", rig.seg_m, "--slave",
                                   slave_emulation ? rig.seg_s : "-", "--sessions", s.dir + "/sessions", "--config", mc,
                                   "--git-rev", "test-revision"};

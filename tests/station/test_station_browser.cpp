@@ -13,6 +13,8 @@
 #include <sstream>
 #include <unordered_map>
 
+#include <sys/stat.h>
+
 #include "tests/station/station_rig.hpp"
 #include "tools/experiment/session_record.hpp"
 #include "tests/support/cmocka.hpp"  // last: it defines fail()
@@ -30,10 +32,11 @@ struct Recorded {
 
 // Drains the master's channel into `out` until the child exits (bounded): the record the page is judged by.
 bool record_while(const std::string& segment, Child& child, double bound_s, Recorded& out) {
-    auto r = teleop::ipc::SegmentReader::open(segment);
-    if (!r) return false;
+    auto r = teleop::ipc::SegmentReader::open(segment);  // the file exists before its header is complete
+    teleop::test::wait_until([&] { return static_cast<bool>(r = teleop::ipc::SegmentReader::open(segment)); }, 20);
+    if (!r) fail_msg("%s", r.error().c_str());
     auto c = r.value().cursor("master", teleop::ipc::ChannelCursor::Start::oldest);
-    if (!c) return false;
+    if (!c) fail_msg("%s", c.error().c_str());
     const auto& spec = c.value().spec();
     const teleop::ipc::FieldSpec* f[4] = {spec.find("f1"), spec.find("f2"), spec.find("f3"), spec.find("f_m")};
     const teleop::ipc::FieldSpec* t = spec.find("t_ns");
@@ -63,19 +66,24 @@ std::string read_text(const std::string& path) {
 static void the_pages_show_the_rig_and_drive_it(void**) {
     Scratch s;
     const std::string tag = std::to_string(getpid());
+    // The scripted operator's run is short (about 100 s): the master starts once the browser is up.
     Rig rig = start_rig(s, tag, "operator = \"exp2\"\ntrials = 16",
-                        "objects = [\"plush-doll\", \"ocean-ball\", \"tennis-ball\", \"toy-egg\"]");
+                        "objects = [\"plush-doll\", \"ocean-ball\", \"tennis-ball\", \"toy-egg\"]", {}, false);
     if (rig.http_port < 0) fail_msg("%s", rig.why.c_str());
-    assert_true(master_shows(rig.seg_m, [](auto v) { return v("link_up") == 1.0; }));
     const json cfg = json_of(http(rig.http_port, "GET", "/api/config"));
     const double full = cfg["force_full_scale_n"];
 
-    const std::string shots = sys_test::repo_root() + "/docs/station";
+    const std::string shots = sys_test::repo_root() + "/docs/station", ready = s.dir + "/browser.ready";
     std::string err;
     Child browser = start(s, "browser", {"/usr/bin/python3", sys_test::repo_root() + "/tests/station/browser_check.py", "--url",
-                                         "http://127.0.0.1:" + std::to_string(rig.http_port), "--shots", shots, "--out", s.dir + "/result.json"},
+                                         "http://127.0.0.1:" + std::to_string(rig.http_port), "--shots", shots, "--out", s.dir + "/result.json",
+                                         "--ready", ready},
                           &err);
     if (browser.pid < 0) fail_msg("%s", err.c_str());
+    struct stat st{};
+    if (!teleop::test::wait_until([&] { return stat(ready.c_str(), &st) == 0 || teleop::tools::wait_for(browser, 0); }, 300) || stat(ready.c_str(), &st) != 0)
+        fail_msg("the browser did not come up:\n%s", s.read("browser.log").c_str());
+    if (!start_master(s, rig)) fail_msg("%s", rig.why.c_str());
     Recorded rec;
     const bool done = record_while(rig.seg_m, browser, 400, rec);
     std::printf("%s\n", s.read("browser.log").substr(0, 3000).c_str());
