@@ -38,6 +38,7 @@ inline constexpr const char* kSidecarFile = "session.json";
     C(text, object, "the object presented (kebab-case id of the objects file)")                         \
     C(real, kp_reference_deg_per_m, "exp1: k_p of the reference presentation; exp2: none")              \
     C(real, kp_comparison_deg_per_m, "exp1: k_p of the comparison; exp2: the k_p the trial ran with")   \
+    C(i64, comparison_first, "exp1: 1 if the comparison was presented first, 0 if second; exp2: -1")   \
     C(real, ks_paper, "K_s the pre-contact estimated (paper scale); none without a pre-contact")        \
     C(text, answer, "exp1: first or second (the one felt stiffer); exp2: the object named")             \
     C(i64, correct, "1 right, 0 wrong, -1 not scored (training)")                                       \

@@ -153,6 +153,7 @@ bool Session::add_trial(const json& row, json* written, std::string* why) {
     r.t_start_unix_ns = r.t_end_unix_ns;
     r.block = 1;
     r.correct = -1;
+    r.comparison_first = -1;
     r.experiment = sidecar_.value("experiment", "");
     for (const auto& [key, v] : row.items()) {
         bool known = false, ok = false;
