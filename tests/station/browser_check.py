@@ -66,6 +66,9 @@ def run(a, r):
             open(a.ready, 'w').close()
         wait('a live master with the link up', lambda: 'link up' in text(d, 'conn'), 90)
         wait('a force frame', lambda: d.find_element(By.ID, 'bar-f1').get_attribute('data-t-ns'))
+        # read while the scripted operator squeezes: a page of zeros would prove little
+        wait('a force above 0.5 N', lambda: any(abs(float(d.find_element(By.ID, 'bar-' + k).get_attribute('data-value') or 0)) > 0.5
+                                                 for k in ('f1', 'f2', 'f3')), 90)
         r['readings'] = []
         for _ in range(a.readings):
             t0 = time.monotonic_ns()
