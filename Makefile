@@ -75,6 +75,7 @@ deps.tools/teleop-hand-emu  := drivers/hand_emu
 deps.tools/teleop-soak      := rt/world tests/support
 deps.tools/teleop-experiment := tools/experiment rt/world
 deps.tools/teleop-station   := ipc control
+deps.tools/bench-station     := ipc ipc/link drivers/hand_emu tools/common tests/support
 # test directories (each suite also links tests/support and -lcmocka)
 deps.tests/rt               := rt
 deps.tests/rt/config        := rt/config
@@ -90,6 +91,7 @@ deps.tests/tools            :=
 deps.tests/rt-tier          := drivers/hand_emu
 deps.tests/world            := rt/world
 deps.tests/experiment       := tools/experiment
+deps.tests/station          := ipc ipc/link drivers/hand_emu tools/common
 
 # ---- programs a suite runs ----------------------------------------------------------------------
 # Built (default variant, which is what every variant's suite runs) before the suite, in every variant.
@@ -102,6 +104,8 @@ tools.test_ipc_telemetry_tool := teleop-telemetry
 tools.test_sys_ctl            := teleopd teleop-ctl
 tools.test_ipc_command_access := teleop-ctl
 tools.test_experiment_run     := teleop-experiment
+tools.test_station_browser    := teleopd teleop-station
+tools.test_station_input      := teleopd teleop-station
 
 # ---- discovery --------------------------------------------------------------------------------
 SRC_ROOTS   := rt drivers control ipc tools tests
@@ -229,7 +233,7 @@ suite: build/tests/$(S) build/asan/tests/$(S) $(if $(filter %_mt,$(S)),build/tsa
 	@for b in $^; do echo "== $$b"; $$b || exit 1; done
 
 BENCHES := $(filter build/bin/bench-%,$(BINS))
-bench: deps $(BENCHES)
+bench: deps $(BENCHES) build/bin/teleopd build/bin/teleop-station  # bench-station runs both
 	@for b in $(BENCHES); do echo "== $$b"; $$b || exit 1; done
 
 latency: deps build/bin/teleop-latency
@@ -250,7 +254,7 @@ experiments: deps
 # Install for the rig (docs/deploy.md): PREFIX for programs and docs, DESTDIR for staging.
 PREFIX  ?= /usr/local
 DESTDIR ?=
-INSTALL_BINS := teleopd teleop-telemetry teleop-keygen teleop-latency teleop-plot
+INSTALL_BINS := teleopd teleop-telemetry teleop-keygen teleop-latency teleop-plot teleop-station
 install: $(addprefix build/bin/,$(INSTALL_BINS))
 	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/sbin $(DESTDIR)$(PREFIX)/share/doc/teleop \
 	           $(DESTDIR)/etc/systemd/system $(DESTDIR)/etc/udev/rules.d $(DESTDIR)/usr/lib/tmpfiles.d $(DESTDIR)/etc/teleop
@@ -263,6 +267,8 @@ install: $(addprefix build/bin/,$(INSTALL_BINS))
 	install -m 0644 tools/deploy/teleop.conf.tmpfiles $(DESTDIR)/usr/lib/tmpfiles.d/teleop.conf
 	for c in master.toml slave.toml objects.toml; do [ -e $(DESTDIR)/etc/teleop/$$c ] || install -m 0640 tools/deploy/$$c $(DESTDIR)/etc/teleop/; done
 	install -m 0644 docs/*.md $(DESTDIR)$(PREFIX)/share/doc/teleop/
+	install -d $(DESTDIR)$(PREFIX)/share/teleop/station
+	install -m 0644 tools/teleop-station/www/* $(DESTDIR)$(PREFIX)/share/teleop/station/
 
 # ---- fuzzing (libFuzzer, clang 14; docs/faults.md, tests/fuzz/README.md) ------------------------
 # Variant build/fuzz/: the product's modules compiled by clang with coverage and ASan+UBSan, one
