@@ -83,6 +83,7 @@ deps.tests/drivers/falcon   := drivers/falcon_emu
 deps.tests/system           := rt/world tools/common
 deps.tests/tools            :=
 deps.tests/rt-tier          := drivers/hand_emu
+deps.tests/deploy           := tools/common
 
 # ---- programs a suite runs ----------------------------------------------------------------------
 # Built (default variant, which is what every variant's suite runs) before the suite, in every variant.
@@ -91,6 +92,9 @@ tools.test_link_relay         := udp-relay
 tools.test_rt_latency_format  := teleop-latency
 tools.test_ipc_telemetry_tool := teleop-telemetry
 tools.test_sys_ctl            := teleopd teleop-ctl
+# what `make install` installs (below) is what the staged-install suite installs
+INSTALL_BINS := teleopd teleop-telemetry teleop-keygen teleop-latency teleop-plot teleop-ctl
+tools.test_deploy_staged      := $(INSTALL_BINS)
 
 # ---- discovery --------------------------------------------------------------------------------
 SRC_ROOTS   := rt drivers control ipc tools tests
@@ -169,7 +173,7 @@ TSAN_TESTS  := $(addprefix build/tsan/tests/,$(MT_SUITES))
 -include $(shell find build -name '*.d' 2>/dev/null)
 
 # ---- goals ------------------------------------------------------------------------------------
-.PHONY: all deps layers test test-default test-asan test-tsan bench latency demo clean install list suite
+.PHONY: all deps deps-runtime layers test test-default test-asan test-tsan bench latency demo clean install list suite
 
 all: $(BINS) $(TESTS)
 
@@ -223,22 +227,39 @@ demo: deps
 	@$(MAKE) --no-print-directory $(DEMO_BINS)
 	@build/bin/teleop-demo
 
-# Install for the rig (docs/deploy.md): PREFIX for programs and docs, DESTDIR for staging.
+# Install for the rig (docs/deploy.md): PREFIX for programs and docs, DESTDIR for staging. systemd
+# reads sysusers.d/tmpfiles.d from /usr/lib and /usr/local/lib, so those go under PREFIX/lib for
+# PREFIX=/usr or /usr/local and to /etc otherwise. The configs are root:teleop 0640 when the group
+# exists (tmpfiles' z lines set the same at every boot). Without DESTDIR this is the real install:
+# it also creates the teleop user and /etc/teleop, and reloads udev and systemd.
 PREFIX  ?= /usr/local
 DESTDIR ?=
-INSTALL_BINS := teleopd teleop-telemetry teleop-keygen teleop-latency teleop-plot
+SYSTEMD_LIB  := $(if $(filter /usr /usr/local,$(PREFIX)),$(PREFIX)/lib,/etc)
+UDEV_RULES   := 99-novint-falcon.rules 99-teleop-cpu-dma-latency.rules 99-teleop-can.rules
+CONFIG_FILES := master.toml slave.toml objects.toml
 install: $(addprefix build/bin/,$(INSTALL_BINS))
 	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/sbin $(DESTDIR)$(PREFIX)/share/doc/teleop \
-	           $(DESTDIR)/etc/systemd/system $(DESTDIR)/etc/udev/rules.d $(DESTDIR)/usr/lib/tmpfiles.d $(DESTDIR)/etc/teleop
+	           $(DESTDIR)/etc/systemd/system $(DESTDIR)/etc/udev/rules.d $(DESTDIR)/etc/teleop \
+	           $(DESTDIR)$(SYSTEMD_LIB)/tmpfiles.d $(DESTDIR)$(SYSTEMD_LIB)/sysusers.d
 	install -m 0755 $(addprefix build/bin/,$(INSTALL_BINS)) $(DESTDIR)$(PREFIX)/bin/
 	install -m 0755 tools/deploy/teleop-can-setup $(DESTDIR)$(PREFIX)/sbin/
 	for u in teleopd-master.service teleopd-slave.service teleop-can@.service; do \
 	  sed 's|/usr/local|$(PREFIX)|g' tools/deploy/$$u > $(DESTDIR)/etc/systemd/system/$$u && \
 	  chmod 0644 $(DESTDIR)/etc/systemd/system/$$u; done
-	install -m 0644 tools/deploy/99-novint-falcon.rules $(DESTDIR)/etc/udev/rules.d/
-	install -m 0644 tools/deploy/teleop.conf.tmpfiles $(DESTDIR)/usr/lib/tmpfiles.d/teleop.conf
-	for c in master.toml slave.toml objects.toml; do [ -e $(DESTDIR)/etc/teleop/$$c ] || install -m 0640 tools/deploy/$$c $(DESTDIR)/etc/teleop/; done
+	install -m 0644 $(addprefix tools/deploy/,$(UDEV_RULES)) $(DESTDIR)/etc/udev/rules.d/
+	install -m 0644 tools/deploy/teleop.sysusers $(DESTDIR)$(SYSTEMD_LIB)/sysusers.d/teleop.conf
+	install -m 0644 tools/deploy/teleop.conf.tmpfiles $(DESTDIR)$(SYSTEMD_LIB)/tmpfiles.d/teleop.conf
+	[ -n "$(DESTDIR)" ] || systemd-sysusers $(SYSTEMD_LIB)/sysusers.d/teleop.conf
+	for c in $(CONFIG_FILES); do [ -e $(DESTDIR)/etc/teleop/$$c ] || install -m 0640 tools/deploy/$$c $(DESTDIR)/etc/teleop/; done
+	if getent group teleop >/dev/null; then chgrp teleop $(DESTDIR)/etc/teleop $(addprefix $(DESTDIR)/etc/teleop/,$(CONFIG_FILES)) && \
+	  chmod 0750 $(DESTDIR)/etc/teleop; else echo "make install: no group teleop yet: systemd-sysusers, then systemd-tmpfiles --create, give the configs to it"; fi
 	install -m 0644 docs/*.md $(DESTDIR)$(PREFIX)/share/doc/teleop/
+	[ -n "$(DESTDIR)" ] || { systemd-tmpfiles --create $(SYSTEMD_LIB)/tmpfiles.d/teleop.conf; \
+	  udevadm control --reload 2>/dev/null; udevadm trigger 2>/dev/null; systemctl daemon-reload 2>/dev/null; true; }
+
+# The run-time libraries the installed programs need on a box that did not build them (docs/deploy.md).
+deps-runtime:
+	@tools/deps.sh --runtime
 
 list:
 	@echo "modules: $(LIB_MODULES)"; echo "programs: $(PROGS)"; echo "suites: $(SUITES)"

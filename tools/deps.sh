@@ -1,13 +1,21 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages the project needs. Quiet when all are present; runs
 # `apt-get update` only when something is missing; not root and missing: prints the command, fails.
+#   tools/deps.sh            what building and testing need (make deps)
+#   tools/deps.sh --runtime  what a rig box that runs copied binaries needs (make deps-runtime):
+#                            the shared libraries teleopd links, gnuplot for teleop-plot, cyclictest,
+#                            can-utils and iproute2 for the checks in docs/deploy.md
 set -euo pipefail
-PACKAGES=(
-  g++ make pkg-config
-  libeigen3-dev libusb-1.0-0-dev libcmocka-dev libsodium-dev libtomlplusplus-dev
-  libboost-dev rt-tests can-utils gnuplot-nox umockdev libumockdev-dev iproute2
-  qemu-system-x86 busybox-static cpio
-)
+if [ "${1:-}" = "--runtime" ]; then
+  PACKAGES=(libusb-1.0-0 libsodium23 libtomlplusplus3 gnuplot-nox rt-tests can-utils iproute2 stress-ng)
+else
+  PACKAGES=(
+    g++ make pkg-config
+    libeigen3-dev libusb-1.0-0-dev libcmocka-dev libsodium-dev libtomlplusplus-dev
+    libboost-dev rt-tests can-utils gnuplot-nox umockdev libumockdev-dev iproute2
+    qemu-system-x86 busybox-static cpio
+  )
+fi
 missing=()
 for p in "${PACKAGES[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed'; then

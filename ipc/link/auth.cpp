@@ -30,7 +30,30 @@ std::string mode_text(mode_t m) {
     return buf;
 }
 
+// The one rule (docs/deploy.md): root:teleop 0640, root writes it, the service's group reads it.
+// A key of one's own, mode 0600, also works (a development machine, the demo). Never writable by
+// the group, never readable by others; root may check any key.
+std::string key_mode_problem(const struct stat& st) {
+    if ((st.st_mode & 007) != 0) return "mode " + mode_text(st.st_mode) + " lets others read it";
+    if ((st.st_mode & 020) != 0) return "mode " + mode_text(st.st_mode) + " lets the group write it";
+    if ((st.st_mode & 040) != 0 && st.st_uid != 0)
+        return "mode " + mode_text(st.st_mode) + " lets the group read a key root does not own (uid " +
+               std::to_string(st.st_uid) + ")";
+    if (st.st_uid != 0 && st.st_uid != ::geteuid() && ::geteuid() != 0)
+        return "owned by uid " + std::to_string(st.st_uid) + ", neither root nor this user (uid " +
+               std::to_string(::geteuid()) + ")";
+    return "";
+}
+
 }  // namespace
+
+std::string key_fingerprint(const Key& key) {
+    std::uint8_t h[8];
+    crypto_generichash(h, sizeof h, key.data(), kKeySize, nullptr, 0);
+    char hex[2 * sizeof h + 1];
+    sodium_bin2hex(hex, sizeof hex, h, sizeof h);
+    return hex;
+}
 
 Key::~Key() { sodium_memzero(bytes_.data(), bytes_.size()); }
 
@@ -58,13 +81,8 @@ bool load_key_file(const std::string& path, Key* key, std::string* error) {
         *error = "key file " + path + ": fstat failed: " + errno_text();
     } else if (!S_ISREG(st.st_mode)) {
         *error = "key file " + path + ": not a regular file";
-    } else if ((st.st_mode & 077) != 0) {
-        *error = "key file " + path + ": mode " + mode_text(st.st_mode) +
-                 " lets group or others read it; run: chmod 600 " + path;
-    } else if (st.st_uid != ::geteuid() && st.st_uid != 0) {
-        *error = "key file " + path + ": owned by uid " + std::to_string(st.st_uid) +
-                 ", not by this user (uid " + std::to_string(::geteuid()) + ") or root; run: chown " +
-                 std::to_string(::geteuid()) + " " + path;
+    } else if (const std::string why = key_mode_problem(st); !why.empty()) {
+        *error = "key file " + path + ": " + why + "; " + kKeyRule + ": chown root:teleop " + path + " && chmod 0640 " + path;
     } else if (st.st_size != static_cast<off_t>(kKeySize)) {
         *error = "key file " + path + ": " + std::to_string(st.st_size) + " bytes, must be exactly " +
                  std::to_string(kKeySize) + " raw bytes (generate with teleop-keygen)";

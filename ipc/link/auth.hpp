@@ -39,9 +39,18 @@ private:
 // Calls sodium_init once; false (with *error set) if libsodium cannot start.
 bool crypto_ready(std::string* error);
 
-// Reads a key file: a regular file, exactly 32 bytes, not all zero, not accessible by group or
-// others, owned by the current user or root. Every failure says what is wrong and how to fix it.
+// The key file rule, stated once (docs/deploy.md quotes it).
+inline constexpr const char* kKeyRule = "the key is root:teleop, mode 0640 (or the user's own, mode 0600)";
+
+// Reads a key file: a regular file, exactly 32 bytes, not all zero, never readable by others nor
+// writable by the group, group-readable only when root owns it (kKeyRule), owned by root or the
+// current user. Every failure says what is wrong and how to fix it.
 bool load_key_file(const std::string& path, Key* key, std::string* error);
+
+// A short name for a key that reveals nothing of it: the first 8 bytes of its BLAKE2b hash
+// (crypto_generichash), in hex. teleop-keygen --check and teleopd's start-up line print it, so
+// the two boxes can be compared.
+std::string key_fingerprint(const Key& key);
 
 // Writes 32 random bytes to a new file with mode 0600 (refuses to overwrite).
 bool write_key_file(const std::string& path, std::string* error);

@@ -22,6 +22,7 @@
 #include "rt/teleopd/chores.hpp"
 #include "rt/teleopd/exit_codes.hpp"
 #include "rt/teleopd/preflight.hpp"
+#include "rt/version.hpp"
 
 using namespace teleop;
 using teleopd::Exit;
@@ -49,9 +50,10 @@ struct Args {
     double duration_s = 0.0;
 };
 
+// --help (why == nullptr): to stdout, exit 0; a mistake: to stderr, exit 64.
 int usage(const char* why) {
     if (why) std::fprintf(stderr, "teleopd: %s\n", why);
-    std::fprintf(stderr,
+    std::fprintf(why ? stderr : stdout,
                  "usage: teleopd --config FILE [--duration S] [--results FILE]\n"
                  "       teleopd --check --config FILE\n"
                  "  --config FILE   the box's TOML configuration (docs/config.md)\n"
@@ -59,8 +61,9 @@ int usage(const char* why) {
                  "  --duration S    stop after S seconds (default: until SIGINT/SIGTERM)\n"
                  "  --results FILE  master with emulation.operator = \"exp2\": one CSV row per trial at exit\n"
                  "signals: SIGINT/SIGTERM stop safely (zero force, fingers hold then idle); SIGUSR1 on the\n"
-                 "master starts a pre-contact\n");
-    return Exit::kUsage;
+                 "master starts a pre-contact\n"
+                 "       teleopd --help | --version\n");
+    return why ? Exit::kUsage : Exit::kOk;
 }
 
 bool parse_args(int argc, char** argv, Args* a, const char** why) {
@@ -207,6 +210,7 @@ void print_loops(const rt::PeriodicRunner& runner) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    if (answered_version(argc, argv, "teleopd")) return Exit::kOk;
     install_signal_handling();
     Args args;
     const char* why = nullptr;

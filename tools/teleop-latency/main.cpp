@@ -9,6 +9,7 @@
 #include "rt/clocks.hpp"
 #include "rt/periodic_runner.hpp"
 #include "rt/process.hpp"
+#include "rt/version.hpp"
 #include "tools/teleop-latency/options.hpp"
 #include "tools/teleop-latency/report.hpp"
 
@@ -53,6 +54,7 @@ void print_status(const rt::PeriodicRunner& runner, bool fifo, bool first) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    if (answered_version(argc, argv, "teleop-latency")) return 0;
     tools::LatencyOptions o;
     if (const std::string e = tools::parse_latency_options(argc, argv, o); !e.empty()) {
         std::fprintf(stderr, "teleop-latency: %s\n%s", e.c_str(), tools::latency_usage());

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "rt/version.hpp"
+
 namespace {
 
 std::vector<std::string> split(const std::string& s, char sep) {
@@ -25,10 +27,12 @@ std::string bare(const std::string& header) {  // "f1 [N]" -> "f1"
     return sp == std::string::npos ? header : header.substr(0, sp);
 }
 
-int usage(const char* why) {
+// --help: to stdout, exit 0; a mistake: to stderr with why, exit 2.
+int usage(const char* why, std::FILE* to = stderr) {
     if (why) std::fprintf(stderr, "teleop-plot: %s\n", why);
-    std::fprintf(stderr, "usage: teleop-plot --csv FILE --out PNG --y COL[,COL...] [--y2 COL[,COL...]] [--title T]\n");
-    return 2;
+    std::fprintf(to, "usage: teleop-plot --csv FILE --out PNG --y COL[,COL...] [--y2 COL[,COL...]] [--title T]\n"
+                     "       teleop-plot --help | --version\n");
+    return to == stdout ? 0 : 2;
 }
 
 // gnuplot's 1-based column for each name, or an error naming the one missing.
@@ -48,6 +52,8 @@ bool columns(const std::vector<std::string>& header, const std::string& list, st
 }  // namespace
 
 int main(int argc, char** argv) {
+    if (teleop::answered_version(argc, argv, "teleop-plot")) return 0;
+    if (argc == 2 && (std::string(argv[1]) == "--help" || std::string(argv[1]) == "-h")) return usage(nullptr, stdout);
     std::string csv, png, y, y2, title;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];

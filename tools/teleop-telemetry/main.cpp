@@ -10,6 +10,7 @@
 #include <string>
 
 #include "tools/teleop-telemetry/commands.hpp"
+#include "rt/version.hpp"
 
 namespace {
 
@@ -58,6 +59,7 @@ bool stop_requested() { return g_stop != 0; }
 }  // namespace teleop::tools
 
 int main(int argc, char** argv) {
+    if (teleop::answered_version(argc, argv, "teleop-telemetry")) return 0;
     using namespace teleop::tools;
     enum class Mode { none, list, watch, csv, remove_stale, demo } mode = Mode::none;
     Options o;

@@ -64,10 +64,15 @@ static void key_file_errors(void**) {
     assert_true(has(err, "cannot open") && has(err, "teleop-keygen"));
 
     assert_false(load_key_file(write_file("open.key", 32, 0644), &k, &err));
-    assert_true(has(err, "mode 0644") && has(err, "chmod 600"));
+    assert_true(has(err, "mode 0644") && has(err, "chown root:teleop") && has(err, "chmod 0640"));
 
-    assert_false(load_key_file(write_file("group.key", 32, 0640), &k, &err));
-    assert_true(has(err, "mode 0640"));
+    assert_false(load_key_file(write_file("groupw.key", 32, 0660), &k, &err));
+    assert_true(has(err, "mode 0660") && has(err, "group write"));
+
+    // group-readable only when root owns it (root:teleop 0640, the deployed rule)
+    const bool root_owned = ::geteuid() == 0;
+    assert_true(load_key_file(write_file("group.key", 32, 0640), &k, &err) == root_owned);
+    if (!root_owned) assert_true(has(err, "mode 0640") && has(err, "root does not own"));
 
     assert_false(load_key_file(write_file("short.key", 31, 0600), &k, &err));
     assert_true(has(err, "31 bytes") && has(err, "exactly 32"));
