@@ -83,7 +83,7 @@ deps.tests/drivers/falcon   := drivers/falcon_emu
 deps.tests/system           := rt/world tools/common
 deps.tests/tools            :=
 deps.tests/rt-tier          := drivers/hand_emu
-deps.tests/deploy           := tools/common
+deps.tests/deploy           := tools/common ipc/link
 
 # ---- programs a suite runs ----------------------------------------------------------------------
 # Built (default variant, which is what every variant's suite runs) before the suite, in every variant.
@@ -95,6 +95,7 @@ tools.test_sys_ctl            := teleopd teleop-ctl
 # what `make install` installs (below) is what the staged-install suite installs
 INSTALL_BINS := teleopd teleop-telemetry teleop-keygen teleop-latency teleop-plot teleop-ctl
 tools.test_deploy_staged      := $(INSTALL_BINS)
+tools.test_deploy_check       := teleopd
 
 # ---- discovery --------------------------------------------------------------------------------
 SRC_ROOTS   := rt drivers control ipc tools tests

@@ -47,6 +47,7 @@ void install_signal_handling() {
 struct Args {
     std::string config, results;
     bool check = false;
+    bool as_unit = false;
     double duration_s = 0.0;
 };
 
@@ -55,9 +56,10 @@ int usage(const char* why) {
     if (why) std::fprintf(stderr, "teleopd: %s\n", why);
     std::fprintf(why ? stderr : stdout,
                  "usage: teleopd --config FILE [--duration S] [--results FILE]\n"
-                 "       teleopd --check --config FILE\n"
+                 "       teleopd --check [--as-unit] --config FILE\n"
                  "  --config FILE   the box's TOML configuration (docs/config.md)\n"
                  "  --check         pre-flight: validate the config, report the real-time environment and devices\n"
+                 "  --as-unit       with --check: as the installed unit runs it (its user, limits, capabilities)\n"
                  "  --duration S    stop after S seconds (default: until SIGINT/SIGTERM)\n"
                  "  --results FILE  master with emulation.operator = \"exp2\": one CSV row per trial at exit\n"
                  "signals: SIGINT/SIGTERM stop safely (zero force, fingers hold then idle); SIGUSR1 on the\n"
@@ -82,10 +84,12 @@ bool parse_args(int argc, char** argv, Args* a, const char** why) {
             a->duration_s = std::strtod(v, &end);
             if (end == v || *end != '\0' || !(a->duration_s > 0)) { *why = "--duration needs a positive number of seconds"; return false; }
         } else if (s == "--check") a->check = true;
+        else if (s == "--as-unit") a->as_unit = true;
         else if (s == "--help" || s == "-h") { *why = nullptr; return false; }
         else { *why = "unknown option (see --help)"; return false; }
     }
     if (a->config.empty()) { *why = "--config FILE is required"; return false; }
+    if (a->as_unit && !a->check) { *why = "--as-unit goes with --check"; return false; }
     return true;
 }
 
@@ -228,7 +232,7 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "teleopd: %s\n", error.c_str());
         return Exit::kConfig;
     }
-    if (args.check) return teleopd::preflight(cfg) == 0 ? Exit::kOk : Exit::kCheckFailed;
+    if (args.check) return teleopd::preflight(cfg, args.as_unit) == 0 ? Exit::kOk : Exit::kCheckFailed;
 
     // Before anything touches a device, the log or the segment: a second instance stops here.
     pid_t holder = -1;
