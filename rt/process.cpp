@@ -105,8 +105,8 @@ RtPlan plan_realtime(const RtEnvironment& env, const RtRequest& req, RtPolicy po
     }
     if (req.hold_cpu_dma_latency && !env.cpu_dma_latency_writable) {
         missing.push_back("cannot open /dev/cpu_dma_latency for writing (" + env.cpu_dma_latency_error +
-                          "): run as root, or add the udev rule KERNEL==\"cpu_dma_latency\", "
-                          "GROUP=\"realtime\", MODE=\"0660\"");
+                          "): run as root, or give the service's group the device (make install ships "
+                          "/etc/udev/rules.d/99-teleop-cpu-dma-latency.rules: group teleop, mode 0660)");
     }
     plan.fifo = prio_valid && fifo_allowed;
     plan.priority = plan.fifo ? req.priority : 0;

@@ -42,6 +42,20 @@ std::vector<std::string> EventReporter::poll(const LinkCounters& c, rt::Nanos no
         was_lost_ = false;
     }
     if (due(kSafeLeft, get(c.safe_left), now, &n)) lines.push_back("link: safe state left (following again)" + times(n));
+    const std::uint64_t hellos = get(c.hellos_sent);
+    if (window_start_ < 0 || sessions != window_sessions_) {
+        window_start_ = now;
+        window_hellos_ = hellos;
+        window_sessions_ = sessions;
+    } else if (now - window_start_ >= kNoAnswerWindow) {
+        if (hellos > window_hellos_)
+            lines.push_back("link: handshake unanswered: " + std::to_string(hellos - window_hellos_) + " hellos to " +
+                            to_string(peer) + " in " + std::to_string((now - window_start_) / rt::kSecond) +
+                            " s, no session (is the peer running and reachable? a key mismatch shows on the peer as "
+                            "'unauthenticated' drops: compare the key fingerprints both boxes print)");
+        window_start_ = now;
+        window_hellos_ = hellos;
+    }
     return lines;
 }
 

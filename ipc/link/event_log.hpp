@@ -5,6 +5,8 @@
 //   link: lost (timeout: no fresh packet within the loss window)   link: lost (gap: ...)
 //   link: session replaced by a proven new handshake (the peer restarted)
 //   link: safe state entered (slave holds, master force zero)      link: safe state left
+//   link: handshake unanswered: 500 hellos to 10.0.0.2:47800 in 5 s, no session (...)   (the
+//         initiator's view of a down peer or a key mismatch, which only the peer sees as drops)
 // Counts since the previous line of a kind are folded into the next one, never lost.
 // DropReporter::poll returns these lines too, so every caller of the drop log (teleopd's chores)
 // gets them without another hook.
@@ -23,6 +25,10 @@ namespace teleop::link {
 
 class EventReporter {
 public:
+    // Hellos without a session for this long make one "handshake unanswered" line (and one per
+    // such window after it).
+    static constexpr rt::Nanos kNoAnswerWindow = 5 * rt::kSecond;
+
     explicit EventReporter(rt::Nanos period = rt::kSecond) : period_(period) {}
     std::vector<std::string> poll(const LinkCounters& c, rt::Nanos now);  // peer from c.peer
 
@@ -35,6 +41,9 @@ private:
     std::array<rt::Nanos, kKinds> last_line_{};
     std::array<bool, kKinds> ever_{};
     bool was_lost_ = false;  // a loss was reported: the next session up is a resumption
+    // hellos sent and sessions at the start of the current no-answer window
+    std::uint64_t window_hellos_ = 0, window_sessions_ = 0;
+    rt::Nanos window_start_ = -1;
 };
 
 }  // namespace teleop::link

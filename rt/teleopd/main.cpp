@@ -13,6 +13,7 @@
 #include <unistd.h>
 #include <vector>
 
+#include "ipc/link/auth.hpp"
 #include "ipc/telemetry_writer.hpp"
 #include "rt/instance_lock.hpp"
 #include "rt/periodic_runner.hpp"
@@ -147,6 +148,13 @@ struct Trip final : rt::TripHandler {
         tripped.store(true, std::memory_order_release);  // the chores loop then reads the trip
     }
 };
+
+// The box started, so its key loaded: the same file again, for the start-up line only.
+std::string key_fingerprint(const config::TeleopConfig& cfg) {
+    link::Key key;
+    std::string error;
+    return link::load_key_file(cfg.link.key_file, &key, &error) ? link::key_fingerprint(key) : "unknown (" + error + ")";
+}
 
 rt::RtPlan realtime_plan(const config::TeleopConfig& cfg) {
     rt::RtRequest req;
@@ -312,9 +320,10 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "teleopd: %s\n", e.c_str());
         return Exit::kRealtime;
     }
-    std::printf("teleopd: %s running (%s), telemetry segment %s\n", config::to_string(cfg.role),
-                plan.fifo ? "SCHED_FIFO" : "SCHED_OTHER",
-                ipc::segment_path(teleopd::telemetry_name(cfg)).c_str());
+    std::printf("teleopd: %s running (%s), telemetry segment %s, key fingerprint %s (teleop-keygen --check on the "
+                "other box prints the same)\n",
+                config::to_string(cfg.role), plan.fifo ? "SCHED_FIFO" : "SCHED_OTHER",
+                ipc::segment_path(teleopd::telemetry_name(cfg)).c_str(), key_fingerprint(cfg).c_str());
     std::fflush(stdout);
 
     code = report_stop(chores.wait(), chores, supervisor, cfg);

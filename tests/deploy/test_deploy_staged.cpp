@@ -195,6 +195,14 @@ void installed_pair_runs_as_the_unit_user_in_two_namespaces(void**) {
         assert_int_equal(rc, 0);
         assert_true(contains(check, "pre-flight: ok"));
         assert_false(contains(check, "FIX"));
+        // the documented pre-flight as root: --as-unit reads the installed unit and judges for its user
+        setenv("TELEOP_UNIT_DIR", (r + "/etc/systemd/system").c_str(), 1);
+        const int rc_root = sh("/usr/sbin/ip netns exec " + net + " " + g_stage.bin("teleopd") + " --check --as-unit --config " + cfg, &check);
+        unsetenv("TELEOP_UNIT_DIR");
+        std::printf("as root, --as-unit: exit %d\n%s", rc_root, check.c_str());
+        assert_int_equal(rc_root, 0);
+        assert_true(contains(check, "RLIMIT_RTPRIO          95 (CAP_SYS_NICE)"));
+        assert_true(contains(check, "config readable        by the unit user"));
     }
 
     std::string err;
@@ -218,6 +226,15 @@ void installed_pair_runs_as_the_unit_user_in_two_namespaces(void**) {
     tools::wait_for(slave, 5);
     std::printf("master:\n%s\nslave:\n%s\n", slurp(r + "/master.log").c_str(), slurp(r + "/slave.log").c_str());
     assert_true(up);
+    // both boxes name the same key, as teleop-keygen --check does
+    std::string kc;
+    assert_int_equal(sh(g_stage.bin("teleop-keygen") + " --check " + g_stage.etc("link.key"), &kc), 0);
+    const std::size_t at = kc.find("fingerprint ");
+    assert_true(at != std::string::npos);
+    const std::string fp = kc.substr(at, 12 + 16);
+    assert_true(contains(kc, "root:teleop 0640"));
+    assert_true(contains(slurp(r + "/master.log"), "key fingerprint " + fp.substr(12)));
+    assert_true(contains(slurp(r + "/slave.log"), "key fingerprint " + fp.substr(12)));
     assert_true(contains(uid, "\t" + std::to_string(pw->pw_uid) + "\t"));
     assert_string_equal(caps.c_str(), "\t0000000000804000");
     assert_true(m_done && s_done);

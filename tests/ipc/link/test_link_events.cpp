@@ -74,10 +74,34 @@ static void gap_is_its_own_cause_and_lines_are_rate_limited(void**) {
     assert_false(has(m, "times)"));  // the one since the last line
 }
 
+// The master's side of a peer that never answers (down, unreachable, or another key: the slave
+// drops those hellos as unauthenticated, and only the slave's log said so): one line per window.
+static void master_logs_an_unanswered_handshake(void**) {
+    Rig r;
+    EventReporter ml, sl;
+    r.cut(true);
+    assert_true(ml.poll(r.master.counters(), 0).empty());
+    (void)sl.poll(r.slave.counters(), 0);
+    r.run(200);
+    assert_false(has(ml.poll(r.master.counters(), EventReporter::kNoAnswerWindow / 2), "handshake unanswered"));
+    auto m = ml.poll(r.master.counters(), EventReporter::kNoAnswerWindow);
+    assert_true(has(m, "link: handshake unanswered: "));
+    assert_true(has(m, "hellos to 10.0.0.2:5002 in 5 s, no session"));
+    assert_false(has(sl.poll(r.slave.counters(), EventReporter::kNoAnswerWindow), "handshake unanswered"));
+    // rate-limited: nothing new before the next window, and an answered handshake ends it
+    assert_false(has(ml.poll(r.master.counters(), EventReporter::kNoAnswerWindow + rt::kSecond), "unanswered"));
+    r.cut(false);
+    r.run(30);
+    (void)ml.poll(r.master.counters(), 2 * EventReporter::kNoAnswerWindow);
+    r.run(30);
+    assert_false(has(ml.poll(r.master.counters(), 4 * EventReporter::kNoAnswerWindow), "unanswered"));
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(both_boxes_log_up_lost_resumed),
         cmocka_unit_test(gap_is_its_own_cause_and_lines_are_rate_limited),
+        cmocka_unit_test(master_logs_an_unanswered_handshake),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
