@@ -96,6 +96,7 @@ tools.test_sys_ctl            := teleopd teleop-ctl
 INSTALL_BINS := teleopd teleop-telemetry teleop-keygen teleop-latency teleop-plot teleop-ctl
 tools.test_deploy_staged      := $(INSTALL_BINS)
 tools.test_deploy_check       := teleopd
+tools.test_deploy_journal     := teleopd
 
 # ---- discovery --------------------------------------------------------------------------------
 SRC_ROOTS   := rt drivers control ipc tools tests

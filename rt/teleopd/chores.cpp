@@ -52,6 +52,8 @@ void Chores::step(rt::Nanos now) noexcept {
     Box& box = *in_.box;
     if (take_signals()) return stop(Stop::kSignal);
     for (const std::string& l : drops_.poll(box.link().counters(), now)) std::fprintf(stderr, "teleopd: %s\n", l.c_str());
+    if (in_.journal != nullptr)
+        for (const std::string& l : in_.journal->poll(now)) std::fprintf(stderr, "teleopd: %s\n", l.c_str());
     box.flush_logs();
     publish_loops(now);
     if (in_.tripped->load(std::memory_order_acquire)) return stop(Stop::kTrip);

@@ -12,6 +12,7 @@
 #include "rt/periodic_runner.hpp"
 #include "rt/step.hpp"
 #include "rt/teleopd/box.hpp"
+#include "rt/teleopd/journal.hpp"
 
 namespace teleop::teleopd {
 
@@ -26,6 +27,7 @@ struct ChoresInputs {
     sigset_t signals;                            // blocked in every thread; taken here by sigtimedwait
     const volatile sig_atomic_t* start_signal = nullptr;  // noted by the start-up handler
     rt::Nanos duration = 0;                      // stop after this long; 0: never
+    Journal* journal = nullptr;                  // the operator's lines beyond the link's (optional)
 };
 
 class Chores final : public rt::Step {

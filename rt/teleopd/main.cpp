@@ -308,6 +308,8 @@ int main(int argc, char** argv) {
     ci.signals = sigs;
     ci.start_signal = &g_stop_signal;
     ci.duration = rt::from_seconds(args.duration_s);
+    teleopd::Journal journal(cfg, runner);
+    ci.journal = &journal;
     teleopd::Chores chores(ci);
     rt::LoopConfig cc;
     cc.name = "chores";

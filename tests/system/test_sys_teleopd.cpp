@@ -168,7 +168,7 @@ static void preflight_reports_every_line(void**) {
     std::string out;
     const int code = run_teleopd(s, {"--check", "--config", p}, &out);
     std::printf("%s", out.c_str());
-    for (const char* line : {"PREEMPT_RT", "RLIMIT_RTPRIO", "RLIMIT_MEMLOCK", "CPU isolation", "cpu_dma_latency",
+    for (const char* line : {"PREEMPT_RT", "RLIMIT_RTPRIO", "RLIMIT_MEMLOCK", "rt.io.cpu", "cpu_dma_latency",
                              "link.key_file", "hand"})
         assert_non_null(strstr(out.c_str(), line));
     assert_true(code == teleopd::kOk || code == teleopd::kCheckFailed);
