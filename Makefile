@@ -233,7 +233,8 @@ demo: deps
 # reads sysusers.d/tmpfiles.d from /usr/lib and /usr/local/lib, so those go under PREFIX/lib for
 # PREFIX=/usr or /usr/local and to /etc otherwise. The configs are root:teleop 0640 when the group
 # exists (tmpfiles' z lines set the same at every boot). Without DESTDIR this is the real install:
-# it also creates the teleop user and /etc/teleop, and reloads udev and systemd.
+# it then runs the installed teleop-setup (the teleop user, /etc/teleop's modes, udev and systemd
+# reloaded), which a box that gets a copied stage runs by hand.
 PREFIX  ?= /usr/local
 DESTDIR ?=
 SYSTEMD_LIB  := $(if $(filter /usr /usr/local,$(PREFIX)),$(PREFIX)/lib,/etc)
@@ -245,19 +246,19 @@ install: $(addprefix build/bin/,$(INSTALL_BINS))
 	           $(DESTDIR)$(SYSTEMD_LIB)/tmpfiles.d $(DESTDIR)$(SYSTEMD_LIB)/sysusers.d
 	install -m 0755 $(addprefix build/bin/,$(INSTALL_BINS)) $(DESTDIR)$(PREFIX)/bin/
 	install -m 0755 tools/deploy/teleop-can-setup $(DESTDIR)$(PREFIX)/sbin/
+	sed 's|@SYSTEMD_LIB@|$(SYSTEMD_LIB)|' tools/deploy/teleop-setup > $(DESTDIR)$(PREFIX)/sbin/teleop-setup && \
+	  chmod 0755 $(DESTDIR)$(PREFIX)/sbin/teleop-setup
 	for u in teleopd-master.service teleopd-slave.service teleop-can@.service; do \
 	  sed 's|/usr/local|$(PREFIX)|g' tools/deploy/$$u > $(DESTDIR)/etc/systemd/system/$$u && \
 	  chmod 0644 $(DESTDIR)/etc/systemd/system/$$u; done
 	install -m 0644 $(addprefix tools/deploy/,$(UDEV_RULES)) $(DESTDIR)/etc/udev/rules.d/
 	install -m 0644 tools/deploy/teleop.sysusers $(DESTDIR)$(SYSTEMD_LIB)/sysusers.d/teleop.conf
 	install -m 0644 tools/deploy/teleop.conf.tmpfiles $(DESTDIR)$(SYSTEMD_LIB)/tmpfiles.d/teleop.conf
-	[ -n "$(DESTDIR)" ] || systemd-sysusers $(SYSTEMD_LIB)/sysusers.d/teleop.conf
 	for c in $(CONFIG_FILES); do [ -e $(DESTDIR)/etc/teleop/$$c ] || install -m 0640 tools/deploy/$$c $(DESTDIR)/etc/teleop/; done
-	if getent group teleop >/dev/null; then chgrp teleop $(DESTDIR)/etc/teleop $(addprefix $(DESTDIR)/etc/teleop/,$(CONFIG_FILES)) && \
-	  chmod 0750 $(DESTDIR)/etc/teleop; else echo "make install: no group teleop yet: systemd-sysusers, then systemd-tmpfiles --create, give the configs to it"; fi
 	install -m 0644 docs/*.md $(DESTDIR)$(PREFIX)/share/doc/teleop/
-	[ -n "$(DESTDIR)" ] || { systemd-tmpfiles --create $(SYSTEMD_LIB)/tmpfiles.d/teleop.conf; \
-	  udevadm control --reload 2>/dev/null; udevadm trigger 2>/dev/null; systemctl daemon-reload 2>/dev/null; true; }
+	if [ -z "$(DESTDIR)" ]; then $(PREFIX)/sbin/teleop-setup; \
+	elif getent group teleop >/dev/null; then chgrp teleop $(DESTDIR)/etc/teleop $(addprefix $(DESTDIR)/etc/teleop/,$(CONFIG_FILES)) && \
+	  chmod 0750 $(DESTDIR)/etc/teleop; fi
 
 # The run-time libraries the installed programs need on a box that did not build them (docs/deploy.md).
 deps-runtime:

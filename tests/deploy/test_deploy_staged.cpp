@@ -83,6 +83,9 @@ void installed_files_let_the_unit_user_work(void**) {
     assert_true(contains(slurp(lib + "sysusers.d/teleop.conf"), "u teleop "));
     assert_true(contains(slurp(lib + "tmpfiles.d/teleop.conf"), "d /etc/teleop 0750 root teleop"));
     assert_int_equal(access((g_stage.root + "/usr/lib/tmpfiles.d/teleop.conf").c_str(), F_OK), -1);
+    // the box-side half, for a copied stage too, names those paths
+    const std::string setup = slurp(g_stage.root + g_stage.prefix + "/sbin/teleop-setup");
+    assert_true(contains(setup, "LIB=/usr/local/lib\n") && contains(setup, "systemd-sysusers"));
     // /dev/cpu_dma_latency for the group (udev), the Falcon by serial, CAN adapters re-set up
     const std::string rules = g_stage.root + "/etc/udev/rules.d/";
     assert_true(contains(slurp(rules + "99-teleop-cpu-dma-latency.rules"),
