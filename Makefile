@@ -65,6 +65,7 @@ deps.tools/bench-ring       := ipc
 deps.tools/teleop-demo      := tools/common rt/config drivers/hand_emu ipc/link
 deps.tools/teleop-keygen    := ipc/link
 deps.tools/teleop-latency   := rt
+deps.tools/teleop-linktest  := rt/app
 deps.tools/teleop-plot      :=
 deps.tools/teleop-telemetry := ipc
 deps.tools/udp-relay        := ipc/link
@@ -93,10 +94,11 @@ tools.test_rt_latency_format  := teleop-latency
 tools.test_ipc_telemetry_tool := teleop-telemetry
 tools.test_sys_ctl            := teleopd teleop-ctl
 # what `make install` installs (below) is what the staged-install suite installs
-INSTALL_BINS := teleopd teleop-telemetry teleop-keygen teleop-latency teleop-plot teleop-ctl
+INSTALL_BINS := teleopd teleop-telemetry teleop-keygen teleop-latency teleop-plot teleop-ctl teleop-linktest
 tools.test_deploy_staged      := $(INSTALL_BINS)
 tools.test_deploy_check       := teleopd
 tools.test_deploy_journal     := teleopd
+tools.test_deploy_linktest    := teleop-linktest
 
 # ---- discovery --------------------------------------------------------------------------------
 SRC_ROOTS   := rt drivers control ipc tools tests
