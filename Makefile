@@ -99,6 +99,7 @@ tools.test_deploy_staged      := $(INSTALL_BINS)
 tools.test_deploy_check       := teleopd
 tools.test_deploy_journal     := teleopd
 tools.test_deploy_linktest    := teleop-linktest
+tools.test_deploy_canlog      := teleopd
 
 # ---- discovery --------------------------------------------------------------------------------
 SRC_ROOTS   := rt drivers control ipc tools tests

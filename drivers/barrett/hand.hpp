@@ -39,6 +39,7 @@ struct HandConfig {
     std::int32_t breakaway_threshold = 9500;  // counts, OWD's
     int miss_limit = 10;                      // consecutive missing replies -> fault
     std::string can_log_path;                 // non-empty: candump -l log of every frame
+    std::uint64_t can_log_max_bytes = 0;      // > 0: the log rotates at this size (can::LogWriter::rotate_at)
 };
 
 enum class HandState : std::uint8_t { kOff, kStreaming, kHold, kIdle, kFault };

@@ -240,6 +240,7 @@ std::string Hand::Impl::run_startup() {
         std::string err;
         log = can::LogWriter::open(cfg.can_log_path, "can0", &err);
         if (!log) return err;
+        if (cfg.can_log_max_bytes > 0) log->rotate_at(cfg.can_log_max_bytes, cfg.can_log_path);
         logged = std::make_unique<can::LoggedBus>(raw, *log);
         bus = logged.get();
     }

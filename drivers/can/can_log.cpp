@@ -143,7 +143,8 @@ std::unique_ptr<LogWriter> LogWriter::open(const std::string& path, const std::s
     // O_APPEND, never O_TRUNC: an existing log may be another process's live one (a second
     // instance given the same file), and truncating it under that writer leaves NUL bytes.
     // O_NONBLOCK: a FIFO in its place must not hang start-up (it is refused below).
-    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC | O_NOCTTY | O_NONBLOCK, 0644);
+    // 0640: the log holds every command the hand got; teleop's group (lab users) may read it.
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC | O_NOCTTY | O_NONBLOCK, 0640);
     if (fd < 0) {
         if (err)
             *err = "cannot open CAN log file '" + path + "' for writing: " + std::strerror(errno) +
@@ -197,8 +198,36 @@ bool LogWriter::flush() noexcept {
         }
         tail += static_cast<std::size_t>(w);
         tail_.store(tail, std::memory_order_release);
+        written_ += static_cast<std::uint64_t>(w);
     }
+    // here the file ends where the buffer did: after a whole line
+    if (max_bytes_ > 0 && written_ >= max_bytes_) rotate();
     return true;
+}
+
+void LogWriter::rotate_at(std::uint64_t max_bytes, const std::string& path) noexcept {
+    max_bytes_ = max_bytes;
+    path_ = path;
+    struct stat st {};
+    written_ = ::fstat(fd_, &st) == 0 ? static_cast<std::uint64_t>(st.st_size) : 0;
+}
+
+// Called at a line boundary (the buffer drained), so both files hold whole candump lines.
+void LogWriter::rotate() noexcept {
+    const std::string old = path_ + ".1";
+    if (::rename(path_.c_str(), old.c_str()) != 0) {
+        max_bytes_ = 0;  // cannot rotate: keep appending rather than lose frames
+        return;
+    }
+    const int fd = ::open(path_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_APPEND | O_CLOEXEC | O_NOCTTY, 0640);
+    if (fd < 0) {
+        max_bytes_ = 0;  // the renamed file still takes the frames
+        return;
+    }
+    ::close(fd_);
+    fd_ = fd;
+    written_ = 0;
+    ++rotations_;
 }
 
 TxStatus LoggedBus::send(const Frame& f) noexcept {

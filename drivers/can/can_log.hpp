@@ -41,6 +41,11 @@ public:
 
     void append(const Frame& f, rt::Nanos t) noexcept;  // producer
     bool flush() noexcept;                              // consumer; false on a write error
+    // Before the first flush: once the file at `path` (this writer's) holds max_bytes, flush()
+    // renames it PATH.1 (replacing an older .1) and starts a new PATH, so a session's log never
+    // takes more than about 2 x max_bytes on disk (0: no limit).
+    void rotate_at(std::uint64_t max_bytes, const std::string& path) noexcept;
+    std::uint64_t rotations() const noexcept { return rotations_; }
     std::uint64_t dropped() const noexcept { return dropped_.load(std::memory_order_relaxed); }
     std::uint64_t lines() const noexcept { return lines_.load(std::memory_order_relaxed); }
 
@@ -51,6 +56,9 @@ private:
     std::size_t cap_;
     std::atomic<std::size_t> head_{0}, tail_{0};  // head: producer writes, tail: consumer
     std::atomic<std::uint64_t> dropped_{0}, lines_{0};
+    std::uint64_t max_bytes_ = 0, written_ = 0, rotations_ = 0;  // the consumer's (flush's) own
+    std::string path_;
+    void rotate() noexcept;
 };
 
 // A Bus that logs every frame it sends and receives, stamped with the inner bus's now().

@@ -20,6 +20,7 @@ std::unique_ptr<SlaveApp> SlaveApp::create(const config::TeleopConfig& cfg, Slav
 
     barrett::HandConfig hc;
     hc.can_log_path = cfg.can_log_file;
+    hc.can_log_max_bytes = static_cast<std::uint64_t>(cfg.can_log_max_mb) << 20;
     can::Bus* bus = opt.bus;
     if (bus == nullptr) {
         auto sc = can::SocketCanBus::open(cfg.hand.can_interface, error);

@@ -89,7 +89,9 @@ struct TeleopConfig {
     LinkSettings link;
     RtSettings rt;
     std::string telemetry_name;  // segment /dev/shm/teleop-NAME; default: the role
-    std::string can_log_file;    // "" = no CAN log
+    std::string can_log_file;    // "" = no CAN log; teleopd names one file per session after it
+    std::uint32_t can_log_max_mb = 512;  // a session's log rotates (PATH.1) at this size
+    std::uint32_t can_log_sessions = 0;  // 0: one file, appended; N: a file per session, the last N kept
     Mapping mapping = Mapping::kVariable;
     control::ControlConfig control = control_defaults();
     std::string falcon_firmware;   // the user's Novint firmware file; "" = must already run

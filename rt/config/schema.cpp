@@ -84,6 +84,8 @@ std::vector<Spec> schema(TeleopConfig& c) {
 
         Spec{"telemetry.name", Type::kString, &c.telemetry_name},
         Spec{"can.log_file", Type::kPath, &c.can_log_file},
+        u32("can.log_max_mb", &c.can_log_max_mb, 1, 1000000),
+        u32("can.log_sessions", &c.can_log_sessions, 0, 1000),
 
         Spec{"emulation.objects", Type::kObjectList, &c.emulation.objects},
         Spec{"emulation.objects_file", Type::kPath, &c.emulation.objects_file},

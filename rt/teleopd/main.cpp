@@ -20,6 +20,7 @@
 #include "rt/process.hpp"
 #include "rt/rate_supervisor.hpp"
 #include "rt/teleopd/box.hpp"
+#include "rt/teleopd/can_log_session.hpp"
 #include "rt/teleopd/chores.hpp"
 #include "rt/teleopd/exit_codes.hpp"
 #include "rt/teleopd/preflight.hpp"
@@ -248,6 +249,14 @@ int main(int argc, char** argv) {
     if (!lock) {
         std::fprintf(stderr, "teleopd: %s\n", error.c_str());
         return holder >= 0 ? Exit::kInUse : Exit::kConfig;
+    }
+
+    if (cfg.role == config::Role::kSlave && !cfg.can_log_file.empty() && cfg.can_log_sessions > 0) {
+        std::string removed;
+        const int n = teleopd::prune_session_logs(cfg.can_log_file, cfg.can_log_sessions, &removed);
+        cfg.can_log_file = teleopd::session_log_path(cfg.can_log_file, std::time(nullptr), ::getpid());
+        std::printf("teleopd: CAN log %s (rotates at %u MB; the last %u sessions kept%s%s)\n", cfg.can_log_file.c_str(),
+                    cfg.can_log_max_mb, cfg.can_log_sessions, n > 0 ? ", removed " : "", removed.c_str());
     }
 
     const rt::RtPlan plan = realtime_plan(cfg);

@@ -1,0 +1,110 @@
+// The slave's CAN log as deployed (tools/deploy/slave.toml, docs/deploy.md step 5): one file per
+// session named by its start and pid, the oldest removed so that can.log_sessions remain, each
+// rotated at can.log_max_mb, mode 0640; can.log_sessions = 0 keeps the one appended file.
+#include <csignal>
+#include <cstring>
+#include <dirent.h>
+#include <string>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <vector>
+
+#include "tests/system/sys_files.hpp"
+#include "tests/support/ports.hpp"
+#include "tools/common/child.hpp"
+#include "tests/support/cmocka.hpp"  // last: it defines fail()
+
+using namespace teleop;
+
+namespace {
+
+std::vector<std::string> files(const std::string& dir, const std::string& prefix) {
+    std::vector<std::string> out;
+    if (DIR* d = opendir(dir.c_str())) {
+        while (const dirent* e = readdir(d))
+            if (std::strncmp(e->d_name, prefix.c_str(), prefix.size()) == 0) out.push_back(e->d_name);
+        closedir(d);
+    }
+    return out;
+}
+
+// A lone emulated slave for `seconds`, logging CAN as `can`.
+std::string run_slave(const sys_test::Scratch& s, const std::string& can, const char* seconds) {
+    const std::vector<std::uint16_t> p = test::free_udp_ports(2);
+    if (p.empty()) fail_msg("no free UDP ports");
+    const std::string cfg = s.write("slave.toml", sys_test::box_config("slave", "127.0.0.1", p[0], "127.0.0.1", p[1],
+                                                                      "cl-" + std::to_string(getpid()), "objects = [\"toy-egg\"]") +
+                                                      "[can]\n" + can);
+    std::string err;
+    tools::Child c = tools::spawn("slave", {sys_test::bin("teleopd"), "--config", cfg, "--duration", seconds}, s.dir + "/out.log", &err);
+    if (!tools::wait_for(c, 60)) {
+        tools::signal(c, SIGKILL);
+        tools::wait_for(c, 5);
+    }
+    const std::string out = s.read("out.log");
+    if (c.status != 0) fail_msg("slave exit %d:\n%s", c.status, out.c_str());
+    return out;
+}
+
+void sessions_are_named_and_the_oldest_removed(void**) {
+    sys_test::Scratch s;
+    const std::string can = "log_file = \"logs/can.log\"\nlog_sessions = 2\n";
+    ::mkdir((s.dir + "/logs").c_str(), 0750);
+    s.write("logs/can-notes.txt", "not a log of the series\n");
+    std::string first;
+    for (int i = 0; i < 3; ++i) {
+        const std::string out = run_slave(s, can, "1");
+        if (i == 0) first = files(s.dir + "/logs", "can-2").at(0);
+        if (i == 2) assert_non_null(strstr(out.c_str(), ("removed " + first).c_str()));
+        sleep(1);  // the next session starts in a later second: another name
+    }
+    const std::vector<std::string> logs = files(s.dir + "/logs", "can-2");
+    assert_int_equal(logs.size(), 2);
+    for (const std::string& l : logs) {
+        assert_true(l.size() > 24 && l[12] == 'T' && l[19] == 'Z' && l.substr(l.size() - 4) == ".log");
+        assert_true(l != first);
+        struct stat st {};
+        assert_int_equal(stat((s.dir + "/logs/" + l).c_str(), &st), 0);
+        assert_true(st.st_size > 0);
+        assert_int_equal(st.st_mode & 0777, 0640);
+    }
+    assert_int_equal(files(s.dir + "/logs", "can-notes.txt").size(), 1);  // never anything else
+}
+
+void a_session_log_rotates_at_its_cap(void**) {
+    sys_test::Scratch s;
+    run_slave(s, "log_file = \"can.log\"\nlog_sessions = 1\nlog_max_mb = 1\n", "8");
+    std::vector<std::string> logs = files(s.dir, "can-2");
+    std::printf("%zu files:", logs.size());
+    for (const std::string& l : logs) std::printf(" %s", l.c_str());
+    std::printf("\n");
+    assert_int_equal(logs.size(), 2);  // the session's log and its .1
+    for (const std::string& l : logs) {
+        struct stat st {};
+        stat((s.dir + "/" + l).c_str(), &st);
+        if (l.substr(l.size() - 2) == ".1") assert_true(st.st_size >= (1 << 20) && st.st_size < (1 << 20) + (1 << 18));
+        // every line whole: the rotation falls between lines
+        const std::string text = s.read(l);
+        assert_true(!text.empty() && text.back() == '\n' && text.front() == '(');
+    }
+}
+
+void sessions_zero_keeps_one_appended_file(void**) {
+    sys_test::Scratch s;
+    run_slave(s, "log_file = \"can.log\"\n", "1");
+    const std::size_t after_one = s.read("can.log").size();
+    run_slave(s, "log_file = \"can.log\"\n", "1");
+    assert_true(after_one > 0 && s.read("can.log").size() > after_one);
+    assert_int_equal(files(s.dir, "can-2").size(), 0);
+}
+
+}  // namespace
+
+int main() {
+    const CMUnitTest tests[] = {
+        cmocka_unit_test(sessions_are_named_and_the_oldest_removed),
+        cmocka_unit_test(a_session_log_rotates_at_its_cap),
+        cmocka_unit_test(sessions_zero_keeps_one_appended_file),
+    };
+    return cmocka_run_group_tests(tests, nullptr, nullptr);
+}
