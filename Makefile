@@ -100,6 +100,7 @@ tools.test_deploy_check       := teleopd
 tools.test_deploy_journal     := teleopd
 tools.test_deploy_linktest    := teleop-linktest
 tools.test_deploy_canlog      := teleopd
+tools.test_deploy_help         = $(PROGS)
 
 # ---- discovery --------------------------------------------------------------------------------
 SRC_ROOTS   := rt drivers control ipc tools tests

@@ -16,4 +16,13 @@ inline bool answered_version(int argc, char** argv, const char* program) {
     return true;
 }
 
+// `PROGRAM --help` prints `usage` to stdout, `PROGRAM --version` the version line; either returns
+// true (the program then exits 0). For programs whose own parser has no --help.
+inline bool answered_help_or_version(int argc, char** argv, const char* program, const char* usage) {
+    if (answered_version(argc, argv, program)) return true;
+    if (argc < 2 || std::strcmp(argv[1], "--help") != 0) return false;
+    std::fputs(usage, stdout);
+    return true;
+}
+
 }  // namespace teleop

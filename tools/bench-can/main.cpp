@@ -27,6 +27,7 @@
 #include "drivers/can/socketcan.hpp"
 #include "drivers/hand_emu/hand_emu.hpp"
 #include "tests/support/objects_file.hpp"
+#include "rt/version.hpp"
 
 using namespace teleop;
 
@@ -189,7 +190,8 @@ SocketpairResult socketpair_tick_ns(int ticks, double overhead_ns) {
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+    if (teleop::answered_help_or_version(argc, argv, "bench-can", "usage: bench-can\n  the CAN schedule's bus load and the hand tick's cost, as key: value lines (docs/can-schedule.md)\n")) return 0;
     std::vector<double> ov;
     for (int i = 0; i < 20000; ++i) {
         const rt::Nanos a = cpu_now();

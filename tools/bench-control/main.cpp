@@ -30,6 +30,7 @@
 #include "control/stiffness.hpp"
 #include "tests/control/precontact_run.hpp"
 #include "tests/system/control_steps.hpp"
+#include "rt/version.hpp"
 
 using namespace teleop::control;
 using Clock = std::chrono::steady_clock;
@@ -99,7 +100,8 @@ double estimator_tick(const EstimatorConfig& c, const Recorded& rec) {
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+    if (teleop::answered_help_or_version(argc, argv, "bench-control", "usage: bench-control\n  the estimator and control steps' cost and a lockstep Exp. 2 trial, as key: value lines\n")) return 0;
     const auto tennis = record(testdata::kTennisBall, 1);
 
     // Eq. (5) alone

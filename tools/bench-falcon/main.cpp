@@ -12,6 +12,7 @@
 #include "drivers/falcon/falcon_driver.hpp"
 #include "drivers/falcon_emu/falcon_emulator.hpp"
 #include "drivers/usb/emulated_device.hpp"
+#include "rt/version.hpp"
 
 using namespace teleop;
 using namespace teleop::falcon;
@@ -164,7 +165,8 @@ double run_lockstep(int ticks) {
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+    if (teleop::answered_help_or_version(argc, argv, "bench-falcon", "usage: bench-falcon\n  the Falcon I/O tick's cost and the kinematics' iterations, as key: value lines (docs/falcon.md)\n")) return 0;
     const int ticks = 20000, runs = 7;
     const auto normal = trajectory(4000, 1.0);
     const auto fast = trajectory(4000, 5.0);  // ≈1 m/s: a flick of the wrist

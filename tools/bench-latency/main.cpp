@@ -12,6 +12,7 @@
 #include "rt/cyclictest_format.hpp"
 #include "rt/periodic_runner.hpp"
 #include "rt/process.hpp"
+#include "rt/version.hpp"
 
 using namespace teleop;
 
@@ -113,6 +114,10 @@ bool parse_args(int argc, char** argv, Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    if (teleop::answered_help_or_version(argc, argv, "bench-latency",
+                                         "usage: bench-latency [--rounds N] [-l LOOPS] [-i INTERVAL_US] [-p PRIO] [-h BINS]\n"
+                                         "defaults: 3 rounds, 5000 loops, 1000 us, priority 80, 10000 bins (docs/realtime.md)\n"))
+        return 0;
     Options o;
     if (!parse_args(argc, argv, o)) {
         std::fprintf(stderr, "usage: bench-latency [--rounds N] [-l LOOPS] [-i INTERVAL_US] [-p PRIO] [-h BINS]\n"

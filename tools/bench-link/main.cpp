@@ -22,6 +22,7 @@
 #include "ipc/link/replay.hpp"
 #include "ipc/link/udp.hpp"
 #include "ipc/link/wire.hpp"
+#include "rt/version.hpp"
 
 using namespace teleop::link;
 
@@ -196,6 +197,10 @@ void endpoint_steps(const Key& key, int ticks, double* master_us, double* slave_
 }  // namespace
 
 int main(int argc, char** argv) {
+    if (teleop::answered_help_or_version(argc, argv, "bench-link",
+                                         "usage: bench-link [RUNS [ROUND_TRIPS]]   the link's cost and RTT over loopback\n"
+                                         "       bench-link --flood [SECONDS]       a forged-packet flood against one endpoint\n"))
+        return 0;
     if (argc > 1 && std::string(argv[1]) == "--flood") {
         std::string e;
         if (!crypto_ready(&e)) return 1;

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "ipc/spsc_ring.hpp"
+#include "rt/version.hpp"
 
 namespace {
 
@@ -271,6 +272,11 @@ void report(const char* prefix, const Options& o, const Samples& s) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    if (teleop::answered_version(argc, argv, "bench-ring")) return 0;
+    if (argc == 2 && std::string(argv[1]) == "--help") {
+        usage();  // to stderr, as for a mistake; the exit code says it was asked for
+        return 0;
+    }
     Options o;
     for (int i = 1; i < argc; ++i) {
         const std::string arg = argv[i];

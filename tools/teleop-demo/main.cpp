@@ -17,6 +17,7 @@
 #include "rt/config/config.hpp"
 #include "tools/common/child.hpp"
 #include "tools/teleop-demo/report.hpp"
+#include "rt/version.hpp"
 
 using namespace teleop;
 
@@ -57,7 +58,8 @@ bool plot(const std::string& csv, const std::string& png, const std::string& y, 
 
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+    if (teleop::answered_help_or_version(argc, argv, "teleop-demo", "usage: teleop-demo\n  the simulated rig on this host: slave and master teleopd over UDP on 127.0.0.1 with the scripted\n  operator of Exp. 2, then telemetry CSVs, plots and the trial table in build/demo/ (make demo)\n")) return 0;
     char exe[PATH_MAX] = {};
     const ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
     g_root = std::string(exe, n > 0 ? static_cast<std::size_t>(n) : 0);

@@ -17,6 +17,7 @@
 #include "ipc/link/memory_link.hpp"
 #include "ipc/link/udp.hpp"
 #include "tools/udp-relay/options.hpp"
+#include "rt/version.hpp"
 
 using namespace teleop::link;
 using teleop::rt::Nanos;
@@ -39,6 +40,7 @@ struct Forgery {
 }  // namespace
 
 int main(int argc, char** argv) {
+    if (teleop::answered_help_or_version(argc, argv, "udp-relay", relay::usage())) return 0;
     relay::Options o;
     std::string err;
     if (!relay::parse(argc, argv, &o, &err)) {
