@@ -259,7 +259,9 @@ install: $(addprefix build/bin/,$(INSTALL_BINS))
 	install -m 0644 tools/deploy/teleop.sysusers $(DESTDIR)$(SYSTEMD_LIB)/sysusers.d/teleop.conf
 	install -m 0644 tools/deploy/teleop.conf.tmpfiles $(DESTDIR)$(SYSTEMD_LIB)/tmpfiles.d/teleop.conf
 	for c in $(CONFIG_FILES); do [ -e $(DESTDIR)/etc/teleop/$$c ] || install -m 0640 tools/deploy/$$c $(DESTDIR)/etc/teleop/; done
+	install -d $(DESTDIR)$(PREFIX)/share/doc/teleop/sources
 	install -m 0644 docs/*.md $(DESTDIR)$(PREFIX)/share/doc/teleop/
+	install -m 0644 docs/sources/*.md $(DESTDIR)$(PREFIX)/share/doc/teleop/sources/
 	if [ -z "$(DESTDIR)" ]; then $(PREFIX)/sbin/teleop-setup; \
 	elif getent group teleop >/dev/null; then chgrp teleop $(DESTDIR)/etc/teleop $(addprefix $(DESTDIR)/etc/teleop/,$(CONFIG_FILES)) && \
 	  chmod 0750 $(DESTDIR)/etc/teleop; fi
