@@ -95,6 +95,7 @@ LinkSample link_sample(std::int64_t t_ns, const link::Endpoint& e) noexcept {
     l.sessions = c.sessions.load(std::memory_order_relaxed);
     l.losses = c.losses.load(std::memory_order_relaxed);
     l.missed_cycles = s.missed_cycles();
+    l.session_id = e.session_id();
     return l;
 }
 

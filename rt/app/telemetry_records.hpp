@@ -82,7 +82,8 @@
     F(std::uint64_t, dropped, "", "packets dropped (bad, stale, replayed, forged)")                        \
     F(std::uint64_t, sessions, "", "sessions established")                                                 \
     F(std::uint64_t, losses, "", "times the link was lost")                                                \
-    F(std::uint64_t, missed_cycles, "", "cycles without a fresh packet")
+    F(std::uint64_t, missed_cycles, "", "cycles without a fresh packet")                                  \
+    F(std::uint64_t, session_id, "", "the session's id, the same on both boxes (0: none); recordings carry it")
 
 // Index i is the i-th loop the box hands its runner (docs/teleopd.md's loop table, in order).
 #define TELEOP_LOOPS_SAMPLE(F, A, P)                                                                       \

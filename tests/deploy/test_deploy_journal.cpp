@@ -1,8 +1,12 @@
 // What the journal shows (docs/deploy.md): the master's pre-contact started / converged, k_p
 // changed, and the key fingerprint at start, as lines of teleopd's own output, from a run of the
-// pair over loopback with the scripted operator of Exp. 2 (one object).
+// pair over loopback with the scripted operator of Exp. 2 (one object). The same run's recordings
+// (teleop-telemetry --csv of each box) carry the wall clock and the session id, the same on both.
 #include <csignal>
+#include <cstdlib>
 #include <cstring>
+#include <ctime>
+#include <sstream>
 #include <string>
 #include <unistd.h>
 
@@ -30,10 +34,18 @@ void master_journals_the_precontact_and_kp(void**) {
     assert_true(tools::wait_for_segment("jr-s-" + tag, 20, slave));
     tools::Child master = tools::spawn("master", {sys_test::bin("teleopd"), "--config", mc, "--duration", "60"},
                                        s.dir + "/master.log", &err);
+    assert_true(tools::wait_for_segment("jr-m-" + tag, 20, master));
+    // each recorder drains its segment and stops when its writer is gone
+    tools::Child rec_s = tools::spawn("rec-s", {sys_test::bin("teleop-telemetry"), "--csv", "jr-s-" + tag, "--channel", "slave",
+                                                "--from-oldest"}, s.dir + "/slave.csv", &err);
+    tools::Child rec_m = tools::spawn("rec-m", {sys_test::bin("teleop-telemetry"), "--csv", "jr-m-" + tag, "--channel", "master",
+                                                "--from-oldest"}, s.dir + "/master.csv", &err);
     const bool done = tools::wait_for(master, 60);
     tools::signal(slave, SIGTERM);
     const bool stopped = tools::wait_for(slave, 10);
     if (!done) { tools::signal(master, SIGKILL); tools::wait_for(master, 5); }
+    tools::wait_for(rec_m, 20);
+    tools::wait_for(rec_s, 20);
     const std::string ml = s.read("master.log"), sl = s.read("slave.log");
     std::printf("master:\n%s\nslave:\n%s\n", ml.c_str(), sl.c_str());
     assert_true(done && master.status == 0 && stopped && slave.status == 0);
@@ -42,6 +54,29 @@ void master_journals_the_precontact_and_kp(void**) {
         if (!strstr(ml.c_str(), line)) fail_msg("master log lacks \"%s\"", line);
     assert_non_null(strstr(sl.c_str(), "key fingerprint "));
     assert_null(strstr(ml.c_str(), "pre-contact aborted"));
+
+    // the recordings line up: wall clock per row, and one session id, the same in both
+    const std::string mcsv = s.read("master.csv"), scsv = s.read("slave.csv");
+    for (const std::string* csv : {&mcsv, &scsv}) {
+        const std::string header = csv->substr(0, csv->find('\n'));
+        if (header.find(",wall_ns [ns],session_id") == std::string::npos) fail_msg("header: %s", header.c_str());
+    }
+    const auto last_row_session = [](const std::string& csv, long long* wall) {
+        std::string row;  // the last data row (the recorder's own report lines follow on stderr)
+        std::istringstream in(csv);
+        for (std::string l; std::getline(in, l);)
+            if (!l.empty() && l[0] >= '0' && l[0] <= '9') row = l;
+        const std::size_t c2 = row.rfind(','), c1 = row.rfind(',', c2 - 1);
+        *wall = std::atoll(row.substr(c1 + 1, c2 - c1 - 1).c_str());
+        return std::strtoull(row.substr(c2 + 1).c_str(), nullptr, 10);
+    };
+    long long mwall = 0, swall = 0;
+    const unsigned long long ms = last_row_session(mcsv, &mwall), ss = last_row_session(scsv, &swall);
+    std::printf("master last row: wall %lld session %llu; slave: wall %lld session %llu\n", mwall, ms, swall, ss);
+    assert_true(ms != 0 && ms == ss);
+    const long long now = static_cast<long long>(std::time(nullptr)) * 1'000'000'000LL;
+    assert_true(mwall > now - 600'000'000'000LL && mwall <= now + 1'000'000'000LL);
+    assert_true(swall > now - 600'000'000'000LL && swall <= now + 1'000'000'000LL);
 }
 
 }  // namespace

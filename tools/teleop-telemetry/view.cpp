@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdint>
+#include <cstring>
 #include <cstdio>
 #include <optional>
 #include <string>
@@ -114,6 +116,62 @@ int cmd_watch(const Options& o) {
     return 0;
 }
 
+// What lines up a recording with the other box's (wide rows only): the wall clock of each sample
+// (its t_ns plus CLOCK_REALTIME - CLOCK_MONOTONIC when the recording started; the boxes' clocks
+// are as good as their NTP/PTP) and the link's session id, the same on both boxes.
+struct LineUp {
+    const FieldSpec* t_ns = nullptr;      // the channel's monotonic time, if it has one
+    std::optional<ChannelCursor> link;    // the segment's link channel, if it has session_id
+    const FieldSpec* session = nullptr;
+    const FieldSpec* link_t = nullptr;
+    std::vector<std::byte> pending = std::vector<std::byte>(kMaxSampleBytes);  // a link sample not yet due
+    bool have_pending = false;
+    std::int64_t wall_offset_ns = 0;
+    std::string session_text = "0";
+
+    LineUp(const SegmentReader& r, const ChannelSpec& c) {
+        for (const FieldSpec& f : c.fields)
+            if (f.name == "t_ns" && f.type == FieldType::i64) t_ns = &f;
+        timespec rt{}, mono{};
+        clock_gettime(CLOCK_REALTIME, &rt);
+        clock_gettime(CLOCK_MONOTONIC, &mono);
+        wall_offset_ns = (rt.tv_sec - mono.tv_sec) * 1'000'000'000LL + (rt.tv_nsec - mono.tv_nsec);
+        auto l = r.cursor("link", ChannelCursor::Start::oldest);
+        if (!l) return;
+        for (const FieldSpec& f : l.value().spec().fields) {
+            if (f.name == "session_id") session = &f;
+            if (f.name == "t_ns") link_t = &f;
+        }
+        if (session && link_t) link.emplace(std::move(l).value());
+        else session = nullptr;
+    }
+    std::string header() const {
+        return std::string(t_ns ? ",wall_ns [ns]" : "") + (session ? ",session_id" : "");
+    }
+    static std::int64_t time_of(const FieldSpec& f, const std::byte* sample) {
+        std::int64_t t = 0;
+        std::memcpy(&t, sample + f.offset, sizeof t);
+        return t;
+    }
+    // The columns for `sample`: the session id of the newest link sample not later than it.
+    std::string columns(const std::byte* sample) {
+        const std::int64_t t = t_ns ? time_of(*t_ns, sample) : INT64_MAX;
+        while (link) {
+            if (!have_pending && link->next(pending.data()) != ChannelCursor::Poll::sample) break;
+            have_pending = true;
+            if (time_of(*link_t, pending.data()) > t) break;
+            char text[32];
+            format_field(*session, pending.data(), text, sizeof text);
+            session_text = text;
+            have_pending = false;
+        }
+        std::string out;
+        if (t_ns) out += "," + std::to_string(t + wall_offset_ns);
+        if (session) out += "," + session_text;
+        return out;
+    }
+};
+
 int cmd_csv(const Options& o) {
     auto reader = open_or_report(o.segment);
     if (!reader) return 1;
@@ -131,12 +189,14 @@ int cmd_csv(const Options& o) {
         for (std::size_t i = 0; i < info.channels.size(); ++i) ch.push_back(Tracked{reader->cursor(i, from), {}, false, 0});
     }
     const bool wide = ch.size() == 1;
+    std::optional<LineUp> line_up;
     if (wide) {
+        line_up.emplace(*reader, ch[0].cursor.spec());
         std::printf("sample");
         for (const FieldSpec& f : ch[0].cursor.spec().fields) {
             std::printf(",%s%s%s%s", f.name.c_str(), f.unit.empty() ? "" : " [", f.unit.c_str(), f.unit.empty() ? "" : "]");
         }
-        std::printf("\n");
+        std::printf("%s\n", line_up->header().c_str());
     } else {
         std::printf("channel,sample,field,unit,value\n");
     }
@@ -160,7 +220,7 @@ int cmd_csv(const Options& o) {
                         format_field(f, buf.data(), text, sizeof text);
                         std::printf(",%s", text);
                     }
-                    std::printf("\n");
+                    std::printf("%s\n", line_up->columns(buf.data()).c_str());
                 } else {
                     for (const FieldSpec& f : c.fields) {
                         format_field(f, buf.data(), text, sizeof text);
