@@ -5,6 +5,28 @@
 #include <cstring>
 
 namespace teleop::link {
+
+const char* to_string(Mode m) noexcept {
+    switch (m) {
+    case Mode::kIdle: return "idle";
+    case Mode::kPreContact: return "pre-contact";
+    case Mode::kGrasp: return "grasp";
+    case Mode::kRelease: return "release";
+    }
+    return "?";
+}
+
+const char* to_string(SlaveState s) noexcept {
+    switch (s) {
+    case SlaveState::kIdle: return "idle";
+    case SlaveState::kFollowing: return "following";
+    case SlaveState::kPreContact: return "pre-contact";
+    case SlaveState::kGrasping: return "grasping";
+    case SlaveState::kHolding: return "holding";
+    case SlaveState::kFault: return "fault";
+    }
+    return "?";
+}
 namespace {
 
 void put_u16(std::uint8_t* p, std::uint16_t v) noexcept {

@@ -36,6 +36,9 @@ enum class CommandKind : std::uint8_t { kIncrements = 0, kTargets = 1 };
 enum class SlaveState : std::uint8_t {
     kIdle = 0, kFollowing = 1, kPreContact = 2, kGrasping = 3, kHolding = 4, kFault = 5
 };
+// Names for logs and telemetry viewers ("?" outside the enum).
+const char* to_string(Mode m) noexcept;
+const char* to_string(SlaveState s) noexcept;
 
 // Finger order everywhere on the wire: F1, F2, F3, spread.
 using control::kAxes;

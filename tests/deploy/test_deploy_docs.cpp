@@ -1,8 +1,9 @@
 // The documents stand in the repository (issue 13): no page cites a path outside it (the
 // session's shared/ folder, /work/...), every docs/ page or tools/deploy/ file a page names
 // exists (the fact sheets in docs/sources/ cite other projects' paths: not checked), and docs/deploy.md names every file make install takes from tools/deploy/.
+#include <cctype>
+#include <cstring>
 #include <dirent.h>
-#include <regex>
 #include <string>
 #include <sys/stat.h>
 #include <vector>
@@ -37,8 +38,17 @@ std::vector<std::string> pages() {
     return out;
 }
 
+// Where `what` starts a path in `l` (not inside a longer one), from `from`; npos if nowhere.
+std::size_t path_at(const std::string& l, const std::string& what, std::size_t from = 0) {
+    for (std::size_t i = l.find(what, from); i != std::string::npos; i = l.find(what, i + 1)) {
+        const char before = i == 0 ? ' ' : l[i - 1];
+        if (!std::isalnum(static_cast<unsigned char>(before)) && before != '/' && before != '_' && before != '-' && before != '.')
+            return i;
+    }
+    return std::string::npos;
+}
+
 void no_page_cites_outside_the_repository(void**) {
-    const std::regex outside(R"((^|[\s(`"'])(/work/|shared/(docs|seed|DESIGN)))");
     int n = 0;
     for (const std::string& p : pages()) {
         ++n;
@@ -46,7 +56,9 @@ void no_page_cites_outside_the_repository(void**) {
         int line = 0;
         for (std::string l; std::getline(in, l);) {
             ++line;
-            if (std::regex_search(l, outside)) fail_msg("%s:%d cites a path outside the repository: %s", p.c_str(), line, l.c_str());
+            for (const char* outside : {"/work/", "shared/docs", "shared/seed", "shared/DESIGN"})
+                if (path_at(l, outside) != std::string::npos)
+                    fail_msg("%s:%d cites a path outside the repository: %s", p.c_str(), line, l.c_str());
         }
     }
     assert_true(n > 15);
@@ -54,13 +66,21 @@ void no_page_cites_outside_the_repository(void**) {
 
 void named_pages_and_deploy_files_exist(void**) {
     const std::string root = sys_test::repo_root();
-    const std::regex named(R"(((docs|tools/deploy)/[A-Za-z0-9_./@-]+\.(md|toml|service|rules|tmpfiles|sysusers)))");
+    const auto is_path_char = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || std::strchr("_./@-", c); };
     for (const std::string& p : pages()) {
         if (p.find("/docs/sources/") != std::string::npos) continue;  // they cite other projects' paths
         const std::string text = deploy_test::slurp(p);
-        for (std::sregex_iterator i(text.begin(), text.end(), named), e; i != e; ++i) {
-            const std::string f = (*i)[1];
-            if (!exists(root + "/" + f)) fail_msg("%s names %s, which is not in the repository", p.c_str(), f.c_str());
+        for (const char* dir : {"docs/", "tools/deploy/"}) {
+            for (std::size_t i = path_at(text, dir); i != std::string::npos; i = path_at(text, dir, i + 1)) {
+                std::size_t e = i;
+                while (e < text.size() && is_path_char(text[e])) ++e;
+                std::string f = text.substr(i, e - i);
+                while (!f.empty() && f.back() == '.') f.pop_back();  // the end of a sentence
+                bool file = false;
+                for (const char* ext : {".md", ".toml", ".service", ".rules", ".tmpfiles", ".sysusers"})
+                    file = file || (f.size() > std::strlen(ext) && f.compare(f.size() - std::strlen(ext), std::strlen(ext), ext) == 0);
+                if (file && !exists(root + "/" + f)) fail_msg("%s names %s, which is not in the repository", p.c_str(), f.c_str());
+            }
         }
     }
 }

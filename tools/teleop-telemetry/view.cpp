@@ -11,6 +11,9 @@
 #include <string>
 #include <vector>
 
+#include "control/precontact.hpp"
+#include "ipc/link/safety.hpp"
+#include "ipc/link/wire.hpp"
 #include "ipc/telemetry_reader.hpp"
 #include "tools/teleop-telemetry/commands.hpp"
 
@@ -39,6 +42,20 @@ std::optional<SegmentReader> open_or_report(const std::string& name) {
         return std::nullopt;
     }
     return std::move(r).value();
+}
+
+// The enum fields of teleopd's channels by name (docs/teleopd.md), so the viewer shows
+// "6 (aborted)", not a bare 6. Other segments have none of these channel/field pairs.
+const char* enum_name(const std::string& channel, const std::string& field, const std::byte* sample, const FieldSpec& f) {
+    if (f.type != FieldType::u8) return nullptr;
+    const auto v = static_cast<std::uint8_t>(sample[f.offset]);
+    if (channel == "master" && field == "precontact") return control::to_string(static_cast<control::PreContactState>(v));
+    if (channel == "master" && field == "abort") return control::to_string(static_cast<control::PreContactAbort>(v));
+    if ((channel == "master" || channel == "slave") && field == "mode") return link::to_string(static_cast<link::Mode>(v));
+    if ((channel == "slave" && field == "state") || (channel == "master" && field == "slave_state"))
+        return link::to_string(static_cast<link::SlaveState>(v));
+    if (channel == "link" && field == "state") return link::to_string(static_cast<link::LinkState>(v));
+    return nullptr;
 }
 
 struct Tracked {
@@ -107,7 +124,9 @@ int cmd_watch(const Options& o) {
             for (const FieldSpec& f : c.fields) {
                 char text[48] = "-";
                 if (t.have) format_field(f, t.last.data(), text, sizeof text);
-                std::printf("  %-24s %24s %s\n", f.name.c_str(), text, f.unit.c_str());
+                const char* name = t.have ? enum_name(c.name, f.name, t.last.data(), f) : nullptr;
+                std::printf("  %-24s %24s %s%s%s%s\n", f.name.c_str(), text, f.unit.c_str(), name ? "(" : "", name ? name : "",
+                            name ? ")" : "");
             }
         }
         std::fflush(stdout);
