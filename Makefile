@@ -67,8 +67,9 @@ deps.tools/bench-ring       := ipc
 deps.tools/teleop-demo      := tools/common rt/config drivers/hand_emu ipc/link rt/world
 deps.tools/teleop-keygen    := ipc/link
 deps.tools/teleop-latency   := rt
+deps.tools/teleop-linktest  := rt/app
 deps.tools/teleop-plot      :=
-deps.tools/teleop-telemetry := ipc
+deps.tools/teleop-telemetry := ipc ipc/link control
 deps.tools/udp-relay        := ipc/link
 deps.tools/teleop-ctl       := ipc control rt/config
 deps.tools/teleop-hand-emu  := drivers/hand_emu
@@ -92,6 +93,7 @@ deps.tests/rt-tier          := drivers/hand_emu
 deps.tests/world            := rt/world
 deps.tests/experiment       := tools/experiment
 deps.tests/station          := ipc ipc/link drivers/hand_emu tools/common
+deps.tests/deploy           := tools/common ipc/link
 
 # ---- programs a suite runs ----------------------------------------------------------------------
 # Built (default variant, which is what every variant's suite runs) before the suite, in every variant.
@@ -106,6 +108,14 @@ tools.test_ipc_command_access := teleop-ctl
 tools.test_experiment_run     := teleop-experiment
 tools.test_station_browser    := teleopd teleop-station
 tools.test_station_input      := teleopd teleop-station
+# what `make install` installs (below) is what the staged-install suite installs
+INSTALL_BINS := teleopd teleop-telemetry teleop-keygen teleop-latency teleop-plot teleop-ctl teleop-linktest teleop-station
+tools.test_deploy_staged      := $(INSTALL_BINS)
+tools.test_deploy_check       := teleopd
+tools.test_deploy_journal     := teleopd teleop-telemetry
+tools.test_deploy_linktest    := teleop-linktest
+tools.test_deploy_canlog      := teleopd
+tools.test_deploy_help         = $(PROGS)
 
 # ---- discovery --------------------------------------------------------------------------------
 SRC_ROOTS   := rt drivers control ipc tools tests
@@ -190,7 +200,7 @@ RUN_TSAN_TESTS := $(addprefix tsan:,$(TSAN_TESTS))
 -include $(shell find build -name '*.d' 2>/dev/null)
 
 # ---- goals ------------------------------------------------------------------------------------
-.PHONY: all deps layers test test-default test-asan test-tsan bench latency demo experiments clean install list suite
+.PHONY: all deps deps-runtime layers test test-default test-asan test-tsan bench latency demo experiments clean install list suite
 
 all: $(BINS) $(TESTS)
 
@@ -251,24 +261,44 @@ experiments: deps
 	@start=$$(date +%s); build/bin/teleop-experiment all --participants 10 --large 200 --seed 1 --out build/experiments && \
 	  echo "make experiments: $$(( $$(date +%s) - start )) s (results in build/experiments/)"
 
-# Install for the rig (docs/deploy.md): PREFIX for programs and docs, DESTDIR for staging.
+# Install for the rig (docs/deploy.md): PREFIX for programs and docs, DESTDIR for staging. systemd
+# reads sysusers.d/tmpfiles.d from /usr/lib and /usr/local/lib, so those go under PREFIX/lib for
+# PREFIX=/usr or /usr/local and to /etc otherwise. The configs are root:teleop 0640 when the group
+# exists (tmpfiles' z lines set the same at every boot). Without DESTDIR this is the real install:
+# it then runs the installed teleop-setup (the teleop user, /etc/teleop's modes, udev and systemd
+# reloaded), which a box that gets a copied stage runs by hand.
 PREFIX  ?= /usr/local
 DESTDIR ?=
-INSTALL_BINS := teleopd teleop-telemetry teleop-keygen teleop-latency teleop-plot teleop-station
+SYSTEMD_LIB  := $(if $(filter /usr /usr/local,$(PREFIX)),$(PREFIX)/lib,/etc)
+UDEV_RULES   := 99-novint-falcon.rules 99-teleop-cpu-dma-latency.rules 99-teleop-can.rules
+CONFIG_FILES := master.toml slave.toml objects.toml
 install: $(addprefix build/bin/,$(INSTALL_BINS))
 	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/sbin $(DESTDIR)$(PREFIX)/share/doc/teleop \
-	           $(DESTDIR)/etc/systemd/system $(DESTDIR)/etc/udev/rules.d $(DESTDIR)/usr/lib/tmpfiles.d $(DESTDIR)/etc/teleop
+	           $(DESTDIR)/etc/systemd/system $(DESTDIR)/etc/udev/rules.d $(DESTDIR)/etc/teleop \
+	           $(DESTDIR)$(SYSTEMD_LIB)/tmpfiles.d $(DESTDIR)$(SYSTEMD_LIB)/sysusers.d
 	install -m 0755 $(addprefix build/bin/,$(INSTALL_BINS)) $(DESTDIR)$(PREFIX)/bin/
 	install -m 0755 tools/deploy/teleop-can-setup $(DESTDIR)$(PREFIX)/sbin/
+	sed 's|@SYSTEMD_LIB@|$(SYSTEMD_LIB)|' tools/deploy/teleop-setup > $(DESTDIR)$(PREFIX)/sbin/teleop-setup && \
+	  chmod 0755 $(DESTDIR)$(PREFIX)/sbin/teleop-setup
 	for u in teleopd-master.service teleopd-slave.service teleop-can@.service; do \
 	  sed 's|/usr/local|$(PREFIX)|g' tools/deploy/$$u > $(DESTDIR)/etc/systemd/system/$$u && \
 	  chmod 0644 $(DESTDIR)/etc/systemd/system/$$u; done
-	install -m 0644 tools/deploy/99-novint-falcon.rules $(DESTDIR)/etc/udev/rules.d/
-	install -m 0644 tools/deploy/teleop.conf.tmpfiles $(DESTDIR)/usr/lib/tmpfiles.d/teleop.conf
-	for c in master.toml slave.toml objects.toml; do [ -e $(DESTDIR)/etc/teleop/$$c ] || install -m 0640 tools/deploy/$$c $(DESTDIR)/etc/teleop/; done
+	install -m 0644 $(addprefix tools/deploy/,$(UDEV_RULES)) $(DESTDIR)/etc/udev/rules.d/
+	install -m 0644 tools/deploy/teleop.sysusers $(DESTDIR)$(SYSTEMD_LIB)/sysusers.d/teleop.conf
+	install -m 0644 tools/deploy/teleop.conf.tmpfiles $(DESTDIR)$(SYSTEMD_LIB)/tmpfiles.d/teleop.conf
+	for c in $(CONFIG_FILES); do [ -e $(DESTDIR)/etc/teleop/$$c ] || install -m 0640 tools/deploy/$$c $(DESTDIR)/etc/teleop/; done
+	install -d $(DESTDIR)$(PREFIX)/share/doc/teleop/sources
 	install -m 0644 docs/*.md $(DESTDIR)$(PREFIX)/share/doc/teleop/
 	install -d $(DESTDIR)$(PREFIX)/share/teleop/station
 	install -m 0644 tools/teleop-station/www/* $(DESTDIR)$(PREFIX)/share/teleop/station/
+	install -m 0644 docs/sources/*.md $(DESTDIR)$(PREFIX)/share/doc/teleop/sources/
+	if [ -z "$(DESTDIR)" ]; then $(PREFIX)/sbin/teleop-setup; \
+	elif getent group teleop >/dev/null; then chgrp teleop $(DESTDIR)/etc/teleop $(addprefix $(DESTDIR)/etc/teleop/,$(CONFIG_FILES)) && \
+	  chmod 0750 $(DESTDIR)/etc/teleop; fi
+
+# The run-time libraries the installed programs need on a box that did not build them (docs/deploy.md).
+deps-runtime:
+	@tools/deps.sh --runtime
 
 # ---- fuzzing (libFuzzer, clang 14; docs/faults.md, tests/fuzz/README.md) ------------------------
 # Variant build/fuzz/: the product's modules compiled by clang with coverage and ASan+UBSan, one

@@ -13,15 +13,18 @@
 #include <unistd.h>
 #include <vector>
 
+#include "ipc/link/auth.hpp"
 #include "ipc/telemetry_writer.hpp"
 #include "rt/instance_lock.hpp"
 #include "rt/periodic_runner.hpp"
 #include "rt/process.hpp"
 #include "rt/rate_supervisor.hpp"
 #include "rt/teleopd/box.hpp"
+#include "rt/teleopd/can_log_session.hpp"
 #include "rt/teleopd/chores.hpp"
 #include "rt/teleopd/exit_codes.hpp"
 #include "rt/teleopd/preflight.hpp"
+#include "rt/version.hpp"
 
 using namespace teleop;
 using teleopd::Exit;
@@ -46,21 +49,25 @@ void install_signal_handling() {
 struct Args {
     std::string config, results;
     bool check = false;
+    bool as_unit = false;
     double duration_s = 0.0;
 };
 
+// --help (why == nullptr): to stdout, exit 0; a mistake: to stderr, exit 64.
 int usage(const char* why) {
     if (why) std::fprintf(stderr, "teleopd: %s\n", why);
-    std::fprintf(stderr,
+    std::fprintf(why ? stderr : stdout,
                  "usage: teleopd --config FILE [--duration S] [--results FILE]\n"
-                 "       teleopd --check --config FILE\n"
+                 "       teleopd --check [--as-unit] --config FILE\n"
                  "  --config FILE   the box's TOML configuration (docs/config.md)\n"
                  "  --check         pre-flight: validate the config, report the real-time environment and devices\n"
+                 "  --as-unit       with --check: as the installed unit runs it (its user, limits, capabilities)\n"
                  "  --duration S    stop after S seconds (default: until SIGINT/SIGTERM)\n"
                  "  --results FILE  master with emulation.operator = \"exp2\": one CSV row per trial at exit\n"
                  "signals: SIGINT/SIGTERM stop safely (zero force, fingers hold then idle); SIGUSR1 on the\n"
-                 "master starts a pre-contact\n");
-    return Exit::kUsage;
+                 "master starts a pre-contact\n"
+                 "       teleopd --help | --version\n");
+    return why ? Exit::kUsage : Exit::kOk;
 }
 
 bool parse_args(int argc, char** argv, Args* a, const char** why) {
@@ -79,10 +86,12 @@ bool parse_args(int argc, char** argv, Args* a, const char** why) {
             a->duration_s = std::strtod(v, &end);
             if (end == v || *end != '\0' || !(a->duration_s > 0)) { *why = "--duration needs a positive number of seconds"; return false; }
         } else if (s == "--check") a->check = true;
+        else if (s == "--as-unit") a->as_unit = true;
         else if (s == "--help" || s == "-h") { *why = nullptr; return false; }
         else { *why = "unknown option (see --help)"; return false; }
     }
     if (a->config.empty()) { *why = "--config FILE is required"; return false; }
+    if (a->as_unit && !a->check) { *why = "--as-unit goes with --check"; return false; }
     return true;
 }
 
@@ -140,6 +149,13 @@ struct Trip final : rt::TripHandler {
         tripped.store(true, std::memory_order_release);  // the chores loop then reads the trip
     }
 };
+
+// The box started, so its key loaded: the same file again, for the start-up line only.
+std::string key_fingerprint(const config::TeleopConfig& cfg) {
+    link::Key key;
+    std::string error;
+    return link::load_key_file(cfg.link.key_file, &key, &error) ? link::key_fingerprint(key) : "unknown (" + error + ")";
+}
 
 rt::RtPlan realtime_plan(const config::TeleopConfig& cfg) {
     rt::RtRequest req;
@@ -207,6 +223,7 @@ void print_loops(const rt::PeriodicRunner& runner) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    if (answered_version(argc, argv, "teleopd")) return Exit::kOk;
     install_signal_handling();
     Args args;
     const char* why = nullptr;
@@ -224,7 +241,7 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "teleopd: %s\n", error.c_str());
         return Exit::kConfig;
     }
-    if (args.check) return teleopd::preflight(cfg) == 0 ? Exit::kOk : Exit::kCheckFailed;
+    if (args.check) return teleopd::preflight(cfg, args.as_unit) == 0 ? Exit::kOk : Exit::kCheckFailed;
 
     // Before anything touches a device, the log or the segment: a second instance stops here.
     pid_t holder = -1;
@@ -232,6 +249,14 @@ int main(int argc, char** argv) {
     if (!lock) {
         std::fprintf(stderr, "teleopd: %s\n", error.c_str());
         return holder >= 0 ? Exit::kInUse : Exit::kConfig;
+    }
+
+    if (cfg.role == config::Role::kSlave && !cfg.can_log_file.empty() && cfg.can_log_sessions > 0) {
+        std::string removed;
+        const int n = teleopd::prune_session_logs(cfg.can_log_file, cfg.can_log_sessions, &removed);
+        cfg.can_log_file = teleopd::session_log_path(cfg.can_log_file, std::time(nullptr), ::getpid());
+        std::printf("teleopd: CAN log %s (rotates at %u MB; the last %u sessions kept%s%s)\n", cfg.can_log_file.c_str(),
+                    cfg.can_log_max_mb, cfg.can_log_sessions, n > 0 ? ", removed " : "", removed.c_str());
     }
 
     const rt::RtPlan plan = realtime_plan(cfg);
@@ -292,6 +317,8 @@ int main(int argc, char** argv) {
     ci.signals = sigs;
     ci.start_signal = &g_stop_signal;
     ci.duration = rt::from_seconds(args.duration_s);
+    teleopd::Journal journal(cfg, runner);
+    ci.journal = &journal;
     teleopd::Chores chores(ci);
     rt::LoopConfig cc;
     cc.name = "chores";
@@ -304,9 +331,10 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "teleopd: %s\n", e.c_str());
         return Exit::kRealtime;
     }
-    std::printf("teleopd: %s running (%s), telemetry segment %s\n", config::to_string(cfg.role),
-                plan.fifo ? "SCHED_FIFO" : "SCHED_OTHER",
-                ipc::segment_path(teleopd::telemetry_name(cfg)).c_str());
+    std::printf("teleopd: %s running (%s), telemetry segment %s, key fingerprint %s (teleop-keygen --check on the "
+                "other box prints the same)\n",
+                config::to_string(cfg.role), plan.fifo ? "SCHED_FIFO" : "SCHED_OTHER",
+                ipc::segment_path(teleopd::telemetry_name(cfg)).c_str(), key_fingerprint(cfg).c_str());
     std::fflush(stdout);
 
     code = report_stop(chores.wait(), chores, supervisor, cfg);

@@ -21,6 +21,7 @@
 #include "tools/common/child.hpp"
 #include "rt/world/ks_calibration.hpp"
 #include "tools/teleop-demo/report.hpp"
+#include "rt/version.hpp"
 
 using namespace teleop;
 
@@ -104,6 +105,7 @@ int calibrate(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    if (teleop::answered_help_or_version(argc, argv, "teleop-demo", "usage: teleop-demo\n  the simulated rig on this host: slave and master teleopd over UDP on 127.0.0.1 with the scripted\n  operator of Exp. 2, then telemetry CSVs, plots and the trial table in build/demo/ (make demo)\n")) return 0;
     const auto t0 = std::chrono::steady_clock::now();
     char exe[PATH_MAX] = {};
     const ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
