@@ -18,15 +18,21 @@
 #include "tools/teleop-experiment/analyse.hpp"
 #include "tools/teleop-experiment/experiment_run.hpp"
 
+#include "rt/version.hpp"
+
 using namespace teleop::experiment_tool;
 
 namespace {
 
+constexpr const char* kUsage =
+    "usage: teleop-experiment exp1|exp2|all|analyse [--participants N] [--large N] [--seed S]\n"
+    "       [--out DIR] [--jobs W] [--bank-seeds N] [--no-sweeps] [--sigma X] [--objects FILE]\n"
+    "       [--staircase-start DELTA_KP] [--delay-sweep]\n"
+    "  the paper's Exp. 1 and Exp. 2 with simulated participants on the full stack in lockstep,\n"
+    "  or the analysis of recorded session directories (docs/experiments.md)\n";
+
 int usage() {
-    std::fprintf(stderr,
-                 "usage: teleop-experiment exp1|exp2|all|analyse [--participants N] [--large N] [--seed S]\n"
-                 "       [--out DIR] [--jobs W] [--bank-seeds N] [--no-sweeps] [--sigma X] [--objects FILE]\n"
-                 "       [--staircase-start DELTA_KP] [--delay-sweep]\n");
+    std::fputs(kUsage, stderr);
     return 64;
 }
 
@@ -41,6 +47,7 @@ bool number(const char* s, double lo, double hi, double* out) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    if (teleop::answered_help_or_version(argc, argv, "teleop-experiment", kUsage)) return 0;
     if (argc < 2) return usage();
     RunOptions o;
     o.command = argv[1];

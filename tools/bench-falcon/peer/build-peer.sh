@@ -3,10 +3,10 @@
 # headers it needs from a checkout) and our C-ABI shim into build/peer/libfalcon_peer.so, which
 # bench-falcon loads at run time (BENCH_FALCON_PEER overrides the path). Nothing of libnifalcon
 # enters the repository: the checkout stays where it is.
-#   tools/bench-falcon/peer/build-peer.sh [/path/to/libnifalcon]   (default /work/peer/libnifalcon)
+#   tools/bench-falcon/peer/build-peer.sh [/path/to/libnifalcon]   (default ../peer/libnifalcon beside the tree)
 # Get a checkout: git clone https://github.com/libnifalcon/libnifalcon
 set -euo pipefail
-src=${1:-/work/peer/libnifalcon}
+src=${1:-$(cd "$(dirname "$0")/../../.." && pwd)/../peer/libnifalcon}
 here=$(cd "$(dirname "$0")" && pwd)
 root=$(cd "$here/../../.." && pwd)
 out=$root/build/peer
