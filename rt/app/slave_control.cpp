@@ -75,7 +75,7 @@ void SlaveControl::follow(const link::MasterCommand& cmd) noexcept {
     // squeeze ring at 8 Hz against the operator's hand (docs/felt.md). The guard bounds the result.
     for (int i = 0; i < kFingers; ++i) {
         const auto u = static_cast<std::size_t>(i);
-        const double v = have_prev_target_ ? (cmd.finger[u] - prev_target_[u]) / 1e-3 : 0.0;
+        const double v = have_prev_target_ ? (cmd.finger[u] - prev_target_[u]) * cfg_.control.precontact.tick_rate_hz : 0.0;
         target_velocity_[u] += 0.2 * (v - target_velocity_[u]);
         prev_target_[u] = cmd.finger[u];
         g.target[u] += cfg_.servo_lead_s * target_velocity_[u];

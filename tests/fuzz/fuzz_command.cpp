@@ -30,7 +30,7 @@ using namespace teleop::ipc::command;
 namespace {
 
 struct Recorder final : CommandHandler {
-    Reason handle(const CommandRecord& r, CommandAck&) noexcept override {
+    Reason handle(const CommandRecord& r, CommandState&) noexcept override {
         ++calls;
         if (r.kind == 0 && r.seq == 0) return Reason::malformed;  // the drain's malformed call
         FUZZ_REQUIRE(r.check == record_check(r));
