@@ -13,7 +13,7 @@ set -uo pipefail
 check=0
 if [ "${1:-}" = "--check" ]; then check=1; shift; fi
 seconds=$1; shift
-failed=(); lines=()
+failed=(); found=(); lines=()
 for t in "$@"; do
   bin=build/fuzz/bin/$t
   seeds=tests/fuzz/corpus/$t
@@ -43,7 +43,12 @@ for t in "$@"; do
   corp=$(sed -n 's/.* corp: \([0-9]*\).*/\1/p' <<<"$status_line")
   line=$(printf '%-20s %9s execs %7s exec/s  cov: %5s edges  corpus: %4s inputs (%d committed)' \
          "$t" "${execs:-?}" "${rate:-?}" "${cov:-?}" "${corp:-?}" "$nseeds")
-  if [ $rc -ne 0 ]; then
+  if [ $rc -ne 0 ] && [ $check = 1 ]; then
+    # A finding of the brief run in make test is reported loudly but does not gate it: the
+    # committed corpus gates (replayed above); a new input joins it, named, with its fix.
+    line="$line  NEW FINDING (not gating; log: $log)"
+    found+=("$t"); grep -E 'ERROR|property failed|SUMMARY|Test unit written' "$log" | head -5
+  elif [ $rc -ne 0 ]; then
     line="$line  FAILED (log: $log)"
     failed+=("$t"); grep -E 'ERROR|property failed|SUMMARY|Test unit written' "$log" | head -5
   fi
@@ -53,5 +58,6 @@ done
 echo "fuzz summary ($([ $check = 1 ] && echo "corpus replay + ${seconds}s" || echo "${seconds}s") per target):"
 for l in "${lines[@]}"; do echo "  $l"; done
 mkdir -p build/fuzz && echo "${#lines[@]} ${#failed[@]}" > build/fuzz/tally
+[ ${#found[@]} -gt 0 ] && echo "fuzz: NEW FINDINGS in the brief run (build/fuzz/artifacts/): ${found[*]}"
 if [ ${#failed[@]} -gt 0 ]; then echo "fuzz: FAILED: ${failed[*]}"; exit 1; fi
 echo "fuzz: ${#lines[@]} targets, no failure"

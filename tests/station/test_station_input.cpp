@@ -108,22 +108,33 @@ static void commands_in_the_wrong_state(void**) {
     assert_true(master_shows(g_fix->rig.seg_m, [](auto v) { return v("k_p_deg_per_m") == 400.0; }));  // nothing changed by refusals
 }
 
+// The next message that is not a telemetry frame, skipping at most 600 frames (20 s at 30 Hz):
+// an answer that never comes fails the test instead of hanging it.
+static json next_non_frame(Ws& a) {
+    for (int i = 0; i < 600; ++i) {
+        json m = a.next_json();
+        if (m.is_discarded() || m["type"] != "frame") return m;
+    }
+    fail_msg("no answer among 600 telemetry frames");
+    return json();
+}
+
 static void malformed_websocket_messages(void**) {
     Ws a;
     assert_true(a.open(port()));
     assert_true(a.send_text("{not json"));
     json m;
-    do m = a.next_json(); while (!m.is_discarded() && m["type"] == "frame");
+    m = next_non_frame(a);
     assert_string_equal(m["type"].get<std::string>().c_str(), "error");
     assert_non_null(strstr(m["error"].get<std::string>().c_str(), "malformed JSON"));
     assert_true(a.send_text(R"({"type":"dance"})"));
-    do m = a.next_json(); while (!m.is_discarded() && m["type"] == "frame");
+    m = next_non_frame(a);
     assert_non_null(strstr(m["error"].get<std::string>().c_str(), "unknown message type 'dance'"));
     assert_true(a.send_frame(0x82, "\x01\x02"));  // binary
-    do m = a.next_json(); while (!m.is_discarded() && m["type"] == "frame");
+    m = next_non_frame(a);
     assert_non_null(strstr(m["error"].get<std::string>().c_str(), "binary messages"));
     assert_true(a.send_text(R"({"type":"command","command":"kp","value":1e6})"));  // refused by the box, answered here
-    do m = a.next_json(); while (!m.is_discarded() && m["type"] == "frame");
+    m = next_non_frame(a);
     assert_string_equal(m["type"].get<std::string>().c_str(), "answer");
     assert_int_equal(m["status"].get<int>(), 409);
 
@@ -134,7 +145,7 @@ static void malformed_websocket_messages(void**) {
         Ws bad;
         assert_true(bad.open(port()));
         assert_true(bad.send_frame(static_cast<std::uint8_t>(first), payload, unmasked));
-        while (!bad.closed && !bad.next_text(20).empty()) {}  // frames until the server closes
+        for (int i = 0; i < 600 && !bad.closed && !bad.next_text(20).empty(); ++i) {}  // frames until the server closes (20 s of them at most)
         assert_true(bad.closed);
     }
     assert_true(teleop::test::wait_until([&] { return stats()["ws_protocol_errors"].get<int>() >= before + 3; }, 20));

@@ -99,7 +99,7 @@ fi
 
 echo "test-rt: console log $console; $(( $(date +%s) - t_start )) s in all (limit 300 s)"
 if [ -n "$slow" ]; then
-  echo "test-rt: NOT PROVEN on this machine:$slow (the emulated CPUs missed the loops' deadlines: the host too loaded, see the vCPU speed probe; docs/rt-tier.md)"
+  echo "test-rt: NOT PROVEN on this machine:$slow (a rig box stopped by the emulated CPUs' missed deadlines, or the netem judge's known gap: see each suite's line above; docs/rt-tier.md, docs/faults.md)"
   [ "${RT_STRICT:-0}" = 1 ] && status=1
 fi
 [ $status -eq 0 ] && echo "test-rt: PASS${slow:+ (except the suites not proven above)}" || echo "test-rt: FAIL"

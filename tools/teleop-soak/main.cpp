@@ -15,6 +15,7 @@
 
 #include "control/config.hpp"
 #include "rt/lockstep_runner.hpp"
+#include "rt/version.hpp"
 #include "rt/world/lockstep_rig.hpp"
 #include "tests/support/objects_file.hpp"
 
@@ -51,6 +52,9 @@ std::string object_list(int round, int trials) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    if (teleop::answered_help_or_version(argc, argv, "teleop-soak",
+                                         "usage: teleop-soak [--ticks N]\n  N ticks (default 10^7) of the lockstep rig cycling objects: RSS, fds, trials, overruns (make soak)\n"))
+        return 0;
     long long ticks = 10'000'000;
     for (int i = 1; i + 1 < argc; i += 2)
         if (std::strcmp(argv[i], "--ticks") == 0) ticks = std::atoll(argv[i + 1]);
