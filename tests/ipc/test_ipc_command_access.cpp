@@ -183,9 +183,11 @@ static void an_outsider_cannot_send(void**) {
     // teleop-ctl fails closed: it cannot read the box's telemetry (0640) nor write its commands.
     assert_int_not_equal(teleop_ctl({"--reuid=64971", "--regid=64971", "--clear-groups"}, &out), 0);
     assert_true(out.find("permission denied") != std::string::npos);
-    const timespec settle{0, 20'000'000};  // the box drains every ms: nothing to see, by design
-    nanosleep(&settle, nullptr);
-    assert_int_equal(records_taken(), 0);
+    // A handshake instead of a pause: the ring is FIFO, so when root's own record has been taken,
+    // anything the outsider had managed to publish before it would have been taken too.
+    assert_int_equal(try_writer(), 0);
+    assert_true(test::wait_until([] { return records_taken() >= 1; }, 30));
+    assert_int_equal(records_taken(), 1);
 }
 
 static void a_group_member_can_send(void**) {
