@@ -14,16 +14,16 @@
 #include "drivers/can/replay.hpp"
 #include "tests/drivers/barrett/bh_fixture.hpp"
 #include "tests/support/cmocka.hpp"
+#include "tests/support/temp_file.hpp"
 
 using namespace teleop;
 using namespace teleop::barrett;
 using bh_test::Rig;
 
 static void log_written_read_by_log2asc_and_replayed(void**) {
-    char path[] = "/tmp/test_bh_canlog_XXXXXX";
-    const int fd = ::mkstemp(path);
-    assert_true(fd >= 0);
-    ::close(fd);
+    test::TempFile file("test_bh_canlog");
+    assert_true(file.ok());
+    const char* path = file.path();
     HandConfig dc;
     dc.can_log_path = path;
     {
@@ -83,7 +83,6 @@ static void log_written_read_by_log2asc_and_replayed(void**) {
         assert_int_equal(hand.puck(d)->counters().ignored_while_silent, 0);
     }
     assert_true(std::abs(hand.truth(0).angle - 0.3) < 0.02);
-    ::unlink(path);
 }
 
 static void unwritable_log_is_a_clear_error(void**) {

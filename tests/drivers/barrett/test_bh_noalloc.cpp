@@ -9,6 +9,7 @@
 #include "tests/support/alloc_counter.hpp"
 #include "tests/support/alloc_interpose.hpp"
 #include "tests/support/cmocka.hpp"
+#include "tests/support/temp_file.hpp"
 
 using namespace teleop;
 using namespace teleop::barrett;
@@ -46,10 +47,9 @@ struct Scenario final : rt::Step {
 }  // namespace
 
 static void hot_path_does_not_allocate(void**) {
-    char path[] = "/tmp/test_bh_noalloc_XXXXXX";
-    const int fd = ::mkstemp(path);
-    assert_true(fd >= 0);
-    ::close(fd);
+    test::TempFile file("test_bh_noalloc");
+    assert_true(file.ok());
+    const char* path = file.path();
     HandConfig dc;
     dc.can_log_path = path;
     Rig r({}, dc);
@@ -77,7 +77,6 @@ static void hot_path_does_not_allocate(void**) {
     assert_true(r.driver.counters().rx_unknown_node > 300);
     assert_true(r.driver.counters().ticks >= 2999);
     r.driver.flush_log();
-    ::unlink(path);
 }
 
 int main() {

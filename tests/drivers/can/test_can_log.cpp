@@ -9,6 +9,7 @@
 #include "drivers/can/emu_port.hpp"
 #include "drivers/can/replay.hpp"
 #include "tests/support/cmocka.hpp"
+#include "tests/support/temp_file.hpp"
 
 using namespace teleop;
 using namespace teleop::can;
@@ -102,9 +103,10 @@ static void parse_candump_lines(void**) {
 }
 
 static void writer_ring(void**) {
-    char path[] = "/tmp/test_can_log_XXXXXX";
-    const int fd = ::mkstemp(path);
-    assert_true(fd >= 0);
+    test::TempFile file("test_can_log");
+    assert_true(file.ok());
+    const char* path = file.path();
+    const int fd = file.release_fd();
     {
         LogWriter w(fd, "can0", 256);  // small ring: overflow is counted, never blocks
         for (int i = 0; i < 20; ++i) w.append(mk(0x405, {0x30}), i * rt::kMillisecond);
@@ -125,7 +127,6 @@ static void writer_ring(void**) {
         ++n;
     }
     std::fclose(in);
-    ::unlink(path);
     assert_true(n >= 6);
     std::string err;
     assert_null(LogWriter::open("/nonexistent-dir/x.log", "can0", &err).get());

@@ -12,14 +12,16 @@
 
 #include "drivers/can/can_log.hpp"
 #include "tests/support/cmocka.hpp"
+#include "tests/support/temp_file.hpp"
 
 using namespace teleop;
 using namespace teleop::can;
 
 static void producer_and_flusher(void**) {
-    char path[] = "/tmp/test_can_log_mt_XXXXXX";
-    const int fd = ::mkstemp(path);
-    assert_true(fd >= 0);
+    test::TempFile file("test_can_log_mt");
+    assert_true(file.ok());
+    const char* path = file.path();
+    const int fd = file.release_fd();
     constexpr int kFrames = 100000;
     std::uint64_t lines = 0, dropped = 0;
     {
@@ -58,7 +60,6 @@ static void producer_and_flusher(void**) {
         last = e.t;
         ++n;
     }
-    ::unlink(path);
     print_message("%llu lines written, %llu dropped\n", static_cast<unsigned long long>(n),
                   static_cast<unsigned long long>(dropped));
     assert_int_equal(n, lines);
