@@ -32,12 +32,29 @@ usb::Status Ftdi::set_baud_divisor(std::uint16_t divisor, rt::Nanos deadline) no
     return control(kSetBaudRate, divisor, deadline);
 }
 
+namespace {
+
+// One vendor request of a mode change, named for the error message.
+struct Op {
+    std::uint8_t request;
+    std::uint16_t value;
+    const char* name;
+};
+
+// Runs a mode change's requests in order; `step` names the one that failed.
+template <std::size_t N>
+usb::Status run(Ftdi& chip, const Op (&ops)[N], rt::Nanos deadline, const char*& step) noexcept {
+    for (const Op& op : ops) {
+        step = op.name;
+        const usb::Status s = chip.control(op.request, op.value, deadline);
+        if (s != usb::Status::ok) return s;
+    }
+    return usb::Status::ok;
+}
+
+}  // namespace
+
 usb::Status Ftdi::enter_boot_mode(rt::Nanos deadline, const char*& step) noexcept {
-    struct Op {
-        std::uint8_t request;
-        std::uint16_t value;
-        const char* name;
-    };
     // 16 ms latency: "otherwise firmware checks tend to always fail" (libnifalcon).
     static constexpr Op kOps[] = {
         {kReset, kPurgeRx, "purge RX"},
@@ -50,20 +67,10 @@ usb::Status Ftdi::enter_boot_mode(rt::Nanos deadline, const char*& step) noexcep
         {kModemCtrl, dtr(false), "DTR low"},
         {kModemCtrl, dtr(true), "DTR high"},
     };
-    for (const Op& op : kOps) {
-        step = op.name;
-        const usb::Status s = control(op.request, op.value, deadline);
-        if (s != usb::Status::ok) return s;
-    }
-    return usb::Status::ok;
+    return run(*this, kOps, deadline, step);
 }
 
 usb::Status Ftdi::enter_normal_mode(rt::Nanos deadline, const char*& step) noexcept {
-    struct Op {
-        std::uint8_t request;
-        std::uint16_t value;
-        const char* name;
-    };
     // 1 ms latency: with the default 16 ms the chip holds replies back ("massive slowness").
     static constexpr Op kOps[] = {
         {kSetLatencyTimer, 1, "latency timer 1 ms"},
@@ -71,12 +78,7 @@ usb::Status Ftdi::enter_normal_mode(rt::Nanos deadline, const char*& step) noexc
         {kReset, kPurgeRx, "purge RX"},
         {kReset, kPurgeTx, "purge TX"},
     };
-    for (const Op& op : kOps) {
-        step = op.name;
-        const usb::Status s = control(op.request, op.value, deadline);
-        if (s != usb::Status::ok) return s;
-    }
-    return usb::Status::ok;
+    return run(*this, kOps, deadline, step);
 }
 
 usb::Status Ftdi::write(const std::uint8_t* data, std::size_t n, rt::Nanos deadline) noexcept {
