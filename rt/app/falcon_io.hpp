@@ -24,6 +24,9 @@ public:
 
     void step(rt::Nanos now) noexcept override;
     const FalconIoCounters& counters() const noexcept { return counters_; }
+    // The newest force command from the control loop, the one this tick handed to the driver
+    // (unless the timeout zeroed it): where a haptic-delay probe sees the force leave.
+    const ForceCommand& force() const noexcept { return force_; }
 
 private:
     falcon::FalconDriver& driver_;

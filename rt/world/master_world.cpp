@@ -50,7 +50,7 @@ void MasterWorld::operate() noexcept {
     // the force on the hand against +z: the Falcon pushes back on a squeeze along -z
     const GripFeel grip{device_.true_position().z(), -device_.applied_force().z()};
     const OperatorAction a = operator_->tick(v, grip);
-    device_.set_hand_reference(falcon::Vec3(a.reference[0], a.reference[1], a.reference[2]));
+    device_.set_hand_reference(falcon::Vec3(a.reference[0], a.reference[1], a.reference[2]) + displacement_);
     device_.set_buttons(a.buttons);
     // the station's commands, in order (mapping before kp: kp is refused under the variable mapping)
     if (a.set_mapping)

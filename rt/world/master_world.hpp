@@ -47,6 +47,9 @@ public:
     // For teleopd's main thread, while the loops run.
     bool script_done() const noexcept { return script_done_.load(std::memory_order_relaxed); }
     std::uint64_t commands_dropped() const noexcept { return commands_dropped_; }
+    // A probe's step of the grip (rt/world/haptic_delay.hpp): from the next tick on the
+    // operator's hand sits `d` away from where the operator puts it.
+    void displace_hand(const falcon::Vec3& d) noexcept { displacement_ = d; }
 
 private:
     explicit MasterWorld(const falcon_emu::EmulatorConfig& cfg) : device_(cfg), opener_(device_) {}
@@ -61,6 +64,7 @@ private:
     app::MasterViewRing* view_ = nullptr;
     app::CommandInbox* inbox_ = nullptr;
     std::uint64_t commands_dropped_ = 0;
+    falcon::Vec3 displacement_{0, 0, 0};
     std::atomic<bool> script_done_{false};
 };
 

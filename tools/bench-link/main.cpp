@@ -18,6 +18,7 @@
 #include "ipc/link/auth.hpp"
 #include "tools/bench-link/app_ticks.hpp"
 #include "tools/bench-link/flood.hpp"
+#include "tools/bench-link/haptic.hpp"
 #include "ipc/link/endpoint.hpp"
 #include "ipc/link/replay.hpp"
 #include "ipc/link/udp.hpp"
@@ -199,8 +200,11 @@ void endpoint_steps(const Key& key, int ticks, double* master_us, double* slave_
 int main(int argc, char** argv) {
     if (teleop::answered_help_or_version(argc, argv, "bench-link",
                                          "usage: bench-link [RUNS [ROUND_TRIPS]]   the link's cost and RTT over loopback\n"
-                                         "       bench-link --flood [SECONDS]       a forged-packet flood against one endpoint\n"))
+                                         "       bench-link --flood [SECONDS]       a forged-packet flood against one endpoint\n"
+                                         "       bench-link --haptic [SEED]         only the haptic delay in lockstep\n"))
         return 0;
+    if (argc > 1 && std::string(argv[1]) == "--haptic")  // [SEED]: the lockstep runner's
+        return teleop::bench::print_haptic_delay_lockstep(argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 42) ? 0 : 1;
     if (argc > 1 && std::string(argv[1]) == "--flood") {
         std::string e;
         if (!crypto_ready(&e)) return 1;
@@ -277,5 +281,6 @@ int main(int argc, char** argv) {
     std::printf("product_tick_cpu_us_p99_max: %.2f\n", worst_p99);
     std::printf("product_tick_p99_max_loop: %s\n", worst_name.c_str());
     std::printf("lockstep_speedup: %.1f\n", at.lockstep_speedup);
-    return bad == 0 ? 0 : 1;
+    const bool haptic = teleop::bench::print_haptic_delay_lockstep();
+    return bad == 0 && haptic ? 0 : 1;
 }
