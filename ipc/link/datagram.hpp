@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <string>
 
+#include "rt/time.hpp"
+
 namespace teleop::link {
 
 // IPv4 address and port in host byte order.
@@ -33,6 +35,13 @@ public:
     // from that address only, if it can do so more cheaply than the endpoint's own source check
     // (a UDP socket connect()s). Default: nothing; the endpoint checks the source of each anyway.
     virtual void lock_to_peer(const PeerAddr&) noexcept {}
+    // The link's timestamps (issue 16 §2: send times, echoes and hold times, docs/protocol.md),
+    // in the backend's own clock. stamp(): now, read just before a send. arrival_stamp(): when
+    // the datagram the last recv() returned arrived (a UDP socket's kernel receive time), not when
+    // the loop polled it. Default: the loop's time passed in (a backend without a clock of its
+    // own; the round trip then counts loop cycles).
+    virtual rt::Nanos stamp(rt::Nanos loop_now) noexcept { return loop_now; }
+    virtual rt::Nanos arrival_stamp(rt::Nanos loop_now) noexcept { return loop_now; }
 };
 
 }  // namespace teleop::link

@@ -74,6 +74,7 @@ const SafetyDecision& Endpoint::poll(rt::Nanos now) noexcept {
             bump(counters_.recv_errors);
             break;
         }
+        rx_stamp_ = io_.arrival_stamp(now);
         handle(rx_.data(), len, from, now);
     }
     if (established()) {
@@ -160,12 +161,18 @@ void Endpoint::handle_data(rt::Nanos now) noexcept {
     if (highest != 0 && seq > highest + 1) supervision_.on_sequence_gap(seq - highest - 1);
     if (in_.header.echo_seq != 0 && in_.header.echo_seq > last_rtt_echo_ && in_.header.echo_seq <= tx_seq_) {
         last_rtt_echo_ = in_.header.echo_seq;
-        const rt::Nanos rtt = now - in_.header.echo_time - in_.header.echo_hold;
-        if (rtt >= 0) supervision_.on_rtt(rtt);
+        // NTP's four times: T1 our send (echoed), T2 = T3 - hold its arrival there, T3 its send
+        // (this packet's), T4 this arrival; the network's round trip and the peer clock's offset
+        const rt::Nanos t1 = in_.header.echo_time, t3 = in_.header.send_time, t4 = rx_stamp_;
+        const rt::Nanos rtt = t4 - t1 - in_.header.echo_hold;
+        if (rtt >= 0) {
+            supervision_.on_rtt(rtt);
+            peer_offset_ = ((t3 - in_.header.echo_hold - t1) + (t3 - t4)) / 2;
+        }
     }
     echo_seq_ = seq;
     echo_time_ = in_.header.send_time;
-    echo_arrival_ = now;
+    echo_arrival_ = rx_stamp_;
     if (config_.role == Role::kSlave) peer_.command = in_.command;
     else peer_.report = in_.report;
     fresh_this_cycle_ = true;
@@ -180,7 +187,7 @@ void Endpoint::fill_header(Kind kind, std::uint64_t seq, rt::Nanos now) noexcept
     h.kind = kind;
     h.role = config_.role;
     h.seq = seq;
-    h.send_time = now;
+    h.send_time = io_.stamp(now);  // just before the send (transmit), in the backend's clock
 }
 
 void Endpoint::transmit() noexcept {
@@ -196,7 +203,7 @@ void Endpoint::send_data(rt::Nanos now) noexcept {
     if (echo_seq_ != 0) {
         out_.header.echo_seq = echo_seq_;
         out_.header.echo_time = echo_time_;
-        out_.header.echo_hold = std::max<rt::Nanos>(now - echo_arrival_, 0);
+        out_.header.echo_hold = std::max<rt::Nanos>(out_.header.send_time - echo_arrival_, 0);
     }
     transmit();
 }

@@ -64,6 +64,9 @@ public:
     std::uint64_t session_id() const noexcept { return established() ? session_id_ : 0; }  // on the wire anyway
     const SafetyDecision& decision() const noexcept { return decision_; }
     const Supervision& supervision() const noexcept { return supervision_; }
+    // The peer's clock minus ours [ns], NTP style from the last round trip (symmetric paths assumed:
+    // each one-way delay is the round trip's half); 0 before one.
+    rt::Nanos peer_clock_offset() const noexcept { return peer_offset_; }
     const LinkCounters& counters() const noexcept { return counters_; }
     const EndpointConfig& config() const noexcept { return config_; }
 
@@ -116,8 +119,10 @@ private:
 
     // What we echo back for the peer's round-trip measurement.
     std::uint64_t echo_seq_ = 0;
-    rt::Nanos echo_time_ = 0, echo_arrival_ = 0;
+    rt::Nanos echo_time_ = 0, echo_arrival_ = 0;  // the peer's send time; its arrival (our stamp)
     std::uint64_t last_rtt_echo_ = 0;
+    rt::Nanos rx_stamp_ = 0;    // the arrival stamp of the datagram being handled (Datagram::arrival_stamp)
+    rt::Nanos peer_offset_ = 0;  // the peer's clock minus ours, from the last round trip (NTP's theta)
 
     ReplayWindow replay_;
     Supervision supervision_;

@@ -34,7 +34,7 @@ void Endpoint::handle_hello(const Packet& pk, rt::Nanos now) noexcept {
     }
     slot->hello_seq = pk.header.seq;
     slot->hello_time = pk.header.send_time;
-    slot->hello_arrival = now;
+    slot->hello_arrival = rx_stamp_;
     send_ack(now, *slot);
 }
 
@@ -49,7 +49,7 @@ void Endpoint::handle_ack(const Packet& pk, rt::Nanos now) noexcept {
     confirmed_ = true;
     ++epoch_;
     bump(counters_.sessions);
-    const rt::Nanos rtt = now - pk.header.echo_time - pk.header.echo_hold;
+    const rt::Nanos rtt = rx_stamp_ - pk.header.echo_time - pk.header.echo_hold;
     if (pk.header.echo_seq == hello_seq_ && rtt >= 0) supervision_.on_rtt(rtt);
 }
 
@@ -98,7 +98,7 @@ void Endpoint::send_ack(rt::Nanos now, const Pending& p) noexcept {
     fill_header(Kind::kHelloAck, 1, now);
     out_.header.echo_seq = p.hello_seq;
     out_.header.echo_time = p.hello_time;
-    out_.header.echo_hold = std::max<rt::Nanos>(now - p.hello_arrival, 0);
+    out_.header.echo_hold = std::max<rt::Nanos>(out_.header.send_time - p.hello_arrival, 0);
     out_.ack.initiator = p.initiator;
     out_.ack.responder = p.responder;
     transmit();

@@ -81,7 +81,7 @@ IoStatus MemoryLink::send_from(bool from_a, const std::uint8_t* data, std::size_
 }
 
 IoStatus MemoryLink::recv_at(bool at_b, std::uint8_t* buf, std::size_t cap, std::size_t* len,
-                             PeerAddr* from) noexcept {
+                             PeerAddr* from, rt::Nanos* arrival) noexcept {
     // Only [0, used_end_) can hold datagrams (enqueue takes the first free slot): the scan stays
     // as short as what is in flight, not the whole 1024-slot queue on every poll.
     Slot* best = nullptr;
@@ -94,6 +94,7 @@ IoStatus MemoryLink::recv_at(bool at_b, std::uint8_t* buf, std::size_t cap, std:
     std::memcpy(buf, best->data, best->len < cap ? best->len : cap);
     *len = best->len;
     *from = best->from;
+    *arrival = best->at;
     best->used = false;
     while (used_end_ > 0 && !slots_[used_end_ - 1].used) --used_end_;
     ++dir_[at_b ? 0 : 1].stats.delivered;
@@ -105,7 +106,7 @@ IoStatus MemoryLink::End::send(const std::uint8_t* data, std::size_t len) noexce
 }
 
 IoStatus MemoryLink::End::recv(std::uint8_t* buf, std::size_t cap, std::size_t* len, PeerAddr* from) noexcept {
-    return link_.recv_at(!is_a_, buf, cap, len, from);
+    return link_.recv_at(!is_a_, buf, cap, len, from, &arrival_);
 }
 
 }  // namespace teleop::link

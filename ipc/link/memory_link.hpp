@@ -71,10 +71,13 @@ private:
         End(MemoryLink& link, bool is_a) : link_(link), is_a_(is_a) {}
         IoStatus send(const std::uint8_t* data, std::size_t len) noexcept override;
         IoStatus recv(std::uint8_t* buf, std::size_t cap, std::size_t* len, PeerAddr* from) noexcept override;
+        // Virtual time: a datagram arrived at its delivery time, not at the poll that took it.
+        rt::Nanos arrival_stamp(rt::Nanos) noexcept override { return arrival_; }
 
     private:
         MemoryLink& link_;
         bool is_a_;
+        rt::Nanos arrival_ = 0;
     };
 
     double uniform() noexcept;
@@ -82,7 +85,8 @@ private:
     bool enqueue(bool to_b, const std::uint8_t* data, std::size_t len, const PeerAddr& from,
                  rt::Nanos at, Direction* dir) noexcept;
     IoStatus send_from(bool from_a, const std::uint8_t* data, std::size_t len) noexcept;
-    IoStatus recv_at(bool at_b, std::uint8_t* buf, std::size_t cap, std::size_t* len, PeerAddr* from) noexcept;
+    IoStatus recv_at(bool at_b, std::uint8_t* buf, std::size_t cap, std::size_t* len, PeerAddr* from,
+                     rt::Nanos* arrival) noexcept;
 
     std::mt19937_64 rng_;
     PeerAddr addr_[2];

@@ -7,6 +7,7 @@
 #include <netinet/in.h>
 #include <netinet/ip.h>
 #include <sys/socket.h>
+#include <ctime>
 #include <unistd.h>
 
 namespace teleop::link {
@@ -55,6 +56,8 @@ bool UdpDatagram::open(const PeerAddr& local, const PeerAddr& peer, std::string*
     // Control traffic first in the host's queues; failure is harmless (needs no privilege for <= 6).
     int prio = 6;
     (void)::setsockopt(fd_, SOL_SOCKET, SO_PRIORITY, &prio, sizeof prio);
+    const int on = 1;  // kernel receive timestamps (without them the arrival is the poll's time)
+    (void)::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on);
     int tos = IPTOS_LOWDELAY;
     (void)::setsockopt(fd_, IPPROTO_IP, IP_TOS, &tos, sizeof tos);
     // Room for bursts: 1 MiB is ~6000 packets, 6 s of the peer's traffic. SO_RCVBUFFORCE goes past
@@ -102,12 +105,26 @@ IoStatus UdpDatagram::recv(std::uint8_t* buf, std::size_t cap, std::size_t* len,
                            PeerAddr* from) noexcept {
     for (;;) {
         sockaddr_in s{};
-        socklen_t sl = sizeof s;
-        const ssize_t n = ::recvfrom(fd_, buf, cap, MSG_DONTWAIT | MSG_TRUNC,
-                                     reinterpret_cast<sockaddr*>(&s), &sl);
+        iovec iov{buf, cap};
+        alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
+        msghdr m{};
+        m.msg_name = &s;
+        m.msg_namelen = sizeof s;
+        m.msg_iov = &iov;
+        m.msg_iovlen = 1;
+        m.msg_control = control;
+        m.msg_controllen = sizeof control;
+        const ssize_t n = ::recvmsg(fd_, &m, MSG_DONTWAIT | MSG_TRUNC);
         if (n >= 0) {
             *len = static_cast<std::size_t>(n);
             *from = PeerAddr{ntohl(s.sin_addr.s_addr), ntohs(s.sin_port)};
+            arrival_ = 0;
+            for (cmsghdr* c = CMSG_FIRSTHDR(&m); c != nullptr; c = CMSG_NXTHDR(&m, c)) {
+                if (c->cmsg_level != SOL_SOCKET || c->cmsg_type != SCM_TIMESTAMPNS) continue;
+                timespec ts{};
+                std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+                arrival_ = static_cast<rt::Nanos>(ts.tv_sec) * rt::kSecond + ts.tv_nsec;
+            }
             return IoStatus::kOk;
         }
         if (errno == EINTR) continue;
@@ -115,6 +132,12 @@ IoStatus UdpDatagram::recv(std::uint8_t* buf, std::size_t cap, std::size_t* len,
         if (errno == ECONNREFUSED) continue;  // ICMP from an earlier send; not a datagram
         return IoStatus::kError;
     }
+}
+
+rt::Nanos UdpDatagram::stamp(rt::Nanos) noexcept {
+    timespec ts{};
+    clock_gettime(CLOCK_REALTIME, &ts);
+    return static_cast<rt::Nanos>(ts.tv_sec) * rt::kSecond + ts.tv_nsec;
 }
 
 }  // namespace teleop::link

@@ -29,6 +29,10 @@ public:
     IoStatus send(const std::uint8_t* data, std::size_t len) noexcept override;
     IoStatus recv(std::uint8_t* buf, std::size_t cap, std::size_t* len, PeerAddr* from) noexcept override;
     void lock_to_peer(const PeerAddr& peer) noexcept override;
+    // CLOCK_REALTIME, the clock of the kernel's receive timestamps (SO_TIMESTAMPNS): a datagram's
+    // arrival is when the kernel took it, however long it then waited for the loop's poll.
+    rt::Nanos stamp(rt::Nanos loop_now) noexcept override;
+    rt::Nanos arrival_stamp(rt::Nanos loop_now) noexcept override { return arrival_ > 0 ? arrival_ : loop_now; }
     bool locked() const noexcept { return locked_; }
     int receive_buffer() const noexcept { return rcvbuf_; }  // bytes, as the kernel granted
     void set_peer(const PeerAddr& peer) noexcept { peer_ = peer; }
@@ -37,6 +41,7 @@ private:
     int fd_ = -1;
     int rcvbuf_ = 0;
     bool locked_ = false;
+    rt::Nanos arrival_ = 0;  // the last datagram's kernel receive time; 0: none given
     PeerAddr local_, peer_;
 };
 

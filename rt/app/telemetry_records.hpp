@@ -84,7 +84,9 @@
     F(std::uint64_t, sessions, c.sessions.load(std::memory_order_relaxed), "", "sessions established")         \
     F(std::uint64_t, losses, c.losses.load(std::memory_order_relaxed), "", "times the link was lost")          \
     F(std::uint64_t, missed_cycles, s.missed_cycles(), "", "cycles without a fresh packet")                    \
-    F(std::uint64_t, session_id, e.session_id(), "", "the session's id, the same on both boxes (0: none); recordings carry it")
+    F(std::uint64_t, session_id, e.session_id(), "", "the session's id, the same on both boxes (0: none); recordings carry it") \
+    F(double, rtt_p50_us, 1e-3 * static_cast<double>(s.rtt().quantile(0.5)), "us", "median network round trip (10 us bins)") \
+    F(double, peer_offset_us, 1e-3 * static_cast<double>(e.peer_clock_offset()), "us", "the peer's clock minus ours (NTP style, last round trip)")
 
 // Index i is the i-th loop the box hands its runner (docs/teleopd.md's loop table, in order).
 // Published by teleopd's Chores::publish_loops(now): loop(i) the i-th loop's counters.

@@ -19,6 +19,7 @@
 #include "tools/bench-link/app_ticks.hpp"
 #include "tools/bench-link/flood.hpp"
 #include "tools/bench-link/haptic.hpp"
+#include "tools/bench-link/in_system_rtt.hpp"
 #include "ipc/link/endpoint.hpp"
 #include "ipc/link/replay.hpp"
 #include "ipc/link/udp.hpp"
@@ -254,6 +255,19 @@ int main(int argc, char** argv) {
     std::printf("link_slave_step_us: %.3f\n", median(step_s));
     std::printf("link_rejected_packets: %llu\n", static_cast<unsigned long long>(bad));
     std::printf("udp_rtt_ratio_vs_raw: %.3f\n", raw_rtt > 0 ? link_rtt / raw_rtt : 0.0);
+    // §2: the round trip the running system measures (timestamped, NTP style), both link loops
+    // at 1 kHz on their own threads, against the bare ping-pong above, in the same run
+    std::vector<double> in_sys;
+    if (!teleop::bench::in_system_rtt(key, 3000, &in_sys, &err)) {
+        std::fprintf(stderr, "bench-link: %s\n", err.c_str());
+        return 1;
+    }
+    const double in_sys_p50 = percentile(in_sys, 0.5);
+    std::printf("link_rtt_in_system_samples: %zu\n", in_sys.size());
+    std::printf("link_rtt_in_system_us_p50: %.2f\n", in_sys_p50);
+    std::printf("link_rtt_in_system_us_p99: %.2f\n", percentile(in_sys, 0.99));
+    std::printf("link_rtt_in_system_us_max: %.2f\n", percentile(in_sys, 1.0));
+    std::printf("link_rtt_in_system_ratio_vs_raw: %.3f\n", raw_rtt > 0 ? in_sys_p50 / raw_rtt : 0.0);
     std::printf("app_ticks: %zu\n", at.master_us.size());
     std::printf("master_tick_cpu_us: %.2f\n", median(at.master_us));
     std::printf("master_tick_p99_us: %.2f\n", percentile(at.master_us, 0.99));

@@ -36,6 +36,8 @@ public:
         return inner_.recv(b, c, n, f);
     }
     void lock_to_peer(const PeerAddr& p) noexcept override { inner_.lock_to_peer(p); }
+    rt::Nanos stamp(rt::Nanos now) noexcept override { return inner_.stamp(now); }
+    rt::Nanos arrival_stamp(rt::Nanos now) noexcept override { return inner_.arrival_stamp(now); }
     std::vector<Bytes> sent;
     bool recording = true;
 

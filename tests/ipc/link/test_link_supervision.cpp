@@ -84,6 +84,27 @@ static void rtt_measured_through_the_link(void**) {
     assert_true(r.master.supervision().missed_cycles() > 0);
 }
 
+// The round trip is the datagrams', not the loops': 1.5 ms each way with 1 ms ticks is 3 ms (the
+// slave held each command 0.5 ms, from its arrival to its next tick's send), where counting the
+// loops' ticks gave 4 ms; the peer's clock (the same virtual clock) is 0 ahead.
+static void rtt_is_the_network_round_trip(void**) {
+    Rig r;
+    LinkFaults d;
+    d.delay = 1500 * kMicrosecond;
+    r.link.set_faults_a_to_b(d);
+    r.link.set_faults_b_to_a(d);
+    r.run(200);
+    const RttStats& m = r.master.supervision().rtt();
+    const RttStats& s = r.slave.supervision().rtt();
+    assert_true(m.count() > 180 && s.count() > 180);
+    assert_int_equal(m.min(), 3 * kMillisecond);
+    assert_int_equal(m.max(), 3 * kMillisecond);
+    assert_int_equal(s.min(), 3 * kMillisecond);
+    assert_int_equal(s.max(), 3 * kMillisecond);
+    assert_int_equal(r.master.peer_clock_offset(), 0);
+    assert_int_equal(r.slave.peer_clock_offset(), 0);
+}
+
 static void loss_statistics_through_the_link(void**) {
     Rig r(11);
     r.run(20);
@@ -166,6 +187,7 @@ int main() {
         cmocka_unit_test(lost_after_consecutive_misses),
         cmocka_unit_test(rtt_statistics),
         cmocka_unit_test(rtt_measured_through_the_link),
+        cmocka_unit_test(rtt_is_the_network_round_trip),
         cmocka_unit_test(loss_statistics_through_the_link),
         cmocka_unit_test(gate_state_machine),
         cmocka_unit_test(force_ramps_down_and_up),
