@@ -81,9 +81,11 @@ void Box::print_summary(std::FILE* out) const {
                  ", packets missing %" PRIu64 ", dropped %" PRIu64 "\n",
                  link::to_string(e.decision().state), c.sessions.load(), c.losses.load(), rate,
                  s.missed_cycles(), s.packets_missing(), c.total_drops());
-    std::fprintf(out, "link rtt: n %" PRIu64 ", min %.1f us, mean %.1f us, p99 %.1f us, max %.1f us\n", s.rtt().count(),
-                 1e-3 * static_cast<double>(s.rtt().min()), 1e-3 * static_cast<double>(s.rtt().mean()),
-                 1e-3 * static_cast<double>(s.rtt().quantile(0.99)), 1e-3 * static_cast<double>(s.rtt().max()));
+    // the network's round trip, timestamped at the datagrams (docs/protocol.md), and the peer's clock
+    std::fprintf(out, "link rtt: n %" PRIu64 ", min %.1f us, mean %.1f us, p50 %.0f us, p99 %.1f us, max %.1f us, peer clock %+.1f us\n",
+                 s.rtt().count(), 1e-3 * static_cast<double>(s.rtt().min()), 1e-3 * static_cast<double>(s.rtt().mean()),
+                 1e-3 * static_cast<double>(s.rtt().quantile(0.5)), 1e-3 * static_cast<double>(s.rtt().quantile(0.99)),
+                 1e-3 * static_cast<double>(s.rtt().max()), 1e-3 * static_cast<double>(e.peer_clock_offset()));
     for (std::size_t r = 0; r < link::kDropReasons; ++r) {
         const std::uint64_t n = c.drops(static_cast<link::DropReason>(r));
         if (n) std::fprintf(out, "link drops: %s %" PRIu64 "\n", link::to_string(static_cast<link::DropReason>(r)), n);
