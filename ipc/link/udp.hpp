@@ -32,7 +32,8 @@ public:
     // CLOCK_REALTIME, the clock of the kernel's receive timestamps (SO_TIMESTAMPNS): a datagram's
     // arrival is when the kernel took it, however long it then waited for the loop's poll.
     rt::Nanos stamp(rt::Nanos loop_now) noexcept override;
-    rt::Nanos arrival_stamp(rt::Nanos loop_now) noexcept override { return arrival_ > 0 ? arrival_ : loop_now; }
+    // Without a kernel timestamp: the clock at the receive, in the same clock as the sends.
+    rt::Nanos arrival_stamp(rt::Nanos loop_now) noexcept override { return arrival_ > 0 ? arrival_ : stamp(loop_now); }
     bool locked() const noexcept { return locked_; }
     int receive_buffer() const noexcept { return rcvbuf_; }  // bytes, as the kernel granted
     void set_peer(const PeerAddr& peer) noexcept { peer_ = peer; }
