@@ -145,7 +145,7 @@ int main(int argc, char** argv) {
                 ", longest run of missed cycles %u\n",
                 cycles, missed, cycles ? 100.0 * static_cast<double>(missed) / static_cast<double>(cycles) : 0.0,
                 e.supervision().packets_missing(), e.counters().total_drops(), worst_run);
-    std::printf("rtt us: n %" PRIu64 ", p50 %.0f, p99 %.0f, max %.0f (cycle resolution: the peer answers on its next 1 ms tick)\n",
+    std::printf("rtt us: n %" PRIu64 ", p50 %.0f, p99 %.0f, max %.0f (the network's, timestamped at the datagrams)\n",
                 rtt.count(), us(rtt.quantile(0.5)), us(rtt.quantile(0.99)), us(rtt.max()));
     std::printf("success rate over 100-cycle windows: worst %.2f, mean %.3f (%" PRIu64 " windows)\n", w.worst,
                 w.windows ? w.sum / static_cast<double>(w.windows) : 0.0, w.windows);
