@@ -129,7 +129,7 @@ static void the_layouts_stay(void**) {
     assert_int_equal(offsetof(app::SlaveSample, guard_rejected), 160);
     assert_int_equal(sizeof(app::MasterSample), 136);
     assert_int_equal(offsetof(app::MasterSample, grip_x), 16);
-    assert_int_equal(sizeof(app::LinkSample), 120);  // + session_id (issue 13: recordings line up)
+    assert_int_equal(sizeof(app::LinkSample), 136);  // + session_id (issue 13), rtt_p50_us, peer_offset_us (issue 16)
     assert_int_equal(offsetof(app::LinkSample, success_rate), 16);
     assert_int_equal(sizeof(app::LoopsSample), 136);
     assert_int_equal(offsetof(app::LoopsSample, overruns), 104);
