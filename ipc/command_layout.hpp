@@ -31,7 +31,7 @@ inline constexpr std::uint32_t kKinds = 7;
 // Why a command was refused (0: accepted). Text: reason_text() in command_ring.hpp.
 enum class Reason : std::uint8_t {
     accepted = 0,
-    malformed = 1,      // the record's check word or sequence number is wrong (torn or garbage)
+    malformed = 1,      // the record's check word or sequence number is wrong, or its object name unterminated
     unknown_kind = 2,   // a kind this box does not know (a newer client?)
     out_of_range = 3,   // k_p outside the config's [kp_min, kp_max], or a mapping other than 0/1
     wrong_state = 4,    // e.g. k_p under the variable mapping, pre-contact while one runs / link down

@@ -165,13 +165,15 @@ CommandRing::Poll CommandRing::poll(CommandRecord& out) noexcept {
     std::memcpy(&out, slot(base_, tail_), sizeof out);
     tail_ = expected;
     store_release(tail_word(base_), tail_);
-    if (out.seq != expected || out.check != record_check(out)) {
+    // An object name without its NUL is refused, not cut: the writer never publishes one (submit
+    // cuts at 31 bytes), and terminating it here would hand the handler a record other than the
+    // one its check word covers (fuzz_command's regression_unterminated_object.bin).
+    if (out.seq != expected || out.check != record_check(out) || out.object[kObjectNameBytes - 1] != '\0') {
         ++malformed_;
         out = CommandRecord{};
         out.seq = expected;
         return Poll::malformed;
     }
-    out.object[kObjectNameBytes - 1] = '\0';
     return Poll::record;
 }
 

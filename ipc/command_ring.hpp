@@ -46,8 +46,9 @@ public:
     ~CommandRing();  // removes the file if the path still names ours
 
     enum class Poll { empty, record, malformed };
-    // Takes the oldest record, if any. record: `out` is valid. malformed: the record (or the
-    // writer's head) was garbage; out.seq is the number its writer waits for, the rest zero.
+    // Takes the oldest record, if any. record: `out` is valid (its check word covers exactly these
+    // bytes, its object name is terminated). malformed: the record (or the writer's head) was
+    // garbage; out.seq is the number its writer waits for, the rest zero.
     // Wait-free, no system call.
     Poll poll(command::CommandRecord& out) noexcept;
 

@@ -205,6 +205,42 @@ static void torn_and_garbage_records_are_refused_and_counted(void**) {
     assert_int_equal(drain.counters().refused, 3);
 }
 
+// fuzz_command's first finding (tests/fuzz/corpus/fuzz_command/regression_unterminated_object.bin): a
+// forged record whose check word is right over an object name filling all 32 bytes. The ring used
+// to cut the name in place after checking, so the handler got a record its check word no longer
+// covered; it is refused as malformed instead, and the channel goes on.
+static void a_record_with_an_unterminated_object_name_is_refused(void**) {
+    const std::string name = unique_name("cmd-name");
+    auto ring = make_ring(name);
+    CommandWriter w = open_writer(name);
+    Recorder h;
+    h.seen.reserve(4);
+    CommandDrain drain(*ring, h, nullptr);
+    RawMap raw(name);
+
+    CommandRecord r{};
+    r.seq = 1;
+    r.kind = static_cast<std::uint32_t>(Kind::object);
+    std::memset(r.object, 'x', kObjectNameBytes);  // no NUL anywhere
+    r.check = record_check(r);
+    raw.slot(0) = r;
+    raw.head() = 1;
+    drain.drain(0);
+    assert_int_equal(h.seen.size(), 0);
+    assert_int_equal(ring->malformed(), 1);
+    assert_int_equal(drain.counters().refused, 1);
+
+    // a 31-byte name, the longest the writer sends, is well-formed; and the ring goes on
+    const std::string longest(kObjectNameBytes - 1, 'y');
+    auto s = w.submit(Kind::object, 0.0, longest + "zzz");  // cut to 31 bytes by the writer
+    assert_true(static_cast<bool>(s));
+    drain.drain(0);
+    assert_int_equal(h.seen.size(), 1);
+    assert_int_equal(h.seen[0].seq, s.value());
+    assert_string_equal(h.seen[0].object, longest.c_str());
+    assert_int_equal(h.seen[0].check, record_check(h.seen[0]));
+}
+
 static void a_second_writer_is_refused_naming_the_holder(void**) {
     const std::string name = unique_name("cmd-lock");
     auto ring = make_ring(name);
@@ -293,6 +329,7 @@ int main() {
         cmocka_unit_test(another_version_or_layout_is_refused_with_its_reason),
         cmocka_unit_test(a_segment_whose_teleopd_died_is_stale_and_replaced),
         cmocka_unit_test(torn_and_garbage_records_are_refused_and_counted),
+        cmocka_unit_test(a_record_with_an_unterminated_object_name_is_refused),
         cmocka_unit_test(a_second_writer_is_refused_naming_the_holder),
         cmocka_unit_test(acks_go_to_telemetry_at_most_four_per_tick_without_allocating),
     };
