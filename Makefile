@@ -280,7 +280,7 @@ install: $(addprefix build/bin/,$(INSTALL_BINS))
 	install -m 0755 tools/deploy/teleop-can-setup $(DESTDIR)$(PREFIX)/sbin/
 	sed 's|@SYSTEMD_LIB@|$(SYSTEMD_LIB)|' tools/deploy/teleop-setup > $(DESTDIR)$(PREFIX)/sbin/teleop-setup && \
 	  chmod 0755 $(DESTDIR)$(PREFIX)/sbin/teleop-setup
-	for u in teleopd-master.service teleopd-slave.service teleop-can@.service; do \
+	for u in teleopd-master.service teleopd-slave@.service teleop-can@.service; do \
 	  sed 's|/usr/local|$(PREFIX)|g' tools/deploy/$$u > $(DESTDIR)/etc/systemd/system/$$u && \
 	  chmod 0644 $(DESTDIR)/etc/systemd/system/$$u; done
 	install -m 0644 $(addprefix tools/deploy/,$(UDEV_RULES)) $(DESTDIR)/etc/udev/rules.d/

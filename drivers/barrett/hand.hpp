@@ -39,6 +39,7 @@ struct HandConfig {
     std::int32_t breakaway_threshold = 9500;  // counts, OWD's
     int miss_limit = 10;                      // consecutive missing replies -> fault
     std::string can_log_path;                 // non-empty: candump -l log of every frame
+    std::string can_log_interface = "can0";   // the interface each log line names (the bus's, for canplayer)
     std::uint64_t can_log_max_bytes = 0;      // > 0: the log rotates at this size (can::LogWriter::rotate_at)
 };
 

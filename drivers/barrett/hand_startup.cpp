@@ -238,7 +238,7 @@ std::string Hand::Impl::run_startup() {
     if (started) return "the hand is already started";
     if (!cfg.can_log_path.empty() && !log) {
         std::string err;
-        log = can::LogWriter::open(cfg.can_log_path, "can0", &err);
+        log = can::LogWriter::open(cfg.can_log_path, cfg.can_log_interface, &err);
         if (!log) return err;
         if (cfg.can_log_max_bytes > 0) log->rotate_at(cfg.can_log_max_bytes, cfg.can_log_path);
         logged = std::make_unique<can::LoggedBus>(raw, *log);

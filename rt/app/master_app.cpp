@@ -1,6 +1,7 @@
 #include "rt/app/master_app.hpp"
 
 #include "drivers/usb/libusb_device.hpp"
+#include "rt/app/loop_names.hpp"
 
 namespace teleop::app {
 
@@ -54,8 +55,8 @@ std::string MasterApp::start() { return driver_->start(); }
 std::vector<rt::StepLoop> MasterApp::loops() {
     const config::RtSettings& r = cfg_.rt;
     return {
-        box_loop(falcon_io_.get(), "falcon-io", r, r.io),
-        box_loop(commanded_.get(), "master-link", r, r.link),
+        box_loop(falcon_io_.get(), kMasterLoops[0], r, r.io),
+        box_loop(commanded_.get(), kMasterLoops[1], r, r.link),
     };
 }
 

@@ -3,6 +3,7 @@
 #include <cstdio>
 
 #include "drivers/can/socketcan.hpp"
+#include "rt/app/loop_names.hpp"
 #include "rt/periodic_runner.hpp"
 
 namespace teleop::app {
@@ -20,6 +21,7 @@ std::unique_ptr<SlaveApp> SlaveApp::create(const config::TeleopConfig& cfg, Slav
 
     barrett::HandConfig hc;
     hc.can_log_path = cfg.can_log_file;
+    if (!cfg.hand.emulated) hc.can_log_interface = cfg.hand.can_interface;  // emulated: candump's usual can0
     hc.probe_timeout = static_cast<rt::Nanos>(cfg.hand_probe_timeout_ms) * rt::kMillisecond;
     hc.can_log_max_bytes = static_cast<std::uint64_t>(cfg.can_log_max_mb) << 20;
     can::Bus* bus = opt.bus;
@@ -51,9 +53,9 @@ std::string SlaveApp::start() { return hand_->start(); }
 std::vector<rt::StepLoop> SlaveApp::loops() {
     const config::RtSettings& r = cfg_.rt;
     return {
-        box_loop(commanded_io_.get(), "hand-io", r, r.io),
-        box_loop(control_.get(), "slave-link", r, r.link),
-        box_loop(estimator_.get(), "estimator", r, r.estimator),
+        box_loop(commanded_io_.get(), kSlaveLoops[0], r, r.io),
+        box_loop(control_.get(), kSlaveLoops[1], r, r.link),
+        box_loop(estimator_.get(), kSlaveLoops[2], r, r.estimator),
     };
 }
 

@@ -15,6 +15,7 @@
 
 #include "ipc/link/auth.hpp"
 #include "ipc/telemetry_writer.hpp"
+#include "rt/app/loop_names.hpp"
 #include "rt/instance_lock.hpp"
 #include "rt/periodic_runner.hpp"
 #include "rt/process.hpp"
@@ -253,8 +254,9 @@ int main(int argc, char** argv) {
 
     if (cfg.role == config::Role::kSlave && !cfg.can_log_file.empty() && cfg.can_log_sessions > 0) {
         std::string removed;
+        const unsigned long number = teleopd::next_session_number(cfg.can_log_file);
         const int n = teleopd::prune_session_logs(cfg.can_log_file, cfg.can_log_sessions, &removed);
-        cfg.can_log_file = teleopd::session_log_path(cfg.can_log_file, std::time(nullptr), ::getpid());
+        cfg.can_log_file = teleopd::session_log_path(cfg.can_log_file, number, std::time(nullptr), ::getpid());
         std::printf("teleopd: CAN log %s (rotates at %u MB; the last %u sessions kept%s%s)\n", cfg.can_log_file.c_str(),
                     cfg.can_log_max_mb, cfg.can_log_sessions, n > 0 ? ", removed " : "", removed.c_str());
     }
@@ -305,7 +307,7 @@ int main(int argc, char** argv) {
     for (std::size_t i = 0; i < runner.size(); ++i)
         supervisor.watch(runner.config(i).name, runner.counters(i), runner.config(i).period);
     rt::LoopConfig sc;
-    sc.name = "supervisor";
+    sc.name = app::kSupervisorLoop;
     sc.period = 10 * rt::kMillisecond;
     sc.priority = lowest > 1 ? lowest - 1 : 0;
     runner.add(supervisor, sc);
@@ -321,11 +323,21 @@ int main(int argc, char** argv) {
     ci.journal = &journal;
     teleopd::Chores chores(ci);
     rt::LoopConfig cc;
-    cc.name = "chores";
+    cc.name = app::kChoresLoop;
     cc.period = teleopd::kChoresPeriod;
     cc.priority = cfg.rt.telemetry.priority;
     cc.cpu = cfg.rt.telemetry.cpu;
     runner.add(chores, cc);
+    // The "loops" channel's index i is named by rt/app/loop_names.hpp for the viewers: a
+    // programming error if the runner's order ever differs from it.
+    for (std::size_t i = 0; i < runner.size(); ++i) {
+        const char* n = app::loop_name(config::to_string(cfg.role), i);
+        if (n == nullptr || runner.config(i).name != n) {
+            std::fprintf(stderr, "teleopd: internal error: loop %zu is %s, rt/app/loop_names.hpp names it %s\n", i,
+                         runner.config(i).name.c_str(), n != nullptr ? n : "nothing");
+            std::abort();
+        }
+    }
 
     if (const std::string e = runner.start(); !e.empty()) {
         std::fprintf(stderr, "teleopd: %s\n", e.c_str());

@@ -16,7 +16,9 @@ PreflightReport::PreflightReport(const config::TeleopConfig& cfg, bool as_unit)
 
 std::string unit_path(const config::TeleopConfig& cfg) {
     const char* dir = std::getenv("TELEOP_UNIT_DIR");  // a staged install (tests/deploy)
-    return std::string(dir ? dir : "/etc/systemd/system") + "/teleopd-" + config::to_string(cfg.role) + ".service";
+    // The slave's is the template teleopd-slave@.service, instantiated with the CAN interface.
+    return std::string(dir ? dir : "/etc/systemd/system") +
+           (cfg.role == config::Role::kMaster ? "/teleopd-master.service" : "/teleopd-slave@.service");
 }
 
 std::string unit_setting(const config::TeleopConfig& cfg, const std::string& key) {

@@ -3,6 +3,7 @@
 // `ip -details link`), and link.bind (an address of this box).
 #include <arpa/inet.h>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <ifaddrs.h>
 #include <netinet/in.h>
@@ -85,6 +86,12 @@ void check_can(PreflightReport& r) {
     const std::string& ifn = r.cfg().hand.can_interface;
     const std::string what = "hand " + ifn;
     const std::string setup = "systemctl start teleop-can@" + ifn + " (teleop-can-setup " + ifn + ")";
+    // Run by teleopd-slave@IFNAME (its Environment=): the unit set up and waits for IFNAME only.
+    if (const char* unit_if = std::getenv("TELEOP_UNIT_CAN_INTERFACE"); unit_if != nullptr && *unit_if != '\0' && ifn != unit_if)
+        return r.line(false, what,
+                      std::string("the unit is teleopd-slave@") + unit_if + ", which sets up and waits for " + unit_if +
+                          ": enable teleopd-slave@" + ifn + " instead, or name " + unit_if + " here",
+                      "devices.hand");
     struct stat st {};
     if (::stat(("/sys/class/net/" + ifn).c_str(), &st) != 0)
         return r.line(false, what, "no such interface; plug the adapter in, load its driver, then " + setup, "devices.hand");

@@ -40,7 +40,8 @@ void check_files(PreflightReport& r);
 // The devices and the network: Falcon or CAN interface, link.bind (preflight_devices.cpp).
 void check_devices(PreflightReport& r);
 
-// The installed unit of the config's role (make install: /etc/systemd/system/teleopd-ROLE.service).
+// The installed unit of the config's role (make install: /etc/systemd/system/teleopd-master.service,
+// teleopd-slave@.service).
 std::string unit_path(const config::TeleopConfig& cfg);
 // One setting of its [Service] section ("" if absent or no such file).
 std::string unit_setting(const config::TeleopConfig& cfg, const std::string& key);

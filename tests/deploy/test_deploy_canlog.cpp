@@ -1,6 +1,8 @@
 // The slave's CAN log as deployed (tools/deploy/slave.toml, docs/deploy.md step 5): one file per
-// session named by its start and pid, the oldest removed so that can.log_sessions remain, each
-// rotated at can.log_max_mb, mode 0640; can.log_sessions = 0 keeps the one appended file.
+// session named by its number in the series, its start and pid, the oldest removed so that
+// can.log_sessions remain (an older teleopd's unnumbered log counts as the oldest), each rotated
+// at can.log_max_mb, mode 0640; can.log_sessions = 0 keeps the one appended file. Sessions started
+// within one second get their own names and order: no test waits for the clock.
 #include <csignal>
 #include <cstring>
 #include <dirent.h>
@@ -51,17 +53,21 @@ void sessions_are_named_and_the_oldest_removed(void**) {
     const std::string can = "log_file = \"logs/can.log\"\nlog_sessions = 2\n";
     ::mkdir((s.dir + "/logs").c_str(), 0750);
     s.write("logs/can-notes.txt", "not a log of the series\n");
+    const std::string legacy = "can-20200101T000000Z-1.log";  // an older teleopd's name
+    s.write("logs/" + legacy, "(0000000000.000000) can0 123#\n");
     std::string first;
     for (int i = 0; i < 3; ++i) {
         const std::string out = run_slave(s, can, "1");
-        if (i == 0) first = files(s.dir + "/logs", "can-2").at(0);
+        if (i == 0) first = files(s.dir + "/logs", "can-000001-").at(0);
+        if (i == 1) assert_non_null(strstr(out.c_str(), ("removed " + legacy).c_str()));
         if (i == 2) assert_non_null(strstr(out.c_str(), ("removed " + first).c_str()));
-        sleep(1);  // the next session starts in a later second: another name
     }
-    const std::vector<std::string> logs = files(s.dir + "/logs", "can-2");
+    const std::vector<std::string> logs = files(s.dir + "/logs", "can-0");
     assert_int_equal(logs.size(), 2);
+    assert_int_equal(files(s.dir + "/logs", "can-000002-").size() + files(s.dir + "/logs", "can-000003-").size(), 2);
+    assert_int_equal(files(s.dir + "/logs", legacy).size(), 0);
     for (const std::string& l : logs) {
-        assert_true(l.size() > 24 && l[12] == 'T' && l[19] == 'Z' && l.substr(l.size() - 4) == ".log");
+        assert_true(l.size() > 31 && l[10] == '-' && l[19] == 'T' && l[26] == 'Z' && l.substr(l.size() - 4) == ".log");
         assert_true(l != first);
         struct stat st {};
         assert_int_equal(stat((s.dir + "/logs/" + l).c_str(), &st), 0);
@@ -74,7 +80,7 @@ void sessions_are_named_and_the_oldest_removed(void**) {
 void a_session_log_rotates_at_its_cap(void**) {
     sys_test::Scratch s;
     run_slave(s, "log_file = \"can.log\"\nlog_sessions = 1\nlog_max_mb = 1\n", "8");
-    std::vector<std::string> logs = files(s.dir, "can-2");
+    std::vector<std::string> logs = files(s.dir, "can-000001-");
     std::printf("%zu files:", logs.size());
     for (const std::string& l : logs) std::printf(" %s", l.c_str());
     std::printf("\n");
@@ -95,7 +101,7 @@ void sessions_zero_keeps_one_appended_file(void**) {
     const std::size_t after_one = s.read("can.log").size();
     run_slave(s, "log_file = \"can.log\"\n", "1");
     assert_true(after_one > 0 && s.read("can.log").size() > after_one);
-    assert_int_equal(files(s.dir, "can-2").size(), 0);
+    assert_int_equal(files(s.dir, "can-0").size(), 0);
 }
 
 }  // namespace

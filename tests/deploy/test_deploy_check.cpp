@@ -1,7 +1,8 @@
 // `teleopd --check` tells the truth about what the rig's service needs (issue 13): the Falcon's
 // firmware (set, visible to the hardened unit, a valid TI boot table; accepted with its size and
-// SHA-256), every line naming the config file and line of its key, `--as-unit` judging the files
-// and limits as the installed unit's user would have them.
+// SHA-256), every line naming the config file and line of its key, the slave unit's instance
+// matching devices.hand, `--as-unit` judging the files and limits as the installed unit's user
+// would have them.
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -99,6 +100,22 @@ void every_line_names_the_file_and_key(void**) {
     assert_non_null(strstr(out.c_str(), "fingerprint "));
 }
 
+// teleopd-slave@IFNAME hands its instance to the pre-flight: a devices.hand naming another
+// interface is a FIX naming both (the unit set up and waits for IFNAME only).
+void slave_unit_instance_must_be_the_configured_interface(void**) {
+    Dir d;
+    const std::string cfg = d.write("slave.toml", "role = \"slave\"\n[devices]\nhand = \"socketcan:vcan7\"\n[link]\n"
+                                                  "peer = \"127.0.0.1\"\nkey_file = \"link.key\"\n[rt]\npolicy = \"best_effort\"\n");
+    std::string l = check_line(cfg, "hand", "TELEOP_UNIT_CAN_INTERFACE=can1 ");
+    assert_true(l.rfind("FIX", 0) == 0);
+    assert_non_null(strstr(l.c_str(), "the unit is teleopd-slave@can1"));
+    assert_non_null(strstr(l.c_str(), "enable teleopd-slave@vcan7"));
+    assert_non_null(strstr(l.c_str(), (cfg + ":3 devices.hand]").c_str()));
+    // the same instance: the interface's own checks (here: there is no vcan7)
+    l = check_line(cfg, "hand", "TELEOP_UNIT_CAN_INTERFACE=vcan7 ");
+    assert_null(strstr(l.c_str(), "the unit is"));
+}
+
 // As root: the files are judged for user teleop, the limits by the unit's settings.
 void as_unit_judges_for_the_unit_user(void**) {
     if (geteuid() != 0 || sh("getent passwd teleop >/dev/null") != 0) skip();
@@ -129,6 +146,7 @@ int main() {
         cmocka_unit_test(firmware_accepted_with_its_size_and_sha256),
         cmocka_unit_test(firmware_missing_invalid_or_hidden_is_a_fix),
         cmocka_unit_test(every_line_names_the_file_and_key),
+        cmocka_unit_test(slave_unit_instance_must_be_the_configured_interface),
         cmocka_unit_test(as_unit_judges_for_the_unit_user),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);

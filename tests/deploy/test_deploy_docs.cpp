@@ -56,7 +56,7 @@ void no_page_cites_outside_the_repository(void**) {
         int line = 0;
         for (std::string l; std::getline(in, l);) {
             ++line;
-            for (const char* outside : {"/work/", "shared/docs", "shared/seed", "shared/DESIGN"})
+            for (const char* outside : {"/work/", "shared/docs", "shared/seed", "shared/DESIGN", "../seed/", "../shared/"})
                 if (path_at(l, outside) != std::string::npos)
                     fail_msg("%s:%d cites a path outside the repository: %s", p.c_str(), line, l.c_str());
         }

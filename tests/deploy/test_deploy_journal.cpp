@@ -1,7 +1,8 @@
 // What the journal shows (docs/deploy.md): the master's pre-contact started / converged, k_p
 // changed, and the key fingerprint at start, as lines of teleopd's own output, from a run of the
 // pair over loopback with the scripted operator of Exp. 2 (one object). The same run's recordings
-// (teleop-telemetry --csv of each box) carry the wall clock and the session id, the same on both.
+// (teleop-telemetry --csv of each box) carry the wall clock and the session id, the same on both;
+// the live view (--watch) names the loops and the pre-contact state instead of showing codes.
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
@@ -40,7 +41,13 @@ void master_journals_the_precontact_and_kp(void**) {
                                                 "--from-oldest"}, s.dir + "/slave.csv", &err);
     tools::Child rec_m = tools::spawn("rec-m", {sys_test::bin("teleop-telemetry"), "--csv", "jr-m-" + tag, "--channel", "master",
                                                 "--from-oldest"}, s.dir + "/master.csv", &err);
+    tools::Child watch_m = tools::spawn("watch-m", {sys_test::bin("teleop-telemetry"), "--watch", "jr-m-" + tag, "--duration",
+                                                    "1.2", "--interval", "400"}, s.dir + "/watch-m.txt", &err);
+    tools::Child watch_s = tools::spawn("watch-s", {sys_test::bin("teleop-telemetry"), "--watch", "jr-s-" + tag, "--duration",
+                                                    "1.2", "--interval", "400"}, s.dir + "/watch-s.txt", &err);
     const bool done = tools::wait_for(master, 60);
+    tools::wait_for(watch_m, 20);
+    tools::wait_for(watch_s, 20);
     tools::signal(slave, SIGTERM);
     const bool stopped = tools::wait_for(slave, 10);
     if (!done) { tools::signal(master, SIGKILL); tools::wait_for(master, 5); }
@@ -54,6 +61,17 @@ void master_journals_the_precontact_and_kp(void**) {
         if (!strstr(ml.c_str(), line)) fail_msg("master log lacks \"%s\"", line);
     assert_non_null(strstr(sl.c_str(), "key fingerprint "));
     assert_null(strstr(ml.c_str(), "pre-contact aborted"));
+
+    // the live view: loops by name (rt/app/loop_names.hpp), the pre-contact state by name
+    const std::string wm = s.read("watch-m.txt"), ws = s.read("watch-s.txt");
+    for (const char* want : {"(falcon-io)", "(master-link)", "(supervisor)", "(chores)"})
+        if (!strstr(wm.c_str(), want)) fail_msg("teleop-telemetry --watch of the master lacks %s:\n%s", want, wm.c_str());
+    for (const char* want : {"(hand-io)", "(slave-link)", "(estimator)", "(supervisor)"})
+        if (!strstr(ws.c_str(), want)) fail_msg("teleop-telemetry --watch of the slave lacks %s:\n%s", want, ws.c_str());
+    const std::size_t pc = wm.find("\n  precontact ");
+    assert_true(pc != std::string::npos);
+    const std::string pc_line = wm.substr(pc + 1, wm.find('\n', pc + 1) - pc - 1);
+    if (pc_line.find('(') == std::string::npos) fail_msg("pre-contact state without its name: %s", pc_line.c_str());
 
     // the recordings line up: wall clock per row, and one session id, the same in both
     const std::string mcsv = s.read("master.csv"), scsv = s.read("slave.csv");

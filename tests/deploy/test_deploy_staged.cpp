@@ -58,7 +58,7 @@ void units_pass_systemd_analyze_verify(void**) {
     assert_int_equal(sh("mkdir -p " + r + "/usr/lib/systemd " + r + "/usr/sbin && cp -a /usr/lib/systemd/system " + r +
                         "/usr/lib/systemd/ && cp /usr/sbin/ip " + r + "/usr/sbin/ip", &out), 0);
     const int rc = sh("cd / && systemd-analyze verify --man=no --root=" + r +
-                      " /etc/systemd/system/teleopd-master.service /etc/systemd/system/teleopd-slave.service "
+                      " /etc/systemd/system/teleopd-master.service /etc/systemd/system/teleopd-slave@can0.service "
                       "/etc/systemd/system/teleop-can@can0.service", &out);
     std::printf("systemd-analyze verify: exit %d\n%s", rc, out.c_str());
     assert_int_equal(rc, 0);
@@ -93,7 +93,7 @@ void installed_files_let_the_unit_user_work(void**) {
     assert_true(contains(slurp(rules + "99-novint-falcon.rules"), "SYMLINK+=\"novint-falcon-$attr{serial}\""));
     assert_true(contains(slurp(rules + "99-teleop-can.rules"), "ENV{SYSTEMD_WANTS}+=\"teleop-can@%k.service\""));
     // a pre-flight failure (1), bad config (2), refused real-time (3), instance lock (9): no restart
-    for (const char* u : {"teleopd-master.service", "teleopd-slave.service"}) {
+    for (const char* u : {"teleopd-master.service", "teleopd-slave@.service"}) {
         auto s = deploy_test::unit_settings(g_stage.unit(u));
         assert_string_equal(s["RestartPreventExitStatus"].c_str(), "1 2 3 9");
         assert_string_equal(s["User"].c_str(), "teleop");
@@ -183,7 +183,7 @@ void installed_pair_runs_as_the_unit_user_in_two_namespaces(void**) {
     setenv("TELEOP_LOCK_DIR", (r + "/run/teleop").c_str(), 1);
     const std::string mc = rehearsal_config("master", "10.214.0.1", "10.214.0.2");
     const std::string sc = rehearsal_config("slave", "10.214.0.2", "10.214.0.1");
-    const std::string mu = g_stage.unit("teleopd-master.service"), su = g_stage.unit("teleopd-slave.service");
+    const std::string mu = g_stage.unit("teleopd-master.service"), su = g_stage.unit("teleopd-slave@.service");
     const std::string note = deploy_test::apply_unit_limits(mu);
     if (!note.empty()) std::printf("note: %s\n", note.c_str());
 

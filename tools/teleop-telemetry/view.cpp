@@ -12,9 +12,12 @@
 #include <vector>
 
 #include "control/precontact.hpp"
+#include "ipc/command_layout.hpp"
+#include "ipc/command_ring.hpp"
 #include "ipc/link/safety.hpp"
 #include "ipc/link/wire.hpp"
 #include "ipc/telemetry_reader.hpp"
+#include "rt/app/loop_names.hpp"
 #include "tools/teleop-telemetry/commands.hpp"
 
 namespace teleop::tools {
@@ -44,11 +47,33 @@ std::optional<SegmentReader> open_or_report(const std::string& name) {
     return std::move(r).value();
 }
 
+// The box a teleopd segment belongs to: the name of its control channel ("master" or "slave"),
+// or "" for another segment.
+std::string box_of(const SegmentInfo& info) {
+    for (const ChannelSpec& c : info.channels)
+        if (c.name == "master" || c.name == "slave") return c.name;
+    return "";
+}
+
+// The loop a field of the "loops" channel is about: its `_i` suffix named by the box's loop
+// table (rt/app/loop_names.hpp), e.g. ticks_0 of the master is falcon-io's.
+const char* loop_of(const std::string& box, const std::string& field) {
+    const std::size_t us = field.rfind('_');
+    if (us == std::string::npos || us + 2 != field.size() || field[us + 1] < '0' || field[us + 1] > '9') return nullptr;
+    return app::loop_name(box, static_cast<std::size_t>(field[us + 1] - '0'));
+}
+
 // The enum fields of teleopd's channels by name (docs/teleopd.md), so the viewer shows
-// "6 (aborted)", not a bare 6. Other segments have none of these channel/field pairs.
-const char* enum_name(const std::string& channel, const std::string& field, const std::byte* sample, const FieldSpec& f) {
+// "6 (aborted)", not a bare 6, and the loops channel's columns by the loop's name. Other segments
+// have none of these channel/field pairs.
+const char* enum_name(const std::string& box, const std::string& channel, const std::string& field,
+                      const std::byte* sample, const FieldSpec& f) {
+    if (channel == "loops") return loop_of(box, field);
     if (f.type != FieldType::u8) return nullptr;
     const auto v = static_cast<std::uint8_t>(sample[f.offset]);
+    if (channel == "command" && field == "precontact") return control::to_string(static_cast<control::PreContactState>(v));
+    if (channel == "command" && field == "kind") return kind_name(static_cast<command::Kind>(v));
+    if (channel == "command" && field == "reason") return reason_text(static_cast<command::Reason>(v));
     if (channel == "master" && field == "precontact") return control::to_string(static_cast<control::PreContactState>(v));
     if (channel == "master" && field == "abort") return control::to_string(static_cast<control::PreContactAbort>(v));
     if ((channel == "master" || channel == "slave") && field == "mode") return link::to_string(static_cast<link::Mode>(v));
@@ -92,6 +117,7 @@ int cmd_watch(const Options& o) {
         ch.back().written_at_frame = ch.back().cursor.written();
     }
     const bool tty = isatty(STDOUT_FILENO) != 0;
+    const std::string box = box_of(info);
     const double start = now_s();
     double frame_at = start;
     std::vector<std::byte> buf(kMaxSampleBytes);
@@ -124,9 +150,9 @@ int cmd_watch(const Options& o) {
             for (const FieldSpec& f : c.fields) {
                 char text[48] = "-";
                 if (t.have) format_field(f, t.last.data(), text, sizeof text);
-                const char* name = t.have ? enum_name(c.name, f.name, t.last.data(), f) : nullptr;
-                std::printf("  %-24s %24s %s%s%s%s\n", f.name.c_str(), text, f.unit.c_str(), name ? "(" : "", name ? name : "",
-                            name ? ")" : "");
+                const char* name = t.have || c.name == "loops" ? enum_name(box, c.name, f.name, t.last.data(), f) : nullptr;
+                std::printf("  %-24s %24s %s%s%s%s\n", f.name.c_str(), text, f.unit.c_str(),
+                            name ? (f.unit.empty() ? "(" : " (") : "", name ? name : "", name ? ")" : "");
             }
         }
         std::fflush(stdout);

@@ -65,13 +65,17 @@ static void master_unit_matches_master_config(void**) {
 }
 
 static void slave_unit_matches_slave_config(void**) {
-    check_unit("tools/deploy/teleopd-slave.service", "tools/deploy/slave.toml", Role::kSlave);
-    const std::string unit = slurp("tools/deploy/teleopd-slave.service");
+    check_unit("tools/deploy/teleopd-slave@.service", "tools/deploy/slave.toml", Role::kSlave);
+    const std::string unit = slurp("tools/deploy/teleopd-slave@.service");
     TeleopConfig c;
     std::string err;
     assert_true(load_config("tools/deploy/slave.toml", &c, &err));
-    // The unit waits for the CAN interface the config names.
-    assert_true(unit.find("teleop-can@" + c.hand.can_interface + ".service") != std::string::npos);
+    // The unit is instantiated with the CAN interface the config names: it waits for that
+    // interface's set-up and hands the name to the pre-flight, which compares.
+    assert_true(unit.find("Requires=teleop-can@%i.service") != std::string::npos);
+    assert_true(unit.find("After=teleop-can@%i.service") != std::string::npos);
+    assert_true(unit.find("Environment=TELEOP_UNIT_CAN_INTERFACE=%i") != std::string::npos);
+    assert_true(unit.find("enable --now teleopd-slave@" + c.hand.can_interface + "\n") != std::string::npos);
 }
 
 static void can_setup_is_1mbit_with_restart(void**) {
