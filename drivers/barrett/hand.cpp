@@ -54,6 +54,8 @@ void Hand::flush_log() noexcept {
     if (impl_->log) {
         impl_->log->flush();
         impl_->counters.log_dropped = impl_->log->dropped();
+        impl_->counters.log_write_errno = impl_->log->write_error();
+        impl_->counters.log_pending_bytes = impl_->log->pending_bytes();
     }
 }
 

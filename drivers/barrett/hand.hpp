@@ -75,7 +75,9 @@ struct HandCounters {
     std::uint64_t tx_failed = 0;
     std::uint64_t missed[kDigits] = {};
     std::uint64_t faults = 0;
-    std::uint64_t log_dropped = 0;
+    std::uint64_t log_dropped = 0;  // frames the CAN log could not take (its buffer full: the disk is)
+    int log_write_errno = 0;        // why the log's last write failed (ENOSPC ...), 0 none
+    std::uint64_t log_pending_bytes = 0;  // taken, not yet written (the flush's view)
 };
 
 struct StartupReport {

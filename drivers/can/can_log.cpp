@@ -201,6 +201,7 @@ bool LogWriter::flush() noexcept {
         const ssize_t w = ::write(fd_, buf_.get() + off, chunk);
         if (w < 0) {
             if (errno == EINTR) continue;
+            write_errno_ = errno;
             return false;
         }
         tail += static_cast<std::size_t>(w);

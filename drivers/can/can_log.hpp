@@ -42,6 +42,11 @@ public:
 
     void append(const Frame& f, rt::Nanos t) noexcept;  // producer
     bool flush() noexcept;                              // consumer; false on a write error
+    // The errno of the last failed write (ENOSPC: the disk is full), 0 if none failed; the frames
+    // that did not fit the buffer meanwhile are counted in dropped(). Consumer side.
+    int write_error() const noexcept { return write_errno_; }
+    // Bytes taken but not yet written (after a failed write: what a close now would lose).
+    std::size_t pending_bytes() const noexcept { return head_.load(std::memory_order_acquire) - tail_.load(std::memory_order_relaxed); }
     // Before the first flush: once the file at `path` (this writer's) holds max_bytes, flush()
     // renames it PATH.1 (replacing an older .1) and starts a new PATH, so a session's log never
     // takes more than about 2 x max_bytes on disk (0: no limit).
@@ -58,6 +63,7 @@ private:
     std::atomic<std::size_t> head_{0}, tail_{0};  // head: producer writes, tail: consumer
     std::atomic<std::uint64_t> dropped_{0}, lines_{0};
     std::uint64_t max_bytes_ = 0, written_ = 0, rotations_ = 0;  // the consumer's (flush's) own
+    int write_errno_ = 0;
     std::string path_;
     void rotate() noexcept;
 };

@@ -42,7 +42,7 @@ public:
     void print_summary(std::FILE* out) const;
     // Master with the scripted operator: one CSV row per trial.
     bool write_results(const std::string& path, std::string* error) const { return app_->write_results(path, error); }
-    void flush_logs() noexcept { app_->flush_logs(); }
+    std::string flush_logs(rt::Nanos now) { return app_->flush_logs(now); }
 
 private:
     std::unique_ptr<ipc::Segment> segment_;

@@ -38,7 +38,9 @@ public:
     virtual bool stop_requested() const noexcept = 0;
     virtual bool script_done() const noexcept { return false; }
     virtual void request_precontact() noexcept {}
-    virtual void flush_logs() noexcept {}
+    // Flushes the box's logs (the slave's CAN log); returns a journal line when frames were lost
+    // since the last one (at most one in 10 s), else "".
+    virtual std::string flush_logs(rt::Nanos /*now*/) { return ""; }
     virtual const link::Endpoint& link() const noexcept = 0;
 
     // After the loops stopped.

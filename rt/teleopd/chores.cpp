@@ -49,7 +49,7 @@ void Chores::step(rt::Nanos now) noexcept {
     for (const std::string& l : drops_.poll(box.link().counters(), now)) std::fprintf(stderr, "teleopd: %s\n", l.c_str());
     if (in_.journal != nullptr)
         for (const std::string& l : in_.journal->poll(now)) std::fprintf(stderr, "teleopd: %s\n", l.c_str());
-    box.flush_logs();
+    if (const std::string l = box.flush_logs(now); !l.empty()) std::fprintf(stderr, "teleopd: %s\n", l.c_str());
     publish_loops(now);
     if (in_.tripped->load(std::memory_order_acquire)) return stop(Stop::kTrip);
     if (box.telemetry_truncated()) return stop(Stop::kTruncated);

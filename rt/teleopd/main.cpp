@@ -3,6 +3,7 @@
 // chores among them (rt/teleopd/chores.hpp), while this thread only waits for the stop they
 // decide, then stops the loops safely and prints the summary.
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -356,7 +357,7 @@ int main(int argc, char** argv) {
     runner.stop();
     runner.join();
     box->shutdown(plan);
-    box->flush_logs();
+    if (const std::string l = box->flush_logs(INT64_MAX); !l.empty()) std::fprintf(stderr, "teleopd: %s\n", l.c_str());
     print_loops(runner);
     box->print_summary(stdout);
     if (!args.results.empty() && !box->write_results(args.results, &error)) {

@@ -1,5 +1,8 @@
 // The slave's BoxApp: app::SlaveApp, with the emulated hand and the experimenter
 // (world::SlaveWorld, and its "world" telemetry channel) when `devices.hand = "emulated"`.
+#include <cstdint>
+#include <cstring>
+
 #include "rt/app/slave_app.hpp"
 #include "rt/app/telemetry.hpp"
 #include "rt/teleopd/role_box.hpp"
@@ -34,7 +37,28 @@ public:
         world_->attach_telemetry(&world_tm_);
         return "";
     }
-    void flush_logs() noexcept override { app_->flush_log(); }
+    // The CAN log's losses, loud (docs/faults.md, disk full): the first failed write at once, then
+    // frames dropped at most once in 10 s, and at exit (now = INT64_MAX) what is still buffered.
+    std::string flush_logs(rt::Nanos now) override {
+        app_->flush_log();
+        const barrett::HandCounters& c = app_->hand().counters();
+        const bool first_error = c.log_write_errno != 0 && !log_error_reported_;
+        const bool at_exit = now == INT64_MAX && (c.log_dropped != log_dropped_reported_ || (c.log_write_errno != 0 && c.log_pending_bytes > 0));
+        const bool drops_due = c.log_dropped != log_dropped_reported_ && (log_line_at_ == 0 || now - log_line_at_ >= 10 * rt::kSecond);
+        if (!first_error && !at_exit && !drops_due) return "";
+        std::string l = "CAN log: ";
+        if (c.log_write_errno != 0) l += std::string("write failed: ") + std::strerror(c.log_write_errno) + "; ";
+        l += std::to_string(c.log_dropped - log_dropped_reported_) + " frames not logged since the last line (" +
+             std::to_string(c.log_dropped) + " in total)";
+        if (now == INT64_MAX && c.log_write_errno != 0 && c.log_pending_bytes > 0)
+            l += ", and the " + std::to_string(c.log_pending_bytes) + " bytes still buffered are lost at exit";
+        else
+            l += "; the hand runs on";
+        log_error_reported_ = log_error_reported_ || c.log_write_errno != 0;
+        log_dropped_reported_ = c.log_dropped;
+        log_line_at_ = now;
+        return l;
+    }
 
     // Hold, then idle; with the world, its step still runs before each shutdown tick.
     void shutdown(const rt::RtPlan& plan) noexcept override {
@@ -47,6 +71,9 @@ public:
 
 private:
     ipc::ChannelWriter world_tm_;
+    std::uint64_t log_dropped_reported_ = 0;
+    rt::Nanos log_line_at_ = 0;
+    bool log_error_reported_ = false;
 };
 
 }  // namespace

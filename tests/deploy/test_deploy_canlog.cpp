@@ -4,6 +4,7 @@
 // at can.log_max_mb, mode 0640; can.log_sessions = 0 keeps the one appended file. Sessions started
 // within one second get their own names and order: no test waits for the clock.
 #include <csignal>
+#include <cstdlib>
 #include <cstring>
 #include <dirent.h>
 #include <string>
@@ -104,6 +105,44 @@ void sessions_zero_keeps_one_appended_file(void**) {
     assert_int_equal(files(s.dir, "can-0").size(), 0);
 }
 
+// A wall-clock step (docs/faults.md): a log stamped 2099, as if the clock was stepped back since
+// it was written, is still the oldest session of the series: numbers, not stamps, order it.
+void a_clock_stepped_back_does_not_reorder_the_series(void**) {
+    sys_test::Scratch s;
+    const std::string future = "can-000005-20991231T235959Z-1.log";
+    s.write(future, "(0000000000.000000) can0 123#\n");
+    const std::string can = "log_file = \"can.log\"\nlog_sessions = 2\n";
+    run_slave(s, can, "0.5");
+    assert_int_equal(files(s.dir, "can-000006-").size(), 1);
+    const std::string out = run_slave(s, can, "0.5");
+    assert_non_null(strstr(out.c_str(), ("removed " + future).c_str()));
+    assert_int_equal(files(s.dir, "can-000006-").size() + files(s.dir, "can-000007-").size(), 2);
+    assert_int_equal(files(s.dir, "can-0").size(), 2);
+}
+
+// Disk full (docs/faults.md): the log's directory is a 64 kB tmpfs, which the ≈ 200 kB/s of CAN
+// traffic fills within the first second. The hand runs on, the slave stops cleanly, and the lost
+// frames are not silent: a journal line counts them and names the write error.
+void a_full_disk_loses_log_lines_loudly_not_the_hand(void**) {
+    if (geteuid() != 0) skip();
+    sys_test::Scratch s;
+    const std::string dir = s.dir + "/full";
+    ::mkdir(dir.c_str(), 0750);
+    if (std::system(("mount -t tmpfs -o size=64k tmpfs " + dir + " 2>/dev/null").c_str()) != 0) skip();
+    const std::string out = run_slave(s, "log_file = \"full/can.log\"\n", "2");
+    struct stat st {};
+    const int have = stat((dir + "/can.log").c_str(), &st);
+    std::system(("umount " + dir).c_str());
+    std::printf("%s", out.c_str());
+    assert_int_equal(have, 0);
+    assert_true(st.st_size > 32 * 1024);  // it took what fitted
+    // at once: the failed write; at exit: what the buffer still held
+    const char* l = strstr(out.c_str(), "teleopd: CAN log: write failed: No space left on device; ");
+    if (l == nullptr) fail_msg("no journal line for the full disk");
+    assert_non_null(strstr(l, "; the hand runs on"));
+    assert_non_null(strstr(l, " bytes still buffered are lost at exit"));
+}
+
 }  // namespace
 
 int main() {
@@ -111,6 +150,8 @@ int main() {
         cmocka_unit_test(sessions_are_named_and_the_oldest_removed),
         cmocka_unit_test(a_session_log_rotates_at_its_cap),
         cmocka_unit_test(sessions_zero_keeps_one_appended_file),
+        cmocka_unit_test(a_clock_stepped_back_does_not_reorder_the_series),
+        cmocka_unit_test(a_full_disk_loses_log_lines_loudly_not_the_hand),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
