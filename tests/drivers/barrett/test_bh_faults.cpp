@@ -145,6 +145,43 @@ static void missing_replies_fault_after_n_ticks(void**) {
     assert_int_equal(r.driver.state(), HandState::kFault);
 }
 
+// A puck reset mid-run (docs/faults.md): F2's puck is sent back to its monitor firmware (SET
+// STAT = 0 from another node, as a brown-out or a stray host would leave it). It stops answering
+// the position group and the driver's set-points: the driver must fault that digit within
+// miss_limit ticks, never take the monitor's silence or state for a reading, and hold the others.
+static void puck_reset_mid_run_faults_that_digit(void**) {
+    HandConfig dc;
+    dc.miss_limit = 10;
+    Rig r({}, dc);
+    can::EmuPort intruder(r.bus);
+    rt::Nanos t;
+    started(r, t);
+    for (int i = 0; i < 300; ++i) {
+        for (int d = 0; d < 4; ++d) r.driver.set_target(d, 0.5);
+        r.tick(t += rt::kMillisecond);
+    }
+    const double before = r.driver.digit(1).angle;
+    intruder.send(encode_set(directed_id(kHostId, kFirstHandId + 1), monitor_table()[Prop::STAT], kStatReset, 4));
+    int fault_tick = -1;
+    for (int i = 0; i < 40; ++i) {
+        r.tick(t += rt::kMillisecond);
+        if (fault_tick < 0 && r.driver.state() == HandState::kFault) fault_tick = i;
+    }
+    print_message("puck 12 reset: fault at tick %d: %s\n", fault_tick, r.driver.fault_reason());
+    assert_false(r.hand.puck(1)->awake());  // the reset took
+    assert_true(fault_tick >= 0 && fault_tick <= dc.miss_limit + 2);
+    assert_int_equal(r.driver.digit(1).fault, DigitFault::kMissedReplies);
+    assert_non_null(std::strstr(r.driver.fault_reason(), "F2"));
+    assert_true(std::abs(r.driver.digit(1).angle - before) < 0.01);  // no reading made up
+    for (int d : {0, 2, 3}) assert_int_equal(r.driver.digit(d).fault, DigitFault::kNone);
+    const double held = r.hand.truth(0).angle;
+    for (int i = 0; i < 200; ++i) {
+        r.driver.set_target(0, 1.2);
+        r.tick(t += rt::kMillisecond);
+    }
+    assert_true(std::abs(r.hand.truth(0).angle - held) < 0.005);  // the others hold, new targets ignored
+}
+
 static void transient_misses_do_not_fault(void**) {
     Rig r;
     rt::Nanos t;
@@ -324,6 +361,7 @@ int main() {
         cmocka_unit_test(malformed_and_foreign_frames),
         cmocka_unit_test(garbage_payloads),
         cmocka_unit_test(missing_replies_fault_after_n_ticks),
+        cmocka_unit_test(puck_reset_mid_run_faults_that_digit),
         cmocka_unit_test(transient_misses_do_not_fault),
         cmocka_unit_test(bus_off_safe_state),
         cmocka_unit_test(interface_down_then_back),
