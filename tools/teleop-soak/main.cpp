@@ -88,6 +88,8 @@ int main(int argc, char** argv) {
         }
         done_ticks += t;
         const world::DemoOperator& op = rig.demo();
+        int attempts = 0;  // pre-contacts tried: each takes the list's next object
+        for (int i = 0; i < op.trials_done(); ++i) attempts += op.result(i).attempts;
         for (int i = 0; i < op.trials_done(); ++i) {
             const world::TrialResult& r = op.result(i);
             const bool ok = r.done && r.precontact == control::PreContactState::kp_set && r.squeezes == 3;
@@ -107,8 +109,9 @@ int main(int argc, char** argv) {
         if (round == 0) { rss_warm = rss; fds_warm = fds; }
         if (round > 0 && rss > rss_max) rss_max = rss;
         if (round > 0 && fds > fds_max) fds_max = fds;
-        std::printf("round %d: %lld ticks (%.0f s virtual), %d trials, RSS %ld kB, %d fds\n", round, t, t / 1000.0,
-                    op.trials_done(), rss, fds);
+        std::printf("round %d: %lld ticks (%.0f s virtual), %d trials, %d pre-contact attempts on %d listed objects%s, RSS %ld kB, %d fds\n",
+                    round, t, t / 1000.0, op.trials_done(), attempts, kListed,
+                    attempts >= kListed ? " (the list ran out: later trials had no object)" : "", rss, fds);
         std::fflush(stdout);
         ++round;
     }
