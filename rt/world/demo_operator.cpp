@@ -163,6 +163,10 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
         r.max_f_m = std::max(r.max_f_m, v.f_m);
         if (t_ - t_trial_ > cfg_.timeout_s) {
             finish_trial(v, true);
+            // the next trial's own clock: until kWaitReady starts it, the time spent opening the
+            // hand counts for it, not (again) for the one that timed out, which used to time out
+            // every later trial of the run on consecutive ticks (teleop-soak, docs/faults.md)
+            t_trial_ = t_;
             enter(Phase::kOpen, v);
         }
     }

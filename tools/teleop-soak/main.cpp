@@ -109,9 +109,10 @@ int main(int argc, char** argv) {
         if (round == 0) { rss_warm = rss; fds_warm = fds; }
         if (round > 0 && rss > rss_max) rss_max = rss;
         if (round > 0 && fds > fds_max) fds_max = fds;
-        std::printf("round %d: %lld ticks (%.0f s virtual), %d trials, %d pre-contact attempts on %d listed objects%s, RSS %ld kB, %d fds\n",
+        std::printf("round %d: %lld ticks (%.0f s virtual), %d trials, %d pre-contact attempts on %d listed objects%s, "
+                    "operator's phase at the end %s, RSS %ld kB, %d fds\n",
                     round, t, t / 1000.0, op.trials_done(), attempts, kListed,
-                    attempts >= kListed ? " (the list ran out: later trials had no object)" : "", rss, fds);
+                    attempts >= kListed ? " (the list ran out: later trials had no object)" : "", op.phase_name(), rss, fds);
         std::fflush(stdout);
         ++round;
     }
