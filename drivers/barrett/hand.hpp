@@ -39,6 +39,7 @@ struct HandConfig {
     std::int32_t breakaway_threshold = 9500;  // counts, OWD's
     int miss_limit = 10;                      // consecutive missing replies -> fault
     std::string can_log_path;                 // non-empty: candump -l log of every frame
+    std::string can_log_interface = "can0";   // the interface each log line names (the bus's, for canplayer)
     std::uint64_t can_log_max_bytes = 0;      // > 0: the log rotates at this size (can::LogWriter::rotate_at)
 };
 
@@ -74,7 +75,9 @@ struct HandCounters {
     std::uint64_t tx_failed = 0;
     std::uint64_t missed[kDigits] = {};
     std::uint64_t faults = 0;
-    std::uint64_t log_dropped = 0;
+    std::uint64_t log_dropped = 0;  // frames the CAN log could not take (its buffer full: the disk is)
+    int log_write_errno = 0;        // why the log's last write failed (ENOSPC ...), 0 none
+    std::uint64_t log_pending_bytes = 0;  // taken, not yet written (the flush's view)
 };
 
 struct StartupReport {
