@@ -47,7 +47,9 @@ DemoOperator::DemoOperator(const DemoOperatorConfig& cfg) noexcept
 }
 
 bool DemoOperator::set_plan(int trial, const TrialPlan& p) noexcept {
-    const bool started = trial < trial_ || (trial == trial_ && phase_ != Phase::kHoming && phase_ != Phase::kWaitReady);
+    // the hand opening after trial i (kOpen, a clutch in it) is still trial i's: trial i + 1
+    // starts when the operator leaves kWaitReady
+    const bool started = trial < trial_ || (trial == trial_ && trial_started_);
     if (trial < 0 || trial >= kMaxTrials || started) return false;
     cfg_.plan[static_cast<std::size_t>(trial)] = p;
     return true;
@@ -64,6 +66,11 @@ bool DemoOperator::kp_settled(const MasterView& v, double dt) noexcept {
     const TrialPlan& p = cfg_.plan[static_cast<std::size_t>(trial_)];
     const bool at_target = p.kp_deg_per_m <= 0 || std::fabs(v.k_p / control::kRadPerDeg - p.kp_deg_per_m) < 0.5;
     return at_target && kp_still_s_ >= cfg_.kp_settle_s;
+}
+
+int DemoOperator::squeezes_wanted() const noexcept {
+    const int n = cfg_.plan[static_cast<std::size_t>(trial_)].squeezes;
+    return n > 0 ? std::min(n, kMaxSqueezes) : cfg_.squeezes;
 }
 
 const char* DemoOperator::phase_name() const noexcept {
@@ -150,6 +157,7 @@ void DemoOperator::finish_trial(const MasterView& v, bool timed_out) noexcept {
     r.f_at_d = nd ? fd / nd : 0.0;
     r.t_end = t_;
     ++trial_;
+    trial_started_ = false;
 }
 
 OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noexcept {
@@ -179,6 +187,7 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
             if (v.ready && v.link_up && t_phase_ > 0.2) {
                 if (trial_ >= cfg_.trials) { enter(Phase::kDone, v); break; }
                 t_trial_ = t_;
+                trial_started_ = true;
                 results_[static_cast<std::size_t>(trial_)].t_start = t_;
                 results_[static_cast<std::size_t>(trial_)].attempts = constant() ? 0 : 1;
                 enter(Phase::kSetup, v);
@@ -298,7 +307,7 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
             if (!any(v.contact) && v.f_m < 0.05) {
                 if (squeeze_ < kMaxSqueezes)
                     results_[static_cast<std::size_t>(trial_)].squeeze_s[static_cast<std::size_t>(squeeze_)] = t_ - t_squeeze_;
-                if (++squeeze_ < cfg_.squeezes) {
+                if (++squeeze_ < squeezes_wanted()) {
                     squeeze_from_back(v);
                 } else {
                     finish_trial(v, false);

@@ -31,6 +31,10 @@ struct TrialPlan {
     // Constant condition only: > 0 issues the experimenter's `kp X` (deg/m, Exp. 1's
     // presentations) before the trial; 0 keeps the config's constant k_p (400 deg/m, §3.2).
     double kp_deg_per_m = 0.0;
+    // > 0: this trial's squeezes (1..kMaxSqueezes), so a procedure that needs fewer grasps of one
+    // presentation than of another (Exp. 1's three per interval, Exp. 2's training five) does not
+    // pay for the others; 0 keeps DemoOperatorConfig::squeezes.
+    int squeezes = 0;
 };
 
 // What the operator does in one tick: where the hand on the grip goes, which buttons it holds,
@@ -128,12 +132,13 @@ private:
     void fit_end() noexcept;
     bool constant() const noexcept { return cfg_.plan[static_cast<std::size_t>(trial_)].condition == Condition::kConstant; }
     bool kp_settled(const MasterView& v, double dt) noexcept;
+    int squeezes_wanted() const noexcept;
     Phase after_prepare() const noexcept { return constant() ? Phase::kApproach : Phase::kStartPreContact; }
 
     DemoOperatorConfig cfg_;
     Phase phase_ = Phase::kHoming, resume_ = Phase::kDone;
     double z_, clutch_to_ = 0.0, clear_z_ = 0.0, t_ = 0.0, t_phase_ = 0.0, t_trial_ = 0.0;
-    bool started_ = false, clutch_released_ = false;
+    bool started_ = false, clutch_released_ = false, trial_started_ = false;
     std::uint8_t buttons_ = 0;
     int press_ticks_ = 0, finger_ = 0;
     int trial_ = 0, squeeze_ = 0;

@@ -48,4 +48,9 @@ bool EmulatedHand::place_next(const char* name) noexcept {
     return true;
 }
 
+void EmulatedHand::swap_to(std::uint32_t id) noexcept {
+    object_ = id;
+    hand_.place_object(objects_.by_id(id));
+}
+
 }  // namespace teleop::world

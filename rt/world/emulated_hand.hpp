@@ -38,6 +38,8 @@ public:
     void place(std::uint32_t serial) noexcept;
     // ObjectWorld: the experimenter's "object NAME" command (hand-io thread, like place()).
     bool place_next(const char* name) noexcept override;
+    // The experimenter replaces what is in the (open) hand by object `id` now (SlaveWorld::swap_object).
+    void swap_to(std::uint32_t id) noexcept;
     std::uint8_t placed_object() const noexcept override { return static_cast<std::uint8_t>(object_); }
     std::uint8_t next_object() const noexcept override { return static_cast<std::uint8_t>(next_); }
     std::uint32_t placed_serial() const noexcept { return serial_; }

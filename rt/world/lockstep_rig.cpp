@@ -79,13 +79,14 @@ double thread_cpu_s() {
 }  // namespace
 
 RigRunStats LockstepRig::run(rt::LockstepRunner& runner, rt::Nanos limit,
-                             const std::function<void(int, DemoOperator&)>& after_trial, rt::Nanos chunk) {
+                             const std::function<void(int, DemoOperator&)>& after_trial, rt::Nanos chunk,
+                             int until_trials) {
     RigRunStats st;
     const double cpu0 = thread_cpu_s();
     const rt::Nanos t0 = runner.clock().now();
     DemoOperator& op = demo();
     int seen = op.trials_done();
-    while (!op.finished() && runner.clock().now() - t0 < limit) {
+    while (!op.finished() && runner.clock().now() - t0 < limit && (until_trials <= 0 || op.trials_done() < until_trials)) {
         runner.run_for(chunk);
         for (; seen < op.trials_done(); ++seen)
             if (after_trial) after_trial(seen, op);

@@ -77,9 +77,11 @@ public:
     // demo)` runs with the trial's index: it may set the next trials' plans (DemoOperator::set_plan;
     // the operator starts trial i + 1 at least 0.2 s after trial i ended, so with chunks up to
     // 100 ms the plan is in time). One thread; nothing else may step the runner meanwhile.
+    // With until_trials > 0 it also stops once that many trials are done (a session that
+    // decides each trial after the last: teleop-experiment's SessionRig).
     RigRunStats run(rt::LockstepRunner& runner, rt::Nanos limit,
                     const std::function<void(int, DemoOperator&)>& after_trial = {},
-                    rt::Nanos chunk = 10 * rt::kMillisecond);
+                    rt::Nanos chunk = 10 * rt::kMillisecond, int until_trials = 0);
 
     // One box's config for the rig (the in-memory link's addresses, best-effort RT, emulated devices).
     static std::string config_text(const char* role, const std::string& key, const std::string& extra);

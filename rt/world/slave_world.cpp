@@ -40,11 +40,23 @@ void SlaveWorld::experimenter() noexcept {
         open = open && t.angle < kOpenAngle;
         if (t.torque > kTouchTorque) touched_ = true;
     }
-    if (open && (serial_ == 0 || touched_)) {
+    if (open && swap_ != 0 && serial_ != 0) {
+        hand_.swap_to(swap_);
+        swap_ = 0;
+        touched_ = false;
+        placed_.store(placed_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+    } else if (open && (serial_ == 0 || touched_)) {
         hand_.place(++serial_);
         touched_ = false;
         if (hand_.object() != 0) placed_.store(placed_.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
     }
+}
+
+bool SlaveWorld::swap_object(const char* name) noexcept {
+    const hand_emu::HuntCrossley* o = hand_.objects().find(name);
+    if (o == nullptr) return false;
+    swap_ = hand_.objects().id_of(o);
+    return true;
 }
 
 void SlaveWorld::publish(rt::Nanos now) noexcept {

@@ -47,6 +47,14 @@ public:
     // Objects put in the hand so far (taking the last one out, past the list, is not counted).
     std::uint32_t placed() const noexcept { return placed_.load(std::memory_order_relaxed); }
     void print_summary(std::FILE* out) const;
+    // The experimenter of a procedure that picks each object as it goes (teleop-experiment's
+    // session rig, Exp. 1's staircase and Exp. 2's trials on one rig), between two trials: the
+    // next time the hand is open (at once if it is), the object in it is replaced by `name`
+    // instead of the trial list's next, and the list's swap waits for a new touch. The operator
+    // ends a trial on the angles it sees (DemoOperatorConfig::swap_angle), which lag the hand's,
+    // so a finger may still rest on a large object then: hence "the next time open". Between
+    // steps only (the rig's thread). False for a name the objects file does not have.
+    bool swap_object(const char* name) noexcept;
 
 private:
     SlaveWorld(const hand_emu::HandEmuConfig& cfg, hand_emu::ObjectTable objects, std::vector<std::uint32_t> trials)
@@ -60,6 +68,7 @@ private:
     app::SlaveView seen_{};
     std::uint32_t serial_ = 0;       // placements so far (EmulatedHand::place's serial)
     bool touched_ = false;           // a finger touched the object since it was placed
+    std::uint32_t swap_ = 0;         // swap_object's object id, until the hand is open
     std::atomic<std::uint32_t> placed_{0};
     // Open enough to take an object out: well below every object's contact angle (0.45 rad and
     // up, docs/objects.md), and below where a pre-contact's release leaves the fingers (about

@@ -113,11 +113,49 @@ static void mixed_plan_set_while_running(void**) {
     assert_true(st.speed() > 1.0);
 }
 
+// A session that decides each trial after the last (teleop-experiment's SessionRig): the run
+// stops when a trial is over; while the hand is still opening, the next trial's plan is accepted
+// (its own squeeze count) and the experimenter swaps the object for the one the procedure chose:
+// the same doll again (Exp. 1's staircase: a finger may still rest on it when the trial ends),
+// then the egg, which the trial list does not have.
+static void session_plan_and_swap_after_trial(void**) {
+    sys_test::Rig rig;
+    rig.spec.demo.plan[0] = TrialPlan{Condition::kConstant, 400.0};
+    const bool built = rig.build(R"(["plush-doll"])", 3);
+    assert_true(built);
+    world::DemoOperator& op = rig.boxes.demo();
+    const char* swap[] = {"plush-doll", "toy-egg"};
+    for (int t = 1; t <= 2; ++t) {
+        const world::RigRunStats st = rig.boxes.run(rig.runner, 60 * rt::kSecond, {}, 10 * rt::kMillisecond, t);
+        assert_int_equal(op.trials_done(), t);
+        assert_false(st.finished);
+        TrialPlan next{Condition::kConstant, 400.0};
+        next.squeezes = t == 1 ? 2 : 4;
+        assert_true(op.set_plan(t, next));
+        assert_false(rig.boxes.slave_world().swap_object("no-such-object"));
+        assert_true(rig.boxes.slave_world().swap_object(swap[t - 1]));
+    }
+    const world::RigRunStats st = rig.boxes.run(rig.runner, 60 * rt::kSecond);
+    for (int i = 0; i < op.trials_done(); ++i) print_trial(i, op.result(i));
+    assert_true(st.finished);
+    for (int i = 0; i < 3; ++i) assert_true(op.result(i).done);
+    assert_int_equal(op.result(0).squeezes, 3);
+    assert_int_equal(op.result(1).squeezes, 2);
+    assert_int_equal(op.result(2).squeezes, 4);
+    assert_true(op.result(1).fitted >= 1 && op.result(2).fitted >= 1);
+    // the doll again (the same felt stiffness within 20 %), then the egg: not the doll, not nothing
+    assert_true(std::fabs(op.result(1).k_m / op.result(0).k_m - 1.0) < 0.2);
+    assert_true(op.result(2).k_m > 1.3 * op.result(0).k_m);
+    assert_int_equal(rig.boxes.slave_world().placed(), 3);
+    assert_int_equal(rig.master->control().counters().precontacts, 0);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(constant_condition_has_no_precontact),
         cmocka_unit_test(explicit_kp_per_trial),
         cmocka_unit_test(mixed_plan_set_while_running),
+        cmocka_unit_test(session_plan_and_swap_after_trial),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -32,8 +32,11 @@ std::string g_root;  // the checkout: build/bin/teleop-demo -> ../..
 std::string path(const std::string& rel) { return g_root + "/" + rel; }
 
 int failures = 0;
+std::chrono::steady_clock::time_point g_t0;
+// Each stage with the wall time since the start: where make demo's time goes.
 void stage(bool ok, const std::string& what) {
-    std::printf("%s %s\n", ok ? "ok  " : "FAIL", what.c_str());
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - g_t0).count();
+    std::printf("%s %s [%.0f s]\n", ok ? "ok  " : "FAIL", what.c_str(), t);
     if (!ok) ++failures;
 }
 
@@ -107,6 +110,7 @@ int calibrate(int argc, char** argv) {
 int main(int argc, char** argv) {
     if (teleop::answered_help_or_version(argc, argv, "teleop-demo", "usage: teleop-demo\n  the simulated rig on this host: slave and master teleopd over UDP on 127.0.0.1 with the scripted\n  operator of Exp. 2, then telemetry CSVs, plots and the trial table in build/demo/ (make demo)\n")) return 0;
     const auto t0 = std::chrono::steady_clock::now();
+    g_t0 = t0;
     char exe[PATH_MAX] = {};
     const ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
     g_root = std::string(exe, n > 0 ? static_cast<std::size_t>(n) : 0);

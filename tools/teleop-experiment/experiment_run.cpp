@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "rt/world/ks_calibration.hpp"
 #include "tools/experiment/session_io.hpp"
 #include "tools/experiment/stats.hpp"
 #include "tools/teleop-experiment/pool.hpp"
@@ -44,9 +45,12 @@ PresentationSpec spec_of(const RunOptions& o, const std::string& object, Mapping
     s.kp_deg_per_m = kp;
     s.squeezes = squeezes;
     s.seed = seed;
+    s.ks_paper_per_si = o.ks_paper_per_si;
     return s;
 }
 
+// One rig per job (SessionRig): Exp. 1's levels on one object in a row; Exp. 2's four objects
+// under one mapping; each section 5 variant's four objects (its α, C, bias or delay is the rig's).
 std::vector<BankJob> bank_jobs(const RunOptions& o, const experiment::ParticipantConfig& model) {
     std::vector<BankJob> jobs;
     unsigned n = 0;
@@ -55,26 +59,35 @@ std::vector<BankJob> bank_jobs(const RunOptions& o, const experiment::Participan
     for (double d = 0; d <= kMaxDelta; d += 40)
         if (o.large > 0 || d == 0 || d == 280) levels.push_back(d);
     for (const std::string& obj : kExp1Objects)
-        for (double d : levels)
-            for (int s = 0; s < o.bank_seeds; ++s)
-                jobs.push_back({"exp1", spec_of(o, obj, Mapping::constant, kReferenceKp + d, 4, mix_seed(o.seed, 100, ++n)), ""});
+        for (int s = 0; s < o.bank_seeds; ++s) {
+            BankJob job{"exp1", {}, ""};
+            for (double d : levels)
+                job.specs.push_back(spec_of(o, obj, Mapping::constant, kReferenceKp + d, 4, mix_seed(o.seed, 100, ++n)));
+            jobs.push_back(job);
+        }
     if (o.command == "exp1") return jobs;
-    for (const std::string& obj : kExp2Objects)
-        for (Mapping m : {Mapping::constant, Mapping::variable})
-            for (int s = 0; s < (o.large > 0 ? 3 : 1) * o.bank_seeds; ++s)
-                jobs.push_back({"exp2", spec_of(o, obj, m, kReferenceKp, model.max_grasps, mix_seed(o.seed, 200, ++n)), ""});
+    for (Mapping m : {Mapping::constant, Mapping::variable})
+        for (int s = 0; s < (o.large > 0 ? 3 : 1) * o.bank_seeds; ++s) {
+            BankJob job{"exp2", {}, ""};
+            for (const std::string& obj : kExp2Objects)
+                job.specs.push_back(spec_of(o, obj, m, kReferenceKp, model.max_grasps, mix_seed(o.seed, 200, ++n)));
+            jobs.push_back(job);
+        }
     if (!o.sweeps) return jobs;
     for (const Variant& v : kVariants) {
         if (v.delay_s > 0 && !o.delay_sweep) continue;
-        for (const std::string& obj : kExp2Objects)
-            for (int s = 0; s < o.bank_seeds; ++s) {
+        for (int s = 0; s < o.bank_seeds; ++s) {
+            BankJob job{v.name, {}, ""};
+            for (const std::string& obj : kExp2Objects) {
                 PresentationSpec p = spec_of(o, obj, Mapping::variable, kReferenceKp, 6, mix_seed(o.seed, 300, ++n));
                 p.alpha = v.alpha;
                 p.c = v.c;
                 p.ks_bias = v.bias;
                 p.link_delay_s = v.delay_s;
-                jobs.push_back({v.name, p, ""});
+                job.specs.push_back(p);
             }
+            jobs.push_back(job);
+        }
     }
     return jobs;
 }
@@ -97,7 +110,7 @@ std::vector<BankJob> equal_ratio_jobs(const RunOptions& o, const FeltBank& exp2,
     const double range = eq14(ks[3]) * ks[3] / (eq14(ks[0]) * ks[0]);
     const double r = std::cbrt(range);
     const double g = std::pow(ks[0] * ks[1] * ks[2] * ks[3], 0.25);
-    std::vector<BankJob> jobs;
+    std::vector<BankJob> jobs(static_cast<std::size_t>(o.bank_seeds), BankJob{"equal-ratio", {}, "equal-ratio"});
     unsigned n = 0;
     char buf[256];
     std::string desc;
@@ -105,8 +118,8 @@ std::vector<BankJob> equal_ratio_jobs(const RunOptions& o, const FeltBank& exp2,
         const double kp = std::clamp(kReferenceKp * (g / ks[i]) * std::pow(r, static_cast<double>(i) - 1.5), 100.0, 1200.0);
         std::snprintf(buf, sizeof buf, "%s%s K_s %.0f -> k_p %.0f", desc.empty() ? "" : ", ", kExp2Objects[i].c_str(), ks[i], kp);
         desc += buf;
-        for (int s = 0; s < o.bank_seeds; ++s)
-            jobs.push_back({"equal-ratio", spec_of(o, kExp2Objects[i], Mapping::constant, kp, 6, mix_seed(o.seed, 400, ++n)), "equal-ratio"});
+        for (BankJob& job : jobs)
+            job.specs.push_back(spec_of(o, kExp2Objects[i], Mapping::constant, kp, 6, mix_seed(o.seed, 400, ++n)));
     }
     std::snprintf(buf, sizeof buf, "R %.2f per neighbour: ", r);
     *note = buf + desc;
@@ -155,14 +168,27 @@ std::pair<double, double> sim_seconds(const std::vector<std::string>& outs) {
 
 }  // namespace
 
-bool run_experiments(const RunOptions& o, std::string* error) {
+bool run_experiments(const RunOptions& opts, std::string* error) {
+    RunOptions o = opts;
+    std::ostringstream params;
+    // 0. the K_s scale as a lab gets it (issue 11 §2): a pre-contact on each Exp. 2 object, the
+    // median estimate mapped to 400 (world::run_calibration, what `teleop-demo --calibrate` does)
+    {
+        config::TeleopConfig sc;
+        sc.emulation.objects_file = o.objects_file;
+        sc.emulation.seed = o.seed;
+        world::Calibration cal;
+        if (!world::run_calibration(sc, {kExp2Objects.begin(), kExp2Objects.end()}, "this run", &cal, error)) return false;
+        o.ks_paper_per_si = cal.ks_paper_per_si;
+        params << "ks_paper_per_si: " << cal.ks_paper_per_si << " (" << cal.note << ")\n";
+    }
     LiveConfig live;
     live.objects_file = o.objects_file;
     live.seed = o.seed;
+    live.ks_paper_per_si = o.ks_paper_per_si;
     live.staircase.reference_kp = kReferenceKp;
     live.staircase.max = kMaxDelta;
     live.staircase.start = o.staircase_start;
-    std::ostringstream params;
     const std::string scratch = o.out + "/.jobs";
     mkdir(scratch.c_str(), 0755);
 
@@ -181,7 +207,8 @@ bool run_experiments(const RunOptions& o, std::string* error) {
     const double bank_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const auto [bank_sim, bank_cpu] = sim_seconds(outs);
     const long bank_failed = tagged(outs, "failed");
-    params << "bank_presentations: " << jobs.size() << "\nbank_sim_s: " << bank_sim << "\nbank_cpu_s: " << bank_cpu
+    params << "bank_presentations: " << tagged(outs, "presentations") << "\nbank_rigs: " << tagged(outs, "rigs")
+           << "\nbank_sim_s: " << bank_sim << "\nbank_cpu_s: " << bank_cpu
            << "\nbank_wall_s: " << bank_wall << " (" << o.jobs << " workers)\nrig_sim_s_per_cpu_s: " << bank_sim / bank_cpu
            << "\nrig_sim_s_per_wall_s: " << bank_sim / bank_wall << "\nbank_presentations_failed: " << bank_failed << "\n";
 
@@ -225,7 +252,8 @@ bool run_experiments(const RunOptions& o, std::string* error) {
     trials += "\n";
     for (int j = 0; j < n1 + n2; ++j) trials += rows_only(outs[static_cast<std::size_t>(j)]);
     const std::vector<std::string> live_outs(outs.begin(), outs.begin() + n1 + n2);
-    params << "live_presentations: " << tagged(live_outs, "presentations") << "\nlive_presentations_failed: "
+    params << "live_presentations: " << tagged(live_outs, "presentations") << "\nlive_rigs: " << tagged(live_outs, "rigs")
+           << "\nlive_presentations_failed: "
            << tagged(live_outs, "failed") << "\n";
     for (int j = n1 + n2; j < total; ++j) {
         add_to_banks(outs[static_cast<std::size_t>(j)], &banks);

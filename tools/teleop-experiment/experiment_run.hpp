@@ -25,6 +25,7 @@ struct RunOptions {
     double sigma = -1;            // < 0: fit it
     double staircase_start = 400; // °/m, Exp. 1's first Δk_p (the paper gives none; a suite's short run starts lower)
     std::string out, objects_file;
+    double ks_paper_per_si = 0;   // set by run_experiments' calibration step (every presentation's K_s scale)
 };
 
 bool run_experiments(const RunOptions& o, std::string* error);

@@ -5,6 +5,7 @@
 // how long the squeeze took, plus the k_p the product chose (for the record, not for the model).
 #pragma once
 
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -23,6 +24,7 @@ struct PresentationSpec {
     double link_delay_s = 0.0;     // one-way link delay (section 5 sweep)
     double ks_bias = 1.0;          // the estimator's K_s scaled by this (section 5 sweep)
     double alpha = 1.5, c = -200.0;  // Eq. (9) of the variable mapping (section 5 sweep)
+    double ks_paper_per_si = 0.0;  // the K_s scale of the run's calibration (world::run_calibration); 0: the product's default
 };
 
 struct Squeeze {
@@ -43,6 +45,28 @@ struct PresentationResult {
     std::vector<Squeeze> squeezes;
 };
 
+// One presentation on a rig of its own (built, homed, run, dropped).
 PresentationResult present(const PresentationSpec& spec);
+
+// Many presentations on one rig, one trial each, as a lab runs a session: the boxes start and home
+// once; between two trials the experimenter swaps the object in the open hand
+// (world::SlaveWorld::swap_object) and sets the next trial's condition, k_p and squeezes (the
+// trial plan: the station's commands). What belongs to the rig (the objects file, the seed, α, C,
+// the K_s bias, the link delay) is the first spec's; later specs may change only the object, the
+// mapping, k_p and the squeezes. A new rig is built when a trial fails or the operator's trial
+// list (world::kMaxTrials) is used up.
+class SessionRig {
+public:
+    SessionRig();
+    ~SessionRig();
+    PresentationResult present(const PresentationSpec& spec);
+    int rigs_built() const noexcept { return built_; }
+
+private:
+    struct Rig;
+    bool start(const PresentationSpec& spec, std::string* error);
+    std::unique_ptr<Rig> rig_;
+    int next_trial_ = 0, built_ = 0;
+};
 
 }  // namespace teleop::experiment_tool

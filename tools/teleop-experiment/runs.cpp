@@ -28,23 +28,32 @@ unsigned mix_seed(unsigned a, unsigned b, unsigned c, unsigned d) noexcept {
 }
 
 std::string record_job(const BankJob& job) {
-    const PresentationResult r = present(job.spec);
+    SessionRig rig;
     std::ostringstream o;
-    if (!r.done) {
-        std::fprintf(stderr, "teleop-experiment: %s %s %s k_p %.0f seed %u: %s (left out of the bank)\n",
-                     job.condition.c_str(), job.spec.object.c_str(), to_string(job.spec.mapping),
-                     job.spec.kp_deg_per_m, job.spec.seed, r.error.c_str());
-        return "#failed 1\n";
+    double sim = 0, cpu = 0;
+    for (const PresentationSpec& spec : job.specs) {
+        const PresentationResult r = rig.present(spec);
+        sim += r.sim_s;
+        cpu += r.cpu_s;
+        if (!r.done) {
+            std::fprintf(stderr, "teleop-experiment: %s %s %s k_p %.0f seed %u: %s (left out of the bank)\n",
+                         job.condition.c_str(), spec.object.c_str(), to_string(spec.mapping), spec.kp_deg_per_m,
+                         spec.seed, r.error.c_str());
+            o << "#failed 1\n";
+            continue;
+        }
+        for (std::size_t i = 0; i < r.squeezes.size(); ++i) {
+            const Squeeze& q = r.squeezes[i];
+            char b[400];
+            std::snprintf(b, sizeof b, "%s,%s,%s,%.0f,%u,%.2f,%.2f,%zu,%.4f,%.4f,%.4f,%.3f\n", job.condition.c_str(),
+                          spec.object.c_str(), job.mapping_label.empty() ? to_string(spec.mapping) : job.mapping_label.c_str(),
+                          spec.kp_deg_per_m, spec.seed, r.kp_deg_per_m, r.ks_paper, i + 1, q.valid ? q.k_m : 0.0, q.f_at_d,
+                          q.k_m_product, q.duration_s);
+            o << b;
+        }
     }
-    for (std::size_t i = 0; i < r.squeezes.size(); ++i) {
-        const Squeeze& s = r.squeezes[i];
-        char b[400];
-        std::snprintf(b, sizeof b, "%s,%s,%s,%.0f,%u,%.2f,%.2f,%zu,%.4f,%.4f,%.4f,%.3f\n", job.condition.c_str(),
-                      job.spec.object.c_str(), job.mapping_label.empty() ? to_string(job.spec.mapping) : job.mapping_label.c_str(),
-                      job.spec.kp_deg_per_m, job.spec.seed, r.kp_deg_per_m, r.ks_paper, i + 1, s.valid ? s.k_m : 0.0, s.f_at_d, s.k_m_product, s.duration_s);
-        o << b;
-    }
-    o << "#sim " << r.sim_s << " " << r.cpu_s << "\n";  // virtual seconds this presentation took (the run's speed figure)
+    o << "#presentations " << job.specs.size() << "\n#rigs " << rig.rigs_built() << "\n";
+    o << "#sim " << sim << " " << cpu << "\n";  // virtual seconds these presentations took (the run's speed figure)
     return o.str();
 }
 
@@ -86,17 +95,20 @@ std::string rows_csv(const std::vector<TrialRow>& rows) {
     return out;
 }
 
-// A presentation on the full stack for a live participant: its own seed for each call.
-experiment::Present live_present(const LiveConfig& c, unsigned stream, int participant, int* counter, int* failed) {
-    return [&c, stream, participant, counter, failed](const Stimulus& s) {
+// A presentation on the full stack for a live participant: the next trial of the participant's
+// session rig (each call's seed labels it; the rig's noise is the first's).
+experiment::Present live_present(const LiveConfig& c, unsigned stream, int participant, SessionRig* rig, int* counter,
+                                 int* failed) {
+    return [&c, stream, participant, rig, counter, failed](const Stimulus& s) {
         PresentationSpec p;
         p.object = s.object;
         p.objects_file = c.objects_file;
+        p.ks_paper_per_si = c.ks_paper_per_si;
         p.mapping = s.mapping == "variable" ? Mapping::variable : Mapping::constant;
         p.kp_deg_per_m = s.kp;
         p.squeezes = s.grasps;
         p.seed = mix_seed(c.seed, stream, static_cast<unsigned>(participant), static_cast<unsigned>((*counter)++));
-        const PresentationResult r = present(p);
+        const PresentationResult r = rig->present(p);
         Shown out;
         out.ok = r.done;
         out.kp_deg_per_m = r.kp_deg_per_m;
@@ -141,8 +153,10 @@ std::vector<TrialRow> exp2_for(Participant& p, const LiveConfig& c, int particip
 std::string live_exp1(const LiveConfig& c, int participant) {
     Participant p(c.model, mix_seed(c.seed, 1, static_cast<unsigned>(participant)));
     int counter = 0, failed = 0;
-    const std::string rows = rows_csv(exp1_for(p, c, participant, live_present(c, 1, participant, &counter, &failed), "rig"));
-    return rows + "#failed " + std::to_string(failed) + "\n#presentations " + std::to_string(counter) + "\n";
+    SessionRig rig;
+    const std::string rows = rows_csv(exp1_for(p, c, participant, live_present(c, 1, participant, &rig, &counter, &failed), "rig"));
+    return rows + "#failed " + std::to_string(failed) + "\n#presentations " + std::to_string(counter) + "\n#rigs " +
+           std::to_string(rig.rigs_built()) + "\n";
 }
 
 std::string live_exp2(const LiveConfig& c, int participant) {
@@ -152,8 +166,10 @@ std::string live_exp2(const LiveConfig& c, int participant) {
     // each participant ran both mappings; half start with each (the paper does not say which first)
     std::vector<std::string> m{"variable", "constant"};
     if (participant % 2 == 0) std::swap(m[0], m[1]);
-    const std::string rows = rows_csv(exp2_for(p, c, participant, live_present(c, 2, participant, &counter, &failed), "rig", m));
-    return rows + "#failed " + std::to_string(failed) + "\n#presentations " + std::to_string(counter) + "\n";
+    SessionRig rig;
+    const std::string rows = rows_csv(exp2_for(p, c, participant, live_present(c, 2, participant, &rig, &counter, &failed), "rig", m));
+    return rows + "#failed " + std::to_string(failed) + "\n#presentations " + std::to_string(counter) + "\n#rigs " +
+           std::to_string(rig.rigs_built()) + "\n";
 }
 
 std::vector<TrialRow> bank_exp1(const FeltBank& bank, const LiveConfig& c, int first, int n) {

@@ -17,10 +17,12 @@ namespace teleop::experiment_tool {
 inline const std::vector<std::string> kExp1Objects{"ocean-ball", "water-bottle"};
 inline const experiment::ObjectSet kExp2Objects{"plush-doll", "ocean-ball", "tennis-ball", "toy-egg"};
 
-// One recorded presentation: which bank it belongs to and its spec.
+// Recorded presentations on one rig (SessionRig: started and homed once): which bank they
+// belong to and their specs, in the order they run. Each spec's seed labels its run in the felt
+// CSV (the rig's sensor noise is the first spec's seed, and runs on).
 struct BankJob {
     std::string condition;  // exp1 | exp2 | a section 5 variant (alpha=0.75, delay=25ms, ...)
-    PresentationSpec spec;
+    std::vector<PresentationSpec> specs;
     std::string mapping_label;  // the felt rows' mapping when not the spec's (equal-ratio)
 };
 
@@ -36,6 +38,7 @@ struct LiveConfig {
     experiment::StaircaseConfig staircase;
     experiment::Exp2Config exp2;
     unsigned seed = 1;
+    double ks_paper_per_si = 0;  // the run's calibration
 };
 std::string live_exp1(const LiveConfig& c, int participant);  // CSV rows
 std::string live_exp2(const LiveConfig& c, int participant);
