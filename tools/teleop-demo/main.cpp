@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "ipc/link/auth.hpp"
+#include "ipc/telemetry_reader.hpp"
 #include "rt/config/config.hpp"
 #include "tools/common/child.hpp"
 #include "rt/world/ks_calibration.hpp"
@@ -52,6 +53,31 @@ void print_matching(const std::string& file) {
     for (std::string l; std::getline(in, l);)
         for (const char* p : {"loop ", "link", "hand:", "falcon:"})
             if (l.rfind(p, 0) == 0) std::printf("  %s\n", l.c_str());
+}
+
+// tools::wait_for_segment sees the file once it exists; the recorder needs its header written
+// (teleop-telemetry refuses a segment with no magic yet), so wait for a segment that opens.
+bool segment_ready(const std::string& name, double timeout_s, const tools::Child& owner) {
+    if (!tools::wait_for_segment(name, timeout_s, owner)) return false;
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (std::chrono::steady_clock::now() < end) {
+        if (ipc::SegmentReader::open(name)) return true;
+        usleep(10000);
+    }
+    return false;
+}
+
+// Every `every`-th sample of a telemetry CSV (its header kept): what the plots are drawn from, so
+// gnuplot reads 100 Hz instead of the loops' 1 kHz (the full CSV stays for analysis).
+bool decimate(const std::string& in_path, const std::string& out_path, int every) {
+    std::ifstream in(in_path);
+    std::ofstream out(out_path);
+    std::string l;
+    if (!std::getline(in, l)) return false;
+    out << l << "\n";
+    for (long i = 0; std::getline(in, l); ++i)
+        if (i % every == 0) out << l << "\n";
+    return static_cast<bool>(out);
 }
 
 bool plot(const std::string& csv, const std::string& png, const std::string& y, const std::string& y2,
@@ -131,12 +157,12 @@ int main(int argc, char** argv) {
 
     const std::string teleopd = path("build/bin/teleopd"), tele = path("build/bin/teleop-telemetry");
     tools::Child slave = tools::spawn("slave", {teleopd, "--config", scfg, "--duration", "130"}, out + "/slave.log", &err);
-    stage(slave.pid > 0 && tools::wait_for_segment(sc.telemetry_name, 20, slave), "slave teleopd up (emulated hand homed, streaming)");
+    stage(slave.pid > 0 && segment_ready(sc.telemetry_name, 20, slave), "slave teleopd up (emulated hand homed, streaming)");
     tools::Child rec_s = tools::spawn("recorder", {tele, "--csv", sc.telemetry_name, "--channel", "slave", "--from-oldest"},
                                     out + "/slave.csv", &err);
     tools::Child master = tools::spawn("master", {teleopd, "--config", mcfg, "--duration", "120", "--results", out + "/trials.csv"},
                                      out + "/master.log", &err);
-    stage(master.pid > 0 && tools::wait_for_segment(mc.telemetry_name, 20, master), "master teleopd up (emulated Falcon)");
+    stage(master.pid > 0 && segment_ready(mc.telemetry_name, 20, master), "master teleopd up (emulated Falcon)");
     tools::Child rec_m = tools::spawn("recorder", {tele, "--csv", mc.telemetry_name, "--channel", "master", "--from-oldest"},
                                     out + "/master.csv", &err);
     std::printf("     running the scripted operator over %zu objects ...\n", sc.emulation.objects.size());
@@ -163,11 +189,13 @@ int main(int argc, char** argv) {
     stage(lines_of(out + "/slave.csv") > 1000 && lines_of(out + "/master.csv") > 1000,
           "telemetry recorded: " + out + "/slave.csv, " + out + "/master.csv");
     stage(lines_of(out + "/can.log") > 1000, "CAN log " + out + "/can.log (" + std::to_string(lines_of(out + "/can.log")) + " frames)");
-    bool plots = plot(out + "/slave.csv", out + "/slave_forces.png", "f1,f2,f3", "ks_paper", "slave: finger forces F_si [N], K_s (paper scale)");
-    plots = plot(out + "/slave.csv", out + "/slave_angles.png", "q1,q2,q3,target1,target2,target3", "", "slave: joint angles and set-points [rad]") && plots;
-    plots = plot(out + "/master.csv", out + "/master_grip.png", "grip_z", "f_m", "master: grip z [m], feedback force F_m [N]") && plots;
-    plots = plot(out + "/master.csv", out + "/master_kp.png", "k_p_deg_per_m", "ks_paper", "master: k_p [deg/m], K_s (paper scale)") && plots;
-    stage(plots, "plots " + out + "/{slave_forces,slave_angles,master_grip,master_kp}.png");
+    const std::string sp = out + "/slave_100hz.csv", mp = out + "/master_100hz.csv";
+    bool plots = decimate(out + "/slave.csv", sp, 10) && decimate(out + "/master.csv", mp, 10);
+    plots = plot(sp, out + "/slave_forces.png", "f1,f2,f3", "ks_paper", "slave: finger forces F_si [N], K_s (paper scale)") && plots;
+    plots = plot(sp, out + "/slave_angles.png", "q1,q2,q3,target1,target2,target3", "", "slave: joint angles and set-points [rad]") && plots;
+    plots = plot(mp, out + "/master_grip.png", "grip_z", "f_m", "master: grip z [m], feedback force F_m [N]") && plots;
+    plots = plot(mp, out + "/master_kp.png", "k_p_deg_per_m", "ks_paper", "master: k_p [deg/m], K_s (paper scale)") && plots;
+    stage(plots, "plots " + out + "/{slave_forces,slave_angles,master_grip,master_kp}.png (from the 100 Hz copies *_100hz.csv)");
     const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::printf("%s (%.0f s)\n", failures == 0 ? "demo: every stage worked" : "demo: FAILED", took);
     return failures == 0 ? 0 : 1;
