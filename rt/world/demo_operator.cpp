@@ -158,6 +158,8 @@ void DemoOperator::finish_trial(const MasterView& v, bool timed_out) noexcept {
     r.t_end = t_;
     ++trial_;
     trial_started_ = false;
+    squeeze_again_ = false;
+    retries_ = 0;
 }
 
 OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noexcept {
@@ -297,14 +299,29 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
                 fit_product_.add(v.grip[2], v.f_m);
             }
             if (v.f_m >= cfg_.f_squeeze || z_ >= cfg_.z_front) {
-                fit_end();
+                // out of travel before the turning force (the plush doll at a low k_p, from where
+                // a pre-contact left the grip): only the first part of the loading was felt
+                squeeze_again_ = v.f_m < cfg_.f_squeeze && retries_ < cfg_.squeeze_retries;
+                if (squeeze_again_) {
+                    ++retries_;
+                    fit_truth_.begin();
+                    fit_product_.begin();
+                } else {
+                    fit_end();
+                }
                 enter(Phase::kSqueezeOut, v);
             }
             break;
         }
         case Phase::kSqueezeOut:
             move(-cfg_.v_squeeze, dt);
-            if (!any(v.contact) && v.f_m < 0.05) {
+            if (!any(v.contact) && v.f_m < 0.05 && squeeze_again_) {
+                squeeze_again_ = false;
+                const double t0 = t_squeeze_;
+                squeeze_from_back(v);
+                t_squeeze_ = t0;  // the same grasp
+            } else if (!any(v.contact) && v.f_m < 0.05) {
+                retries_ = 0;
                 if (squeeze_ < kMaxSqueezes)
                     results_[static_cast<std::size_t>(trial_)].squeeze_s[static_cast<std::size_t>(squeeze_)] = t_ - t_squeeze_;
                 if (++squeeze_ < squeezes_wanted()) {

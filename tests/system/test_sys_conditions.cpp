@@ -2,6 +2,8 @@
 // §4.2.2 ran it (k_p = 400 deg/m, no pre-contact), Exp. 1's explicit k_p per presentation (the
 // experimenter's `kp X`), the variable mapping beside them, the per-trial plan set while the rig runs,
 // and the rig's speed.
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 
@@ -150,12 +152,38 @@ static void session_plan_and_swap_after_trial(void**) {
     assert_int_equal(rig.master->control().counters().precontacts, 0);
 }
 
+// The plush doll under Eq. (14) (k_p about 150 deg/m): the first squeeze starts where the
+// pre-contact's release left the grip and used to run out of travel before the turning force,
+// so its "felt K_m" was the first millimetres of contact (2-54 N/m against 43-49 for the others,
+// seeds 1-3). Now such a squeeze is done again from the back; every squeeze is a full one.
+static void doll_squeezes_are_full_after_precontact(void**) {
+    for (unsigned seed : {1u, 2u}) {
+        sys_test::Rig rig;
+        rig.spec.demo.squeezes = 4;
+        assert_true(rig.build(R"(["plush-doll"])", 1, "", "", seed));
+        run_plan(rig, 90 * rt::kSecond);
+        const world::TrialResult& r = rig.boxes.demo().result(0);
+        assert_true(r.done);
+        assert_int_equal(r.fitted, 4);
+        std::array<double, 4> k{};
+        for (int i = 0; i < 4; ++i) k[static_cast<std::size_t>(i)] = r.felt[static_cast<std::size_t>(i)].k_m;
+        std::sort(k.begin(), k.end());
+        const double median = 0.5 * (k[1] + k[2]);
+        for (int i = 0; i < 4; ++i) {
+            const double ki = r.felt[static_cast<std::size_t>(i)].k_m;
+            std::printf("seed %u squeeze %d: K_m %.1f N/m (median %.1f)\n", seed, i + 1, ki, median);
+            assert_true(std::fabs(ki / median - 1.0) < 0.25);
+        }
+    }
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(constant_condition_has_no_precontact),
         cmocka_unit_test(explicit_kp_per_trial),
         cmocka_unit_test(mixed_plan_set_while_running),
         cmocka_unit_test(session_plan_and_swap_after_trial),
+        cmocka_unit_test(doll_squeezes_are_full_after_precontact),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
