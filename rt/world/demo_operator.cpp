@@ -171,7 +171,9 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
         TrialResult& r = results_[static_cast<std::size_t>(trial_)];
         for (double f : v.finger_force) r.max_finger_force = std::max(r.max_finger_force, f);
         r.max_f_m = std::max(r.max_f_m, v.f_m);
-        if (t_ - t_trial_ > cfg_.timeout_s) {
+        // only a trial that has begun can run out of time: the hand opening after the last one
+        // (kOpen, its clutches) is not the next trial's, whose clock starts in kWaitReady
+        if (trial_started_ && t_ - t_trial_ > cfg_.timeout_s) {
             finish_trial(v, true);
             enter(Phase::kOpen, v);
         }
@@ -223,8 +225,15 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
             break;
         case Phase::kStartPreContact:
             out.start_precontact = t_phase_ <= dt * 1.5;
-            if (v.precontact == PreContactState::approach) enter(Phase::kApproach, v);
-            else if (t_phase_ > 0.5) enter(Phase::kStartPreContact, v);  // ask again
+            if (v.precontact == PreContactState::approach) {
+                enter(Phase::kApproach, v);
+            } else if (t_phase_ > 0.5) {
+                // still aborted after asking: the new one ended at once (a finger still pressing):
+                // let go first, then it counts as an attempt (kWaitKp); otherwise ask again
+                enter(v.precontact == PreContactState::aborted && (any(v.contact) || v.f_m > 0.1) ? Phase::kRelease
+                                                                                              : Phase::kStartPreContact,
+                      v);
+            }
             break;
         case Phase::kApproach:  // slows down at the first felt touch, as a person would
             move(v.f_m > 0.15 ? cfg_.v_press : cfg_.v_approach, dt);
@@ -246,8 +255,12 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
             move(cfg_.v_press, dt);
             if (v.precontact != PreContactState::contact) enter(Phase::kRelease, v);
             break;
-        case Phase::kRelease:  // lift off until nothing is felt, 1 cm more to be clear, then keep still
-            if (any(v.contact) || v.f_m > 0.1) {
+        case Phase::kRelease: {  // lift off until nothing is felt, 1 cm more to be clear, then keep still
+            if ((any(v.contact) || v.f_m > 0.1) && z_ <= cfg_.z_back) {
+                // still pressing at the back of the workspace (a clutch in the approach left the
+                // grip there): let go of the fingers, bring the grip forward, and go on opening
+                clutch(Phase::kRelease, cfg_.z_front, v);
+            } else if (any(v.contact) || v.f_m > 0.1) {
                 move(-cfg_.v_release, dt);
                 clear_z_ = z_ - 0.01;
             } else if (z_ > clear_z_ && z_ > cfg_.z_back) {  // (at the back already: clear enough)
@@ -256,13 +269,18 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
                 enter(Phase::kWaitKp, v);
                 break;
             }
-            if (!constant() && (v.precontact == PreContactState::kp_set || v.precontact == PreContactState::aborted ||
+            // an aborted pre-contact is tried again only once nothing touches: a new one started
+            // against a pressing finger aborts at once, for ever
+            const bool lifted = !any(v.contact) && v.f_m <= 0.1;
+            if (!constant() && (v.precontact == PreContactState::kp_set ||
+                                (v.precontact == PreContactState::aborted && lifted) ||
                                 v.precontact == PreContactState::estimate_ready)) {
                 TrialResult& r = results_[static_cast<std::size_t>(trial_)];
                 enter(Phase::kWaitKp, v);
                 r.precontact = v.precontact;
             }
             break;
+        }
         case Phase::kWaitKp: {
             TrialResult& r = results_[static_cast<std::size_t>(trial_)];
             if (constant()) {  // squeeze at the k_p the master holds, once its ramp has settled
