@@ -6,7 +6,7 @@
 # and the command channel is used all along). The slave runs the whole soak as one process; the
 # master runs rounds of at most 16 trials (the operator's most), a new process and a new session
 # each. Every 10 s the RSS and the open descriptors of both teleopd are sampled
-# (build/soak/resources.csv). Pass: every trial done with k_p set and 3 squeezes; the slave's RSS
+# (build/soak/resources.csv). Pass: every trial done with 3 squeezes (and k_p set if variable); the slave's RSS
 # and descriptors after the warm-up (the first round) never above the warm-up's (RSS + 256 kB
 # slack for the allocator), every master's the same within its round; both boxes exit 0.
 # Prints the overrun and drop lines of both boxes' exit summaries.
@@ -71,9 +71,11 @@ kill -INT "$slave"; wait "$slave"; src=$?
 [ $src -eq 0 ] || { echo "slave exit $src"; status=1; }
 trap - EXIT; cleanup
 
-# Trials: done, pre-contact set k_p, three squeezes (teleopd --results columns, found by name).
+# Trials: done, three squeezes, and the pre-contact of its condition: k_p set under the variable
+# mapping, none under the constant one (the demo config mixes both; teleopd --results columns).
 cat "$out"/trials-*.csv 2>/dev/null | awk -F, '$1 == "trial" {for (i = 1; i <= NF; i++) col[$i] = i; next}
-  {n++; if ($col["done"] == 1 && $col["precontact"] == "kp_set" && $col["squeezes"] == 3) ok++; else bad++}
+  {n++; pc_ok = $col["condition"] == "constant" ? $col["precontact"] == "idle" : $col["precontact"] == "kp_set"
+   if ($col["done"] == 1 && pc_ok && $col["squeezes"] == 3) ok++; else bad++}
   END {printf "trials: %d, successful %d, failed %d\n", n, ok, bad; exit (bad > 0 || n == 0)}' || status=1
 # Resources after the warm-up: the slave against its first-round level, each master within its round.
 awk -F, 'NR == 1 {next} {rows++; t[rows]=$1; srss[rows]=$2; sfds[rows]=$3; mp[rows]=$4; mrss[rows]=$5; mfds[rows]=$6}
