@@ -47,7 +47,9 @@ DemoOperator::DemoOperator(const DemoOperatorConfig& cfg) noexcept
 }
 
 bool DemoOperator::set_plan(int trial, const TrialPlan& p) noexcept {
-    const bool started = trial < trial_ || (trial == trial_ && phase_ != Phase::kHoming && phase_ != Phase::kWaitReady);
+    // the hand opening after trial i (kOpen, a clutch in it) is still trial i's: trial i + 1
+    // starts when the operator leaves kWaitReady
+    const bool started = trial < trial_ || (trial == trial_ && trial_started_);
     if (trial < 0 || trial >= kMaxTrials || started) return false;
     cfg_.plan[static_cast<std::size_t>(trial)] = p;
     return true;
@@ -64,6 +66,11 @@ bool DemoOperator::kp_settled(const MasterView& v, double dt) noexcept {
     const TrialPlan& p = cfg_.plan[static_cast<std::size_t>(trial_)];
     const bool at_target = p.kp_deg_per_m <= 0 || std::fabs(v.k_p / control::kRadPerDeg - p.kp_deg_per_m) < 0.5;
     return at_target && kp_still_s_ >= cfg_.kp_settle_s;
+}
+
+int DemoOperator::squeezes_wanted() const noexcept {
+    const int n = cfg_.plan[static_cast<std::size_t>(trial_)].squeezes;
+    return n > 0 ? std::min(n, kMaxSqueezes) : cfg_.squeezes;
 }
 
 const char* DemoOperator::phase_name() const noexcept {
@@ -150,6 +157,9 @@ void DemoOperator::finish_trial(const MasterView& v, bool timed_out) noexcept {
     r.f_at_d = nd ? fd / nd : 0.0;
     r.t_end = t_;
     ++trial_;
+    trial_started_ = false;
+    squeeze_again_ = false;
+    retries_ = 0;
 }
 
 OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noexcept {
@@ -161,12 +171,10 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
         TrialResult& r = results_[static_cast<std::size_t>(trial_)];
         for (double f : v.finger_force) r.max_finger_force = std::max(r.max_finger_force, f);
         r.max_f_m = std::max(r.max_f_m, v.f_m);
-        if (t_ - t_trial_ > cfg_.timeout_s) {
+        // only a trial that has begun can run out of time: the hand opening after the last one
+        // (kOpen, its clutches) is not the next trial's, whose clock starts in kWaitReady
+        if (trial_started_ && t_ - t_trial_ > cfg_.timeout_s) {
             finish_trial(v, true);
-            // the next trial's own clock: until kWaitReady starts it, the time spent opening the
-            // hand counts for it, not (again) for the one that timed out, which used to time out
-            // every later trial of the run on consecutive ticks (teleop-soak, docs/faults.md)
-            t_trial_ = t_;
             enter(Phase::kOpen, v);
         }
     }
@@ -183,6 +191,7 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
             if (v.ready && v.link_up && t_phase_ > 0.2) {
                 if (trial_ >= cfg_.trials) { enter(Phase::kDone, v); break; }
                 t_trial_ = t_;
+                trial_started_ = true;
                 results_[static_cast<std::size_t>(trial_)].t_start = t_;
                 results_[static_cast<std::size_t>(trial_)].attempts = constant() ? 0 : 1;
                 enter(Phase::kSetup, v);
@@ -216,8 +225,15 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
             break;
         case Phase::kStartPreContact:
             out.start_precontact = t_phase_ <= dt * 1.5;
-            if (v.precontact == PreContactState::approach) enter(Phase::kApproach, v);
-            else if (t_phase_ > 0.5) enter(Phase::kStartPreContact, v);  // ask again
+            if (v.precontact == PreContactState::approach) {
+                enter(Phase::kApproach, v);
+            } else if (t_phase_ > 0.5) {
+                // still aborted after asking: the new one ended at once (a finger still pressing):
+                // let go first, then it counts as an attempt (kWaitKp); otherwise ask again
+                enter(v.precontact == PreContactState::aborted && (any(v.contact) || v.f_m > 0.1) ? Phase::kRelease
+                                                                                              : Phase::kStartPreContact,
+                      v);
+            }
             break;
         case Phase::kApproach:  // slows down at the first felt touch, as a person would
             move(v.f_m > 0.15 ? cfg_.v_press : cfg_.v_approach, dt);
@@ -239,8 +255,12 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
             move(cfg_.v_press, dt);
             if (v.precontact != PreContactState::contact) enter(Phase::kRelease, v);
             break;
-        case Phase::kRelease:  // lift off until nothing is felt, 1 cm more to be clear, then keep still
-            if (any(v.contact) || v.f_m > 0.1) {
+        case Phase::kRelease: {  // lift off until nothing is felt, 1 cm more to be clear, then keep still
+            if ((any(v.contact) || v.f_m > 0.1) && z_ <= cfg_.z_back) {
+                // still pressing at the back of the workspace (a clutch in the approach left the
+                // grip there): let go of the fingers, bring the grip forward, and go on opening
+                clutch(Phase::kRelease, cfg_.z_front, v);
+            } else if (any(v.contact) || v.f_m > 0.1) {
                 move(-cfg_.v_release, dt);
                 clear_z_ = z_ - 0.01;
             } else if (z_ > clear_z_ && z_ > cfg_.z_back) {  // (at the back already: clear enough)
@@ -249,13 +269,18 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
                 enter(Phase::kWaitKp, v);
                 break;
             }
-            if (!constant() && (v.precontact == PreContactState::kp_set || v.precontact == PreContactState::aborted ||
+            // an aborted pre-contact is tried again only once nothing touches: a new one started
+            // against a pressing finger aborts at once, for ever
+            const bool lifted = !any(v.contact) && v.f_m <= 0.1;
+            if (!constant() && (v.precontact == PreContactState::kp_set ||
+                                (v.precontact == PreContactState::aborted && lifted) ||
                                 v.precontact == PreContactState::estimate_ready)) {
                 TrialResult& r = results_[static_cast<std::size_t>(trial_)];
                 enter(Phase::kWaitKp, v);
                 r.precontact = v.precontact;
             }
             break;
+        }
         case Phase::kWaitKp: {
             TrialResult& r = results_[static_cast<std::size_t>(trial_)];
             if (constant()) {  // squeeze at the k_p the master holds, once its ramp has settled
@@ -292,17 +317,32 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
                 fit_product_.add(v.grip[2], v.f_m);
             }
             if (v.f_m >= cfg_.f_squeeze || z_ >= cfg_.z_front) {
-                fit_end();
+                // out of travel before the turning force (the plush doll at a low k_p, from where
+                // a pre-contact left the grip): only the first part of the loading was felt
+                squeeze_again_ = v.f_m < cfg_.f_squeeze && retries_ < cfg_.squeeze_retries;
+                if (squeeze_again_) {
+                    ++retries_;
+                    fit_truth_.begin();
+                    fit_product_.begin();
+                } else {
+                    fit_end();
+                }
                 enter(Phase::kSqueezeOut, v);
             }
             break;
         }
         case Phase::kSqueezeOut:
             move(-cfg_.v_squeeze, dt);
-            if (!any(v.contact) && v.f_m < 0.05) {
+            if (!any(v.contact) && v.f_m < 0.05 && squeeze_again_) {
+                squeeze_again_ = false;
+                const double t0 = t_squeeze_;
+                squeeze_from_back(v);
+                t_squeeze_ = t0;  // the same grasp
+            } else if (!any(v.contact) && v.f_m < 0.05) {
+                retries_ = 0;
                 if (squeeze_ < kMaxSqueezes)
                     results_[static_cast<std::size_t>(trial_)].squeeze_s[static_cast<std::size_t>(squeeze_)] = t_ - t_squeeze_;
-                if (++squeeze_ < cfg_.squeezes) {
+                if (++squeeze_ < squeezes_wanted()) {
                     squeeze_from_back(v);
                 } else {
                     finish_trial(v, false);
