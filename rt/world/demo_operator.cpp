@@ -115,7 +115,9 @@ void DemoOperator::clutch(Phase resume, double z_to, const MasterView& v) noexce
 void DemoOperator::squeeze_from_back(const MasterView& v) noexcept {
     const int s = squeeze_;
     t_squeeze_ = t_;
-    if (cfg_.z_front - z_ < cfg_.squeeze_room) clutch(Phase::kSqueezeIn, cfg_.z_back, v);
+    const bool back = cfg_.z_front - z_ < cfg_.squeeze_room;
+    squeeze_from_z_ = back ? cfg_.z_back : z_;
+    if (back) clutch(Phase::kSqueezeIn, cfg_.z_back, v);
     else enter(Phase::kSqueezeIn, v);
     squeeze_ = s;
 }
@@ -299,9 +301,11 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
                 fit_product_.add(v.grip[2], v.f_m);
             }
             if (v.f_m >= cfg_.f_squeeze || z_ >= cfg_.z_front) {
-                // out of travel before the turning force (the plush doll at a low k_p, from where
-                // a pre-contact left the grip): only the first part of the loading was felt
-                squeeze_again_ = v.f_m < cfg_.f_squeeze && retries_ < cfg_.squeeze_retries;
+                // out of travel before the turning force, having started in front of the back
+                // (the plush doll at a low k_p, from where a pre-contact left the grip): only the
+                // first part of the loading was felt; from the back there is no more travel to gain
+                squeeze_again_ = v.f_m < cfg_.f_squeeze && squeeze_from_z_ > cfg_.z_back + 0.005 &&
+                                 retries_ < cfg_.squeeze_retries;
                 if (squeeze_again_) {
                     ++retries_;
                     fit_truth_.begin();

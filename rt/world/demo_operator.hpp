@@ -77,10 +77,11 @@ struct DemoOperatorConfig {
     double timeout_s = 40.0;      // per trial: give up, record it as failed
     double tick_s = 1e-3;         // s between two tick() calls: the master's loop period (rt.period_us)
     int precontact_attempts = 3;  // an aborted pre-contact is tried again, up to this many in all
-    // A squeeze that runs out of travel (the grip at z_front before f_squeeze is felt) is not a
-    // squeeze: the operator lets go, clutches back and squeezes again, its time counted in the
-    // grasp's, up to this many times per squeeze (then it is kept as it is).
-    int squeeze_retries = 2;
+    // A squeeze that started in front of z_back and runs out of travel (the grip at z_front before
+    // f_squeeze is felt) is not a squeeze: the operator lets go, clutches back and squeezes again
+    // from z_back, its time counted in the grasp's, up to this many times per squeeze. One that
+    // started at the back is kept as it is (more travel there is not).
+    int squeeze_retries = 1;
     std::array<TrialPlan, kMaxTrials> plan{};  // per trial; default all variable
 };
 
@@ -148,6 +149,7 @@ private:
     int trial_ = 0, squeeze_ = 0;
     bool squeeze_again_ = false;  // the last squeeze ran out of travel: release and do it again
     int retries_ = 0;             // of this squeeze
+    double squeeze_from_z_ = 0.0;  // m, where this squeeze's travel starts
     double t_squeeze_ = 0.0, kp_seen_ = 0.0, kp_still_s_ = 0.0;
     SqueezeFit fit_truth_, fit_product_;
     std::array<TrialResult, kMaxTrials> results_{};
