@@ -325,7 +325,6 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
                 squeeze_from_back(v);
                 t_squeeze_ = t0;  // the same grasp
             } else if (!any(v.contact) && v.f_m < 0.05) {
-                retries_ = 0;
                 if (squeeze_ < kMaxSqueezes)
                     results_[static_cast<std::size_t>(trial_)].squeeze_s[static_cast<std::size_t>(squeeze_)] = t_ - t_squeeze_;
                 if (++squeeze_ < squeezes_wanted()) {

@@ -79,8 +79,10 @@ struct DemoOperatorConfig {
     int precontact_attempts = 3;  // an aborted pre-contact is tried again, up to this many in all
     // A squeeze that started in front of z_back and runs out of travel (the grip at z_front before
     // f_squeeze is felt) is not a squeeze: the operator lets go, clutches back and squeezes again
-    // from z_back, its time counted in the grasp's, up to this many times per squeeze. One that
-    // started at the back is kept as it is (more travel there is not).
+    // from z_back, its time counted in the grasp's, up to this many times per trial (the case is
+    // the first squeeze after a pre-contact; a force that never reaches f_squeeze, the caps at a
+    // high k_p, would otherwise double every squeeze). One that started at the back is kept as it
+    // is (more travel there is not).
     int squeeze_retries = 1;
     std::array<TrialPlan, kMaxTrials> plan{};  // per trial; default all variable
 };
@@ -148,7 +150,7 @@ private:
     int press_ticks_ = 0, finger_ = 0;
     int trial_ = 0, squeeze_ = 0;
     bool squeeze_again_ = false;  // the last squeeze ran out of travel: release and do it again
-    int retries_ = 0;             // of this squeeze
+    int retries_ = 0;             // squeezes done again in this trial
     double squeeze_from_z_ = 0.0;  // m, where this squeeze's travel starts
     double t_squeeze_ = 0.0, kp_seen_ = 0.0, kp_still_s_ = 0.0;
     SqueezeFit fit_truth_, fit_product_;
