@@ -130,6 +130,8 @@ void SlaveControl::step(rt::Nanos now) noexcept {
     if (object_.update(live, mode == link::Mode::kPreContact)) ++counters_.precontacts;  // estimators restart
     const bool estimating = object_.estimating(live);
     read_hand(estimating);
+    view_.command_seq = 0;
+    view_.command_epoch = 0;
 
     switch (control::hand_decision(tripped_.load(std::memory_order_relaxed), sample_.fault != 0, live, have_applied_)) {
         case control::HandDecision::hold_tripped:
@@ -148,6 +150,8 @@ void SlaveControl::step(rt::Nanos now) noexcept {
                 target_velocity_ = {};
             }
             follow(link_.command());
+            view_.command_seq = link_.peer_seq();  // the endpoint applies only its highest sequence number
+            view_.command_epoch = link_.epoch();
             break;
         case control::HandDecision::hold:
             ++counters_.hold_ticks;

@@ -62,6 +62,11 @@ struct SlaveView {
     double k_p = 0.0;
     std::uint32_t precontacts = 0;  // pre-contacts started so far (each a new estimate)
     bool estimating = false;        // the master's mode is pre-contact and the link is live
+    // The command applied this tick, as the link numbered it: its sequence number within its
+    // session and the session's epoch (both 0 on a tick that applied none: holding, idle, fault).
+    // What lets a reader check, from telemetry alone, that no older command was applied after a
+    // newer one (the set-points cannot show it: the guard and the servo lead change them).
+    std::uint64_t command_seq = 0, command_epoch = 0;
 };
 
 using SlaveViewRing = ipc::SpscRing<SlaveView, 4>;

@@ -38,7 +38,9 @@
     F(std::uint64_t, guard_range, guard.range, "", "... limited to the joint range")                           \
     F(std::uint64_t, guard_rate, guard.rate, "", "... rate limited")                                           \
     F(std::uint64_t, guard_force_cap, guard.force_cap, "", "... held at the force cap")                        \
-    F(std::uint64_t, guard_coordination, guard.coordination, "", "... held by the coordination")
+    F(std::uint64_t, guard_coordination, guard.coordination, "", "... held by the coordination")           \
+    F(std::uint64_t, cmd_seq, view_.command_seq, "", "sequence number (within its session) of the master's command applied this tick; 0: none applied") \
+    F(std::uint64_t, cmd_epoch, view_.command_epoch, "", "the link's session epoch of that command (sessions so far on this box); 0: none applied")
 
 // Published by MasterControl::publish(now): view_.
 #define TELEOP_MASTER_SAMPLE(F, A, P)                                                                          \

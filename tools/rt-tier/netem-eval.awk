@@ -1,22 +1,23 @@
 # One fault window of the netem matrix, judged from teleop-telemetry's CSVs (vm-netem.sh runs it):
 #   awk -F, -v before=.. -v on=.. -v off=.. -v end=.. (ns, /proc/uptime) -v la=LOST_AFTER ...
 #       -f netem-eval.awk MASTER-master.csv SLAVE-slave.csv MASTER-link.csv SLAVE-link.csv
-# Prints one "RT-NETEM" row; exits 1 when an invariant fails (docs/faults.md lists them).
+# Prints one "RT-NETEM" row; exits 1 when an invariant fails (docs/faults.md lists them), 2 when
+# none failed but the window could not be judged (too few samples or applied commands, the link
+# not up when the fault began: a starved VM, not the product), 0 when it passed.
+# Both boxes run in one VM, so their t_ns are the same CLOCK_MONOTONIC and can be compared.
 #
-# Commands applied out of order: the slave's applied set-point (target1..3, target_spread of its
-# channel, every tick) is looked up among the targets the master sent (its channel, one row per
-# master tick k). Each new set-point the slave applies while following is matched to the earliest
-# master tick k at or after the last one matched; a set-point the master sent only before that
-# tick is an older command applied after a newer one: out of order. Set-points the finger guard
-# changed (rate, cap, range) match no sent target and are not counted either way.
+# The order of the commands applied: the slave publishes, every tick, the link's sequence number
+# and session epoch of the command it applied (cmd_seq, cmd_epoch; 0: none). Within an epoch the
+# sequence numbers must not go back, and no command of an older epoch may follow one of a newer:
+# either is an older command applied after a newer one (out of order). A command applied on more
+# than lost_after + slack ticks since it was first applied is stale (the link must have been
+# declared lost by then). Ticks before the window count for the history, not for the figures.
 FNR == 1 { for (i = 1; i <= NF; ++i) { c = $i; sub(/ .*/, "", c); col[FILENAME, c] = i }; next }
 function v(f) { return $(col[FILENAME, f]) }
-function setpoint() { return v("target1") "," v("target2") "," v("target3") "," v("target_spread") }
 function in_window(t) { return t >= on && t <= end }
 
 FILENAME == ARGV[1] {  # the master, one row per tick
   t = v("t_ns") + 0; ++k
-  sent[setpoint()] = sent[setpoint()] " " k
   if (t <= on) { k_on = k; next }
   if (t > end) next
   if (++samples == 1) first_up = v("link_up") + 0
@@ -30,36 +31,51 @@ FILENAME == ARGV[1] {  # the master, one row per tick
   next
 }
 FILENAME == ARGV[2] {  # the slave, one row per tick
-  t = v("t_ns") + 0; st = v("state") + 0; sp = setpoint()
+  t = v("t_ns") + 0; st = v("state") + 0; ++row
+  sp = v("target1") "," v("target2") "," v("target3") "," v("target_spread")
   if (in_window(t) && st == 4 && prev_st == 4 && sp != prev_sp) ++moved_in_hold
-  changed = sp != prev_sp; prev_sp = sp; prev_st = st
-  if (!changed || st < 1 || st > 3 || !(sp in sent)) next
-  n = split(sent[sp], ks, " "); found = 0
-  for (j = 1; j <= n; ++j) if (ks[j] + 0 >= last_k) { found = ks[j] + 0; break }
-  if (found) last_k = found
-  if (!in_window(t)) next
-  if (found) ++checked; else { ++out_of_order; ++checked }
+  prev_sp = sp; prev_st = st
+  if (t > end) next
+  s = v("cmd_seq") + 0; e = v("cmd_epoch") + 0
+  if (s == 0) next  # nothing applied this tick (holding, idle, fault)
+  w = in_window(t)
+  if (w) ++checked
+  if (e < last_e || (e == last_e && s < last_s)) { if (w) ++out_of_order }
+  else if (e == last_e && s == last_s) { if (row - first_row > la + slack && w) ++stale }
+  else {
+    first_row = row
+    # a command of the session the master's link was up in before its loss, first applied after
+    # the master had declared the loss (and after `grace` ms, for what was sent before it and
+    # still in flight or in netem's queue): the session went on without a new handshake
+    if (down_at != "" && t > down_at + grace * 1e6 && e <= e_at_down && w) ++old_session
+    if (w && e > e_at_down && down_at != "" && t > down_at && new_epoch_at == "") new_epoch_at = t
+    last_e = e; last_s = s
+  }
+  if (down_at == "" || t <= down_at) e_at_down = last_e
   next
 }
-FILENAME == ARGV[3] {  # the master's link, every 100 ticks
-  t = v("t_ns") + 0
-  if (t < on) { m0 = v("missing"); d0 = v("dropped"); l0 = v("losses"); s0 = v("sessions"); next }
-  if (t <= end) { m1 = v("missing"); d1 = v("dropped"); l1 = v("losses"); s1 = v("sessions") }
-  next
+# The link channels (every 100 loop ticks): packets lost summed per session, since `missing`
+# restarts with each session (a new session_id); the others are the box's running counts.
+function link_row(key,   m, sid) {
+  m = v("missing") + 0; sid = v("session_id") + 0
+  d = !((key, "m") in lk) ? 0 : (sid != lk[key, "sid"] && sid != 0) ? m : m - lk[key, "m"]
+  lk[key, "m"] = m; lk[key, "sid"] = sid
+  if (t < on) { base[key, "d"] = v("dropped"); base[key, "l"] = v("losses"); base[key, "s"] = v("sessions"); return }
+  if (t > end && (key, "done") in lk) return
+  if (t > end) lk[key, "done"] = 1  # the first row after the window: what the window's last moments did
+  lost[key] += d
+  fin[key, "d"] = v("dropped"); fin[key, "l"] = v("losses"); fin[key, "s"] = v("sessions")
 }
-FILENAME == ARGV[4] {  # the slave's link, every 100 ticks
-  t = v("t_ns") + 0
-  if (t < on) { sm0 = v("missing"); sd0 = v("dropped"); sl0 = v("losses"); ss0 = v("sessions"); next }
-  if (t <= end) { sm1 = v("missing"); sd1 = v("dropped"); sl1 = v("losses"); ss1 = v("sessions") }
-  next
-}
+FILENAME == ARGV[3] { t = v("t_ns") + 0; link_row("m"); next }
+FILENAME == ARGV[4] { t = v("t_ns") + 0; link_row("s"); next }
 END {
-  ok = 1; why = ""
-  ms_per_cycle = period / 1000
-  if (samples < 100) { ok = 0; why = why " only " samples + 0 " master samples" }
+  # the down/up from the master's view was found while reading the master; the slave is read after
+  ok = 1; why = ""; env = ""
+  if (samples < 100) env = env " only " samples + 0 " master samples"
+  if (first_up != 1) env = env " link not up when the fault began"
+  if (checked < min_checked) env = env " only " checked + 0 " applied commands to check"
   if (maxfm > fl) { ok = 0; why = why " f_m " maxfm " N > " fl }
   if (maxf > fc) { ok = 0; why = why " finger " maxf " N > " fc }
-  if (first_up != 1) { ok = 0; why = why " link not up when the fault began" }
   if (last_up != 1) { ok = 0; why = why " link not up again by the end of the window" }
   safe = (down_at == "") ? "-" : sprintf("%.0f (%d)", (down_at - on) / 1e6, down_cycles)
   if (name == "blackout") {
@@ -68,17 +84,21 @@ END {
   }
   if (force_after_ramp > 0) { ok = 0; why = why " f_m not 0 in " force_after_ramp " ticks after the force ramp" }
   if (moved_in_hold > 0) { ok = 0; why = why " slave set-point moved in " moved_in_hold " holding ticks" }
-  dl = l1 - l0; ds = s1 - s0; dsl = sl1 - sl0; dss = ss1 - ss0
-  if (ds != dl || dss != dsl) { ok = 0; why = why " sessions/losses " ds "/" dl " (slave " dss "/" dsl ")" }
-  if (was_down && up_at != "" && (ds < 1 || dss < 1)) { ok = 0; why = why " resumed without a new session" }
-  dropped = (d1 - d0) + (sd1 - sd0)
+  dl = fin["m", "l"] - base["m", "l"]; ds = fin["m", "s"] - base["m", "s"]
+  dsl = fin["s", "l"] - base["s", "l"]; dss = fin["s", "s"] - base["s", "s"]
+  if (was_down && up_at != "") {
+    if (ds < 1) { ok = 0; why = why " master resumed without a new session" }
+    if (new_epoch_at == "") { ok = 0; why = why " the slave applied no command of a new session after the loss" }
+  }
+  if (old_session > 0) { ok = 0; why = why " " old_session " commands of the lost session applied after the loss" }
+  dropped = (fin["m", "d"] - base["m", "d"]) + (fin["s", "d"] - base["s", "d"])
   # a duplicate must reach an endpoint and be refused there (replayed); an overtaken packet is
   # counted as late, which the link channel does not carry: reorder is judged by the order check
   if (name == "duplicate" && dropped < 1) { ok = 0; why = why " no packet dropped: the fault did not reach the link" }
   if (out_of_order > 0) { ok = 0; why = why " " out_of_order " commands applied out of order" }
-  if (checked < min_checked) { ok = 0; why = why " only " checked + 0 " applied commands to check" }
-  printf "RT-NETEM %s|%s|%.2f|%.2f|%s|%d|%d|%d|%d|%d (%d)|%d|%s\n", name, args, maxfm, maxf, safe,
-         (m1 - m0) + (sm1 - sm0), dropped, dl, ds, out_of_order, checked,
-         (up_at == "" ? 0 : (up_at - down_at) / 1e6), ok ? "PASS" : "FAIL" why
-  exit ok ? 0 : 1
+  if (stale > 0) { ok = 0; why = why " " stale " ticks applied a command older than lost_after + " slack " ticks" }
+  printf "RT-NETEM %s|%s|%.2f|%.2f|%s|%d|%d|%d/%d|%d/%d|%d (%d)|%d|%s\n", name, args, maxfm, maxf, safe,
+         lost["m"] + lost["s"], dropped, dl, dsl, ds, dss, out_of_order + stale + old_session, checked,
+         (up_at == "" ? 0 : (up_at - down_at) / 1e6), !ok ? "FAIL" why env : env != "" ? "NOT JUDGED" env : "PASS"
+  exit !ok ? 1 : env != "" ? 2 : 0
 }

@@ -75,11 +75,15 @@ for s in $plan; do
   case $line in
     "RT-RESULT $s PASS"*) ;;
     "RT-RESULT $s DATA"*)
-      # A judged failure is printed as FAIL and fails the tier only with RT_STRICT=1 until the
-      # judge's order check matches the slave's led set-points (docs/faults.md, "netem"): today it
-      # finds no applied command to check, so the rows cannot be trusted either way.
-      if netem_host; then echo "test-rt: suite $s PASS (judged on the host)"
-      else echo "test-rt: suite $s FAIL (judged on the host; NOT PROVEN: fatal only with RT_STRICT=1, docs/faults.md)"; slow="$slow $s"; fi ;;
+      # Judged here: a safety invariant broken in any window fails the tier; windows that could
+      # not be judged (a starved VM: the link already down when the fault began, too few
+      # samples) leave the suite NOT PROVEN, fatal only with RT_STRICT=1 (docs/faults.md, "netem").
+      netem_host; rc=$?
+      case $rc in
+        0) echo "test-rt: suite $s PASS (judged on the host)" ;;
+        2) echo "test-rt: suite $s NOT PROVEN (judged on the host: no invariant failed, some faults not judged)"; slow="$slow $s" ;;
+        *) echo "test-rt: suite $s FAIL (judged on the host: an invariant failed, docs/faults.md)"; status=1 ;;
+      esac ;;
     "RT-RESULT $s SLOW"*) slow="$slow $s"; sed -n "/^RT-RESULT $s /,/^RT-/p" "$console" | grep '^    | ' | tail -n 12;;
     *) status=1; sed -n "/^RT-RESULT $s /,/^RT-/p" "$console" | grep '^    | ';;
   esac
@@ -99,7 +103,7 @@ fi
 
 echo "test-rt: console log $console; $(( $(date +%s) - t_start )) s in all (limit 300 s)"
 if [ -n "$slow" ]; then
-  echo "test-rt: NOT PROVEN on this machine:$slow (a rig box stopped by the emulated CPUs' missed deadlines, or the netem judge's known gap: see each suite's line above; docs/rt-tier.md, docs/faults.md)"
+  echo "test-rt: NOT PROVEN on this machine:$slow (a rig box stopped by the emulated CPUs' missed deadlines, or netem faults the starved VM left unjudged: see each suite's line above; docs/rt-tier.md, docs/faults.md)"
   [ "${RT_STRICT:-0}" = 1 ] && status=1
 fi
 [ $status -eq 0 ] && echo "test-rt: PASS${slow:+ (except the suites not proven above)}" || echo "test-rt: FAIL"

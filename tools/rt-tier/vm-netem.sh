@@ -1,8 +1,9 @@
 # The link's fault matrix: tc netem on both ends of the veth pair (each direction), one fault at a
 # time while the rig runs (vm-rig.sh calls netem_matrix from inside its run), then the invariants
-# from telemetry (teleop-telemetry --csv): both boxes' control channels at the loop rate (master:
-# link_up, f1..f3, f_m and the targets sent; slave: state and the set-points applied) and both
-# link channels at 10 Hz (missing, dropped, losses, sessions). One "RT-NETEM" line per fault.
+# from telemetry (teleop-telemetry --csv, read once after the matrix by vm-rig.sh): both boxes'
+# control channels at the loop rate (master: link_up, f1..f3, f_m; slave: state, the set-points
+# applied, cmd_seq/cmd_epoch of the command applied) and both link channels every 100 ticks
+# (missing, dropped, losses, sessions, session_id). One "RT-NETEM" line per fault.
 # Sourced by vm-suites.sh; docs/faults.md shows the rows and what each column asserts.
 # reorder: the delayed packets must be overtaken, so the delay is two loop periods of the rig
 NETEM_FAULTS="
@@ -27,6 +28,9 @@ FINGER_CLAMP_N=15                     # control.force.finger_force_clamp_n (defa
 # for a packet already past the qdisc and two for the shell's clock (/proc/uptime has 10 ms steps).
 SAFE_SLACK_CYCLES=3
 NETEM_MIN_CHECKED=10                  # fewer applied commands to check in a window: it proves nothing
+# After the master declares a loss, commands it sent before may still arrive for this long (the
+# reorder fault holds packets 20 ms, plus a loop period each side): then only a new session's count.
+OLD_SESSION_GRACE_MS=50
 
 uptime_ns() { awk '{printf "%.0f\n", $1 * 1e9}' /proc/uptime; }
 
@@ -47,7 +51,6 @@ netem_matrix() {  # runs inside s_rig; writes /tmp/netem/windows: name|args|t_be
     off=$(uptime_ns)
     sleep "$NETEM_RECOVER"
     echo "$name|$args|$before|$on|$off" >> /tmp/netem/windows
-    tel_dump master link /tmp/netem/master-link.all 0.2; tel_dump slave link /tmp/netem/slave-link.all 0.2
     echo "RT-INFO netem: $name done" >&3
   done
 }
@@ -57,26 +60,30 @@ netem_matrix() {  # runs inside s_rig; writes /tmp/netem/windows: name|args|t_be
 NETEM_DIR=${NETEM_DIR:-/tmp/netem}
 NETEM_AWK=${NETEM_AWK:-/rt/netem-eval.awk}
 
-# netem_eval NAME ARGS T_BEFORE T_ON T_OFF: one result row from the CSVs; exit 1 if an invariant fails
+# netem_eval NAME ARGS T_BEFORE T_ON T_OFF: one result row from the CSVs; exit 0 passed, 1 an
+# invariant failed, 2 not judged (netem-eval.awk says why)
 netem_eval() {
   local name=$1 args=$2 before=$3 on=$4 off=$5 end
   end=$(awk -v o="$off" -v r="$NETEM_RECOVER" 'BEGIN{printf "%.0f", o + r * 1e9}')
   awk -F, -v before="$before" -v on="$on" -v off="$off" -v end="$end" -v fl="$FALCON_LIMIT_N" -v fc="$FINGER_CLAMP_N" \
       -v la="$LOST_AFTER" -v slack="$SAFE_SLACK_CYCLES" -v ramp="$FORCE_RAMP_S" -v period="$RIG_PERIOD_US" \
-      -v min_checked="$NETEM_MIN_CHECKED" -v name="$name" -v args="$args" -f "$NETEM_AWK" \
+      -v min_checked="$NETEM_MIN_CHECKED" -v grace="$OLD_SESSION_GRACE_MS" -v name="$name" -v args="$args" -f "$NETEM_AWK" \
       "$NETEM_DIR/master-master.csv" "$NETEM_DIR/slave-slave.csv" "$NETEM_DIR/master-link.csv" "$NETEM_DIR/slave-link.csv"
 }
 
-# netem_judge: every recorded window, one RT-NETEM row each; 0 if all nine passed
+# netem_judge: every recorded window, one RT-NETEM row each; 0 if all nine passed, 1 if an
+# invariant failed in any, 2 if none failed but some could not be judged (or fewer than nine ran)
 netem_judge() {
-  local n=0 bad=0 name args before on off rc
-  echo "RT-NETEM-HEADER fault|netem|max f_m N|max finger N|to safe ms (cycles)|packets lost|dropped|losses|sessions|applied out of order (checked)|down ms|result"
+  local n=0 bad=0 unjudged=0 name args before on off rc
+  echo "RT-NETEM-HEADER fault|netem|max f_m N|max finger N|to safe ms (cycles)|packets lost|dropped|losses m/s|sessions m/s|applied out of order or stale (checked)|down ms|result"
   while IFS='|' read -r name args before on off; do
     netem_eval "$name" "$args" "$before" "$on" "$off"; rc=$?
-    n=$((n + 1)); [ $rc -eq 0 ] || bad=$((bad + 1))
+    n=$((n + 1))
+    case $rc in 0) ;; 2) unjudged=$((unjudged + 1)) ;; *) bad=$((bad + 1)) ;; esac
   done < "$NETEM_DIR/windows"
-  echo "RT-NETEM-DONE $n faults, $bad failed"
-  [ $bad -eq 0 ] && [ $n -eq 9 ]
+  echo "RT-NETEM-DONE $n faults, $bad failed, $unjudged not judged"
+  [ $bad -eq 0 ] || return 1
+  [ $unjudged -eq 0 ] && [ $n -eq 9 ] || return 2
 }
 
 # The suite in the VM: the boxes must have lived through the matrix; the data leaves on the results

@@ -132,15 +132,16 @@ s_rig() {
     detail "out of time before the fault matrix (rt.budget = $RT_BUDGET s of uptime): the host too loaded"; return 75
   fi
   netem_matrix
-  # No reader runs during the matrix: four of them polling every millisecond cost the emulated
-  # CPUs more than both boxes' loops. The rings keep the history instead: the control channels
-  # 8192 samples (41 s at 200 Hz, the matrix takes about 30 s), read once here; the 10 Hz link
-  # channels 256 (25 s), read after every fault (netem_matrix) and merged by sample number.
+  # No reader runs during the matrix, nor between its faults: four of them polling every
+  # millisecond cost the emulated CPUs more than both boxes' loops, and one read of the link
+  # channels after each fault (December 15) starved the boxes into a loss just before the next
+  # fault began ("link not up when the fault began"). The rings keep the history instead, read
+  # once here: the control channels 8192 samples (82 s at 100 Hz; the matrix takes about 30 s),
+  # the link channels 256, written every 100 loop ticks (once a second at 100 Hz: 256 s).
   tel_dump master master /tmp/netem/master-master.csv 1
   tel_dump slave slave /tmp/netem/slave-slave.csv 1
-  for b in master slave; do
-    { head -n 1 /tmp/netem/$b-link.all; grep -v '^sample' /tmp/netem/$b-link.all | sort -t, -k1,1n -u; } > /tmp/netem/$b-link.csv
-  done
+  tel_dump master link /tmp/netem/master-link.csv 1
+  tel_dump slave link /tmp/netem/slave-link.csv 1
   echo "RT-INFO rig: vCPU speed probe after the fault matrix: $(cpu_probe); telemetry rows: $(wc -l /tmp/netem/*.csv | tr -s ' ' | tr '\n' ';')" >&3
   rig_stop $RIG
   for f in top hand-emu slave master; do echo "== $f"; cat $RIG/$f.txt; done
