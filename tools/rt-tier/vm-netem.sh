@@ -36,9 +36,15 @@ uptime_ns() { awk '{printf "%.0f\n", $1 * 1e9}' /proc/uptime; }
 
 netem_matrix() {  # runs inside s_rig; writes /tmp/netem/windows: name|args|t_before|t_on|t_off
   mkdir -p /tmp/netem; : > /tmp/netem/windows; rm -f /tmp/netem/*.all /tmp/netem/*.csv /tmp/netem/out-of-time
+  local took=0 t0
   echo "$NETEM_FAULTS" | while IFS='|' read -r name args hold; do
     [ -n "$name" ] || continue
-    if over_budget; then echo "netem: out of time (rt.budget) before $name"; : > /tmp/netem/out-of-time; break; fi
+    # the next fault starts only if one more as long as the last still fits the budget: a loaded
+    # host once stretched a 2.5 s fault to 53 s (every tc and awk a cold start on a starved vCPU)
+    t0=$(cut -d. -f1 /proc/uptime)
+    if over_budget || [ $((t0 + took)) -ge "$RT_BUDGET" ]; then
+      echo "netem: out of time (rt.budget) before $name"; : > /tmp/netem/out-of-time; break
+    fi
     kill -0 "$SLAVE" 2>/dev/null && kill -0 "$MASTER" 2>/dev/null || { echo "netem: a box stopped, no $name"; break; }
     local before on off
     before=$(uptime_ns)
@@ -51,7 +57,8 @@ netem_matrix() {  # runs inside s_rig; writes /tmp/netem/windows: name|args|t_be
     off=$(uptime_ns)
     sleep "$NETEM_RECOVER"
     echo "$name|$args|$before|$on|$off" >> /tmp/netem/windows
-    echo "RT-INFO netem: $name done" >&3
+    took=$(( $(cut -d. -f1 /proc/uptime) - t0 ))
+    echo "RT-INFO netem: $name done in $took s (uptime $(cut -d" " -f1 /proc/uptime) s)" >&3
   done
 }
 
@@ -99,12 +106,11 @@ s_netem() {
     return 1
   fi
   [ -s /tmp/netem/windows ] || { detail "the rig did not run the fault matrix"; return 1; }
-  local f n; n=$(wc -l < /tmp/netem/windows)
-  if [ -e /tmp/netem/out-of-time ]; then
-    detail "the rig ran out of time (rt.budget) after $n of 9 faults: the host too loaded to finish the matrix"; return 75
-  fi
+  local f n short=""; n=$(wc -l < /tmp/netem/windows)
+  # out of time part way: the faults that ran are still judged (a broken invariant still fails)
+  [ -e /tmp/netem/out-of-time ] && short=" (out of time, rt.budget: the host too loaded to finish the matrix)"
   for f in $NETEM_FILES; do ship_file /tmp/netem/$f netem-$f || { detail "could not write $f to the results disk"; return 1; }; done
   grep -h "link drops\|^link:" $RIG/master.txt $RIG/slave.txt | sed 's/^/RT-INFO netem: /' >&3
-  detail "$n faults recorded at $((1000000 / RIG_PERIOD_US)) Hz loops (rt.period_us = $RIG_PERIOD_US, software emulation; time-based figures scale with the period); judged on the host"
+  detail "$n of 9 faults recorded$short at $((1000000 / RIG_PERIOD_US)) Hz loops (rt.period_us = $RIG_PERIOD_US, software emulation; time-based figures scale with the period); judged on the host"
   return 76
 }

@@ -138,10 +138,12 @@ s_rig() {
   # fault began ("link not up when the fault began"). The rings keep the history instead, read
   # once here: the control channels 8192 samples (82 s at 100 Hz; the matrix takes about 30 s),
   # the link channels 256, written every 100 loop ticks (once a second at 100 Hz: 256 s).
+  local t_read; t_read=$(cut -d' ' -f1 /proc/uptime)
   tel_dump master master /tmp/netem/master-master.csv 1
   tel_dump slave slave /tmp/netem/slave-slave.csv 1
-  tel_dump master link /tmp/netem/master-link.csv 1
-  tel_dump slave link /tmp/netem/slave-link.csv 1
+  tel_dump master link /tmp/netem/master-link.csv 0.2
+  tel_dump slave link /tmp/netem/slave-link.csv 0.2
+  echo "RT-INFO rig: telemetry read after the matrix in $(echo "$(cut -d' ' -f1 /proc/uptime) - $t_read" | bc) s (uptime $(cut -d' ' -f1 /proc/uptime) s)" >&3
   echo "RT-INFO rig: vCPU speed probe after the fault matrix: $(cpu_probe); telemetry rows: $(wc -l /tmp/netem/*.csv | tr -s ' ' | tr '\n' ';')" >&3
   rig_stop $RIG
   for f in top hand-emu slave master; do echo "== $f"; cat $RIG/$f.txt; done
