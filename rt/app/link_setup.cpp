@@ -15,6 +15,9 @@ bool make_link(const config::TeleopConfig& cfg, link::Datagram* datagram, std::u
         return false;
     }
     ec.lost_after = cfg.link.lost_after;
+    // lost_after counts the box's loop periods (docs/config.md): the loss window is lost_after x
+    // rt.period_us, 20 ms at 1 kHz, 200 ms at the rt tier's 100 Hz (not 20 ms: two of its ticks)
+    ec.period = static_cast<rt::Nanos>(cfg.rt.period_us) * rt::kMicrosecond;
     ec.replay_window = cfg.link.replay_window;
     ec.hello_every = cfg.link.hello_every;
     ec.ramp_time = rt::from_seconds(cfg.link.force_ramp_s);

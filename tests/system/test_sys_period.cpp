@@ -41,9 +41,21 @@ static void loops_at_200_hz(void**) {
     assert_true(m.max_f_m <= 8.9);
 }
 
+// link.lost_after counts loop periods (docs/config.md): at 100 Hz its 20 cycles are 200 ms. Until
+// December 23 the endpoint kept its 1 ms default period whatever rt.period_us said, so the rt
+// tier's 100 Hz link was lost after 20 ms, two of its ticks, and flapped: 773 sessions in one run.
+static void the_loss_window_counts_periods(void**) {
+    sys_test::Rig rig;
+    assert_true(rig.build(R"(["tennis-ball"])", 1, "period_us = 10000\n", "period_us = 10000\n"));
+    assert_int_equal(rig.master->link().loss_window(), 200 * rt::kMillisecond);
+    assert_int_equal(rig.slave->link().loss_window(), 200 * rt::kMillisecond);
+    assert_int_equal(rig.slave->link().config().period, 10 * rt::kMillisecond);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(loops_at_200_hz),
+        cmocka_unit_test(the_loss_window_counts_periods),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
