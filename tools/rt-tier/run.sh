@@ -90,6 +90,9 @@ for s in $plan; do
 done
 grep -q '^RT-DONE' "$console" || { echo "test-rt: no RT-DONE marker (the VM did not finish)"; status=1; }
 
+# the rig's logs, whole (the console has their tails)
+for f in rig-hand-emu.txt rig-slave.txt rig-master.txt; do tar -xOf "$out/results.img" $f > "$out/$f" 2>/dev/null || rm -f "$out/$f"; done
+
 # the candump log, in the tar archive the VM wrote to the results disk
 rm -f "$out/candump.log"
 if grep -q '^RT-FILE candump.log ' "$console"; then

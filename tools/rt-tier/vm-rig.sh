@@ -83,7 +83,12 @@ ship_file() {
 }
 
 # tel_dump BOX CHANNEL FILE SECONDS: what the channel's ring holds now, then SECONDS of new samples
-tel_dump() { teleop-telemetry --csv "$1" --channel "$2" --from-oldest --duration "$4" >> "$3" 2>>/tmp/netem/tel.err; }
+# (what teleop-telemetry said goes to the console: a dump that came back empty once went unexplained)
+tel_dump() {
+  teleop-telemetry --csv "$1" --channel "$2" --from-oldest --duration "$4" >> "$3" 2>/tmp/netem/tel.err
+  local rc=$?
+  sed "s/^/RT-INFO rig: telemetry $1 $2 (exit $rc): /" /tmp/netem/tel.err >&3
+}
 
 # cpu_probe: how long a fixed busy loop takes on this vCPU now (the host's other load shows here)
 cpu_probe() {
@@ -147,6 +152,8 @@ s_rig() {
   echo "RT-INFO rig: vCPU speed probe after the fault matrix: $(cpu_probe); telemetry rows: $(wc -l /tmp/netem/*.csv | tr -s ' ' | tr '\n' ';')" >&3
   rig_stop $RIG
   for f in top hand-emu slave master; do echo "== $f"; cat $RIG/$f.txt; done
+  # the boxes' whole logs, for the host (build/rt/rig-*.txt): the console shows only a tail
+  for f in hand-emu slave master; do ship_file $RIG/$f.txt rig-$f.txt >/dev/null; done
   echo "== warm-up"; grep -h "teleopd:" /tmp/warm/slave.txt /tmp/warm/master.txt
   local src mrc sess; src=$(cat $RIG/slave.rc); mrc=$(cat $RIG/master.rc)
   sess=$(grep -o 'sessions [0-9]*' $RIG/master.txt | head -n1)
@@ -161,7 +168,7 @@ s_rig() {
   # Exit 7 (device fault) after the slave's own hand loop overran: replies cannot come on a
   # schedule the loop itself did not keep (teleopd prints no fault reason to tell more): SLOW too
   if [ "$src" = 7 ] && grep -q "device fault" $RIG/slave.txt && grep "loop hand-io" $RIG/slave.txt | grep -qv "overruns 0$"; then
-    detail "slave exit $src (hand fault after its hand-io loop overran: $(grep -o 'overruns [0-9]*' $RIG/slave.txt | head -n1)), master exit $mrc: the emulated CPU is too slow for two boxes at $((1000000 / RIG_PERIOD_US)) Hz"
+    detail "slave exit $src (hand fault after its hand-io loop overran: $(grep '^loop hand-io' $RIG/slave.txt | grep -o 'exec p99 *[0-9.]* us, overruns [0-9]*')), master exit $mrc: the emulated CPU is too slow for two boxes at $((1000000 / RIG_PERIOD_US)) Hz"
     return 75
   fi
   return 1
