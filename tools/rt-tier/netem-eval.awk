@@ -61,8 +61,10 @@ function link_row(key,   m, sid) {
   d = !((key, "m") in lk) ? 0 : (sid != lk[key, "sid"] && sid != 0) ? m : m - lk[key, "m"]
   lk[key, "m"] = m; lk[key, "sid"] = sid
   if (t < on) { base[key, "d"] = v("dropped"); base[key, "l"] = v("losses"); base[key, "s"] = v("sessions"); return }
-  if (t > end && (key, "done") in lk) return
-  if (t > end) lk[key, "done"] = 1  # the first row after the window: what the window's last moments did
+  if ((key, "after") in lk) return
+  # the first row after the window (up to 100 ticks later, into the next fault) is only for the
+  # check that a loss at the window's end was followed by a session; the figures end at `end`
+  if (t > end) { lk[key, "after"] = v("sessions"); return }
   lost[key] += d
   fin[key, "d"] = v("dropped"); fin[key, "l"] = v("losses"); fin[key, "s"] = v("sessions")
 }
@@ -87,7 +89,8 @@ END {
   dl = fin["m", "l"] - base["m", "l"]; ds = fin["m", "s"] - base["m", "s"]
   dsl = fin["s", "l"] - base["s", "l"]; dss = fin["s", "s"] - base["s", "s"]
   if (was_down && up_at != "") {
-    if (ds < 1) { ok = 0; why = why " master resumed without a new session" }
+    after = (("m", "after") in lk) ? lk["m", "after"] : fin["m", "s"]
+    if (after - base["m", "s"] < 1) { ok = 0; why = why " master resumed without a new session" }
     if (new_epoch_at == "") { ok = 0; why = why " the slave applied no command of a new session after the loss" }
   }
   if (old_session > 0) { ok = 0; why = why " " old_session " commands of the lost session applied after the loss" }
