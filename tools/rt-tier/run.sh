@@ -58,6 +58,7 @@ netem_host() {
   sed 's/^/test-rt: netem: /' "$dir/rows.txt"
   # the fault matrix as markdown table rows (docs/faults.md takes them from a green run)
   { sed -n 's/^RT-NETEM-HEADER /| /p' "$dir/rows.txt" | sed 's/|/ | /g; s/$/ |/'
+    sed -n 's/^RT-NETEM-HEADER //p' "$dir/rows.txt" | sed 's/[^|]*/ --- /g; s/^/|/; s/$/|/'
     sed -n 's/^RT-NETEM /| /p' "$dir/rows.txt" | sed 's/|/ | /g; s/$/ |/'; } | sed 's/^ | /| /; s/  */ /g' > "$out/faults-rows.md"
   echo "test-rt: fault matrix rows in $out/faults-rows.md"
   return $rc
