@@ -14,11 +14,16 @@
 # declared lost by then). Ticks before the window count for the history, not for the figures.
 FNR == 1 { for (i = 1; i <= NF; ++i) { c = $i; sub(/ .*/, "", c); col[FILENAME, c] = i }; next }
 function v(f) { return $(col[FILENAME, f]) }
-function in_window(t) { return t >= on && t <= end }
+# The window starts at `before` (the shell's clock before `tc qdisc add` ran): netem takes effect
+# while tc runs, and tc took up to 560 ms under emulation (December 23: the blackout's loss was
+# seen 6 ms before `on` was stamped). `on` (after tc returned) is the latest it can have started:
+# what the blackout's time to safe state is measured from.
+function in_window(t) { return t >= before && t <= end }
 
 FILENAME == ARGV[1] {  # the master, one row per tick
   t = v("t_ns") + 0; ++k
-  if (t <= on) { k_on = k; next }
+  if (t <= before) next
+  if (t <= on) k_on = k
   if (t > end) next
   if (++samples == 1) first_up = v("link_up") + 0
   fm = v("f_m") + 0; if (fm > maxfm) maxfm = fm
@@ -60,7 +65,7 @@ function link_row(key,   m, sid) {
   m = v("missing") + 0; sid = v("session_id") + 0
   d = !((key, "m") in lk) ? 0 : (sid != lk[key, "sid"] && sid != 0) ? m : m - lk[key, "m"]
   lk[key, "m"] = m; lk[key, "sid"] = sid
-  if (t < on) { base[key, "d"] = v("dropped"); base[key, "l"] = v("losses"); base[key, "s"] = v("sessions"); return }
+  if (t < before) { base[key, "d"] = v("dropped"); base[key, "l"] = v("losses"); base[key, "s"] = v("sessions"); return }
   if ((key, "after") in lk) return
   # the first row after the window (up to 100 ticks later, into the next fault) is only for the
   # check that a loss at the window's end was followed by a session; the figures end at `end`
