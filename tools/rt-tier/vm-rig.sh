@@ -83,7 +83,12 @@ ship_file() {
 }
 
 # tel_dump BOX CHANNEL FILE SECONDS: what the channel's ring holds now, then SECONDS of new samples
-tel_dump() { teleop-telemetry --csv "$1" --channel "$2" --from-oldest --duration "$4" >> "$3" 2>>/tmp/netem/tel.err; }
+# (what teleop-telemetry said goes to the console: a dump that came back empty once went unexplained)
+tel_dump() {
+  teleop-telemetry --csv "$1" --channel "$2" --from-oldest --duration "$4" >> "$3" 2>/tmp/netem/tel.err
+  local rc=$?
+  sed "s/^/RT-INFO rig: telemetry $1 $2 (exit $rc): /" /tmp/netem/tel.err >&3
+}
 
 # cpu_probe: how long a fixed busy loop takes on this vCPU now (the host's other load shows here)
 cpu_probe() {
@@ -132,18 +137,23 @@ s_rig() {
     detail "out of time before the fault matrix (rt.budget = $RT_BUDGET s of uptime): the host too loaded"; return 75
   fi
   netem_matrix
-  # No reader runs during the matrix: four of them polling every millisecond cost the emulated
-  # CPUs more than both boxes' loops. The rings keep the history instead: the control channels
-  # 8192 samples (41 s at 200 Hz, the matrix takes about 30 s), read once here; the 10 Hz link
-  # channels 256 (25 s), read after every fault (netem_matrix) and merged by sample number.
+  # No reader runs during the matrix, nor between its faults: four of them polling every
+  # millisecond cost the emulated CPUs more than both boxes' loops, and one read of the link
+  # channels after each fault (December 15) starved the boxes into a loss just before the next
+  # fault began ("link not up when the fault began"). The rings keep the history instead, read
+  # once here: the control channels 8192 samples (82 s at 100 Hz; the matrix takes about 30 s),
+  # the link channels 256, written every 100 loop ticks (once a second at 100 Hz: 256 s).
+  local t_read; t_read=$(cut -d' ' -f1 /proc/uptime)
   tel_dump master master /tmp/netem/master-master.csv 1
   tel_dump slave slave /tmp/netem/slave-slave.csv 1
-  for b in master slave; do
-    { head -n 1 /tmp/netem/$b-link.all; grep -v '^sample' /tmp/netem/$b-link.all | sort -t, -k1,1n -u; } > /tmp/netem/$b-link.csv
-  done
+  tel_dump master link /tmp/netem/master-link.csv 0.2
+  tel_dump slave link /tmp/netem/slave-link.csv 0.2
+  echo "RT-INFO rig: telemetry read after the matrix in $(echo "$(cut -d' ' -f1 /proc/uptime) - $t_read" | bc) s (uptime $(cut -d' ' -f1 /proc/uptime) s)" >&3
   echo "RT-INFO rig: vCPU speed probe after the fault matrix: $(cpu_probe); telemetry rows: $(wc -l /tmp/netem/*.csv | tr -s ' ' | tr '\n' ';')" >&3
   rig_stop $RIG
   for f in top hand-emu slave master; do echo "== $f"; cat $RIG/$f.txt; done
+  # the boxes' whole logs, for the host (build/rt/rig-*.txt): the console shows only a tail
+  for f in hand-emu slave master; do ship_file $RIG/$f.txt rig-$f.txt >/dev/null; done
   echo "== warm-up"; grep -h "teleopd:" /tmp/warm/slave.txt /tmp/warm/master.txt
   local src mrc sess; src=$(cat $RIG/slave.rc); mrc=$(cat $RIG/master.rc)
   sess=$(grep -o 'sessions [0-9]*' $RIG/master.txt | head -n1)
@@ -158,7 +168,7 @@ s_rig() {
   # Exit 7 (device fault) after the slave's own hand loop overran: replies cannot come on a
   # schedule the loop itself did not keep (teleopd prints no fault reason to tell more): SLOW too
   if [ "$src" = 7 ] && grep -q "device fault" $RIG/slave.txt && grep "loop hand-io" $RIG/slave.txt | grep -qv "overruns 0$"; then
-    detail "slave exit $src (hand fault after its hand-io loop overran: $(grep -o 'overruns [0-9]*' $RIG/slave.txt | head -n1)), master exit $mrc: the emulated CPU is too slow for two boxes at $((1000000 / RIG_PERIOD_US)) Hz"
+    detail "slave exit $src (hand fault after its hand-io loop overran: $(grep '^loop hand-io' $RIG/slave.txt | grep -o 'exec p99 *[0-9.]* us, overruns [0-9]*')), master exit $mrc: the emulated CPU is too slow for two boxes at $((1000000 / RIG_PERIOD_US)) Hz"
     return 75
   fi
   return 1
