@@ -75,7 +75,7 @@ deps.tools/teleop-ctl       := ipc control rt/config
 deps.tools/teleop-hand-emu  := drivers/hand_emu
 deps.tools/teleop-soak      := rt/world tests/support
 deps.tools/teleop-experiment := tools/experiment rt/world
-deps.tools/teleop-station   := ipc control
+deps.tools/teleop-station   := ipc control tools/experiment
 deps.tools/bench-station     := ipc ipc/link drivers/hand_emu tools/common tests/support
 # test directories (each suite also links tests/support and -lcmocka)
 deps.tests/rt               := rt
@@ -92,7 +92,7 @@ deps.tests/tools            :=
 deps.tests/rt-tier          := drivers/hand_emu
 deps.tests/world            := rt/world
 deps.tests/experiment       := tools/experiment
-deps.tests/station          := ipc ipc/link drivers/hand_emu tools/common
+deps.tests/station          := ipc ipc/link drivers/hand_emu tools/common tools/experiment
 deps.tests/deploy           := tools/common ipc/link
 
 # ---- programs a suite runs ----------------------------------------------------------------------
@@ -254,6 +254,12 @@ DEMO_BINS := build/bin/teleopd build/bin/teleop-telemetry build/bin/teleop-plot 
 demo: deps
 	@$(MAKE) --no-print-directory $(DEMO_BINS)
 	@build/bin/teleop-demo
+
+# The station's screenshots in docs/station/ (docs/station.md): the browser suite, which writes
+# them to build/station-shots/ in make test, told to write them there.
+.PHONY: station-shots
+station-shots: deps build/tests/test_station_browser
+	STATION_SHOTS=$(CURDIR)/docs/station build/tests/test_station_browser
 
 # The paper's Exp. 1 and Exp. 2 with simulated participants on the full stack (docs/experiments.md).
 experiments: deps

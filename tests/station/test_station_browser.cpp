@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -68,13 +69,22 @@ static void the_pages_show_the_rig_and_drive_it(void**) {
     Scratch s;
     const std::string tag = std::to_string(getpid());
     // The scripted operator's run is short (about 100 s): the master starts once the browser is up.
-    Rig rig = start_rig(s, tag, "operator = \"exp2\"\ntrials = 16",
+    // Its trials run the constant mapping: each trial commands its condition's mapping, and the
+    // page's mapping clicks must not race a scripted switch to the variable one.
+    std::string conditions = "conditions = [";
+    for (int i = 0; i < 16; ++i) conditions += std::string(i ? ", " : "") + "\"constant\"";
+    Rig rig = start_rig(s, tag, "operator = \"exp2\"\ntrials = 16\n" + conditions + "]",
                         "objects = [\"plush-doll\", \"ocean-ball\", \"tennis-ball\", \"toy-egg\"]", {}, false);
     if (rig.http_port < 0) fail_msg("%s", rig.why.c_str());
     const json cfg = json_of(http(rig.http_port, "GET", "/api/config"));
     const double full = cfg["force_full_scale_n"];
 
-    const std::string shots = sys_test::repo_root() + "/docs/station", ready = s.dir + "/browser.ready";
+    // Screenshots under build/ (make station-shots points STATION_SHOTS at docs/station/).
+    const char* env_shots = std::getenv("STATION_SHOTS");
+    const std::string shots = env_shots && *env_shots ? env_shots : sys_test::repo_root() + "/build/station-shots";
+    const std::string ready = s.dir + "/browser.ready";
+    mkdir((sys_test::repo_root() + "/build").c_str(), 0755);
+    mkdir(shots.c_str(), 0755);
     std::string err;
     Child browser = start(s, "browser", {"/usr/bin/python3", sys_test::repo_root() + "/tests/station/browser_check.py", "--url",
                                          "http://127.0.0.1:" + std::to_string(rig.http_port), "--shots", shots, "--out", s.dir + "/result.json",
@@ -137,19 +147,56 @@ static void the_pages_show_the_rig_and_drive_it(void**) {
     assert_non_null(strstr(r["kp_refused"]["text"].get<std::string>().c_str(), "refused: wrong state"));
     assert_non_null(strstr(r["hand_source"].get<std::string>().c_str(), "measured"));
 
-    // The experimenter's session: one trial, fsync'd, and the sidecar.
+    // The Exp. 2 session the two pages clicked through: every answer recorded, in the order given,
+    // as the procedure presented it; the training object was named and pictured.
+    const json& ses = r["session"];
+    assert_true(ses["done"].get<bool>());
+    assert_true(ses["shown"].size() >= 2);
+    for (const json& sh : ses["shown"]) {
+        assert_true(sh["img_loaded"].get<bool>());
+        assert_non_null(strstr(sh["img"].get<std::string>().c_str(), ("object-" + sh["object"].get<std::string>() + ".svg").c_str()));
+    }
     const std::string dir = s.dir + "/sessions/browser-test-exp2-seed7";
     const std::string csv = read_text(dir + "/" + teleop::experiment::kTrialsFile);
     assert_true(csv.rfind(teleop::experiment::csv_header(), 0) == 0);
-    const std::string row = csv.substr(teleop::experiment::csv_header().size());
-    teleop::experiment::TrialRecord t;
-    std::string why;
-    if (!teleop::experiment::parse_row(row.substr(0, row.find('\n')), t, &why)) fail_msg("trials.csv row: %s", why.c_str());
-    assert_int_equal(t.trial, 1);
-    assert_string_equal(t.object.c_str(), "tennis-ball");
-    assert_string_equal(t.answer.c_str(), "tennis-ball");
-    assert_int_equal(t.correct, 1);
-    assert_string_equal(t.source.c_str(), "station");
+    std::istringstream lines(csv.substr(teleop::experiment::csv_header().size()));
+    std::vector<teleop::experiment::TrialRecord> rows;
+    for (std::string line; std::getline(lines, line);) {
+        teleop::experiment::TrialRecord t;
+        std::string why;
+        if (!teleop::experiment::parse_row(line, t, &why)) fail_msg("trials.csv row %zu: %s", rows.size() + 1, why.c_str());
+        rows.push_back(t);
+    }
+    const json& answers = ses["answers"];
+    assert_int_equal(rows.size(), answers.size());
+    int identification = 0, tests = 0;
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+        const auto& t = rows[i];
+        const json& a = answers[i];
+        assert_int_equal(t.trial, i + 1);
+        assert_string_equal(t.phase.c_str(), a["phase"].get<std::string>().c_str());
+        assert_string_equal(t.object.c_str(), a["object"].get<std::string>().c_str());
+        assert_string_equal(t.answer.c_str(), a["answer"].get<std::string>().c_str());
+        assert_int_equal(t.correct, t.object == t.answer ? 1 : 0);
+        assert_string_equal(t.mapping.c_str(), "constant");
+        assert_int_equal(t.block, 1);
+        assert_string_equal(t.source.c_str(), "station");
+        assert_true(t.t_start_unix_ns > 0 && t.t_start_unix_ns <= t.t_end_unix_ns);
+        assert_true(a["picture_hidden"].get<bool>());  // no picture in a test or identification trial
+        if (t.phase == "identification") {
+            ++identification;
+            assert_int_equal(a["choices"].size(), 4);  // the four, in the screen's order of stiffness
+            assert_string_equal(a["choices"][0].get<std::string>().c_str(), "plush-doll");
+            assert_string_equal(a["choices"][3].get<std::string>().c_str(), "toy-egg");
+        } else {
+            assert_string_equal(t.phase.c_str(), "training-test");
+            ++tests;
+            assert_int_equal(a["choices"].size(), 2);
+        }
+    }
+    assert_int_equal(identification, 5);
+    assert_true(tests >= 1);
+    assert_int_equal(rows.back().phase == "identification" ? 1 : 0, 1);
     const json side = json::parse(read_text(dir + "/" + teleop::experiment::kSidecarFile), nullptr, false);
     assert_false(side.is_discarded());
     assert_string_equal(side["participant"].get<std::string>().c_str(), "browser-test");
@@ -158,6 +205,22 @@ static void the_pages_show_the_rig_and_drive_it(void**) {
     assert_true(side["config_hash"].get<std::string>().rfind("sha256:", 0) == 0);
     assert_true(side["end_unix_ns"].is_number());
     assert_true(side["start_unix_ns"].get<std::int64_t>() <= side["end_unix_ns"].get<std::int64_t>());
+    assert_int_equal(side["trials"].get<int>(), static_cast<int>(rows.size()));
+    // the station set the rig for each presentation: the object placed, the mapping and k_p once
+    int objects = 0, mapping = 0, kp = 0, acks = 0;
+    for (const json& e : side["events"]) {
+        if (e["event"] == "command") {
+            const std::string text = e["text"];
+            objects += text.rfind("object ", 0) == 0;
+            mapping += text == "mapping constant";
+            kp += text == "kp 400";
+        }
+        acks += e["event"] == "ack";
+    }
+    assert_int_equal(objects, static_cast<int>(2 * tests + rows.size()));  // two labelled presentations per round
+    assert_int_equal(mapping, 1);
+    assert_int_equal(kp, 1);
+    assert_true(acks >= objects);
 }
 
 static void the_commands_reached_the_box(void**) {

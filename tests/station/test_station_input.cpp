@@ -197,7 +197,7 @@ static void fifty_clients_at_once(void**) {
 }
 
 static void no_recorded_answer_is_lost(void**) {
-    const std::string start = R"({"participant":"P9","experiment":"exp2","seed":3})";
+    const std::string start = R"({"participant":"P9","experiment":"exp2","seed":3,"manual":true})";
     assert_int_equal(http(port(), "POST", "/api/session/start", start).status, 200);
     expect_error(http(port(), "POST", "/api/session/start", start), 409, "a session is open");
     assert_int_equal(http(port(), "POST", "/api/session/trial", R"({"phase":"identification","object":"toy-egg","answer":"toy-egg","correct":1})").status, 200);
@@ -238,6 +238,45 @@ static void no_recorded_answer_is_lost(void**) {
     assert_true(cut);
 }
 
+// A session the procedure leads: the steps out of turn are refused with what to do instead, the
+// answer goes to disk before the procedure moves on, and a resumed session stands where it stood.
+static void the_procedure_refuses_steps_out_of_turn(void**) {
+    const std::string start = R"({"participant":"P10","experiment":"exp2","seed":4,"mapping_order":["constant"]})";
+    expect_error(http(port(), "POST", "/api/session/start", R"({"participant":"P10","experiment":"exp2","seed":4,"mapping_order":["up"]})"),
+                 400, "mapping_order");
+    HttpReply a = http(port(), "POST", "/api/session/start", start);
+    assert_int_equal(a.status, 200);
+    assert_string_equal(json_of(a)["procedure"]["presentation"]["phase"].get<std::string>().c_str(), "training");
+    expect_error(http(port(), "POST", "/api/session/trial", R"({"phase":"identification","object":"toy-egg","answer":"toy-egg"})"), 409,
+                 "come from its procedure");
+    expect_error(http(port(), "POST", "/api/session/answer", R"({"answer":"ocean-ball"})"), 409, "asks for no answer");
+    expect_error(http(port(), "POST", "/api/session/answer", R"({"answer":7})"), 400, "an answer is");
+    assert_int_equal(http(port(), "POST", "/api/session/next", "{}").status, 200);
+    a = http(port(), "POST", "/api/session/next", "{}");
+    assert_int_equal(a.status, 200);
+    const json p = json_of(a)["procedure"]["presentation"];
+    assert_string_equal(p["phase"].get<std::string>().c_str(), "training-test");
+    expect_error(http(port(), "POST", "/api/session/next", "{}"), 409, "asks for an answer");
+    expect_error(http(port(), "POST", "/api/session/answer", R"({"answer":"toy-egg"})"), 400, "not one of this trial's");
+    const std::string object = p["object"];
+    a = http(port(), "POST", "/api/session/answer", json({{"answer", object}}).dump());
+    assert_int_equal(a.status, 200);
+    assert_int_equal(json_of(a)["trial"]["trial"].get<int>(), 1);
+    assert_int_equal(json_of(a)["trial"]["correct"].get<int>(), 1);
+    const json after = json_of(a)["procedure"]["presentation"];
+    assert_string_equal(after["phase"].get<std::string>().c_str(), "identification");
+    assert_int_equal(http(port(), "POST", "/api/session/end", "{}").status, 200);
+    expect_error(http(port(), "POST", "/api/session/next", "{}"), 409, "no session is open");
+    // resumed: the recorded answer replayed, the same identification trial next
+    a = http(port(), "POST", "/api/session/start", start);
+    assert_int_equal(a.status, 200);
+    assert_int_equal(json_of(a)["trials"].get<int>(), 1);
+    const json resumed = json_of(a)["procedure"]["presentation"];
+    assert_string_equal(resumed["phase"].get<std::string>().c_str(), "identification");
+    assert_string_equal(resumed["object"].get<std::string>().c_str(), after["object"].get<std::string>().c_str());
+    assert_int_equal(http(port(), "POST", "/api/session/end", "{}").status, 200);
+}
+
 int main() {
     if (const char* f = std::getenv("STATION_TEST")) cmocka_set_test_filter(f);  // one test while debugging
     const CMUnitTest tests[] = {
@@ -248,6 +287,7 @@ int main() {
         cmocka_unit_test(a_client_that_stops_reading_blocks_nobody),
         cmocka_unit_test(fifty_clients_at_once),
         cmocka_unit_test(no_recorded_answer_is_lost),
+        cmocka_unit_test(the_procedure_refuses_steps_out_of_turn),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

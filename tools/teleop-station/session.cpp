@@ -76,7 +76,7 @@ json record_json(const TrialRecord& r) {
 }
 
 // Reads back trials.csv; cuts a torn or unreadable tail. Returns the rows kept, or -1 (*why).
-long recover_rows(const std::string& path, json* note, std::string* why) {
+long recover_rows(const std::string& path, json* note, std::vector<TrialRecord>* kept, std::string* why) {
     std::string text;
     if (!read_file(path, &text)) return *why = sys_error("cannot read", path), -1;
     const std::string header = experiment::csv_header();
@@ -96,6 +96,7 @@ long recover_rows(const std::string& path, json* note, std::string* why) {
             break;
         }
         ++rows;
+        kept->push_back(r);
         pos = good_end = nl + 1;
     }
     return rows;
@@ -127,7 +128,7 @@ std::optional<Session> Session::start(const std::string& root, const json& p, co
         s.sidecar_ = json::parse(old, nullptr, false);
         if (s.sidecar_.is_discarded() || !s.sidecar_.is_object()) return *why = side + ": not JSON; move it away to start afresh", std::nullopt;
         json note;
-        const long rows = recover_rows(csv, &note, why);
+        const long rows = recover_rows(csv, &note, &s.recovered_, why);
         if (rows < 0) return std::nullopt;
         s.trials_ = static_cast<std::uint32_t>(rows);
         if (!note.is_null()) s.sidecar_["events"].push_back(note);
@@ -140,7 +141,8 @@ std::optional<Session> Session::start(const std::string& root, const json& p, co
                       {"seed", seed}, {"mapping_order", order}, {"config_hash", ctx.config_hash},
                       {"git_revision", ctx.git_revision}, {"boxes", ctx.boxes}, {"start_unix_ns", unix_ns()},
                       {"end_unix_ns", nullptr}, {"resumed_unix_ns", json::array()}, {"trials", 0}, {"trials_file", experiment::kTrialsFile},
-                      {"events", json::array()}};
+                      {"manual", p.contains("manual") && p["manual"] == true}, {"events", json::array()}};
+        if (experiment_name == "exp1" && p.contains("object")) s.sidecar_["object"] = p["object"];
     }
     if (!s.save_sidecar(why)) return std::nullopt;
     return s;
@@ -165,6 +167,12 @@ bool Session::add_trial(const json& row, json* written, std::string* why) {
         if (!known) return *why = "unknown column '" + key + "' (docs/station.md lists the trial record)", false;
         if (!ok) return *why = "column " + key + ": wrong type " + std::string(v.type_name()), false;
     }
+    return add_record(std::move(r), written, why);
+}
+
+bool Session::add_record(TrialRecord r, json* written, std::string* why) {
+    if (r.t_end_unix_ns == 0) r.t_end_unix_ns = unix_ns();
+    if (r.t_start_unix_ns == 0) r.t_start_unix_ns = r.t_end_unix_ns;
     r.trial = trials_ + 1;
     r.source = "station";
     if (const std::string bad = experiment::check(r); !bad.empty()) return *why = bad, false;

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "tools/experiment/procedure.hpp"
 #include "tools/teleop-station/assets.hpp"
 #include "tools/teleop-station/box_view.hpp"
 #include "tools/teleop-station/commands.hpp"
@@ -47,6 +48,7 @@ struct StationOptions {
     std::string www, sessions_dir = "sessions", camera_url;
     double rate_hz = 30.0;
     SessionContext context;
+    experiment::ProcedureConfig procedure;
     std::size_t max_clients = 64;
 };
 
@@ -72,12 +74,24 @@ private:
     void command(const nlohmann::json& j, std::function<void(int, nlohmann::json)> done);
     void session_route(const std::string& path, const std::string& body, Reply& reply);
     void record_acks(const std::string& box, const std::vector<ipc::command::CommandAck>& acks);
+    bool open_session(const nlohmann::json& params, std::string* why);
+    void procedure_route(const std::string& path, const nlohmann::json& j, Reply& reply);
+    void present();  // sets the rig for the procedure's current presentation
+    nlohmann::json procedure_json() const;
 
     StationOptions options_;
     Assets assets_;
     BoxView master_, slave_;
     Commands commands_;
     std::optional<Session> session_;
+    std::optional<experiment::Procedure> procedure_;  // none in a manual session
+    // What the station commanded in this session (commands only what changes) and what the
+    // current presentation's commands were answered (shown on the experimenter's page).
+    std::string commanded_mapping_;
+    double commanded_kp_ = 0.0;
+    nlohmann::json rig_ = nlohmann::json::array();
+    std::int64_t trial_start_ns_ = 0;
+    std::uint64_t present_gen_ = 0;
     std::set<Client*> clients_;
     std::shared_ptr<const std::string> last_frame_;
     double now_s_ = 0.0;

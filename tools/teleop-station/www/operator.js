@@ -54,12 +54,32 @@
     $('toggle-hand').textContent = hidden ? 'show hand' : 'hide hand';
   };
 
+  // The participant's part of the procedure: the training object's name and picture, the answer
+  // buttons (Exp. 2: the objects in the screen's order of stiffness, Fig. 9; Exp. 1: first/second).
+  const showParticipant = (proc) => {
+    const p = proc && !proc.done ? proc.presentation : null;
+    $('pp-what').textContent = !proc ? 'no session' : proc.done ? 'thank you: the session is over'
+      : p.phase === 'staircase' ? (p.interval === 1 ? 'first object: grasp it' : 'second object: grasp it, then answer: which felt stiffer?')
+      : p.phase === 'training' ? 'training: grasp the object ' + (p.grasps > 0 ? p.grasps + ' times' : '')
+      : p.phase === 'training-test' ? 'test: grasp the object, then answer which it is' : 'grasp the object, then answer which it is';
+    $('pp-what').dataset.phase = p ? p.phase : '';
+    const labelled = !!(p && p.labelled);
+    $('pp-picture').classList.toggle('hidden', !labelled);
+    if (labelled && $('pp-name').textContent !== p.object) { $('pp-img').src = 'object-' + p.object + '.svg'; $('pp-name').textContent = p.object; }
+    $('pp-order').classList.toggle('hidden', !(p && p.phase === 'identification'));
+    station.answerButtons($('pp-answers'), proc, 'pp-answer-', ({ status, answer }) => {
+      $('pp-status').textContent = status === 200 ? 'answer recorded' : 'not recorded: ' + answer.error;
+      if (status === 200) $('pp-status').dataset.trial = answer.trial.trial;
+    });
+  };
+
   const onFrame = (f) => {
     const m = f.master, s = f.slave;
     const mf = (m && m.f) || [], tns = m ? m.t_ns : null;
     for (let i = 0; i < 3; ++i) showForce(bars[i], mf[i], tns);
     showForce(bars[3], m ? m.f_m : null, tns);
     document.body.dataset.frameSeq = f.seq;
+    showParticipant(f.session ? f.session.procedure : null);
 
     let q = null, spread = 0, contact = [false, false, false], source = 'no hand data';
     if (s && s.live && s.q) { q = s.q; spread = s.q_spread || 0; contact = s.contact || contact; source = 'measured joint angles (slave)'; }
@@ -83,10 +103,14 @@
   station.connect(onFrame, (open) => { if (!open) { $('conn').textContent = 'station not reachable'; $('conn').className = 'pill down'; } });
 
   // Commands: through the station to the box's command channel; the acknowledgement is shown.
+  // The line shows the answer to the newest command: an older one answered later is not shown.
+  let sent = 0;
   const send = async (cmd) => {
+    const mine = ++sent;
     $('ack').textContent = 'sending ' + JSON.stringify(cmd);
     $('ack').className = 'ack';
     const { status, answer } = await station.api('/api/command', cmd);
+    if (mine !== sent) return;
     $('ack').textContent = station.describe(status, answer);
     $('ack').className = 'ack ' + (status === 200 ? 'accepted' : 'refused');
     $('ack').dataset.status = status;
