@@ -69,11 +69,7 @@ static void the_pages_show_the_rig_and_drive_it(void**) {
     Scratch s;
     const std::string tag = std::to_string(getpid());
     // The scripted operator's run is short (about 100 s): the master starts once the browser is up.
-    // Its trials run the constant mapping: each trial commands its condition's mapping, and the
-    // page's mapping clicks must not race a scripted switch to the variable one.
-    std::string conditions = "conditions = [";
-    for (int i = 0; i < 16; ++i) conditions += std::string(i ? ", " : "") + "\"constant\"";
-    Rig rig = start_rig(s, tag, "operator = \"exp2\"\ntrials = 16\n" + conditions + "]",
+    Rig rig = start_rig(s, tag, "operator = \"exp2\"\ntrials = 16",
                         "objects = [\"plush-doll\", \"ocean-ball\", \"tennis-ball\", \"toy-egg\"]", {}, false);
     if (rig.http_port < 0) fail_msg("%s", rig.why.c_str());
     const json cfg = json_of(http(rig.http_port, "GET", "/api/config"));

@@ -87,6 +87,7 @@
     $('st-mapping').textContent = f.mapping || 'not known yet';
     $('conn').textContent = m.live ? 'master live' : 'no master box';
     $('conn').className = 'pill ' + (m.live ? 'up' : 'down');
+    if (session && f.session && f.session.trials !== session.trials) session.trials = f.session.trials, showSession(session);
     showProcedure(f.session ? f.session.procedure : null);
     for (const box of ['master', 'slave']) {
       const a = f.last_ack && f.last_ack[box];
