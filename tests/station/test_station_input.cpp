@@ -3,6 +3,8 @@
 // reading, 50 clients at once. The station answers each with a specific error, keeps serving the
 // others, never blocks (frames keep coming) and loses no recorded trial. Its box is a master
 // teleopd alone (link down), which is enough to be refused "wrong state".
+#include <sched.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 
 #include <cstdio>
@@ -238,6 +240,15 @@ static void no_recorded_answer_is_lost(void**) {
     assert_true(cut);
 }
 
+// The station yields to the loops: SCHED_BATCH at nice 10, its defaults (docs/station.md).
+static void the_station_runs_out_of_the_loops_way(void**) {
+    const pid_t pid = children().back();  // start_rig starts the station last
+    assert_int_equal(sched_getscheduler(pid), SCHED_BATCH);
+    errno = 0;
+    assert_int_equal(getpriority(PRIO_PROCESS, pid), 10);
+    assert_int_equal(errno, 0);
+}
+
 // A session the procedure leads: the steps out of turn are refused with what to do instead, the
 // answer goes to disk before the procedure moves on, and a resumed session stands where it stood.
 static void the_procedure_refuses_steps_out_of_turn(void**) {
@@ -288,6 +299,7 @@ int main() {
         cmocka_unit_test(fifty_clients_at_once),
         cmocka_unit_test(no_recorded_answer_is_lost),
         cmocka_unit_test(the_procedure_refuses_steps_out_of_turn),
+        cmocka_unit_test(the_station_runs_out_of_the_loops_way),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

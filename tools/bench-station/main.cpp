@@ -1,6 +1,7 @@
 // bench-station: does the operator station disturb teleopd's loops? One run of a teleopd pair on
 // loopback (the scripted Exp. 2 operator squeezing), in alternating phases: without the station,
-// then with teleop-station and five WebSocket clients reading its frames, twice each. The loops'
+// then with teleop-station (its defaults: SCHED_BATCH, nice 10) and five WebSocket clients reading
+// its frames, then the same with the station at --nice 0 (SCHED_BATCH only), kCycles times. The loops'
 // wake-up latencies come from the boxes' own "loops" telemetry (10 Hz samples of every loop's
 // last wake-up latency), teleopd's CPU from /proc. Prints `key: value` lines;
 // station_loop_p99_ratio = p99 with / p99 without (issue 12 asks for <= 1.05).
@@ -18,7 +19,10 @@ using namespace station_test;
 
 namespace {
 
-constexpr double kPhaseS = 8.0;
+// Short phases, many cycles: on a shared machine the load of others changes over seconds, and
+// alternating finely spreads it over the three conditions alike.
+constexpr double kPhaseS = 2.5;
+constexpr int kCycles = 8;
 constexpr int kClients = 5;
 
 double now_s() {
@@ -97,10 +101,10 @@ int main(int argc, char** argv) {
 
     auto lm = open_loops(rig.seg_m), ls = open_loops(rig.seg_s);
     if (!lm || !ls) return std::fprintf(stderr, "bench-station: no loops channel\n"), 1;
-    std::vector<double> lat[2];
-    long cpu[2] = {0, 0};
-    for (int phase = 0; phase < 4; ++phase) {
-        const int with = phase % 2;
+    std::vector<double> lat[3];
+    long cpu[3] = {0, 0, 0};
+    for (int phase = 0; phase < 3 * kCycles; ++phase) {
+        const int with = phase % 3;  // 0 without, 1 the station's defaults, 2 --nice 0
         Child station;
         std::vector<std::unique_ptr<Ws>> clients;
         std::atomic<bool> stop{false};
@@ -108,7 +112,9 @@ int main(int argc, char** argv) {
         if (with) {
             std::string err;
             station = start(s, "station" + std::to_string(phase),
-                            {sys_test::bin("teleop-station"), "--listen", "127.0.0.1:0", "--master", rig.seg_m, "--slave", rig.seg_s}, &err);
+                            with == 1 ? std::vector<std::string>{sys_test::bin("teleop-station"), "--listen", "127.0.0.1:0", "--master", rig.seg_m, "--slave", rig.seg_s}
+                                      : std::vector<std::string>{sys_test::bin("teleop-station"), "--listen", "127.0.0.1:0", "--master", rig.seg_m, "--slave", rig.seg_s, "--nice", "0"},
+                            &err);
             const std::string log = "station" + std::to_string(phase) + ".log", marker = "listening on http://127.0.0.1:";
             teleop::test::wait_until([&] { return s.read(log).find(marker) != std::string::npos; }, 30);
             const std::string text = s.read(log);
@@ -145,11 +151,13 @@ int main(int argc, char** argv) {
         }
     }
     stop_all(nullptr);
-    const double without = p99(lat[0]), with = p99(lat[1]);
+    const double without = p99(lat[0]), with = p99(lat[1]), nice0 = p99(lat[2]);
     std::printf("station_loop_p99_us_without: %.1f\n", without);
     std::printf("station_loop_p99_us_with: %.1f\n", with);
-    std::printf("station_loop_samples: %zu %zu\n", lat[0].size(), lat[1].size());
+    std::printf("station_loop_p99_us_with_nice0: %.1f\n", nice0);
+    std::printf("station_loop_samples: %zu %zu %zu\n", lat[0].size(), lat[1].size(), lat[2].size());
     std::printf("station_teleopd_cpu_ratio: %.3f\n", cpu[0] > 0 ? static_cast<double>(cpu[1]) / static_cast<double>(cpu[0]) : 0.0);
+    std::printf("station_loop_p99_ratio_nice0: %.3f\n", without > 0 ? nice0 / without : 0.0);
     std::printf("station_loop_p99_ratio: %.3f\n", without > 0 ? with / without : 0.0);
     return 0;
 }

@@ -266,6 +266,10 @@ int serve(Station& station, const ServerOptions& o) {
     acceptor.set_option(net::socket_base::reuse_address(true), ec);
     if (acceptor.bind(ep, ec), ec || (acceptor.listen(net::socket_base::max_listen_connections, ec), ec))
         return std::fprintf(stderr, "teleop-station: cannot listen on %s:%u: %s\n", o.address.c_str(), o.port, ec.message().c_str()), 1;
+    // The signals are ours before the port is announced: a SIGINT sent as soon as a caller read
+    // the port is never lost (ignored when SIGINT was inherited ignored, e.g. a background job).
+    net::signal_set signals(io, SIGINT, SIGTERM);
+    signals.async_wait([&](beast::error_code, int) { io.stop(); });
     std::printf("teleop-station: listening on http://%s:%u/\n", o.address.c_str(), acceptor.local_endpoint().port());
     std::fflush(stdout);
 
@@ -274,8 +278,6 @@ int serve(Station& station, const ServerOptions& o) {
     const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(1.0 / station.options().rate_hz));
     station.tick(monotonic_s());
     tick(timer, station, period);
-    net::signal_set signals(io, SIGINT, SIGTERM);
-    signals.async_wait([&](beast::error_code, int) { io.stop(); });
     io.run();
     std::printf("teleop-station: stopped (%s)\n", station.stats.to_json().dump().c_str());
     return 0;

@@ -1,9 +1,12 @@
 // teleop-station: the operator's and the experimenter's pages in a browser (docs/station.md).
 // A separate, non-real-time process: it polls the boxes' telemetry segments (read-only) and
 // writes commands only through their command channels, so teleopd's loops never wait for it.
+#include <sched.h>
 #include <sodium.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <climits>
 #include <cstdio>
 #include <cstdlib>
@@ -36,6 +39,8 @@ void usage(FILE* to) {
                  "  --git-rev REV       the revision the sidecar names (default: git rev-parse HEAD here)\n"
                  "  --camera URL        the slave-side MJPEG stream the operator page shows (default: no camera)\n"
                  "  --rate HZ           frames per second to each page, 30..120 (default 30)\n"
+                 "  --nice N            run SCHED_BATCH at nice N, 0..19 (default 10): the loops' CPU first\n"
+                 "  --cpu N             pin the station to CPU N (one the loops do not use; default: any)\n"
                  "  --www DIR           the page assets (default: beside the program)\n"
                  "  --help, --version\n"
                  "pages: http://ADDR:PORT/ (operator), /experimenter; exit 0 on SIGINT/SIGTERM, 1 on error, 64 usage\n");
@@ -89,6 +94,7 @@ int main(int argc, char** argv) {
     StationOptions so;
     ServerOptions sv;
     bool allow_remote = false;
+    int nice_level = 10, pin_cpu = -1;
     std::string www, git_rev;
     std::vector<std::string> configs;
     for (int i = 1; i < argc; ++i) {
@@ -131,6 +137,12 @@ int main(int argc, char** argv) {
             so.camera_url = value();
         } else if (a == "--www") {
             www = value();
+        } else if (a == "--nice") {
+            nice_level = std::atoi(value().c_str());
+            if (nice_level < 0 || nice_level > 19) bad_usage("--nice wants 0..19");
+        } else if (a == "--cpu") {
+            pin_cpu = std::atoi(value().c_str());
+            if (pin_cpu < 0 || pin_cpu >= CPU_SETSIZE) bad_usage("--cpu wants a CPU number");
         } else if (a == "--rate") {
             so.rate_hz = std::atof(value().c_str());
             if (!(so.rate_hz >= 30 && so.rate_hz <= 120)) bad_usage("--rate wants 30..120 frames per second");
@@ -143,6 +155,17 @@ int main(int argc, char** argv) {
     if (!is_loopback(sv.address) && !allow_remote)
         bad_usage("--listen " + sv.address + " is not loopback: the rig's commands would be open to the network; add --allow-remote and --token");
     if (!is_loopback(sv.address) && sv.token.empty()) bad_usage("--allow-remote needs --token");
+
+    // Out of the loops' way (they run SCHED_FIFO on the rig; SCHED_OTHER where that is refused).
+    const sched_param batch{};
+    if (sched_setscheduler(0, SCHED_BATCH, &batch) != 0) std::fprintf(stderr, "teleop-station: warning: SCHED_BATCH: %s\n", std::strerror(errno));
+    if (setpriority(PRIO_PROCESS, 0, nice_level) != 0) std::fprintf(stderr, "teleop-station: warning: nice %d: %s\n", nice_level, std::strerror(errno));
+    if (pin_cpu >= 0) {
+        cpu_set_t set;
+        CPU_ZERO(&set);
+        CPU_SET(static_cast<std::size_t>(pin_cpu), &set);
+        if (sched_setaffinity(0, sizeof set, &set) != 0) return std::fprintf(stderr, "teleop-station: --cpu %d: %s\n", pin_cpu, std::strerror(errno)), 1;
+    }
 
     std::string why;
     so.context.config_hash = hash_configs(configs, &why);
