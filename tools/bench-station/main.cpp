@@ -21,7 +21,7 @@ namespace {
 
 // Short phases, many cycles: on a shared machine the load of others changes over seconds, and
 // alternating finely spreads it over the three conditions alike.
-constexpr double kPhaseS = 2.5;
+constexpr double kPhaseS = 4.0;
 constexpr int kCycles = 8;
 constexpr int kClients = 5;
 
@@ -73,11 +73,12 @@ void drain(LoopSamples& l, std::vector<double>& out) {
         for (const auto* f : l.latency) out.push_back(teleop::ipc::field_value(*f, buf.data()));
 }
 
-double p99(std::vector<double> v) {
+double quantile(std::vector<double> v, double q) {
     if (v.empty()) return 0;
     std::sort(v.begin(), v.end());
-    return v[static_cast<std::size_t>(0.99 * static_cast<double>(v.size() - 1))];
+    return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
 }
+double p99(const std::vector<double>& v) { return quantile(v, 0.99); }
 
 }  // namespace
 
@@ -158,6 +159,9 @@ int main(int argc, char** argv) {
     std::printf("station_loop_samples: %zu %zu %zu\n", lat[0].size(), lat[1].size(), lat[2].size());
     std::printf("station_teleopd_cpu_ratio: %.3f\n", cpu[0] > 0 ? static_cast<double>(cpu[1]) / static_cast<double>(cpu[0]) : 0.0);
     std::printf("station_loop_p99_ratio_nice0: %.3f\n", without > 0 ? nice0 / without : 0.0);
+    // p99 rests on a handful of samples per condition; the median shows what the typical wake-up did
+    const double m0 = quantile(lat[0], 0.5), m1 = quantile(lat[1], 0.5);
+    std::printf("station_loop_p50_ratio: %.3f\n", m0 > 0 ? m1 / m0 : 0.0);
     std::printf("station_loop_p99_ratio: %.3f\n", without > 0 ? with / without : 0.0);
     return 0;
 }
