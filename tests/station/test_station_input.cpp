@@ -112,12 +112,15 @@ static void commands_in_the_wrong_state(void**) {
 
 // The next message that is not a telemetry frame, skipping at most 600 frames (20 s at 30 Hz):
 // an answer that never comes fails the test instead of hanging it.
-static json next_non_frame(Ws& a) {
+static json next_non_frame(Ws& a, const char* after) {
+    json last;
     for (int i = 0; i < 600; ++i) {
         json m = a.next_json();
         if (m.is_discarded() || m["type"] != "frame") return m;
+        last = std::move(m);
     }
-    fail_msg("no answer among 600 telemetry frames");
+    fail_msg("no answer to %s among 600 telemetry frames (the last: seq %s, station %s)", after, last["seq"].dump().c_str(),
+             last["station"].dump().c_str());
     return json();
 }
 
@@ -126,17 +129,17 @@ static void malformed_websocket_messages(void**) {
     assert_true(a.open(port()));
     assert_true(a.send_text("{not json"));
     json m;
-    m = next_non_frame(a);
+    m = next_non_frame(a, "{not json");
     assert_string_equal(m["type"].get<std::string>().c_str(), "error");
     assert_non_null(strstr(m["error"].get<std::string>().c_str(), "malformed JSON"));
     assert_true(a.send_text(R"({"type":"dance"})"));
-    m = next_non_frame(a);
+    m = next_non_frame(a, "type dance");
     assert_non_null(strstr(m["error"].get<std::string>().c_str(), "unknown message type 'dance'"));
     assert_true(a.send_frame(0x82, "\x01\x02"));  // binary
-    m = next_non_frame(a);
+    m = next_non_frame(a, "a binary message");
     assert_non_null(strstr(m["error"].get<std::string>().c_str(), "binary messages"));
     assert_true(a.send_text(R"({"type":"command","command":"kp","value":1e6})"));  // refused by the box, answered here
-    m = next_non_frame(a);
+    m = next_non_frame(a, "kp 1e6");
     assert_string_equal(m["type"].get<std::string>().c_str(), "answer");
     assert_int_equal(m["status"].get<int>(), 409);
 
