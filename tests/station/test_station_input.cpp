@@ -119,8 +119,9 @@ static json next_non_frame(Ws& a, const char* after) {
         if (m.is_discarded() || m["type"] != "frame") return m;
         last = std::move(m);
     }
-    fail_msg("no answer to %s among 600 telemetry frames (the last: seq %s, station %s)", after, last["seq"].dump().c_str(),
-             last["station"].dump().c_str());
+    fail_msg("no answer to %s among 600 telemetry frames (the last: seq %s, station %s, last acks %s; stats %s)", after,
+             last["seq"].dump().c_str(), last["station"].dump().c_str(), last["last_ack"].dump().c_str(),
+             json_of(http(port(), "GET", "/api/stats")).dump().c_str());
     return json();
 }
 
