@@ -3,6 +3,8 @@
 // reading, 50 clients at once. The station answers each with a specific error, keeps serving the
 // others, never blocks (frames keep coming) and loses no recorded trial. Its box is a master
 // teleopd alone (link down), which is enough to be refused "wrong state".
+#include <sched.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 
 #include <cstdio>
@@ -110,12 +112,16 @@ static void commands_in_the_wrong_state(void**) {
 
 // The next message that is not a telemetry frame, skipping at most 600 frames (20 s at 30 Hz):
 // an answer that never comes fails the test instead of hanging it.
-static json next_non_frame(Ws& a) {
+static json next_non_frame(Ws& a, const char* after) {
+    json last;
     for (int i = 0; i < 600; ++i) {
         json m = a.next_json();
         if (m.is_discarded() || m["type"] != "frame") return m;
+        last = std::move(m);
     }
-    fail_msg("no answer among 600 telemetry frames");
+    fail_msg("no answer to %s among 600 telemetry frames (the last: seq %s, station %s, last acks %s; stats %s)", after,
+             last["seq"].dump().c_str(), last["station"].dump().c_str(), last["last_ack"].dump().c_str(),
+             json_of(http(port(), "GET", "/api/stats")).dump().c_str());
     return json();
 }
 
@@ -124,17 +130,17 @@ static void malformed_websocket_messages(void**) {
     assert_true(a.open(port()));
     assert_true(a.send_text("{not json"));
     json m;
-    m = next_non_frame(a);
+    m = next_non_frame(a, "{not json");
     assert_string_equal(m["type"].get<std::string>().c_str(), "error");
     assert_non_null(strstr(m["error"].get<std::string>().c_str(), "malformed JSON"));
     assert_true(a.send_text(R"({"type":"dance"})"));
-    m = next_non_frame(a);
+    m = next_non_frame(a, "type dance");
     assert_non_null(strstr(m["error"].get<std::string>().c_str(), "unknown message type 'dance'"));
     assert_true(a.send_frame(0x82, "\x01\x02"));  // binary
-    m = next_non_frame(a);
+    m = next_non_frame(a, "a binary message");
     assert_non_null(strstr(m["error"].get<std::string>().c_str(), "binary messages"));
     assert_true(a.send_text(R"({"type":"command","command":"kp","value":1e6})"));  // refused by the box, answered here
-    m = next_non_frame(a);
+    m = next_non_frame(a, "kp 1e6");
     assert_string_equal(m["type"].get<std::string>().c_str(), "answer");
     assert_int_equal(m["status"].get<int>(), 409);
 
@@ -197,7 +203,7 @@ static void fifty_clients_at_once(void**) {
 }
 
 static void no_recorded_answer_is_lost(void**) {
-    const std::string start = R"({"participant":"P9","experiment":"exp2","seed":3})";
+    const std::string start = R"({"participant":"P9","experiment":"exp2","seed":3,"manual":true})";
     assert_int_equal(http(port(), "POST", "/api/session/start", start).status, 200);
     expect_error(http(port(), "POST", "/api/session/start", start), 409, "a session is open");
     assert_int_equal(http(port(), "POST", "/api/session/trial", R"({"phase":"identification","object":"toy-egg","answer":"toy-egg","correct":1})").status, 200);
@@ -238,6 +244,54 @@ static void no_recorded_answer_is_lost(void**) {
     assert_true(cut);
 }
 
+// The station yields to the loops: SCHED_BATCH at nice 10, its defaults (docs/station.md).
+static void the_station_runs_out_of_the_loops_way(void**) {
+    const pid_t pid = children().back();  // start_rig starts the station last
+    assert_int_equal(sched_getscheduler(pid), SCHED_BATCH);
+    errno = 0;
+    assert_int_equal(getpriority(PRIO_PROCESS, pid), 10);
+    assert_int_equal(errno, 0);
+}
+
+// A session the procedure leads: the steps out of turn are refused with what to do instead, the
+// answer goes to disk before the procedure moves on, and a resumed session stands where it stood.
+static void the_procedure_refuses_steps_out_of_turn(void**) {
+    const std::string start = R"({"participant":"P10","experiment":"exp2","seed":4,"mapping_order":["constant"]})";
+    expect_error(http(port(), "POST", "/api/session/start", R"({"participant":"P10","experiment":"exp2","seed":4,"mapping_order":["up"]})"),
+                 400, "mapping_order");
+    HttpReply a = http(port(), "POST", "/api/session/start", start);
+    assert_int_equal(a.status, 200);
+    assert_string_equal(json_of(a)["procedure"]["presentation"]["phase"].get<std::string>().c_str(), "training");
+    expect_error(http(port(), "POST", "/api/session/trial", R"({"phase":"identification","object":"toy-egg","answer":"toy-egg"})"), 409,
+                 "come from its procedure");
+    expect_error(http(port(), "POST", "/api/session/answer", R"({"answer":"ocean-ball"})"), 409, "asks for no answer");
+    expect_error(http(port(), "POST", "/api/session/answer", R"({"answer":7})"), 400, "an answer is");
+    assert_int_equal(http(port(), "POST", "/api/session/next", "{}").status, 200);
+    a = http(port(), "POST", "/api/session/next", "{}");
+    assert_int_equal(a.status, 200);
+    const json p = json_of(a)["procedure"]["presentation"];
+    assert_string_equal(p["phase"].get<std::string>().c_str(), "training-test");
+    expect_error(http(port(), "POST", "/api/session/next", "{}"), 409, "asks for an answer");
+    expect_error(http(port(), "POST", "/api/session/answer", R"({"answer":"toy-egg"})"), 400, "not one of this trial's");
+    const std::string object = p["object"];
+    a = http(port(), "POST", "/api/session/answer", json({{"answer", object}}).dump());
+    assert_int_equal(a.status, 200);
+    assert_int_equal(json_of(a)["trial"]["trial"].get<int>(), 1);
+    assert_int_equal(json_of(a)["trial"]["correct"].get<int>(), 1);
+    const json after = json_of(a)["procedure"]["presentation"];
+    assert_string_equal(after["phase"].get<std::string>().c_str(), "identification");
+    assert_int_equal(http(port(), "POST", "/api/session/end", "{}").status, 200);
+    expect_error(http(port(), "POST", "/api/session/next", "{}"), 409, "no session is open");
+    // resumed: the recorded answer replayed, the same identification trial next
+    a = http(port(), "POST", "/api/session/start", start);
+    assert_int_equal(a.status, 200);
+    assert_int_equal(json_of(a)["trials"].get<int>(), 1);
+    const json resumed = json_of(a)["procedure"]["presentation"];
+    assert_string_equal(resumed["phase"].get<std::string>().c_str(), "identification");
+    assert_string_equal(resumed["object"].get<std::string>().c_str(), after["object"].get<std::string>().c_str());
+    assert_int_equal(http(port(), "POST", "/api/session/end", "{}").status, 200);
+}
+
 int main() {
     if (const char* f = std::getenv("STATION_TEST")) cmocka_set_test_filter(f);  // one test while debugging
     const CMUnitTest tests[] = {
@@ -248,6 +302,8 @@ int main() {
         cmocka_unit_test(a_client_that_stops_reading_blocks_nobody),
         cmocka_unit_test(fifty_clients_at_once),
         cmocka_unit_test(no_recorded_answer_is_lost),
+        cmocka_unit_test(the_procedure_refuses_steps_out_of_turn),
+        cmocka_unit_test(the_station_runs_out_of_the_loops_way),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
