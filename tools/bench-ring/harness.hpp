@@ -73,22 +73,35 @@ inline void pin_or_count(int cpu) {
 
 using Clock = std::chrono::steady_clock;
 
-// Items per second through one queue.
+// One item-by-item throughput run: items per second, and how often each side found its queue
+// full (push) or empty (pop) per item moved. The counts say which regime a run was in: a few
+// failures per item mean both threads ran side by side; tens to hundreds mean one of them was
+// descheduled (time-sliced with other processes) while the other spun, so the run measured the
+// scheduler, not the queue.
+struct Throughput {
+    double items_per_s = 0;
+    double push_fails_per_item = 0;
+    double pop_fails_per_item = 0;
+};
+
 template <class Q>
-double throughput(Q* q, std::size_t capacity, std::uint64_t items, int cpu_producer, int cpu_consumer) {
+Throughput throughput(Q* q, std::size_t capacity, std::uint64_t items, int cpu_producer, int cpu_consumer) {
     warm(*q, capacity);
     // Own cache line for the start flag; the producer gets q and items by value, so its loop
     // never reads the consumer's stack (a harness-made false sharing that would skew one queue).
+    // Its failure count is a register in its loop, stored once after it (to its own line).
     alignas(64) std::atomic<int> ready{0};
-    std::thread producer([q, items, cpu_producer, &ready] {
+    alignas(64) std::uint64_t push_fails = 0;
+    std::thread producer([q, items, cpu_producer, &ready, &push_fails] {
         pin_or_count(cpu_producer);
         ready.fetch_add(1);
         while (ready.load() != 2) {
         }
+        std::uint64_t fails = 0;
         for (Item i = 0; i < items; ++i) {
-            while (!push(*q, i)) {
-            }
+            while (!push(*q, i)) ++fails;
         }
+        push_fails = fails;
     });
     pin_or_count(cpu_consumer);
     ready.fetch_add(1);
@@ -96,8 +109,12 @@ double throughput(Q* q, std::size_t capacity, std::uint64_t items, int cpu_produ
     }
     const auto t0 = Clock::now();
     Item v = 0, expect = 0;
+    std::uint64_t pop_fails = 0;
     while (expect < items) {
-        if (!pop(*q, v)) continue;
+        if (!pop(*q, v)) {
+            ++pop_fails;
+            continue;
+        }
         if (v != expect) {
             std::fprintf(stderr, "bench-ring: order broken (%llu != %llu)\n",
                          static_cast<unsigned long long>(v), static_cast<unsigned long long>(expect));
@@ -107,7 +124,9 @@ double throughput(Q* q, std::size_t capacity, std::uint64_t items, int cpu_produ
     }
     const auto t1 = Clock::now();
     producer.join();
-    return static_cast<double>(items) / std::chrono::duration<double>(t1 - t0).count();
+    const double n = static_cast<double>(items);
+    return {n / std::chrono::duration<double>(t1 - t0).count(), static_cast<double>(push_fails) / n,
+            static_cast<double>(pop_fails) / n};
 }
 
 // Items per second with the batch calls on both sides (up to kBatch items per call).

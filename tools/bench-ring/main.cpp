@@ -59,6 +59,7 @@ constexpr std::uint64_t kSmallItems = 1'000'000;
 
 struct Samples {
     std::vector<double> ours_tp, boost_tp, ours_rtt, boost_rtt, ours_btp, boost_btp;
+    std::vector<double> ours_push_fails, boost_push_fails, ours_pop_fails, boost_pop_fails;  // per item
     std::vector<double> ours_handoff_p50, boost_handoff_p50, ours_handoff_p99, boost_handoff_p99;
 };
 
@@ -76,9 +77,15 @@ Samples measure(const Options& o) {
     for (std::uint64_t r = 0; r < o.runs; ++r) {
         for (int k = 0; k < 2; ++k) {
             if ((k == 0) == (r % 2 == 0)) {
-                s.ours_tp.push_back(throughput(ours.get(), N, o.items, o.cpu_a, o.cpu_b));
+                const Throughput t = throughput(ours.get(), N, o.items, o.cpu_a, o.cpu_b);
+                s.ours_tp.push_back(t.items_per_s);
+                s.ours_push_fails.push_back(t.push_fails_per_item);
+                s.ours_pop_fails.push_back(t.pop_fails_per_item);
             } else {
-                s.boost_tp.push_back(throughput(boost.get(), N, o.items, o.cpu_a, o.cpu_b));
+                const Throughput t = throughput(boost.get(), N, o.items, o.cpu_a, o.cpu_b);
+                s.boost_tp.push_back(t.items_per_s);
+                s.boost_push_fails.push_back(t.push_fails_per_item);
+                s.boost_pop_fails.push_back(t.pop_fails_per_item);
             }
         }
     }
@@ -158,6 +165,11 @@ void report(const char* prefix, const Options& o, const Samples& s) {
     std::printf("%sitems_per_run: %llu\n", prefix, static_cast<unsigned long long>(o.items));
     std::printf("%sring_throughput_items_per_s: %.4g\n", prefix, tp_ours);
     std::printf("%sboost_throughput_items_per_s: %.4g\n", prefix, tp_boost);
+    // Failed calls per item moved (medians over the runs): which regime the runs were in.
+    std::printf("%sring_push_fails_per_item: %.3g\n", prefix, median(s.ours_push_fails));
+    std::printf("%sring_pop_fails_per_item: %.3g\n", prefix, median(s.ours_pop_fails));
+    std::printf("%sboost_push_fails_per_item: %.3g\n", prefix, median(s.boost_push_fails));
+    std::printf("%sboost_pop_fails_per_item: %.3g\n", prefix, median(s.boost_pop_fails));
     std::printf("%sring_batch_throughput_items_per_s: %.4g\n", prefix, median(s.ours_btp));
     std::printf("%sboost_batch_throughput_items_per_s: %.4g\n", prefix, median(s.boost_btp));
     std::printf("%sring_batch_throughput_ratio_vs_boost: %.3f\n", prefix, median(s.ours_btp) / median(s.boost_btp));
@@ -181,6 +193,8 @@ void report(const char* prefix, const Options& o, const Samples& s) {
         };
         list("runs_ring_throughput", s.ours_tp);
         list("runs_boost_throughput", s.boost_tp);
+        list("runs_ring_pop_fails_per_item", s.ours_pop_fails);
+        list("runs_boost_pop_fails_per_item", s.boost_pop_fails);
         list("runs_ring_rtt_ns", s.ours_rtt);
         list("runs_boost_rtt_ns", s.boost_rtt);
     }
