@@ -8,10 +8,11 @@ LockstepRunner::LockstepRunner(std::uint64_t seed, Nanos start)
     : seed_(seed), rng_state_(seed), start_(start), clock_(start) {}
 
 std::size_t LockstepRunner::add(Step& step, const LoopConfig& config) {
-    return add(step, config.period, config.phase, config.priority, config.name);
+    return add(step, config.period, config.phase, config.priority, config.name, config.after, config.after_offset);
 }
 
-std::size_t LockstepRunner::add(Step& step, Nanos period, Nanos phase, int priority, std::string name) {
+std::size_t LockstepRunner::add(Step& step, Nanos period, Nanos phase, int priority, std::string name, Step* after,
+                                Nanos after_offset) {
     if (period <= 0) period = 1;  // a non-positive period would never advance; one ns is explicit
     auto loop = std::make_unique<Loop>();
     loop->step = &step;
@@ -20,6 +21,8 @@ std::size_t LockstepRunner::add(Step& step, Nanos period, Nanos phase, int prior
     loop->phase = std::max(start_ + phase, clock_.now());
     loop->priority = priority;
     loop->name = std::move(name);
+    loop->after = after;
+    loop->after_offset = after_offset;
     loops_.push_back(std::move(loop));
     due_.reserve(loops_.size());
     return loops_.size() - 1;
@@ -55,6 +58,11 @@ void LockstepRunner::run_until(Nanos t_end) noexcept {
         }
         clock_.advance_to(t);
         for (Loop* l : due_) {
+            if (l->after_due) {  // the loop's second release (LoopConfig::after)
+                l->after_due = false;
+                l->after->step(l->after_at);
+                continue;
+            }
             const Nanos release = l->next();
             l->step->step(release);
             // Steps take no virtual time, so only a freeze makes a tick late; it then skips ahead.
@@ -63,6 +71,10 @@ void LockstepRunner::run_until(Nanos t_end) noexcept {
             const std::uint64_t skipped = overran ? static_cast<std::uint64_t>((t - next) / l->period) + 1 : 0;
             l->k += 1 + skipped;
             l->counters.on_tick(t - release, overran, skipped, t);
+            if (l->after != nullptr) {
+                l->after_due = true;
+                l->after_at = std::max(release + l->after_offset, t);  // late after a freeze: at once
+            }
         }
     }
     clock_.advance_to(t_end);

@@ -33,7 +33,8 @@ public:
     // positive), phase and priority, so a box's loops are described once for both runners.
     std::size_t add(Step& step, const LoopConfig& config);
     // The same, spelled out (unit tests of the runner itself).
-    std::size_t add(Step& step, Nanos period, Nanos phase = 0, int priority = 0, std::string name = "loop");
+    std::size_t add(Step& step, Nanos period, Nanos phase = 0, int priority = 0, std::string name = "loop",
+                    Step* after = nullptr, Nanos after_offset = 0);
 
     // Runs every release strictly before t_end, then leaves the clock at t_end. Allocation-free.
     void run_until(Nanos t_end) noexcept;
@@ -56,7 +57,11 @@ private:
         std::string name;
         std::uint64_t k = 0;  // releases done
         LoopCounters counters;
-        Nanos next() const { return phase + static_cast<Nanos>(k) * period; }
+        Step* after = nullptr;  // LoopConfig::after: due at after_at once the release has run
+        Nanos after_offset = 0;
+        bool after_due = false;
+        Nanos after_at = 0;
+        Nanos next() const { return after_due ? after_at : phase + static_cast<Nanos>(k) * period; }
     };
     std::uint64_t next_random() noexcept;
 

@@ -24,6 +24,12 @@ struct LoopConfig {
     Nanos exec_bin = 100;                // execution-time bin width (ns)
     std::size_t exec_bins = 20000;
     std::size_t stack_bytes = 256u << 10;
+    // A second release in the same thread, `after_offset` after each release (0 < offset < period):
+    // the device loop's half that must follow the control loop's output of the same tick (the
+    // hand's set-points after slave control, docs/performance.md §1), on the thread that owns the
+    // device. Same priority; not timed on its own (its ticks count in the loop's).
+    Step* after = nullptr;
+    Nanos after_offset = 0;
 };
 
 // A step with its loop: what an application hands to either runner (`runner.add(*l.step, l.config)`).

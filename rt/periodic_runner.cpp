@@ -72,8 +72,16 @@ void PeriodicRunner::Loop::run() noexcept {
         const Nanos lat = wake - release;
         latency.record(lat, cycle);
         step.step(release);
-        const Nanos end = monotonic_now();
-        exec.record(end - wake, cycle);
+        Nanos end = monotonic_now();
+        Nanos busy = end - wake;
+        if (config.after != nullptr) {  // the second release, on this thread (see LoopConfig)
+            sleep_until(release + config.after_offset);
+            const Nanos wake2 = monotonic_now();
+            config.after->step(release + config.after_offset);
+            end = monotonic_now();
+            busy += end - wake2;  // the steps' time, not the sleep between them
+        }
+        exec.record(busy, cycle);
         Nanos next = release + period;
         const bool overran = end > next;
         std::uint64_t skipped = 0;

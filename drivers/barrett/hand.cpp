@@ -223,7 +223,13 @@ void Hand::Impl::send_slot(int d) noexcept {
 }
 
 void Hand::step(rt::Nanos now) noexcept {
+    request(now);
+    send_setpoints();
+}
+
+void Hand::request(rt::Nanos now) noexcept {
     Impl& m = *impl_;
+    m.slots = Impl::Slots::kNone;
     if (!m.started) return;
     ++m.counters.ticks;
     // Drain first, even when the bus is in trouble: SocketCAN reports bus-off and the restart
@@ -239,7 +245,8 @@ void Hand::step(rt::Nanos now) noexcept {
         // Bus-off: the pucks keep their last set-points (hold). Down: keep offering the held
         // set-points, the first one accepted tells that the interface is back.
         if (bs == can::BusState::kBusOff) return;
-        m.send_slot(static_cast<int>(m.tick++ % kDigits));
+        m.down_slot = static_cast<int>(m.tick++ % kDigits);
+        m.slots = Impl::Slots::kDown;
         return;
     }
     m.account_misses();
@@ -255,7 +262,7 @@ void Hand::step(rt::Nanos now) noexcept {
         } else {
             ++m.counters.tx_failed;
         }
-        m.send_slot(0);
+        m.slots = Impl::Slots::kEven;
     } else {
         m.sg_requested = now;
         if (m.bus->send(encode_get(group_id(kHostId, m.sg_group), (*m.table)[Prop::SG])) == can::TxStatus::kOk) {
@@ -264,8 +271,21 @@ void Hand::step(rt::Nanos now) noexcept {
         } else {
             ++m.counters.tx_failed;
         }
-        for (int d = 1; d < kDigits; ++d) m.send_slot(d);
+        m.slots = Impl::Slots::kOdd;
     }
+}
+
+void Hand::send_setpoints() noexcept {
+    Impl& m = *impl_;
+    switch (m.slots) {
+        case Impl::Slots::kNone: break;
+        case Impl::Slots::kDown: m.send_slot(m.down_slot); break;
+        case Impl::Slots::kEven: m.send_slot(0); break;
+        case Impl::Slots::kOdd:
+            for (int d = 1; d < kDigits; ++d) m.send_slot(d);
+            break;
+    }
+    m.slots = Impl::Slots::kNone;
 }
 
 }  // namespace teleop::barrett

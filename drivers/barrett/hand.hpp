@@ -99,7 +99,14 @@ public:
     // Blocking start-up on the bus's time; "" on success, else what failed and how to fix it.
     std::string start();
 
+    // One 1 kHz tick: request(now) then send_setpoints().
     void step(rt::Nanos now) noexcept override;
+    // The tick in two halves (docs/performance.md §1): request() collects the previous tick's
+    // replies and sends this tick's request; send_setpoints() sends this tick's set-point slots
+    // (docs/can-schedule.md) later in the same ms, once slave control has produced them. Each
+    // request() must be followed by one send_setpoints() before the next request().
+    void request(rt::Nanos now) noexcept;
+    void send_setpoints() noexcept;
 
     void set_target(int digit, double rad) noexcept;  // clamped to the joint range
     void hold() noexcept;  // stream the measured positions as set-points

@@ -51,6 +51,10 @@ struct Hand::Impl {
     HandState state = HandState::kOff;
     bool started = false;
     std::uint64_t tick = 0;
+    // The set-point slots request() left for send_setpoints() (the tick's half of the schedule).
+    enum class Slots { kNone, kEven, kOdd, kDown };
+    Slots slots = Slots::kNone;
+    int down_slot = 0;  // bus down: the one digit offered this tick
     DigitReading read[kDigits];
     std::int32_t target_counts[kDigits] = {};
     bool expect_pos[kDigits] = {}, expect_sg[kDigits] = {};

@@ -26,6 +26,13 @@ inline rt::StepLoop box_loop(rt::Step* step, const char* name, const config::RtS
     return l;
 }
 
+// When, after its release, the slave's hand-io thread sends the tick's set-points (its second
+// release, LoopConfig::after): late enough that slave control, released with it at a lower
+// priority, has produced this tick's set-points, so they leave in the same ms (docs/performance.md
+// §1); early enough that they are on the wire while the pucks' replies are, as with the whole tick
+// sent at once (the bus budget's 1 ms windows stay as docs/can-schedule.md computes them).
+inline rt::Nanos setpoint_offset(const config::RtSettings& r) { return tick_period(r) / 5; }
+
 // `c` with the tick rate of the loops that feed the estimator and run the pre-contact.
 inline control::ControlConfig at_tick_rate(control::ControlConfig c, const config::RtSettings& rt) {
     c.estimator.tick_rate_hz = rt::rate_hz(tick_period(rt));

@@ -4,7 +4,24 @@ namespace teleop::app {
 
 void HandIo::step(rt::Nanos now) noexcept {
     ++counters_.ticks;
-    const rt::Nanos t = clock_.device_time(now);
+    hand_.request(clock_.device_time(now));
+
+    HandSample s;
+    s.t = now;
+    for (int d = 0; d < barrett::kDigits; ++d) {
+        const barrett::DigitReading& r = hand_.digit(d);
+        s.angle[static_cast<std::size_t>(d)] = r.angle;
+        if (d < kFingers) {
+            s.torque[static_cast<std::size_t>(d)] = r.torque;
+            if (r.torque_valid) s.torque_valid |= static_cast<std::uint8_t>(1u << d);
+        }
+    }
+    s.hand_state = static_cast<std::uint8_t>(hand_.state());
+    s.fault = hand_.state() == barrett::HandState::kFault ? 1 : 0;
+    if (!out_.try_push(s)) ++counters_.samples_dropped;
+}
+
+void HandIo::apply_setpoint() noexcept {
     if (latest(in_, setpoint_)) ++counters_.setpoints;
     switch (setpoint_.action) {
         case HandAction::kFollow:
@@ -28,21 +45,7 @@ void HandIo::step(rt::Nanos now) noexcept {
             break;
     }
     applied_ = setpoint_.action;
-    hand_.step(t);
-
-    HandSample s;
-    s.t = now;
-    for (int d = 0; d < barrett::kDigits; ++d) {
-        const barrett::DigitReading& r = hand_.digit(d);
-        s.angle[static_cast<std::size_t>(d)] = r.angle;
-        if (d < kFingers) {
-            s.torque[static_cast<std::size_t>(d)] = r.torque;
-            if (r.torque_valid) s.torque_valid |= static_cast<std::uint8_t>(1u << d);
-        }
-    }
-    s.hand_state = static_cast<std::uint8_t>(hand_.state());
-    s.fault = hand_.state() == barrett::HandState::kFault ? 1 : 0;
-    if (!out_.try_push(s)) ++counters_.samples_dropped;
+    hand_.send_setpoints();
 }
 
 }  // namespace teleop::app

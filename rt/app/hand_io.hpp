@@ -21,10 +21,22 @@ public:
     HandIo(barrett::Hand& hand, DeviceClock& clock, HandSampleRing& out, HandSetpointRing& in) noexcept
         : hand_(hand), clock_(clock), out_(out), in_(in) {}
 
+    // The tick's first half: collect the replies, send the request, publish the sample.
     void step(rt::Nanos now) noexcept override;
+    // The second half, on the same thread after slave control (LoopConfig::after): the newest
+    // set-point, applied and sent in this tick's slots (docs/performance.md §1).
+    rt::Step& setpoints() noexcept { return setpoints_step_; }
     const HandIoCounters& counters() const noexcept { return counters_; }
 
 private:
+    struct SetpointsStep final : rt::Step {
+        explicit SetpointsStep(HandIo& owner) noexcept : io(owner) {}
+        void step(rt::Nanos) noexcept override { io.apply_setpoint(); }
+        HandIo& io;
+    };
+    void apply_setpoint() noexcept;
+    SetpointsStep setpoints_step_{*this};
+
     barrett::Hand& hand_;
     DeviceClock& clock_;
     HandSampleRing& out_;

@@ -52,8 +52,11 @@ std::string SlaveApp::start() { return hand_->start(); }
 
 std::vector<rt::StepLoop> SlaveApp::loops() {
     const config::RtSettings& r = cfg_.rt;
+    rt::StepLoop io = box_loop(commanded_io_.get(), kSlaveLoops[0], r, r.io);
+    io.config.after = &hand_io_->setpoints();  // this tick's set-points, after slave control
+    io.config.after_offset = setpoint_offset(r);
     return {
-        box_loop(commanded_io_.get(), kSlaveLoops[0], r, r.io),
+        io,
         box_loop(control_.get(), kSlaveLoops[1], r, r.link),
         box_loop(estimator_.get(), kSlaveLoops[2], r, r.estimator),
     };
@@ -66,8 +69,8 @@ namespace {
 class HoldThenIdle final : public rt::Step {
 public:
     static constexpr int kHoldTicks = 50, kIdleTicks = 10;
-    HoldThenIdle(rt::Step& io, HandSampleRing& samples, HandSetpointRing& setpoints)
-        : io_(io), samples_(samples), setpoints_(setpoints) {}
+    HoldThenIdle(rt::Step& io, rt::Step& send, HandSampleRing& samples, HandSetpointRing& setpoints)
+        : io_(io), send_(send), samples_(samples), setpoints_(setpoints) {}
     void step(rt::Nanos now) noexcept override {
         HandSample drop;
         while (samples_.try_pop(drop)) {}
@@ -75,10 +78,12 @@ public:
         sp.action = ticks_++ < kHoldTicks ? HandAction::kHold : HandAction::kIdle;
         setpoints_.try_push(sp);
         io_.step(now);
+        send_.step(now);  // the tick's set-point slots, at once: no control loop runs now
     }
 
 private:
     rt::Step& io_;
+    rt::Step& send_;
     HandSampleRing& samples_;
     HandSetpointRing& setpoints_;
     int ticks_ = 0;
@@ -90,7 +95,7 @@ void SlaveApp::shutdown(const rt::RtPlan& plan, rt::Step* device_loop) noexcept 
     // The loops have stopped: a runner of its own now owns the hand, on the hand-io loop's settings
     // (with an emulated world, the world's chain runs in that loop: rt/world/chain.hpp).
     rt::Step& io = device_loop != nullptr ? *device_loop : static_cast<rt::Step&>(*hand_io_);
-    HoldThenIdle seq(io, hand_samples_, setpoints_);
+    HoldThenIdle seq(io, hand_io_->setpoints(), hand_samples_, setpoints_);
     rt::StepLoop l = box_loop(&seq, "hand-shutdown", cfg_.rt, cfg_.rt.io);
     l.config.max_ticks = HoldThenIdle::kHoldTicks + HoldThenIdle::kIdleTicks;
     rt::PeriodicRunner runner(plan);

@@ -32,17 +32,30 @@ int at(const world::HapticDelayResult& r, HapticStage s) { return r.first[static
 }  // namespace
 
 // Each stage reads its input in the same millisecond it was produced where the loops' order
-// allows; the hand's CAN schedule (docs/can-schedule.md) sets the rest.
+// allows; the hand's CAN schedule (docs/can-schedule.md) sets the rest. The hand's set-points
+// leave in the ms slave control produced them (hand-io's second release, after slave control):
+// the finger moves as the world advances to the next tick. Before that cut: delay 5 (seed 42).
 static void delay_in_ticks_is_exact(void**) {
     const world::HapticDelayResult r = measure(42);
     assert_true(r.ok);
-    assert_int_equal(at(r, HapticStage::kGripSample), 2);
-    assert_int_equal(at(r, HapticStage::kMasterCommand), 2);
-    assert_int_equal(at(r, HapticStage::kSlaveCommand), 3);
-    assert_int_equal(at(r, HapticStage::kSlaveSetpoint), 3);
-    assert_int_equal(at(r, HapticStage::kHandSample), 6);
-    assert_int_equal(at(r, HapticStage::kMasterForce), 6);
-    assert_int_equal(r.delay_ticks, 5);
+    assert_int_equal(at(r, HapticStage::kGripSample), 6);
+    assert_int_equal(at(r, HapticStage::kMasterCommand), 6);
+    assert_int_equal(at(r, HapticStage::kSlaveCommand), 6);
+    assert_int_equal(at(r, HapticStage::kSlaveSetpoint), 6);
+    assert_int_equal(at(r, HapticStage::kFingerAngle), 7);
+    assert_int_equal(at(r, HapticStage::kHandSample), 8);
+    assert_int_equal(at(r, HapticStage::kMasterForce), 9);
+    assert_int_equal(r.delay_ticks, 4);
+}
+
+// The set-point reaches the finger one tick after slave control produced it, whatever the seed
+// (it took two before the cut: the hand-io loop sent it at its next release).
+static void setpoint_moves_the_finger_the_next_tick(void**) {
+    for (const std::uint64_t seed : {1ULL, 7ULL, 42ULL}) {
+        const world::HapticDelayResult r = measure(seed);
+        assert_true(r.ok);
+        assert_int_equal(at(r, HapticStage::kFingerAngle), at(r, HapticStage::kSlaveSetpoint) + 1);
+    }
 }
 
 // The same twins measured again give the same ticks, for another equal-priority order too.
@@ -57,6 +70,7 @@ static void delay_is_deterministic(void**) {
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(delay_in_ticks_is_exact),
+        cmocka_unit_test(setpoint_moves_the_finger_the_next_tick),
         cmocka_unit_test(delay_is_deterministic),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
