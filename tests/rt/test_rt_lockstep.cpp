@@ -159,9 +159,34 @@ static void a_freeze_wakes_each_loop_once_late_then_skips_ahead(void**) {
     assert_int_equal(c.longest_gap.load(), 3500 * kMicrosecond);  // woke at 9 ms, then at 12.5 ms
 }
 
+// LoopConfig::after: the loop's second release runs at release + offset, after every loop due at
+// the release itself (a device loop's set-points after the control loop of the same tick), once
+// per release; it is not a loop of its own.
+static void a_second_release_follows_the_tick_it_belongs_to(void**) {
+    std::vector<Call> trace;
+    trace.reserve(16);
+    LockstepRunner r(3);
+    TraceStep io(0, trace, r.clock()), control(1, trace, r.clock()), setpoints(2, trace, r.clock());
+    const Nanos off = 200 * kMicrosecond;
+    r.add(io, kMillisecond, 0, 90, "io", &setpoints, off);
+    r.add(control, kMillisecond, 0, 80, "control");
+    r.run_for(3 * kMillisecond);
+    std::vector<Call> want;
+    for (Nanos t = 0; t < 3 * kMillisecond; t += kMillisecond) {
+        want.push_back({0, t});
+        want.push_back({1, t});
+        want.push_back({2, t + off});
+    }
+    assert_true(trace == want);
+    assert_int_equal(r.size(), 2);
+    assert_int_equal(r.counters(0).ticks.load(), 3);
+    assert_int_equal(setpoints.clock_mismatches, 0);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(multi_rate_releases_are_exact),
+        cmocka_unit_test(a_second_release_follows_the_tick_it_belongs_to),
         cmocka_unit_test(higher_priority_runs_first_at_the_same_instant),
         cmocka_unit_test(same_seed_replays_exactly),
         cmocka_unit_test(different_seeds_order_ties_differently),

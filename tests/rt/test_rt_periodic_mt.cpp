@@ -208,10 +208,41 @@ static void supervisor_trips_a_loop_that_keeps_overrunning(void**) {
     assert_int_equal(rec.reason.load(), static_cast<int>(TripReason::kDeadlineMisses));
 }
 
+// LoopConfig::after: the second release runs on the loop's own thread (the device it drives is
+// not shared between threads), at release + offset, once per tick.
+static void a_second_release_runs_on_the_loops_thread_at_its_offset(void**) {
+    struct ThreadStep final : Step {
+        void step(Nanos now) noexcept override {
+            if (n < nows.size()) nows[n] = now;
+            if (n == 0) thread = pthread_self();
+            else if (!pthread_equal(thread, pthread_self())) thread_changes++;
+            ++n;
+        }
+        std::vector<Nanos> nows = std::vector<Nanos>(20);
+        std::size_t n = 0;
+        pthread_t thread{};
+        int thread_changes = 0;
+    } first, second;
+    PeriodicRunner runner(best_effort_plan());
+    LoopConfig c = loop("io", kMillisecond, 80, 20);
+    c.after = &second;
+    c.after_offset = 200 * kMicrosecond;
+    runner.add(first, c);
+    assert_string_equal(runner.start().c_str(), "");
+    runner.join();
+    assert_int_equal(first.n, 20);
+    assert_int_equal(second.n, 20);
+    for (std::size_t i = 0; i < 20; ++i) assert_int_equal(second.nows[i], first.nows[i] + c.after_offset);
+    assert_true(pthread_equal(first.thread, second.thread));
+    assert_int_equal(first.thread_changes + second.thread_changes, 0);
+    assert_int_equal(runner.counters(0).ticks.load(), 20);
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(releases_stay_on_the_grid_and_overruns_skip_ahead),
         cmocka_unit_test(several_loops_at_their_own_rates),
+        cmocka_unit_test(a_second_release_runs_on_the_loops_thread_at_its_offset),
         cmocka_unit_test(a_priority_0_loop_runs_sched_other_beside_fifo_loops),
         cmocka_unit_test(stop_ends_an_endless_loop),
         cmocka_unit_test(bad_loop_configs_are_refused_with_a_reason),

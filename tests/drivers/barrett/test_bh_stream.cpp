@@ -53,6 +53,39 @@ static void tracks_a_trajectory(void**) {
     assert_int_equal(r.driver.counters().missed[0], 0);
 }
 
+// The tick in two halves (hand-io sends the set-points after slave control, docs/performance.md
+// §1): request() puts no set-point on the wire; send_setpoints() sends the tick's slots (F1 on
+// the tick the positions are requested, F2, F3 and the spread on the other), once per request().
+static void setpoints_leave_with_send_setpoints_only(void**) {
+    Rig r;
+    SetpointCounter counter;
+    r.bus.attach(counter);
+    assert_string_equal(r.driver.start().c_str(), "");
+    rt::Nanos t = r.bus.now();
+    long sent[2] = {};  // per tick parity, from the first tick
+    for (int i = 0; i < 20; ++i) {
+        for (int d = 0; d < 4; ++d) r.driver.set_target(d, 0.5 + 0.001 * (i % 5));
+        long before = 0, after_request = 0, after_send = 0, after_second = 0;
+        for (long c : counter.setp) before += c;
+        r.driver.request(t);
+        r.bus.advance_to(t + rt::kMillisecond / 2);
+        for (long c : counter.setp) after_request += c;
+        r.driver.send_setpoints();
+        r.bus.advance_to(t + rt::kMillisecond * 9 / 10);
+        for (long c : counter.setp) after_send += c;
+        r.driver.send_setpoints();  // without a request: nothing
+        r.bus.advance_to(t + rt::kMillisecond);
+        for (long c : counter.setp) after_second += c;
+        assert_int_equal(after_request, before);
+        assert_int_equal(after_second, after_send);
+        sent[i & 1] = after_send - after_request;
+        t += rt::kMillisecond;
+    }
+    assert_true((sent[0] == 1 && sent[1] == 3) || (sent[0] == 3 && sent[1] == 1));
+    assert_int_equal(r.driver.state(), HandState::kStreaming);
+    assert_int_equal(r.driver.counters().rx_unexpected, 0);
+}
+
 static void bus_budget_freshness_and_rate(void**) {
     Rig r;
     SetpointCounter counter;
@@ -157,6 +190,7 @@ static void breakaway_detected(void**) {
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(tracks_a_trajectory),
+        cmocka_unit_test(setpoints_leave_with_send_setpoints_only),
         cmocka_unit_test(bus_budget_freshness_and_rate),
         cmocka_unit_test(spread_sg_reply_when_no_finger_group),
         cmocka_unit_test(strain_gauge_against_truth),
