@@ -1,6 +1,7 @@
 // The slave's device loop (highest priority): the BarrettHand driver's 1 kHz CAN tick on the
-// device's time (DeviceClock). It publishes every tick's readings and applies the newest
-// set-point from the control loop; it never waits for that loop.
+// device's time (DeviceClock). It publishes every tick's readings at its release and, in its
+// second release (setpoints(), after slave control of the same tick), applies the newest set-point
+// from the control loop; it never waits for that loop.
 #pragma once
 
 #include "drivers/barrett/hand.hpp"
