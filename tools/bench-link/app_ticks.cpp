@@ -75,7 +75,13 @@ void add_box(rt::LockstepRunner& runner, const char* box, rt::Step& world, std::
             keep.push_back(std::make_unique<TimedDeviceLoop>(&world, product[0].step, &acc[first], a));
         else
             keep.push_back(std::make_unique<Timed>(product[i].step, a));
-        runner.add(*keep.back(), product[i].config);
+        rt::Step& step = *keep.back();
+        rt::LoopConfig c = product[i].config;
+        if (c.after != nullptr) {  // the loop's second release (hand-io's set-points) counts in its time
+            keep.push_back(std::make_unique<Timed>(c.after, a));
+            c.after = keep.back().get();
+        }
+        runner.add(step, c);
     }
 }
 
