@@ -126,6 +126,11 @@ std::string PeriodicRunner::start() {
         const LoopConfig& c = l.config;
         const std::string who = "loop '" + c.name + "': ";
         if (c.period <= 0) { error = who + "period must be positive"; break; }
+        if (c.after != nullptr && (c.after_offset <= 0 || c.after_offset >= c.period)) {
+            error = who + "after_offset " + std::to_string(c.after_offset) + " ns is outside the period (0, " +
+                    std::to_string(c.period) + " ns)";
+            break;
+        }
         if (c.priority < 0 || (plan_.fifo && c.priority > plan_.priority)) {
             error = who + "priority " + std::to_string(c.priority) + " is outside 0.." +
                     std::to_string(plan_.priority) + " (the planned maximum)";

@@ -173,6 +173,16 @@ static void bad_loop_configs_are_refused_with_a_reason(void**) {
         runner.add(step, c);
         assert_true(runner.start().find("period must be positive") != std::string::npos);
     }
+    {
+        PeriodicRunner runner(best_effort_plan());
+        SlowStep second(1, 0);
+        LoopConfig c;
+        c.name = "late";
+        c.after = &second;
+        c.after_offset = c.period;  // would run into the next release
+        runner.add(step, c);
+        assert_true(runner.start().find("loop 'late': after_offset 1000000 ns is outside the period") != std::string::npos);
+    }
 }
 
 namespace {
