@@ -4,6 +4,7 @@
 // so positions and strains are at most 2 ms old and every set-point goes out at 500 Hz.
 #include "drivers/barrett/hand_impl.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <utility>
 
@@ -143,6 +144,7 @@ void Hand::Impl::handle(const can::Frame& f, rt::Nanos now) noexcept {
         got_reply[d] = true;
         ++counters.position_replies;
         DigitReading& r = read[d];
+        const double before = r.angle;
         r.motor_counts = p.motor;
         r.secondary_counts = p.secondary;
         if (p.has_secondary && cfg.use_secondary_encoders) {
@@ -151,6 +153,8 @@ void Hand::Impl::handle(const can::Frame& f, rt::Nanos now) noexcept {
         } else {
             r.angle = counts_to_rad(p.motor, counts_per_rad(d));
         }
+        if (have_angle[d] && std::abs(r.angle - before) > cfg.position_jump_rad) ++counters.position_jumps[d];
+        have_angle[d] = true;
         pos_time[d] = pos_requested;
         return;
     }
@@ -184,9 +188,14 @@ void Hand::Impl::handle(const can::Frame& f, rt::Nanos now) noexcept {
         ++counters.rx_garbage;
         return;
     }
+    // A saturated gauge (0 or full scale) repeats itself legitimately: not a freeze.
+    const bool saturated = pr.value == 0 || pr.value == kStrainMax;
+    strain_same[d] = !saturated && (r.torque_valid || strain_same[d] > 0) && pr.value == r.strain_raw ? strain_same[d] + 1 : 0;
     r.strain_raw = pr.value;
     r.torque = cfg.calibration[d].to_torque(pr.value);
-    r.torque_valid = true;
+    // A frozen gauge: the value it repeats is not a measurement (counted once per freeze).
+    if (strain_same[d] + 1 == cfg.strain_stuck_limit) ++counters.strain_stuck[d];
+    r.torque_valid = cfg.strain_stuck_limit <= 0 || strain_same[d] + 1 < cfg.strain_stuck_limit;
     sg_time[d] = sg_requested;
     (void)now;
 }

@@ -38,6 +38,15 @@ struct HandConfig {
     StrainCalibration calibration[3];
     std::int32_t breakaway_threshold = 9500;  // counts, OWD's
     int miss_limit = 10;                      // consecutive missing replies -> fault
+    // A live gauge is never still: its noise (about 40 counts sigma) makes two equal replies in a
+    // row rare (< 1 %), so this many identical raw values in a row is a frozen gauge (or a frozen
+    // amplifier): the torque is then not a measurement (torque_valid false) until the value moves.
+    // A saturated value (0, 4095) is exempt: it repeats on a live gauge too. 0 = never.
+    int strain_stuck_limit = 25;
+    // An angle that moves more than this between two position replies (1 ms at 1 kHz; the finger
+    // moves < 0.01 rad in that time) is an encoder jump: counted, the reading kept (no second
+    // sensor says which one is right; the guard rate-limits what follows from it).
+    double position_jump_rad = 0.1;
     std::string can_log_path;                 // non-empty: candump -l log of every frame
     std::string can_log_interface = "can0";   // the interface each log line names (the bus's, for canplayer)
     std::uint64_t can_log_max_bytes = 0;      // > 0: the log rotates at this size (can::LogWriter::rotate_at)
@@ -70,6 +79,8 @@ struct HandCounters {
     std::uint64_t rx_unknown_node = 0;      // a reply from a node that is not one of our pucks
     std::uint64_t rx_unknown_property = 0;  // a reply for a property we did not ask for
     std::uint64_t rx_garbage = 0;           // pad, set bit, group: not a puck reply form
+    std::uint64_t strain_stuck[kDigits] = {};  // times a gauge's raw value froze (strain_stuck_limit)
+    std::uint64_t position_jumps[kDigits] = {};  // replies whose angle jumped > position_jump_rad
     std::uint64_t rx_foreign = 0;           // frames that are not replies (other hosts' traffic)
     std::uint64_t rx_unexpected = 0;        // late or duplicate replies, dropped
     std::uint64_t tx_failed = 0;

@@ -59,6 +59,8 @@ struct Hand::Impl {
     rt::Nanos pos_time[kDigits] = {}, sg_time[kDigits] = {};
     bool need_pid[kDigits] = {};  // resume from idle: SET MODE 3 before the next SET P
     bool has_strain[kDigits] = {};
+    int strain_same[kDigits] = {};    // identical raw strain values in a row
+    bool have_angle[kDigits] = {};    // a position reply has been read (the jump check needs one)
     bool has_secondary[kDigits] = {};
     int sg_group = kGroupHand;
     char reason[256] = {};
