@@ -130,8 +130,9 @@ void PuckEmu::on_frame(const can::Frame& f, rt::Nanos at) noexcept {
 void PuckEmu::handle_get(Prop p, rt::Nanos at) noexcept {
     const barrett::PropertyTable& t = table();
     if (p == Prop::P && &t == main_table_) {
-        const std::int32_t sec = secondary();
-        reply(barrett::encode_position_reply(cfg_.id, encoder(),
+        // an injected encoder fault offsets what the encoders report, not what the servo uses
+        const std::int32_t sec = secondary() + encoder_fault_;
+        reply(barrett::encode_position_reply(cfg_.id, encoder() + encoder_fault_,
                                              cfg_.secondary_encoder && !cfg_.is_spread ? &sec : nullptr,
                                              cfg_.position_bit7),
               at);
@@ -139,7 +140,8 @@ void PuckEmu::handle_get(Prop p, rt::Nanos at) noexcept {
     }
     if (p == Prop::SG) {
         last_sg_torque_ = cfg_.is_spread ? 0.0 : phys_.state().torque;
-        v(Prop::SG) = sg_.sample(last_sg_torque_);  // the spread's value is noise about mid-scale
+        const std::int32_t sample = sg_.sample(last_sg_torque_);  // the spread's: noise about mid-scale
+        if (!strain_frozen_) v(Prop::SG) = sample;  // a frozen gauge repeats its last value
     }
     if (p == Prop::STAT) v(Prop::STAT) = stat_;
     reply(barrett::encode_property_reply(cfg_.id, t[p], vals_[static_cast<int>(p)], t.set_dlc(p)), at);

@@ -63,6 +63,10 @@ public:
     std::int32_t secondary() const noexcept;
     // Ground truth of the last strain sample (true torque it was taken from).
     double last_sg_true_torque() const noexcept { return last_sg_torque_; }
+    // Sensor faults (issue 15's matrix), between ticks: the strain gauge repeats its last value
+    // while frozen; the encoders' replies read `counts` off the truth (both encoders).
+    void freeze_strain(bool on) noexcept { strain_frozen_ = on; }
+    void offset_encoders(std::int32_t counts) noexcept { encoder_fault_ = counts; }
 
 private:
     std::int32_t& v(barrett::Prop p) noexcept { return vals_[static_cast<int>(p)]; }
@@ -98,6 +102,8 @@ private:
     rt::Nanos progress_at_ = 0;
     rt::Nanos now_ = 0;
     double last_sg_torque_ = 0.0;
+    bool strain_frozen_ = false;
+    std::int32_t encoder_fault_ = 0;
     PuckCounters counters_;
 };
 

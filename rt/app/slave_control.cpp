@@ -1,6 +1,7 @@
 #include "rt/app/slave_control.hpp"
 
 #include <cinttypes>
+#include <limits>
 
 #include "control/decisions.hpp"
 #include "drivers/barrett/convert.hpp"
@@ -86,6 +87,10 @@ void SlaveControl::follow(const link::MasterCommand& cmd) noexcept {
     control::GuardReadings r;
     r.angle = sample_.angle;
     r.force = view_.force;
+    // A finger whose torque is not a measurement (a frozen gauge, none read yet) has an unknown
+    // force: NaN, which the guard counts as at the cap, so it closes no further.
+    for (int i = 0; i < kFingers; ++i)
+        if (!((sample_.torque_valid >> i) & 1u)) r.force[static_cast<std::size_t>(i)] = std::numeric_limits<double>::quiet_NaN();
     view_.applied = guard_.step(g, r);
     setpoint_.action = HandAction::kFollow;
     setpoint_.target = view_.applied;
@@ -115,7 +120,8 @@ void SlaveControl::observe(const HandSample& h, bool estimating) noexcept {
         if (view_.force[u] > counters_.max_force) counters_.max_force = view_.force[u];
         if (estimating && view_.force[u] > counters_.max_precontact_force) counters_.max_precontact_force = view_.force[u];
         e.angle[u] = h.angle[u];
-        e.torque[u] = h.torque[u];
+        // not a measurement: NaN, which the estimator drops and counts (bad_input), never fits
+        e.torque[u] = (h.torque_valid >> i) & 1u ? h.torque[u] : std::numeric_limits<double>::quiet_NaN();
         e.contact_angle[u] = contact_[u].contact_angle();
         if (view_.contact[u]) e.in_contact |= static_cast<std::uint8_t>(1u << i);
     }

@@ -46,6 +46,7 @@ public:
     std::uint32_t object() const noexcept { return object_; }  // id of the object in the hand, 0 = none
     const hand_emu::ObjectTable& objects() const noexcept { return objects_; }
     const hand_emu::HandEmu& hand() const noexcept { return hand_; }
+    hand_emu::HandEmu& hand() noexcept { return hand_; }  // sensor faults are injected on its pucks
     const can::EmuBus& bus() const noexcept { return bus_; }
 
 private:
