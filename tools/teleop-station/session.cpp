@@ -25,21 +25,29 @@ namespace {
 
 std::string sys_error(const std::string& what, const std::string& path) { return what + " " + path + ": " + std::strerror(errno); }
 
-// Writes all of `text` and fsyncs; the file is opened with `flags`.
+// Writes all of `text` and fsyncs; the file is opened with `flags`. A failed write or fsync
+// (a full disk) cuts the file back to where it was, so no torn row is left for the next append
+// to run into (a resume would cut the file there and lose every row after it).
 bool write_synced(const std::string& path, int flags, const std::string& text, std::string* why) {
     const int fd = ::open(path.c_str(), flags | O_CLOEXEC, 0644);
     if (fd < 0) return *why = sys_error("cannot open", path), false;
+    const off_t before = ::lseek(fd, 0, SEEK_END);
+    const auto failed = [&](const char* what) {
+        *why = sys_error(what, path);
+        if (before >= 0 && ::ftruncate(fd, before) != 0) *why += "; and cannot cut it back: " + std::string(std::strerror(errno));
+        ::close(fd);
+        return false;
+    };
     std::size_t done = 0;
     while (done < text.size()) {
         const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
         if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) { *why = sys_error("cannot write", path); ::close(fd); return false; }
+        if (n <= 0) return failed("cannot write");
         done += static_cast<std::size_t>(n);
     }
-    const bool synced = ::fsync(fd) == 0;
-    if (!synced) *why = sys_error("cannot fsync", path);
+    if (::fsync(fd) != 0) return failed("cannot fsync");
     ::close(fd);
-    return synced;
+    return true;
 }
 
 bool make_dir(const std::string& path, std::string* why) {
