@@ -108,6 +108,7 @@ tools.test_ipc_command_access := teleop-ctl
 tools.test_experiment_run     := teleop-experiment
 tools.test_station_browser    := teleopd teleop-station
 tools.test_station_input      := teleopd teleop-station
+tools.test_station_rig        := teleopd teleop-station
 # what `make install` installs (below) is what the staged-install suite installs
 INSTALL_BINS := teleopd teleop-telemetry teleop-keygen teleop-latency teleop-plot teleop-ctl teleop-linktest teleop-station
 tools.test_deploy_staged      := $(INSTALL_BINS)

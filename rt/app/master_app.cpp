@@ -13,9 +13,9 @@ std::unique_ptr<MasterApp> MasterApp::create(const config::TeleopConfig& cfg, Ma
         *error = cfg.source + ": role is not \"master\"";
         return nullptr;
     }
-    const bool scripted = cfg.emulation.op == config::Operator::kExp2;
+    const bool scripted = cfg.emulation.op != config::Operator::kNone;
     if (scripted && !cfg.falcon.emulated) {
-        *error = cfg.source + ": emulation.operator = \"exp2\" needs devices.falcon = \"emulated\"";
+        *error = cfg.source + ": emulation.operator (the scripted operator) needs devices.falcon = \"emulated\"";
         return nullptr;
     }
     std::unique_ptr<MasterApp> app(new MasterApp());

@@ -60,6 +60,10 @@ void MasterControl::decode(rt::Nanos now, const link::SafetyDecision& d) noexcep
     view_.homed = grip_.homed != 0;
     view_.grip_valid = grip_.valid != 0;
     view_.grip = grip_.position;
+    view_.buttons = 0;
+    for (std::size_t b = 0; b < 4; ++b)
+        if ((grip_.buttons & cfg_.button_of[b]) != 0) view_.buttons = static_cast<std::uint8_t>(view_.buttons | (1u << b));
+    view_.variable_mapping = cfg_.variable_mapping;
     view_.link_up = d.state == link::LinkState::kUp;
     view_.force_scale = d.force_scale;
     if (grip_.fault != 0) device_fault_.store(true, std::memory_order_relaxed);

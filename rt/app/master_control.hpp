@@ -45,6 +45,8 @@ struct MasterView {
     double ks_si = 0.0, ks_paper = 0.0, ks_confidence = 0.0;
     control::PreContactState precontact = control::PreContactState::idle;
     control::PreContactAbort abort = control::PreContactAbort::none;
+    std::uint8_t buttons = 0;          // grip buttons held, bit b = button b + 1 (button_of's order)
+    bool variable_mapping = true;      // the mapping this tick ran (the command channel sets it)
     double precontact_ks_paper = 0.0;  // the K_s that set k_p (kp_set)
     link::Mode mode = link::Mode::kIdle;
     link::SlaveState slave_state = link::SlaveState::kIdle;

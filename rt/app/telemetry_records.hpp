@@ -67,7 +67,14 @@
     F(double, force_scale, view_.force_scale, "", "the link's safety ramp, 0..1")                              \
     F(double, k_p_deg_per_m, view_.k_p / control::kRadPerDeg, "deg/m", "k_p in use (Eq. 9/14, ramped between grasps)") \
     F(double, ks_paper, view_.ks_paper, "", "K_s from the slave, paper scale")                                 \
-    F(double, ks_confidence, view_.ks_confidence, "", "confidence of K_s, 0..1")
+    F(double, ks_confidence, view_.ks_confidence, "", "confidence of K_s, 0..1")                        \
+    F(double, slave_q1, view_.slave_angle[0], "rad", "F1 joint angle the slave measured, as the master last received it") \
+    F(double, slave_q2, view_.slave_angle[1], "rad", "F2 joint angle the slave measured (link report)")   \
+    F(double, slave_q3, view_.slave_angle[2], "rad", "F3 joint angle the slave measured (link report)")   \
+    F(double, slave_q_spread, view_.slave_angle[3], "rad", "spread angle the slave measured (link report)") \
+    F(std::uint8_t, buttons, view_.buttons, "", "grip buttons held, bit b = button b+1 (they toggle F1, F2, F3, spread: docs/mapping.md)") \
+    F(std::uint8_t, variable_mapping, view_.variable_mapping, "", "the mapping this tick ran: 1 variable (Eq. 14), 0 constant") \
+    P(pad, 6)
 
 // Filled by link_sample(t_ns, e) (telemetry.cpp): e the endpoint, s its supervision, c its counters.
 #define TELEOP_LINK_SAMPLE(F, A, P)                                                                            \

@@ -66,7 +66,9 @@ struct LinkSettings {
 
 // The emulated world of the demo and the system tests (ignored with real devices).
 inline constexpr int kMaxEmulationTrials = 128;  // emulation.trials: an Exp. 1 staircase's presentations fit
-enum class Operator : std::uint8_t { kNone, kExp2 };
+// kParticipant: the Exp. 2 operator as the participant only, for a rig a station leads (the station
+// is the experimenter: it sets the mapping and k_p, the operator follows what the master runs).
+enum class Operator : std::uint8_t { kNone, kExp2, kParticipant };
 struct Emulation {
     std::vector<std::string> objects;  // slave: object name per pre-contact (trial), in order
     std::string objects_file;     // slave: the objects' file; default objects.toml beside the config

@@ -93,7 +93,7 @@ std::vector<Spec> schema(TeleopConfig& c) {
 
         Spec{"emulation.objects", Type::kObjectList, &c.emulation.objects},
         Spec{"emulation.objects_file", Type::kPath, &c.emulation.objects_file},
-        choice("emulation.operator", &c.emulation.op, {{"none", 0}, {"exp2", 1}}),
+        choice("emulation.operator", &c.emulation.op, {{"none", 0}, {"exp2", 1}, {"participant", 2}}),
         Spec{"emulation.conditions", Type::kConditionList, &c.emulation.conditions},
         integer("emulation.trials", &c.emulation.trials, 1, kMaxEmulationTrials),
         u32("emulation.seed", &c.emulation.seed, 1, 4294967295.0),

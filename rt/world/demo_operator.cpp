@@ -200,8 +200,9 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
             }
             break;
         case Phase::kSetup: {  // the experimenter sets the trial's mapping (and k_p) at the station
-            const TrialPlan& p = cfg_.plan[static_cast<std::size_t>(trial_)];
-            if (t_phase_ <= dt * 1.5) {
+            TrialPlan& p = cfg_.plan[static_cast<std::size_t>(trial_)];
+            if (!cfg_.sets_mapping) p = TrialPlan{v.variable_mapping ? Condition::kVariable : Condition::kConstant, 0.0, p.squeezes};
+            else if (t_phase_ <= dt * 1.5) {
                 out.set_mapping = true;
                 out.variable_mapping = p.condition == Condition::kVariable;
                 if (p.condition == Condition::kConstant && p.kp_deg_per_m > 0) out.kp_deg_per_m = p.kp_deg_per_m;

@@ -84,6 +84,12 @@ struct DemoOperatorConfig {
     // high k_p, would otherwise double every squeeze). One that started at the back is kept as it
     // is (more travel there is not).
     int squeeze_retries = 1;
+    // true: the operator is the experimenter too, issuing each trial's mapping (and k_p) by command
+    // from its plan. false (emulation.operator = "participant", a rig a station leads): the
+    // participant only; it commands no mapping or k_p and runs each trial in the mapping the master
+    // runs at the trial's start (the plan's condition is then set from it; a station that sets
+    // the mapping and k_p per presentation is the experimenter).
+    bool sets_mapping = true;
     std::array<TrialPlan, kMaxTrials> plan{};  // per trial; default all variable
 };
 

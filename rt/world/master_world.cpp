@@ -13,7 +13,8 @@ std::unique_ptr<MasterWorld> MasterWorld::create(const config::TeleopConfig& cfg
     ec.seed = cfg.emulation.seed;
     ec.firmware_loaded = true;  // the project ships no firmware: the emulated DSP already runs it
     std::unique_ptr<MasterWorld> w(new MasterWorld(ec));
-    if (cfg.emulation.op == config::Operator::kExp2) {
+    if (cfg.emulation.op != config::Operator::kNone) {
+        demo.sets_mapping = cfg.emulation.op == config::Operator::kExp2;
         demo.button_of = app::MasterControlConfig{}.button_of;  // the station's buttons (docs/mapping.md)
         demo.trials = cfg.emulation.trials;
         demo.tick_s = rt::to_seconds(app::tick_period(cfg.rt));

@@ -92,6 +92,8 @@ inline bool start_master(const Scratch& s, Rig& rig) {
     return true;
 }
 
+inline void start_station(const Scratch& s, const std::vector<std::string>& args, Rig& rig);
+
 // Starts the boxes (the slave only if slave_emulation is not null; the master later, by
 // start_master, if master_now is false) and the station.
 inline Rig start_rig(const Scratch& s, const std::string& tag, const std::string& master_emulation, const char* slave_emulation,
@@ -107,20 +109,28 @@ inline Rig start_rig(const Scratch& s, const std::string& tag, const std::string
     }
     const std::string mc = s.write("master.toml", sys_test::box_config("master", "127.0.0.1", pm, "127.0.0.1", ps, rig.seg_m, master_emulation));
     if (master_now && !start_master(s, rig)) return rig;
-    std::vector<std::string> argv{sys_test::bin("teleop-station"), "--listen", "127.0.0.1:0", "--master", rig.seg_m, "--slave",
-                                  slave_emulation ? rig.seg_s : "-", "--sessions", s.dir + "/sessions", "--config", mc,
-                                  "--git-rev", "test-revision"};
+    std::vector<std::string> argv{"--master", rig.seg_m, "--slave", slave_emulation ? rig.seg_s : "-", "--config", mc};
     argv.insert(argv.end(), station_args.begin(), station_args.end());
+    start_station(s, argv, rig);
+    return rig;
+}
+
+// Starts teleop-station (its sessions in s.dir/sessions) with `args` after the test's defaults;
+// rig.http_port once it printed its port, or rig.why.
+inline void start_station(const Scratch& s, const std::vector<std::string>& args, Rig& rig) {
+    std::string err;
+    std::vector<std::string> argv{sys_test::bin("teleop-station"), "--listen", "127.0.0.1:0", "--sessions", s.dir + "/sessions",
+                                  "--git-rev", "test-revision"};
+    argv.insert(argv.end(), args.begin(), args.end());
     Child station = start(s, "station", argv, &err);
-    if (station.pid < 0) return rig.why = "station did not start: " + err, rig;
+    if (station.pid < 0) return void(rig.why = "station did not start: " + err);
     // ready when it printed its port (it prints after binding)
     const std::string marker = "listening on http://127.0.0.1:";
     teleop::test::wait_until([&] { return s.read("station.log").find(marker) != std::string::npos || waitpid(station.pid, nullptr, WNOHANG) != 0; }, 30);
     const std::string log = s.read("station.log");
     const std::size_t at = log.find(marker);
-    if (at == std::string::npos) return rig.why = "station printed no port:\n" + log, rig;
+    if (at == std::string::npos) return void(rig.why = "station printed no port:\n" + log);
     rig.http_port = std::atoi(log.c_str() + at + marker.size());
-    return rig;
 }
 
 // ---- a plain socket client ----------------------------------------------------------------------

@@ -1,5 +1,6 @@
 // The station's pages in a real browser: a running emulated rig (teleopd pair on loopback, the
-// scripted Exp. 2 operator on the master), teleop-station in front of it, and headless Chromium
+// scripted Exp. 2 operator on the master as the participant only: the station sets the mapping),
+// teleop-station in front of it, and headless Chromium
 // driven by tests/station/browser_check.py. The script reports what the page shows; this suite
 // judges it against the master's telemetry, recorded here while the browser runs: every force the
 // bars show is the telemetry's sample it names, drawn to scale within a pixel, and recent; the 2 N
@@ -69,7 +70,7 @@ static void the_pages_show_the_rig_and_drive_it(void**) {
     Scratch s;
     const std::string tag = std::to_string(getpid());
     // The scripted operator's run is short (about 100 s): the master starts once the browser is up.
-    Rig rig = start_rig(s, tag, "operator = \"exp2\"\ntrials = 16",
+    Rig rig = start_rig(s, tag, "operator = \"participant\"\ntrials = 16",
                         "objects = [\"plush-doll\", \"ocean-ball\", \"tennis-ball\", \"toy-egg\"]", {}, false);
     if (rig.http_port < 0) fail_msg("%s", rig.why.c_str());
     const json cfg = json_of(http(rig.http_port, "GET", "/api/config"));

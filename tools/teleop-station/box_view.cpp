@@ -17,6 +17,7 @@ void BoxView::close(const std::string& why) {
     main_ch_.reset(), link_ch_.reset(), ack_ch_.reset();
     reader_.reset();
     main_.reset(), link_.reset();
+    buttons_ = nullptr;
     status_ = why;
 }
 
@@ -45,12 +46,21 @@ void BoxView::open(double now_s) {
         close(segment_ + ": has no \"" + main_name_ + "\" channel (is it the other box?)");
         return;
     }
+    buttons_ = main_ch_->cursor.spec().find("buttons");
+    held_known_ = false;
     status_ = "live";
 }
 
-std::optional<Values> BoxView::drain(Channel& c) {
+std::optional<Values> BoxView::drain(Channel& c, const ipc::FieldSpec* watch, std::uint32_t* watched, std::uint32_t* edges) {
     bool got = false;
-    while (c.cursor.next(c.buf.data()) == ipc::ChannelCursor::Poll::sample) got = true;
+    while (c.cursor.next(c.buf.data()) == ipc::ChannelCursor::Poll::sample) {
+        if (watch) {
+            const auto now = static_cast<std::uint32_t>(ipc::field_value(*watch, c.buf.data()));
+            *edges |= now & ~*watched;
+            *watched = now;
+        }
+        got = true;
+    }
     if (!got) return std::nullopt;
     Values v;
     for (const ipc::FieldSpec& f : c.cursor.spec().fields) v.fields.emplace_back(f.name, ipc::field_value(f, c.buf.data()));
@@ -72,7 +82,12 @@ std::vector<ipc::command::CommandAck> BoxView::poll(double now_s) {
             return acks;
         }
     }
-    if (auto v = drain(*main_ch_)) main_ = std::move(v);
+    std::uint32_t edges = 0;
+    if (auto v = drain(*main_ch_, buttons_, &held_, &edges)) {
+        main_ = std::move(v);
+        if (held_known_) pressed_ |= edges;  // the first drain after opening only learns what is held
+        held_known_ = buttons_ != nullptr;
+    }
     if (link_ch_)
         if (auto v = drain(*link_ch_)) link_ = std::move(v);
     if (ack_ch_) {

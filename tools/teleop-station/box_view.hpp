@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ipc/command_layout.hpp"
@@ -36,6 +37,11 @@ public:
     const std::optional<Values>& link() const { return link_; }
     const std::optional<ipc::command::CommandAck>& last_ack() const { return last_ack_; }
     std::uint64_t samples_lost() const { return lost_; }
+    // The buttons pressed (bit b: a 0 -> 1 edge of bit b of the main channel's "buttons" field)
+    // since the last call, over every sample drained, not only the newest: a press shorter than a
+    // frame still counts, a button held counts once. The first sample after (re)opening sets the
+    // state without edges (a button held at start is not a press).
+    std::uint32_t take_pressed() { return std::exchange(pressed_, 0u); }
 
 private:
     struct Channel {
@@ -44,7 +50,8 @@ private:
     };
     void open(double now_s);
     void close(const std::string& why);
-    static std::optional<Values> drain(Channel& c);
+    static std::optional<Values> drain(Channel& c, const ipc::FieldSpec* watch = nullptr, std::uint32_t* watched = nullptr,
+                                       std::uint32_t* edges = nullptr);
 
     std::string segment_, main_name_, status_ = "not opened yet";
     std::optional<ipc::SegmentReader> reader_;
@@ -53,6 +60,9 @@ private:
     std::optional<ipc::command::CommandAck> last_ack_;
     double next_open_s_ = 0.0, next_check_s_ = 0.0;
     std::uint64_t lost_ = 0;
+    const ipc::FieldSpec* buttons_ = nullptr;  // the main channel's "buttons", if it has one
+    std::uint32_t held_ = 0, pressed_ = 0;
+    bool held_known_ = false;
 };
 
 }  // namespace teleop::station

@@ -41,6 +41,8 @@ void usage(FILE* to) {
                  "  --rate HZ           frames per second to each page, 30..120 (default 30)\n"
                  "  --nice N            run SCHED_BATCH at nice N, 0..19 (default 10): the loops' CPU first\n"
                  "  --cpu N             pin the station to CPU N (one the loops do not use; default: any)\n"
+                 "  --answers FROM      Exp. 1's answers from the page (default) or the Falcon's grip buttons\n"
+                 "  --answer-buttons F,S with --answers buttons: the grip buttons (1..4) for first, second (default 1,2)\n"
                  "  --www DIR           the page assets (default: beside the program)\n"
                  "  --help, --version\n"
                  "pages: http://ADDR:PORT/ (operator), /experimenter; exit 0 on SIGINT/SIGTERM, 1 on error, 64 usage\n");
@@ -135,6 +137,15 @@ int main(int argc, char** argv) {
             git_rev = value();
         } else if (a == "--camera") {
             so.camera_url = value();
+        } else if (a == "--answers") {
+            const std::string v = value();
+            if (v != "page" && v != "buttons") bad_usage("--answers wants page or buttons");
+            so.answers_from_buttons = v == "buttons";
+        } else if (a == "--answer-buttons") {
+            const std::string v = value();
+            if (v.size() != 3 || v[1] != ',' || v[0] < '1' || v[0] > '4' || v[2] < '1' || v[2] > '4' || v[0] == v[2])
+                bad_usage("--answer-buttons wants FIRST,SECOND: two different grip buttons 1..4, e.g. 1,2");
+            so.first_button = v[0] - '0', so.second_button = v[2] - '0';
         } else if (a == "--www") {
             www = value();
         } else if (a == "--nice") {

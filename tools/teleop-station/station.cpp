@@ -17,7 +17,8 @@ double monotonic_s() {
 json Stats::to_json() const {
     return {{"frames", frames}, {"http_requests", http_requests}, {"http_errors", http_errors}, {"ws_accepted", ws_accepted},
             {"ws_closed", ws_closed}, {"ws_bad_messages", ws_bad_messages}, {"ws_protocol_errors", ws_protocol_errors},
-            {"frames_dropped", frames_dropped}, {"replies_dropped", replies_dropped}, {"refused_clients", refused_clients}};
+            {"frames_dropped", frames_dropped}, {"replies_dropped", replies_dropped}, {"refused_clients", refused_clients},
+            {"button_answers", button_answers}, {"button_presses_ignored", button_presses_ignored}};
 }
 
 namespace {
@@ -63,6 +64,11 @@ json master_json(const BoxView& b) {
     j["ks_confidence"] = conf;
     j["ks_paper"] = conf.is_number() && conf.get<double>() > 0 ? num(m, "ks_paper") : json();  // once known
     j["targets"] = {num(m, "target1"), num(m, "target2"), num(m, "target3"), num(m, "target_spread")};
+    // the slave's measured angles from the link report: the hand drawn when the slave's telemetry is elsewhere
+    j["slave_q"] = {num(m, "slave_q1"), num(m, "slave_q2"), num(m, "slave_q3"), num(m, "slave_q_spread")};
+    j["buttons"] = num(m, "buttons");
+    const json vm = num(m, "variable_mapping");
+    j["mapping"] = vm.is_number() ? json(vm.get<double>() != 0 ? "variable" : "constant") : json();
     return j;
 }
 
@@ -116,7 +122,9 @@ Station::Station(StationOptions o, Assets assets)
 json Station::config_json() const {
     return {{"force_full_scale_n", kFullScaleN}, {"marks_n", {kPreContactMaxN, kGraspMaxN}},
             {"camera", options_.camera_url.empty() ? json() : json(options_.camera_url)}, {"rate_hz", options_.rate_hz},
-            {"boxes", {{"master", options_.master}, {"slave", options_.slave}}}, {"version", 1}};
+            {"boxes", {{"master", options_.master}, {"slave", options_.slave}}}, {"version", 1},
+            {"answers", options_.answers_from_buttons ? json({{"from", "buttons"}, {"first", options_.first_button}, {"second", options_.second_button}})
+                                                      : json({{"from", "page"}})}};
 }
 
 json Station::frame_json() const {
@@ -128,7 +136,9 @@ json Station::frame_json() const {
         if (const double* s = lb.link()->get("state")) link = {{"state", link_state_name(*s)}, {"rtt_mean_us", num(*lb.link(), "rtt_mean_us")}};
     if (!master_.live() && !slave_.live()) link["state"] = "no box";
     j["link"] = link;
-    j["mapping"] = master_.last_ack() ? json(master_.last_ack()->variable_mapping ? "variable" : "constant") : json();
+    // the mapping the master ran at its newest sample; a box of an older build: its last acknowledgement's
+    const json& ran = j["master"].contains("mapping") ? j["master"]["mapping"] : json();
+    j["mapping"] = !ran.is_null() ? ran : master_.last_ack() ? json(master_.last_ack()->variable_mapping ? "variable" : "constant") : json();
     json acks = json::object();
     if (master_.last_ack()) acks["master"] = ack_json(*master_.last_ack());
     if (slave_.last_ack()) acks["slave"] = ack_json(*slave_.last_ack());
@@ -151,6 +161,7 @@ void Station::tick(double now_s) {
     record_acks("master", master_.poll(now_s));
     record_acks("slave", slave_.poll(now_s));
     commands_.expire(now_s);
+    if (const std::uint32_t pressed = master_.take_pressed()) button_answer(pressed);
     if (!master_was_live) asked_status_ = false;
     // The mapping is known from the box's last acknowledgement: ask once if it holds none yet.
     if (master_.live() && !master_.last_ack() && !asked_status_) {
@@ -244,7 +255,24 @@ bool Station::open_session(const json& j, std::string* why) {
     return true;
 }
 
-void Station::procedure_route(const std::string& path, const json& j, Reply& reply) {
+void Station::button_answer(std::uint32_t pressed) {
+    const std::uint32_t first = 1u << (options_.first_button - 1), second = 1u << (options_.second_button - 1);
+    const bool asked = options_.answers_from_buttons && procedure_ && !procedure_->done() && procedure_->experiment() == "exp1" &&
+                       !procedure_->current().choices.empty();
+    // both at once (or another button) is no answer: the participant presses again
+    if (!asked || ((pressed & first) != 0) == ((pressed & second) != 0)) {
+        if (options_.answers_from_buttons) ++stats.button_presses_ignored;
+        return;
+    }
+    const std::string choice = (pressed & first) != 0 ? "first" : "second";
+    Reply logged = [this, choice](Answer a) {
+        if (a.status == 200) ++stats.button_answers;
+        if (session_) session_->log_event({{"event", "button_answer"}, {"answer", choice}, {"status", a.status}, {"reply", json::parse(a.body, nullptr, false)}});
+    };
+    procedure_route("/api/session/answer", {{"answer", choice}}, logged, true);
+}
+
+void Station::procedure_route(const std::string& path, const json& j, Reply& reply, bool from_buttons) {
     if (!procedure_) return reply(error_answer(409, "this session is manual: record trials with POST /api/session/trial"));
     std::string why;
     if (path == "/api/session/next") {
@@ -258,6 +286,10 @@ void Station::procedure_route(const std::string& path, const json& j, Reply& rep
     if (procedure_->done() || procedure_->current().choices.empty())
         return reply(error_answer(409, procedure_->done() ? "the procedure is over: end the session"
                                                           : "this presentation asks for no answer: next once it was felt"));
+    if (options_.answers_from_buttons && !from_buttons && procedure_->experiment() == "exp1")
+        return reply(error_answer(409, "this station takes Exp. 1's answers from the Falcon's grip buttons (--answers buttons): "
+                                       "button " + std::to_string(options_.first_button) + " = first, button " +
+                                       std::to_string(options_.second_button) + " = second"));
     // The answer on a copy: the procedure goes on only once the trial is on disk.
     experiment::Procedure after = *procedure_;
     experiment::TrialRecord r;

@@ -38,6 +38,7 @@ public:
 };
 
 struct Stats {
+    std::uint64_t button_answers = 0, button_presses_ignored = 0;
     std::uint64_t frames = 0, http_requests = 0, http_errors = 0, ws_accepted = 0, ws_closed = 0, ws_bad_messages = 0,
                   ws_protocol_errors = 0, frames_dropped = 0, replies_dropped = 0, refused_clients = 0;
     nlohmann::json to_json() const;
@@ -50,6 +51,11 @@ struct StationOptions {
     SessionContext context;
     experiment::ProcedureConfig procedure;
     std::size_t max_clients = 64;
+    // Exp. 1's answers: from the page's buttons, or from the Falcon's grip buttons (a press, an
+    // edge: button first_button = "first", second_button = "second"; 1..4 as the master's
+    // `buttons` telemetry numbers them), the page's answer then refused for Exp. 1.
+    bool answers_from_buttons = false;
+    int first_button = 1, second_button = 2;
 };
 
 class Station {
@@ -75,7 +81,8 @@ private:
     void session_route(const std::string& path, const std::string& body, Reply& reply);
     void record_acks(const std::string& box, const std::vector<ipc::command::CommandAck>& acks);
     bool open_session(const nlohmann::json& params, std::string* why);
-    void procedure_route(const std::string& path, const nlohmann::json& j, Reply& reply);
+    void procedure_route(const std::string& path, const nlohmann::json& j, Reply& reply, bool from_buttons = false);
+    void button_answer(std::uint32_t pressed);  // Exp. 1's answer from the grip buttons, if one is asked
     void present();  // sets the rig for the procedure's current presentation
     nlohmann::json procedure_json() const;
 

@@ -83,6 +83,7 @@
 
     let q = null, spread = 0, contact = [false, false, false], source = 'no hand data';
     if (s && s.live && s.q) { q = s.q; spread = s.q_spread || 0; contact = s.contact || contact; source = 'measured joint angles (slave)'; }
+    else if (m && m.live && m.slave_q && m.slave_q[0] !== null) { q = m.slave_q.slice(0, 3); spread = m.slave_q[3] || 0; contact = m.contact || contact; source = 'measured joint angles (as the master received them)'; }
     else if (m && m.live && m.targets) { q = m.targets.slice(0, 3); spread = m.targets[3] || 0; contact = m.contact || contact; source = "master's targets (no slave telemetry here)"; }
     if (q) for (let i = 0; i < 3; ++i) drawFinger(i, q[i] || 0, spread, contact[i]);
     $('hand-source').textContent = source;
