@@ -76,6 +76,8 @@ deps.tools/teleop-hand-emu  := drivers/hand_emu
 deps.tools/teleop-soak      := rt/world tests/support
 deps.tools/teleop-experiment := tools/experiment rt/world
 deps.tools/teleop-station   := ipc control tools/experiment
+deps.tools/camera           :=
+deps.tools/teleop-camera    := tools/camera
 deps.tools/bench-station     := ipc ipc/link drivers/hand_emu tools/common tests/support
 # test directories (each suite also links tests/support and -lcmocka)
 deps.tests/rt               := rt
@@ -92,7 +94,7 @@ deps.tests/tools            :=
 deps.tests/rt-tier          := drivers/hand_emu
 deps.tests/world            := rt/world
 deps.tests/experiment       := tools/experiment
-deps.tests/station          := ipc ipc/link drivers/hand_emu tools/common tools/experiment
+deps.tests/station          := ipc ipc/link drivers/hand_emu tools/common tools/experiment tools/camera
 deps.tests/deploy           := tools/common ipc/link
 
 # ---- programs a suite runs ----------------------------------------------------------------------
@@ -109,8 +111,9 @@ tools.test_experiment_run     := teleop-experiment
 tools.test_station_browser    := teleopd teleop-station
 tools.test_station_input      := teleopd teleop-station
 tools.test_station_rig        := teleopd teleop-station
+tools.test_station_camera     := teleop-camera
 # what `make install` installs (below) is what the staged-install suite installs
-INSTALL_BINS := teleopd teleop-telemetry teleop-keygen teleop-latency teleop-plot teleop-ctl teleop-linktest teleop-station
+INSTALL_BINS := teleopd teleop-telemetry teleop-keygen teleop-latency teleop-plot teleop-ctl teleop-linktest teleop-station teleop-camera
 tools.test_deploy_staged      := $(INSTALL_BINS)
 tools.test_deploy_check       := teleopd
 tools.test_deploy_journal     := teleopd teleop-telemetry

@@ -31,6 +31,15 @@
   if (cfg.camera) {
     const img = document.createElement('img'); img.src = cfg.camera; img.alt = 'slave camera';
     $('camera').textContent = ''; $('camera').className = ''; $('camera').appendChild(img);
+    // teleop-camera answers 503 "no camera: WHY" without a device, and ends the stream when the
+    // device goes away: the panel says so, and tries again every 5 s
+    img.onerror = () => {
+      $('camera').className = 'no-camera'; img.style.display = 'none';
+      if (!$('camera-why')) { const d = document.createElement('div'); d.id = 'camera-why'; $('camera').appendChild(d); }
+      $('camera-why').textContent = 'no camera (' + cfg.camera + ' unavailable)';
+      setTimeout(() => { img.style.display = ''; $('camera').className = ''; img.src = cfg.camera + (cfg.camera.includes('?') ? '&' : '?') + 't=' + Date.now(); }, 5000);
+    };
+    img.onload = () => { if ($('camera-why')) $('camera-why').remove(); };
   }
 
   // The hand, top view: F1 and F2 turn with the spread, F3 is fixed; a finger's flexion shortens it.
