@@ -31,6 +31,15 @@
   if (cfg.camera) {
     const img = document.createElement('img'); img.src = cfg.camera; img.alt = 'slave camera';
     $('camera').textContent = ''; $('camera').className = ''; $('camera').appendChild(img);
+    // teleop-camera answers 503 "no camera: WHY" without a device, and ends the stream when the
+    // device goes away: the panel says so, and tries again every 5 s
+    img.onerror = () => {
+      $('camera').className = 'no-camera'; img.style.display = 'none';
+      if (!$('camera-why')) { const d = document.createElement('div'); d.id = 'camera-why'; $('camera').appendChild(d); }
+      $('camera-why').textContent = 'no camera (' + cfg.camera + ' unavailable)';
+      setTimeout(() => { img.style.display = ''; $('camera').className = ''; img.src = cfg.camera + (cfg.camera.includes('?') ? '&' : '?') + 't=' + Date.now(); }, 5000);
+    };
+    img.onload = () => { if ($('camera-why')) $('camera-why').remove(); };
   }
 
   // The hand, top view: F1 and F2 turn with the spread, F3 is fixed; a finger's flexion shortens it.
@@ -83,6 +92,7 @@
 
     let q = null, spread = 0, contact = [false, false, false], source = 'no hand data';
     if (s && s.live && s.q) { q = s.q; spread = s.q_spread || 0; contact = s.contact || contact; source = 'measured joint angles (slave)'; }
+    else if (m && m.live && m.slave_q && m.slave_q[0] !== null) { q = m.slave_q.slice(0, 3); spread = m.slave_q[3] || 0; contact = m.contact || contact; source = 'measured joint angles (as the master received them)'; }
     else if (m && m.live && m.targets) { q = m.targets.slice(0, 3); spread = m.targets[3] || 0; contact = m.contact || contact; source = "master's targets (no slave telemetry here)"; }
     if (q) for (let i = 0; i < 3; ++i) drawFinger(i, q[i] || 0, spread, contact[i]);
     $('hand-source').textContent = source;
