@@ -357,6 +357,7 @@ bool analyse(const std::string& dir, Summary* sum, std::string* error) {
         std::map<std::string, std::vector<TrialRow>> by;
         for (const TrialRow& r : sweep) by[r.source].push_back(r);
         std::vector<std::tuple<std::string, double, double, double>> bars;
+        std::map<std::string, std::map<double, std::pair<double, double>>> delay;  // mapping -> ms -> rates
         for (const auto& [src, rows] : by) {
             const std::string m = rows.front().mapping;
             const Exp2 e = exp2_stats(rows, m);
@@ -367,8 +368,14 @@ bool analyse(const std::string& dir, Summary* sum, std::string* error) {
                      e.participants ? static_cast<double>(e.all_correct) / e.participants : NAN);
             bars.emplace_back(cond, e.mean_rate, e.min_rate,
                               e.participants ? static_cast<double>(e.all_correct) / e.participants : NAN);
+            // the delay sweep: its variants, and the Exp. 2 bank (no delay) as its 0 ms
+            double ms = -1;
+            if (cond.rfind("delay=", 0) == 0) ms = std::atof(cond.c_str() + 6);
+            else if (cond == kSweepConstant || cond == kSweepEq14) ms = 0;
+            if (ms >= 0) delay[m][ms] = {e.mean_rate, e.min_rate};
         }
         plots.sweep(bars);
+        if (delay.size() == 2 && delay.begin()->second.size() > 1) plots.delay(delay);
     }
     if (!plots.ok()) sum->add("plots", "gnuplot failed: " + plots.error());
     else sum->add("plots", plots.written());

@@ -10,6 +10,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "rt/config/config.hpp"
 #include "rt/world/ks_calibration.hpp"
 #include "tools/experiment/session_io.hpp"
 #include "tools/experiment/stats.hpp"
@@ -29,13 +30,26 @@ constexpr double kMaxDelta = 560.0;     // the staircase's ceiling (140 %) and t
 struct Variant {
     const char* name;
     double alpha, c, bias, delay_s;
+    Mapping mapping = Mapping::variable;
 };
-// Section 5: α with C keeping K_s = 400 at k_p = 400; C at α = 1.5; the estimator biased; the link.
-// α = 0 (the constant mapping) and α = 1.5, C = −200 (Eq. 14) are the Exp. 2 bank itself.
+// Section 5: α with C keeping K_s = 400 at k_p = 400; C at α = 1.5; the estimator biased; the link
+// under both mappings. α = 0 (the constant mapping) and α = 1.5, C = −200 (Eq. 14) are the Exp. 2
+// bank itself, which is also the delay sweep's 0 ms.
 constexpr Variant kVariants[] = {
     {"alpha=0.75", 0.75, 100, 1, 0},     {"alpha=3", 3, -800, 1, 0},        {"C=-400", 1.5, -400, 1, 0},
     {"C=0", 1.5, 0, 1, 0},               {"ks-bias=0.8", 1.5, -200, 0.8, 0}, {"ks-bias=1.2", 1.5, -200, 1.2, 0},
-    {"delay=10ms", 1.5, -200, 1, 0.010}, {"delay=25ms", 1.5, -200, 1, 0.025}, {"delay=50ms", 1.5, -200, 1, 0.050}};
+    {"delay=10ms", 1.5, -200, 1, 0.010}, {"delay=25ms", 1.5, -200, 1, 0.025}, {"delay=50ms", 1.5, -200, 1, 0.050},
+    {"delay=10ms constant", 0, 0, 1, 0.010, Mapping::constant}, {"delay=25ms constant", 0, 0, 1, 0.025, Mapping::constant},
+    {"delay=50ms constant", 0, 0, 1, 0.050, Mapping::constant}};
+
+// link.lost_after as a lab with a long link sets it: the product's 20 cycles of tolerated silence
+// plus the round trip in 1 ms cycles. The master's first report of a session comes a round trip
+// after the handshake's ack, and the loss window counts from the session's start, so with the
+// default 20 a round trip of 20 ms or more never keeps a session (docs/experiments.md).
+unsigned lab_lost_after(double one_way_s) {
+    const config::LinkSettings defaults;
+    return defaults.lost_after + static_cast<unsigned>(std::ceil(2 * one_way_s / 1e-3));
+}
 
 PresentationSpec spec_of(const RunOptions& o, const std::string& object, Mapping m, double kp, int squeezes, unsigned seed) {
     PresentationSpec s;
@@ -79,11 +93,12 @@ std::vector<BankJob> bank_jobs(const RunOptions& o, const experiment::Participan
         for (int s = 0; s < o.bank_seeds; ++s) {
             BankJob job{v.name, {}, ""};
             for (const std::string& obj : kExp2Objects) {
-                PresentationSpec p = spec_of(o, obj, Mapping::variable, kReferenceKp, 6, mix_seed(o.seed, 300, ++n));
+                PresentationSpec p = spec_of(o, obj, v.mapping, kReferenceKp, 6, mix_seed(o.seed, 300, ++n));
                 p.alpha = v.alpha;
                 p.c = v.c;
                 p.ks_bias = v.bias;
                 p.link_delay_s = v.delay_s;
+                if (v.delay_s > 0) p.lost_after = lab_lost_after(v.delay_s);
                 job.specs.push_back(p);
             }
             jobs.push_back(job);
@@ -276,10 +291,10 @@ bool run_experiments(const RunOptions& opts, std::string* error) {
                 sweep.push_back(r);
             }
         };
-        add("alpha=0 (constant)", banks["exp2"], "constant");
-        add("alpha=1.5 C=-200 (Eq. 14)", banks["exp2"], "variable");
+        add(kSweepConstant, banks["exp2"], "constant");
+        add(kSweepEq14, banks["exp2"], "variable");
         for (const Variant& v : kVariants)
-            if (banks.count(v.name)) add(v.name, banks[v.name], "variable");
+            if (banks.count(v.name)) add(v.name, banks[v.name], to_string(v.mapping));
         if (banks.count("equal-ratio")) add("equal-ratio", banks["equal-ratio"], "equal-ratio");
     }
     params << "seed: " << o.seed << "\n";

@@ -2,7 +2,7 @@
 // stack in lockstep (issue 11 §3-5; docs/experiments.md).
 //   teleop-experiment exp1|exp2|all [--participants N] [--large N] [--seed S] [--out DIR]
 //                     [--jobs W] [--bank-seeds N] [--no-sweeps] [--sigma X] [--objects FILE]
-//                     [--staircase-start DELTA_KP] [--delay-sweep]
+//                     [--staircase-start DELTA_KP] [--no-delay-sweep]
 //   teleop-experiment analyse [--out DIR]
 #include <chrono>
 #include <cmath>
@@ -27,7 +27,7 @@ namespace {
 constexpr const char* kUsage =
     "usage: teleop-experiment exp1|exp2|all|analyse [--participants N] [--large N] [--seed S]\n"
     "       [--out DIR] [--jobs W] [--bank-seeds N] [--no-sweeps] [--sigma X] [--objects FILE]\n"
-    "       [--staircase-start DELTA_KP] [--delay-sweep]\n"
+    "       [--staircase-start DELTA_KP] [--no-delay-sweep]\n"
     "  the paper's Exp. 1 and Exp. 2 with simulated participants on the full stack in lockstep,\n"
     "  or the analysis of recorded session directories (docs/experiments.md)\n";
 
@@ -74,7 +74,7 @@ int main(int argc, char** argv) {
         else if (a == "--sigma") o.sigma = value(0, 10);
         else if (a == "--staircase-start") o.staircase_start = value(0, 560);
         else if (a == "--no-sweeps") o.sweeps = false;
-        else if (a == "--delay-sweep") o.delay_sweep = true;
+        else if (a == "--no-delay-sweep") o.delay_sweep = false;
         else if (a == "--out" && i + 1 < argc) o.out = argv[++i];
         else if (a == "--objects" && i + 1 < argc) o.objects_file = argv[++i];
         else {

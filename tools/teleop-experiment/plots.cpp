@@ -112,4 +112,24 @@ void Plots::sweep(const std::vector<std::tuple<std::string, double, double, doub
                   "plot '" + dat + "' u 2:xtic(1) t 'mean rate over objects', '' u 3 t 'worst object', '' u 4 t 'participants all correct'\n");
 }
 
+void Plots::delay(const std::map<std::string, std::map<double, std::pair<double, double>>>& by_mapping) {
+    const std::string dat = dir_ + "/delay.dat";
+    {
+        std::ofstream f(dat);
+        f << "# one_way_delay_ms variable_mean variable_worst constant_mean constant_worst\n";
+        const auto& v = by_mapping.count("variable") ? by_mapping.at("variable") : std::map<double, std::pair<double, double>>{};
+        const auto& c = by_mapping.count("constant") ? by_mapping.at("constant") : std::map<double, std::pair<double, double>>{};
+        for (const auto& [ms, vr] : v)
+            if (const auto it = c.find(ms); it != c.end())
+                f << ms << ' ' << vr.first << ' ' << vr.second << ' ' << it->second.first << ' ' << it->second.second << '\n';
+    }
+    draw("delay", "set title 'Beyond the paper: identification against one-way link delay (bank, large N)'\n"
+                  "set xlabel 'one-way link delay [ms]'\nset ylabel 'identification rate'\nset yrange [0:1.05]\n"
+                  "set xrange [-2:52]\nset grid\nset key top right\nset arrow from -2,0.25 to 52,0.25 nohead dt 3\n"
+                  "plot '" + dat + "' u 1:2 w linespoints pt 7 lc 1 t 'variable (Eq. 14): mean over objects', "
+                  "'' u 1:3 w linespoints pt 6 dt 2 lc 1 t 'variable: worst object', "
+                  "'' u 1:4 w linespoints pt 5 lc 2 t 'constant (400 deg/m): mean', "
+                  "'' u 1:5 w linespoints pt 4 dt 2 lc 2 t 'constant: worst object'\n");
+}
+
 }  // namespace teleop::experiment_tool

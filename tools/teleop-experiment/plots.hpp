@@ -23,6 +23,8 @@ public:
     void felt(const std::map<std::string, std::map<std::string, std::pair<double, double>>>& by_mapping,
               const experiment::ObjectSet& order);
     void sweep(const std::vector<std::tuple<std::string, double, double, double>>& bars);
+    // Section 5's link delay: per mapping, one-way delay [ms] -> (mean rate, worst object's rate).
+    void delay(const std::map<std::string, std::map<double, std::pair<double, double>>>& by_mapping);
     bool ok() const noexcept { return error_.empty(); }
     const std::string& error() const noexcept { return error_; }
     std::string written() const;

@@ -16,6 +16,9 @@ namespace teleop::experiment_tool {
 // The paper's objects: Exp. 1 (§4.1.2) and Exp. 2 in the screen's order (Fig. 9).
 inline const std::vector<std::string> kExp1Objects{"ocean-ball", "water-bottle"};
 inline const experiment::ObjectSet kExp2Objects{"plush-doll", "ocean-ball", "tennis-ball", "toy-egg"};
+// The sweep's names of the Exp. 2 bank's two mappings (also the delay sweep's 0 ms).
+inline constexpr const char* kSweepConstant = "alpha=0 (constant)";
+inline constexpr const char* kSweepEq14 = "alpha=1.5 C=-200 (Eq. 14)";
 
 // Recorded presentations on one rig (SessionRig: started and homed once): which bank they
 // belong to and their specs, in the order they run. Each spec's seed labels its run in the felt
