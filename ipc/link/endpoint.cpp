@@ -77,7 +77,10 @@ const SafetyDecision& Endpoint::poll(rt::Nanos now) noexcept {
         rx_stamp_ = io_.arrival_stamp(now);
         handle(rx_.data(), len, from, now);
     }
-    if (established()) {
+    // Before the session's first data could have come back (Endpoint::first_by_), a cycle without
+    // it is not a miss: counting them lost every session whose round trip exceeds the loss window,
+    // though a constant delay leaves a fresh packet in every cycle after the first round trip.
+    if (established() && (have_fresh_ || now >= first_by_)) {
         supervision_.end_cycle(fresh_this_cycle_);
         if (supervision_.lost() || now - last_fresh_ > window_) lose(LossCause::kTimeout);
     }

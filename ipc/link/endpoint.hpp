@@ -116,6 +116,9 @@ private:
     rt::Nanos window_;
     rt::Nanos last_poll_ = 0, last_fresh_ = 0;
     bool polled_ = false, have_fresh_ = false;
+    // A session's first data cannot arrive before this: for the master, the handshake's round trip
+    // (and one period, the slave's wait for its tick) after the ack; cycles before it are no misses.
+    rt::Nanos first_by_ = 0;
 
     // What we echo back for the peer's round-trip measurement.
     std::uint64_t echo_seq_ = 0;

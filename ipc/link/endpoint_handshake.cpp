@@ -11,6 +11,10 @@ namespace {
 
 bool same(const Nonce& a, const Nonce& b) { return sodium_memcmp(a.data(), b.data(), kNonceSize) == 0; }
 
+// The longest handshake round trip the master waits for its first report on (a link this slow
+// cannot be teleoperated; a longer figure is a wrong stamp).
+constexpr rt::Nanos kMaxFirstDataWait = rt::kSecond;
+
 }  // namespace
 
 void Endpoint::handle_hello(const Packet& pk, rt::Nanos now) noexcept {
@@ -51,6 +55,14 @@ void Endpoint::handle_ack(const Packet& pk, rt::Nanos now) noexcept {
     bump(counters_.sessions);
     const rt::Nanos rtt = rx_stamp_ - pk.header.echo_time - pk.header.echo_hold;
     if (pk.header.echo_seq == hello_seq_ && rtt >= 0) supervision_.on_rtt(rtt);
+    if (rtt >= 0) {
+        // Our first data reaches the slave and its first report comes back a round trip from now
+        // (plus the slave's wait for its tick): the loss window starts then. Any hello of this
+        // attempt measures it (a round trip over hello_every cycles is answered to an older one).
+        // Bounded, so a wrong stamp (a wall clock step) cannot hold a silent session open long.
+        first_by_ = now + std::min(rtt, kMaxFirstDataWait) + std::max<rt::Nanos>(config_.period, 1);
+        last_fresh_ = first_by_;
+    }
 }
 
 void Endpoint::promote(Pending& p, rt::Nanos now) noexcept {
@@ -80,6 +92,7 @@ void Endpoint::start_session(const Nonce& initiator, const Nonce& responder, rt:
     replay_.reset();
     supervision_.reset();
     last_fresh_ = now;  // the loss window runs from the session's start until the first packet
+    first_by_ = now;    // (the master moves both to a round trip later: handle_ack)
     have_fresh_ = false;
 }
 

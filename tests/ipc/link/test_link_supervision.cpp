@@ -78,10 +78,10 @@ static void rtt_measured_through_the_link(void**) {
     assert_int_equal(m.max(), 4 * kMillisecond);
     assert_int_equal(s.min(), 4 * kMillisecond);
     assert_int_equal(s.max(), 4 * kMillisecond);
-    // The first cycles of a session wait for the peer's first data (one round trip); after
-    // 100 more cycles they have left the window.
+    // The first cycles of a session wait for the peer's first data (one round trip): they are
+    // not misses, and every cycle after has its packet.
     assert_true(r.master.supervision().success_rate() == 1.0);
-    assert_true(r.master.supervision().missed_cycles() > 0);
+    assert_int_equal(r.master.supervision().missed_cycles(), 0);
 }
 
 // The round trip is the datagrams', not the loops': 1.5 ms each way with 1 ms ticks is 3 ms (the
@@ -103,6 +103,35 @@ static void rtt_is_the_network_round_trip(void**) {
     assert_int_equal(s.max(), 3 * kMillisecond);
     assert_int_equal(r.master.peer_clock_offset(), 0);
     assert_int_equal(r.slave.peer_clock_offset(), 0);
+}
+
+// A constant delay is not a loss: the peer's packets still arrive every cycle. With lost_after
+// 20 (20 ms) and 15 ms each way (a 30 ms round trip) the session comes up once and stays up; the
+// master's first report of a session can only come a round trip after the hello-ack, and the loss
+// window counted from the ack lost every session after 20 cycles, before that report arrived
+// (the link flapped, the master never became ready: the experiment's delay sweep).
+static void a_round_trip_longer_than_the_loss_window_keeps_the_session(void**) {
+    Rig r;
+    LinkFaults d;
+    d.delay = 15 * kMillisecond;
+    r.link.set_faults_a_to_b(d);
+    r.link.set_faults_b_to_a(d);
+    r.run(600);
+    assert_true(r.master.established() && r.slave.established());
+    assert_int_equal(r.master.counters().sessions.load(), 1);
+    assert_int_equal(r.master.counters().losses.load(), 0);
+    assert_int_equal(r.slave.counters().losses.load(), 0);
+    assert_true(r.md.peer_current && r.master.fresh());
+    assert_int_equal(r.master.supervision().rtt().min(), 30 * kMillisecond);
+    // a blackout is still a loss after lost_after cycles, on the master as before
+    r.cut(true);
+    int ticks = 0;
+    while (r.master.established() && ticks < 100) {
+        r.tick();
+        ++ticks;
+    }
+    assert_false(r.master.established());
+    assert_true(ticks <= 20 + 15 + 1);  // the packets already on the wire (15 ms), then 20 cycles
 }
 
 static void loss_statistics_through_the_link(void**) {
@@ -188,6 +217,7 @@ int main() {
         cmocka_unit_test(rtt_statistics),
         cmocka_unit_test(rtt_measured_through_the_link),
         cmocka_unit_test(rtt_is_the_network_round_trip),
+        cmocka_unit_test(a_round_trip_longer_than_the_loss_window_keeps_the_session),
         cmocka_unit_test(loss_statistics_through_the_link),
         cmocka_unit_test(gate_state_machine),
         cmocka_unit_test(force_ramps_down_and_up),
