@@ -10,7 +10,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include "rt/config/config.hpp"
 #include "rt/world/ks_calibration.hpp"
 #include "tools/experiment/session_io.hpp"
 #include "tools/experiment/stats.hpp"
@@ -41,15 +40,6 @@ constexpr Variant kVariants[] = {
     {"delay=10ms", 1.5, -200, 1, 0.010}, {"delay=25ms", 1.5, -200, 1, 0.025}, {"delay=50ms", 1.5, -200, 1, 0.050},
     {"delay=10ms constant", 0, 0, 1, 0.010, Mapping::constant}, {"delay=25ms constant", 0, 0, 1, 0.025, Mapping::constant},
     {"delay=50ms constant", 0, 0, 1, 0.050, Mapping::constant}};
-
-// link.lost_after as a lab with a long link sets it: the product's 20 cycles of tolerated silence
-// plus the round trip in 1 ms cycles. The master's first report of a session comes a round trip
-// after the handshake's ack, and the loss window counts from the session's start, so with the
-// default 20 a round trip of 20 ms or more never keeps a session (docs/experiments.md).
-unsigned lab_lost_after(double one_way_s) {
-    const config::LinkSettings defaults;
-    return defaults.lost_after + static_cast<unsigned>(std::ceil(2 * one_way_s / 1e-3));
-}
 
 PresentationSpec spec_of(const RunOptions& o, const std::string& object, Mapping m, double kp, int squeezes, unsigned seed) {
     PresentationSpec s;
@@ -98,7 +88,6 @@ std::vector<BankJob> bank_jobs(const RunOptions& o, const experiment::Participan
                 p.c = v.c;
                 p.ks_bias = v.bias;
                 p.link_delay_s = v.delay_s;
-                if (v.delay_s > 0) p.lost_after = lab_lost_after(v.delay_s);
                 job.specs.push_back(p);
             }
             jobs.push_back(job);

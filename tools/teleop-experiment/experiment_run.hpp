@@ -20,8 +20,7 @@ struct RunOptions {
     int jobs = 2;                 // worker processes
     int bank_seeds = 2;           // full-stack runs per bank condition (Exp. 2: three times this)
     bool sweeps = true;
-    bool delay_sweep = true;      // the link-delay variants (both boxes' link.lost_after raised as a
-                                  // lab with a long link would, docs/experiments.md)
+    bool delay_sweep = true;      // the link-delay variants (the product's config, docs/experiments.md)
     double sigma = -1;            // < 0: fit it
     double staircase_start = 400; // °/m, Exp. 1's first Δk_p (the paper gives none; a suite's short run starts lower)
     std::string out, objects_file;

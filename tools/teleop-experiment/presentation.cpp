@@ -50,10 +50,6 @@ bool SessionRig::start(const PresentationSpec& spec, std::string* error) {
     rs.master_extra = mapping_toml(spec);
     rs.slave_extra = mapping_toml(spec);
     rs.demo.trials = world::kMaxTrials;
-    if (spec.lost_after > 0) {  // the link section of both boxes' config, as a lab sets it
-        rs.edit_master = [n = spec.lost_after](config::TeleopConfig& c) { c.link.lost_after = n; };
-        rs.edit_slave = rs.edit_master;
-    }
     if (!rig_->rig.build(rs, error)) {
         rig_.reset();
         return false;

@@ -22,7 +22,6 @@ struct PresentationSpec {
     int squeezes = 3;              // grasps in this presentation (<= rt/world kMaxSqueezes)
     unsigned seed = 1;             // the boxes' sensor noise and the runner's interleaving
     double link_delay_s = 0.0;     // one-way link delay (section 5 sweep)
-    unsigned lost_after = 0;       // both boxes' link.lost_after [cycles]; 0: the product's default
     double ks_bias = 1.0;          // the estimator's K_s scaled by this (section 5 sweep)
     double alpha = 1.5, c = -200.0;  // Eq. (9) of the variable mapping (section 5 sweep)
     double ks_paper_per_si = 0.0;  // the K_s scale of the run's calibration (world::run_calibration); 0: the product's default
