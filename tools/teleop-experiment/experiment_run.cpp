@@ -29,13 +29,17 @@ constexpr double kMaxDelta = 560.0;     // the staircase's ceiling (140 %) and t
 struct Variant {
     const char* name;
     double alpha, c, bias, delay_s;
+    Mapping mapping = Mapping::variable;
 };
-// Section 5: α with C keeping K_s = 400 at k_p = 400; C at α = 1.5; the estimator biased; the link.
-// α = 0 (the constant mapping) and α = 1.5, C = −200 (Eq. 14) are the Exp. 2 bank itself.
+// Section 5: α with C keeping K_s = 400 at k_p = 400; C at α = 1.5; the estimator biased; the link
+// under both mappings. α = 0 (the constant mapping) and α = 1.5, C = −200 (Eq. 14) are the Exp. 2
+// bank itself, which is also the delay sweep's 0 ms.
 constexpr Variant kVariants[] = {
     {"alpha=0.75", 0.75, 100, 1, 0},     {"alpha=3", 3, -800, 1, 0},        {"C=-400", 1.5, -400, 1, 0},
     {"C=0", 1.5, 0, 1, 0},               {"ks-bias=0.8", 1.5, -200, 0.8, 0}, {"ks-bias=1.2", 1.5, -200, 1.2, 0},
-    {"delay=10ms", 1.5, -200, 1, 0.010}, {"delay=25ms", 1.5, -200, 1, 0.025}, {"delay=50ms", 1.5, -200, 1, 0.050}};
+    {"delay=10ms", 1.5, -200, 1, 0.010}, {"delay=25ms", 1.5, -200, 1, 0.025}, {"delay=50ms", 1.5, -200, 1, 0.050},
+    {"delay=10ms constant", 0, 0, 1, 0.010, Mapping::constant}, {"delay=25ms constant", 0, 0, 1, 0.025, Mapping::constant},
+    {"delay=50ms constant", 0, 0, 1, 0.050, Mapping::constant}};
 
 PresentationSpec spec_of(const RunOptions& o, const std::string& object, Mapping m, double kp, int squeezes, unsigned seed) {
     PresentationSpec s;
@@ -79,7 +83,7 @@ std::vector<BankJob> bank_jobs(const RunOptions& o, const experiment::Participan
         for (int s = 0; s < o.bank_seeds; ++s) {
             BankJob job{v.name, {}, ""};
             for (const std::string& obj : kExp2Objects) {
-                PresentationSpec p = spec_of(o, obj, Mapping::variable, kReferenceKp, 6, mix_seed(o.seed, 300, ++n));
+                PresentationSpec p = spec_of(o, obj, v.mapping, kReferenceKp, 6, mix_seed(o.seed, 300, ++n));
                 p.alpha = v.alpha;
                 p.c = v.c;
                 p.ks_bias = v.bias;
@@ -276,10 +280,10 @@ bool run_experiments(const RunOptions& opts, std::string* error) {
                 sweep.push_back(r);
             }
         };
-        add("alpha=0 (constant)", banks["exp2"], "constant");
-        add("alpha=1.5 C=-200 (Eq. 14)", banks["exp2"], "variable");
+        add(kSweepConstant, banks["exp2"], "constant");
+        add(kSweepEq14, banks["exp2"], "variable");
         for (const Variant& v : kVariants)
-            if (banks.count(v.name)) add(v.name, banks[v.name], "variable");
+            if (banks.count(v.name)) add(v.name, banks[v.name], to_string(v.mapping));
         if (banks.count("equal-ratio")) add("equal-ratio", banks["equal-ratio"], "equal-ratio");
     }
     params << "seed: " << o.seed << "\n";
