@@ -158,19 +158,24 @@ inline bool send_all(int fd, const std::string& b) {
 }
 
 // Reads into `in` until `enough(in)` or the peer closes or bound_s passes; false unless enough.
+// `enough` may consume what it recognises (Ws::next_text takes one message out of `in`), so it is
+// never asked again once it said yes: asking again took the next message and lost this one when
+// an answer and a telemetry frame came in one read.
 template <class Enough>
 bool read_until(int fd, std::string& in, Enough enough, double bound_s = 20) {
+    bool ok = false, closed = false;
     teleop::test::wait_until([&] {
-        if (enough(in)) return true;
+        if (ok || closed) return true;
+        if ((ok = enough(in))) return true;
         pollfd p{fd, POLLIN, 0};
         if (poll(&p, 1, 5) <= 0) return false;
         char buf[8192];
         const ssize_t n = recv(fd, buf, sizeof buf, 0);
-        if (n <= 0) return true;  // closed: nothing more will come
+        if (n <= 0) return closed = true;  // closed: nothing more will come
         in.append(buf, static_cast<std::size_t>(n));
-        return enough(in);
+        return ok = enough(in);
     }, bound_s);
-    return enough(in);
+    return ok;
 }
 
 struct HttpReply {

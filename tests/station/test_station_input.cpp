@@ -5,6 +5,7 @@
 // teleopd alone (link down), which is enough to be refused "wrong state".
 #include <sched.h>
 #include <sys/resource.h>
+#include <sys/socket.h>
 #include <sys/stat.h>
 
 #include <cstdio>
@@ -292,9 +293,27 @@ static void the_procedure_refuses_steps_out_of_turn(void**) {
     assert_int_equal(http(port(), "POST", "/api/session/end", "{}").status, 200);
 }
 
+// The test's own WebSocket reader: two messages in one read (an answer, then a telemetry frame)
+// are two messages. It used to hand out the second and lose the first, which made
+// malformed_websocket_messages miss the box's answer now and then.
+static void the_test_client_keeps_both_of_two_messages_in_one_read(void**) {
+    int sv[2];
+    assert_int_equal(socketpair(AF_UNIX, SOCK_STREAM, 0, sv), 0);
+    const std::string answer = R"({"type":"answer"})", frame = R"({"type":"frame"})";
+    std::string both;
+    for (const std::string* m : {&answer, &frame}) both += std::string{'\x81', static_cast<char>(m->size())} + *m;
+    assert_true(send_all(sv[1], both));  // one write: one read takes both
+    Ws w;
+    w.fd = sv[0];
+    assert_string_equal(w.next_text(5).c_str(), answer.c_str());
+    assert_string_equal(w.next_text(5).c_str(), frame.c_str());
+    close(sv[1]);
+}
+
 int main() {
     if (const char* f = std::getenv("STATION_TEST")) cmocka_set_test_filter(f);  // one test while debugging
     const CMUnitTest tests[] = {
+        cmocka_unit_test(the_test_client_keeps_both_of_two_messages_in_one_read),
         cmocka_unit_test(unknown_routes_and_methods),
         cmocka_unit_test(malformed_http_and_json),
         cmocka_unit_test(commands_in_the_wrong_state),
