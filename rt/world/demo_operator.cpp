@@ -259,9 +259,14 @@ OperatorAction DemoOperator::tick(const MasterView& v, const GripFeel& grip) noe
             if (v.precontact != PreContactState::contact) enter(Phase::kRelease, v);
             break;
         case Phase::kRelease: {  // lift off until nothing is felt, 1 cm more to be clear, then keep still
-            if ((any(v.contact) || v.f_m > 0.1) && z_ <= cfg_.z_back) {
-                // still pressing at the back of the workspace (a clutch in the approach left the
-                // grip there): let go of the fingers, bring the grip forward, and go on opening
+            // still pressing after a second at the back of the workspace (a clutch in the approach
+            // left the grip there, an aborted pre-contact the fingers closed): let go of the
+            // fingers, bring the grip forward, and go on opening. Not at once: a touch that is
+            // only settling clears by itself, and a clutch would open the hand past where the
+            // squeezes reach the object
+            stuck_s_ = (any(v.contact) || v.f_m > 0.1) && z_ <= cfg_.z_back ? stuck_s_ + dt : 0.0;
+            if (stuck_s_ > cfg_.release_stuck_s) {
+                stuck_s_ = 0.0;
                 clutch(Phase::kRelease, cfg_.z_front, v);
             } else if (any(v.contact) || v.f_m > 0.1) {
                 move(-cfg_.v_release, dt);

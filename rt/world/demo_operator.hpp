@@ -77,6 +77,7 @@ struct DemoOperatorConfig {
     double timeout_s = 40.0;      // per trial: give up, record it as failed
     double tick_s = 1e-3;         // s between two tick() calls: the master's loop period (rt.period_us)
     int precontact_attempts = 3;  // an aborted pre-contact is tried again, up to this many in all
+    double release_stuck_s = 1.0;  // s still pressing at the back of the workspace before a release clutches forward
     // A squeeze that started in front of z_back and runs out of travel (the grip at z_front before
     // f_squeeze is felt) is not a squeeze: the operator lets go, clutches back and squeezes again
     // from z_back, its time counted in the grasp's, up to this many times per trial (the case is
@@ -159,6 +160,7 @@ private:
     int retries_ = 0;             // squeezes done again in this trial
     double squeeze_from_z_ = 0.0;  // m, where this squeeze's travel starts
     double t_squeeze_ = 0.0, kp_seen_ = 0.0, kp_still_s_ = 0.0;
+    double stuck_s_ = 0.0;  // kRelease: s pressing with the grip at the back
     SqueezeFit fit_truth_, fit_product_;
     std::array<TrialResult, kMaxTrials> results_{};
 };

@@ -20,6 +20,7 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 
+#include "rt/version.hpp"
 #include "tools/camera/mjpeg.hpp"
 #include "tools/camera/v4l2_capture.hpp"
 
@@ -117,6 +118,7 @@ void serve_client(tcp::socket s, Latest& l) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    if (teleop::answered_version(argc, argv, "teleop-camera")) return 0;
     std::string device, address = "127.0.0.1";
     unsigned port = 8081, width = 640, height = 480;
     bool allow_remote = false;
