@@ -104,4 +104,14 @@ private:
     } trace_;
 };
 
+// Runs the rig in 1 ms steps until `pred` holds or `limit` passes; true if it held.
+template <class P>
+bool run_until(Rig& rig, rt::Nanos limit, P pred) {
+    for (rt::Nanos t = 0; t < limit; t += rt::kMillisecond) {
+        rig.runner.run_for(rt::kMillisecond);
+        if (pred()) return true;
+    }
+    return false;
+}
+
 }  // namespace sys_test

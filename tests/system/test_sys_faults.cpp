@@ -12,18 +12,9 @@
 #include "tests/support/cmocka.hpp"
 
 using namespace teleop;
+using sys_test::run_until;
 
 namespace {
-
-// Runs in 1 ms steps until `pred` holds or `limit` passes; true if it held.
-template <class P>
-bool run_until(sys_test::Rig& rig, rt::Nanos limit, P pred) {
-    for (rt::Nanos t = 0; t < limit; t += rt::kMillisecond) {
-        rig.runner.run_for(rt::kMillisecond);
-        if (pred()) return true;
-    }
-    return false;
-}
 
 // Both boxes on one lockstep runner, with one box's loops behind a switch: frozen, they do not
 // run at all (as under SIGSTOP), while the other box, the wire and the emulated devices' time go on.

@@ -12,19 +12,11 @@
 #include "tests/support/cmocka.hpp"
 
 using namespace teleop;
+using sys_test::run_until;
 
 namespace {
 
 constexpr int kVictim = 1;  // F2
-
-template <class P>
-bool run_until(sys_test::Rig& rig, rt::Nanos limit, P pred) {
-    for (rt::Nanos t = 0; t < limit; t += rt::kMillisecond) {
-        rig.runner.run_for(rt::kMillisecond);
-        if (pred()) return true;
-    }
-    return false;
-}
 
 // Every tick after both boxes: the largest step of any applied set-point (rad per tick).
 struct StepWatch final : rt::Step {

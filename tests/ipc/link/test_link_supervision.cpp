@@ -64,20 +64,26 @@ static void rtt_statistics(void**) {
 }
 
 // With 2 ms each way and 1 ms ticks, the round trip as the loops see it is exactly 4 ms.
-static void rtt_measured_through_the_link(void**) {
-    Rig r;
+// 200 ticks with `each_way` of delay in both directions; every round trip both ends measured is
+// exactly `rtt`.
+static void expect_round_trip(Rig& r, teleop::rt::Nanos each_way, teleop::rt::Nanos rtt) {
     LinkFaults d;
-    d.delay = 2 * kMillisecond;
+    d.delay = each_way;
     r.link.set_faults_a_to_b(d);
     r.link.set_faults_b_to_a(d);
     r.run(200);
     const RttStats& m = r.master.supervision().rtt();
     const RttStats& s = r.slave.supervision().rtt();
     assert_true(m.count() > 180 && s.count() > 180);
-    assert_int_equal(m.min(), 4 * kMillisecond);
-    assert_int_equal(m.max(), 4 * kMillisecond);
-    assert_int_equal(s.min(), 4 * kMillisecond);
-    assert_int_equal(s.max(), 4 * kMillisecond);
+    assert_int_equal(m.min(), rtt);
+    assert_int_equal(m.max(), rtt);
+    assert_int_equal(s.min(), rtt);
+    assert_int_equal(s.max(), rtt);
+}
+
+static void rtt_measured_through_the_link(void**) {
+    Rig r;
+    expect_round_trip(r, 2 * kMillisecond, 4 * kMillisecond);
     // The first cycles of a session wait for the peer's first data (one round trip): they are
     // not misses, and every cycle after has its packet.
     assert_true(r.master.supervision().success_rate() == 1.0);
@@ -89,18 +95,7 @@ static void rtt_measured_through_the_link(void**) {
 // loops' ticks gave 4 ms; the peer's clock (the same virtual clock) is 0 ahead.
 static void rtt_is_the_network_round_trip(void**) {
     Rig r;
-    LinkFaults d;
-    d.delay = 1500 * kMicrosecond;
-    r.link.set_faults_a_to_b(d);
-    r.link.set_faults_b_to_a(d);
-    r.run(200);
-    const RttStats& m = r.master.supervision().rtt();
-    const RttStats& s = r.slave.supervision().rtt();
-    assert_true(m.count() > 180 && s.count() > 180);
-    assert_int_equal(m.min(), 3 * kMillisecond);
-    assert_int_equal(m.max(), 3 * kMillisecond);
-    assert_int_equal(s.min(), 3 * kMillisecond);
-    assert_int_equal(s.max(), 3 * kMillisecond);
+    expect_round_trip(r, 1500 * kMicrosecond, 3 * kMillisecond);
     assert_int_equal(r.master.peer_clock_offset(), 0);
     assert_int_equal(r.slave.peer_clock_offset(), 0);
 }
