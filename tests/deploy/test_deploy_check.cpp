@@ -23,7 +23,9 @@ namespace {
 
 // A scratch directory the hardened unit could see (not under /tmp: PrivateTmp hides it).
 struct Dir {
-    std::string path = sys_test::repo_root() + "/build/deploy-check-" + std::to_string(getpid());
+    // Under /run, not the tree's build/: a checkout under /tmp, /home or /root is hidden from the
+    // unit (PrivateTmp, ProtectHome), and --check rightly says so of a firmware file there.
+    std::string path = "/run/teleop-deploy-check-" + std::to_string(getpid());
     Dir() {
         sh("rm -rf " + path + " && mkdir -p " + path);
         std::string err;
