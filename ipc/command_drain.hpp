@@ -1,9 +1,8 @@
 // The box side of the command channel: each tick the loop that owns a command takes at most
 // command::kDrainPerTick records off the ring, hands each to its handler, and acknowledges every
 // one (accepted, or refused with a reason) in the box's telemetry, "command" channel.
-//
-// CommandedStep wraps a loop's step so the commands are handled on that loop's own thread, just
-// before its tick: the handler may then change the loop's state without atomics.
+// The loop that owns the commands calls drain() on its own thread, just before its tick
+// (app::CommandedLoop), so a handler may change the loop's state without atomics.
 #pragma once
 
 #include <vector>
@@ -13,7 +12,7 @@
 #include "ipc/telemetry_record.hpp"
 #include "ipc/telemetry_schema.hpp"
 #include "ipc/telemetry_writer.hpp"
-#include "rt/step.hpp"
+#include "rt/time.hpp"
 
 namespace teleop::ipc {
 
@@ -60,21 +59,6 @@ private:
     CommandHandler& handler_;
     ChannelWriter* acks_;
     CommandCounters counters_;
-};
-
-class CommandedStep final : public rt::Step {
-public:
-    CommandedStep(rt::Step& inner, CommandRing& ring, CommandHandler& handler, ChannelWriter* acks) noexcept
-        : inner_(inner), drain_(ring, handler, acks) {}
-    void step(rt::Nanos now) noexcept override {
-        drain_.drain(now);
-        inner_.step(now);
-    }
-    const CommandDrain& drain() const noexcept { return drain_; }
-
-private:
-    rt::Step& inner_;
-    CommandDrain drain_;
 };
 
 }  // namespace teleop::ipc

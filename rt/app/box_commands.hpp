@@ -4,7 +4,7 @@
 // slave on the rig, with no world, refuses "object" ("no emulated world"). Both stop on "stop",
 // through teleopd's safe stop (the SIGTERM path), and answer "status" with their state.
 //
-// Handlers run on the thread of the loop they command (ipc::CommandedStep), just before its tick.
+// Handlers run on the thread of the loop they command (app::CommandedLoop), just before its tick.
 #pragma once
 
 #include <atomic>

@@ -9,6 +9,7 @@
 
 #include "ipc/command_drain.hpp"
 #include "ipc/spsc_ring.hpp"
+#include "rt/step.hpp"
 
 namespace teleop::app {
 

@@ -54,15 +54,29 @@ CommandWriter open_writer(const std::string& name) {
     return std::move(w).value();
 }
 
-// Accepts everything but kind none and unknown kinds; remembers what it saw.
+// Accepts everything but kind none and unknown kinds; remembers what it saw (up to `room`).
 struct Recorder final : CommandHandler {
     std::vector<CommandRecord> seen;
+    explicit Recorder(std::size_t room) { seen.reserve(room); }
     Reason handle(const CommandRecord& r, CommandState& state) noexcept override {
         state.k_p_deg_per_m = 123.0;
         if (r.kind == 0 || r.kind >= kKinds) return Reason::unknown_kind;
         if (seen.size() < seen.capacity()) seen.push_back(r);
         return Reason::accepted;
     }
+};
+
+// A box's side of one ring: the ring, a writer, a handler that records, its drain, and the raw
+// map a broken writer would use.
+struct DrainRig {
+    std::string name;
+    std::unique_ptr<CommandRing> ring;
+    CommandWriter w;
+    Recorder h;
+    CommandDrain drain;
+    RawMap raw;
+    DrainRig(const char* tag, std::size_t room)
+        : name(unique_name(tag)), ring(make_ring(name)), w(open_writer(name)), h(room), drain(*ring, h, nullptr), raw(name) {}
 };
 
 }  // namespace
@@ -166,13 +180,8 @@ static void a_segment_whose_teleopd_died_is_stale_and_replaced(void**) {
 }
 
 static void torn_and_garbage_records_are_refused_and_counted(void**) {
-    const std::string name = unique_name("cmd-torn");
-    auto ring = make_ring(name);
-    CommandWriter w = open_writer(name);
-    Recorder h;
-    h.seen.reserve(8);
-    CommandDrain drain(*ring, h, nullptr);
-    RawMap raw(name);
+    DrainRig box("cmd-torn", 8);
+    auto& [name, ring, w, h, drain, raw] = box;
 
     assert_true(static_cast<bool>(w.submit(Kind::kp, 440.0)));
     raw.slot(0).value = 1e6;  // torn: the payload changed after the check was computed
@@ -210,13 +219,8 @@ static void torn_and_garbage_records_are_refused_and_counted(void**) {
 // to cut the name in place after checking, so the handler got a record its check word no longer
 // covered; it is refused as malformed instead, and the channel goes on.
 static void a_record_with_an_unterminated_object_name_is_refused(void**) {
-    const std::string name = unique_name("cmd-name");
-    auto ring = make_ring(name);
-    CommandWriter w = open_writer(name);
-    Recorder h;
-    h.seen.reserve(4);
-    CommandDrain drain(*ring, h, nullptr);
-    RawMap raw(name);
+    DrainRig box("cmd-name", 4);
+    auto& [name, ring, w, h, drain, raw] = box;
 
     CommandRecord r{};
     r.seq = 1;
@@ -290,8 +294,7 @@ static void acks_go_to_telemetry_at_most_four_per_tick_without_allocating(void**
 
     CommandWriter w = open_writer(name);
     for (int i = 0; i < 6; ++i) assert_true(static_cast<bool>(w.submit(i == 5 ? static_cast<Kind>(99) : Kind::kp, 400.0 + i)));
-    Recorder h;
-    h.seen.reserve(16);
+    Recorder h(16);
     CommandDrain drain(*ring, h, &acks);
     const char* why = nullptr;
     if (!teleop::test::alloc_counter_start(&why)) fail_msg("allocation counter inactive: %s", why);
