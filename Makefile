@@ -28,6 +28,9 @@ WARN     := -Wall -Wextra -Werror -Wshadow -Wnon-virtual-dtor -Wold-style-cast -
 CPPFLAGS := -I. -isystem /usr/include/eigen3 -DTOML_HEADER_ONLY=0 -DTOML_SHARED_LIB=1 -MMD -MP
 LDLIBS   := -lusb-1.0 -lsodium -ltomlplusplus -lpthread -lrt -ldl
 SUITE_LDLIBS := -lcmocka $(LDLIBS)
+# A module's own libraries, linked only into what links the module (teleopd never links libjpeg).
+libs.tools/camera := -ljpeg
+mod_libs = $(foreach m,$(1),$(libs.$(m)))
 
 FLAGS.default := -O2 -g
 FLAGS.asan    := -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=all
@@ -75,9 +78,9 @@ deps.tools/teleop-ctl       := ipc control rt/config
 deps.tools/teleop-hand-emu  := drivers/hand_emu
 deps.tools/teleop-soak      := rt/world tests/support
 deps.tools/teleop-experiment := tools/experiment rt/world
-deps.tools/teleop-station   := ipc control tools/experiment
+deps.tools/teleop-station   := ipc control rt/config tools/experiment
 deps.tools/camera           :=
-deps.tools/teleop-camera    := tools/camera
+deps.tools/teleop-camera    := tools/camera rt/config
 deps.tools/bench-station     := ipc ipc/link drivers/hand_emu tools/common tests/support
 # test directories (each suite also links tests/support and -lcmocka)
 deps.tests/rt               := rt
@@ -91,10 +94,10 @@ deps.tests/drivers/barrett  := drivers/hand_emu
 deps.tests/drivers/falcon   := drivers/falcon_emu
 deps.tests/system           := rt/world tools/common
 deps.tests/tools            :=
-deps.tests/rt-tier          := drivers/hand_emu
+deps.tests/rt-tier          := drivers/hand_emu tools/common tools/camera
 deps.tests/world            := rt/world
 deps.tests/experiment       := tools/experiment
-deps.tests/station          := ipc ipc/link drivers/hand_emu tools/common tools/experiment tools/camera
+deps.tests/station          := ipc ipc/link drivers/hand_emu tools/common tools/experiment tools/camera rt/config
 deps.tests/deploy           := tools/common ipc/link
 
 # ---- programs a suite runs ----------------------------------------------------------------------
@@ -112,6 +115,7 @@ tools.test_station_browser    := teleopd teleop-station
 tools.test_station_input      := teleopd teleop-station
 tools.test_station_rig        := teleopd teleop-station
 tools.test_station_camera     := teleop-camera
+tools.test_rt_camera          := teleop-camera
 # what `make install` installs (below) is what the staged-install suite installs
 INSTALL_BINS := teleopd teleop-telemetry teleop-keygen teleop-latency teleop-plot teleop-ctl teleop-linktest teleop-station teleop-camera
 tools.test_deploy_staged      := $(INSTALL_BINS)
@@ -165,7 +169,7 @@ $(3)/$(notdir $(4)): $(patsubst %.cpp,$(2)/obj/%.o,$(filter $(4)/%,$(ALL_CPP))) 
                      $(foreach m,$(call link_mods,$(4)),$(2)/lib/$(m).a)
 	@mkdir -p $$(@D)
 	@echo "  LD  [$(1)] $$@"
-	@$$(CXX) $$(FLAGS.$(1)) -o $$@ $$(filter %.o,$$^) -Wl,--start-group $$(filter %.a,$$^) -Wl,--end-group $$(LDLIBS)
+	@$$(CXX) $$(FLAGS.$(1)) -o $$@ $$(filter %.o,$$^) -Wl,--start-group $$(filter %.a,$$^) -Wl,--end-group $$(call mod_libs,$(call link_mods,$(4))) $$(LDLIBS)
 endef
 
 # $(1) variant, $(2) output root, $(3) suite name
@@ -175,7 +179,7 @@ $(2)/tests/$(3): $(2)/obj/$(call suite_dir,$(3))/$(3).o \
                  | $(addprefix build/bin/,$(tools.$(3)))
 	@mkdir -p $$(@D)
 	@echo "  LD  [$(1)] $$@"
-	@$$(CXX) $$(FLAGS.$(1)) -o $$@ $$(filter %.o,$$^) -Wl,--start-group $$(filter %.a,$$^) -Wl,--end-group $$(SUITE_LDLIBS)
+	@$$(CXX) $$(FLAGS.$(1)) -o $$@ $$(filter %.o,$$^) -Wl,--start-group $$(filter %.a,$$^) -Wl,--end-group $$(call mod_libs,$(call link_mods,$(call suite_dir,$(3)))) $$(SUITE_LDLIBS)
 endef
 
 root.default := build
@@ -229,7 +233,8 @@ test: deps layers
 
 # The real-kernel tier: PREEMPT_RT, SocketCAN on vcan, netem, under qemu (docs/rt-tier.md).
 .PHONY: test-rt
-RT_BINS := $(addprefix build/bin/,teleopd teleop-hand-emu teleop-telemetry teleop-keygen teleop-latency) build/tests/test_rt_vcan
+RT_BINS := $(addprefix build/bin/,teleopd teleop-hand-emu teleop-telemetry teleop-keygen teleop-latency teleop-camera) build/tests/test_rt_vcan \
+           build/tests/test_rt_camera
 test-rt: deps $(RT_BINS)
 	@tools/rt-tier/run.sh
 

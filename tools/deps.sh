@@ -3,15 +3,15 @@
 # `apt-get update` only when something is missing; not root and missing: prints the command, fails.
 #   tools/deps.sh            what building and testing need (make deps)
 #   tools/deps.sh --runtime  what a rig box that runs copied binaries needs (make deps-runtime):
-#                            the shared libraries teleopd links, gnuplot for teleop-plot, cyclictest,
+#                            the shared libraries teleopd and teleop-camera link, gnuplot for teleop-plot, cyclictest,
 #                            can-utils and iproute2 for the checks in docs/deploy.md
 set -euo pipefail
 if [ "${1:-}" = "--runtime" ]; then
-  PACKAGES=(libusb-1.0-0 libsodium23 libtomlplusplus3 gnuplot-nox rt-tests can-utils iproute2 stress-ng)
+  PACKAGES=(libusb-1.0-0 libsodium23 libtomlplusplus3 libjpeg62-turbo gnuplot-nox rt-tests can-utils iproute2 stress-ng)
 else
   PACKAGES=(
     g++ make pkg-config
-    libeigen3-dev libusb-1.0-0-dev libcmocka-dev libsodium-dev libtomlplusplus-dev
+    libeigen3-dev libusb-1.0-0-dev libcmocka-dev libsodium-dev libtomlplusplus-dev libjpeg62-turbo-dev
     libboost-dev rt-tests can-utils gnuplot-nox umockdev libumockdev-dev iproute2
     qemu-system-x86 busybox-static cpio stress-ng
     clang-14 libclang-rt-14-dev

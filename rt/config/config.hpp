@@ -86,6 +86,18 @@ inline control::ControlConfig control_defaults() {
     return c;
 }
 
+// The box's camera, served by teleop-camera (tools/teleop-camera, a process of its own beside
+// teleopd, which ignores this table; docs/station.md "The camera"). Kept in the box's config so that
+// one file says what the box has; the station reads it for the stream's address.
+struct CameraSettings {
+    std::string device;              // V4L2 capture device, "/dev/video0"; "" = no camera
+    std::string bind = "127.0.0.1";  // where teleop-camera listens (the station's browser must reach it)
+    std::uint16_t port = 8081;
+    std::uint32_t width = 640, height = 480;  // asked of the device exactly
+    std::uint32_t fps = 15;          // at most this many frames a second reach a browser
+    std::uint32_t jpeg_quality = 80; // for a device without MJPEG, whose frames are encoded here
+};
+
 struct TeleopConfig {
     std::string source;  // file the config came from
     Role role = Role::kMaster;
@@ -106,6 +118,7 @@ struct TeleopConfig {
     double finger_lever_m = control::kFingerLeverM;  // joint torque -> fingertip force F_si = tau / lever
     std::uint32_t hand_probe_timeout_ms = 5;  // slave start-up: wait this long for each puck id (LB3: 5 ms)
     Emulation emulation;
+    CameraSettings camera;
 };
 
 // Reads and validates FILE. On failure *error holds one line per problem.
@@ -113,6 +126,12 @@ bool load_config(const std::string& path, TeleopConfig* out, std::string* error)
 // The same on text already in memory; `source_name` is what the messages call the file.
 bool parse_config(std::string_view text, const std::string& source_name, TeleopConfig* out,
                   std::string* error);
+
+// The camera stream's URL for the operator page, from the box configs a station is given: the one
+// with camera.device set, http://camera.bind:camera.port/stream, a wildcard bind replaced by the
+// master config's link.peer. "" (and true) when none sets a device; false and *why when two do, or
+// the bind is the wildcard and no master config names the slave's address.
+bool camera_stream_url(const std::vector<TeleopConfig>& boxes, std::string* url, std::string* why);
 
 const char* to_string(Role r);
 const char* to_string(RtPolicy p);

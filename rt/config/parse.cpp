@@ -226,6 +226,12 @@ private:
             if (str->empty() && std::string(s.path) == "link.key_file") return bad(s, path, "must not be empty", n);
             *static_cast<std::string*>(s.field) = resolve(*str);
             return;
+        case Type::kDevice:  // a device node by absolute path (never relative to the config's directory)
+            if (!str || (!str->empty() && ((*str)[0] != '/' || str->size() > 200 ||
+                                           str->find_first_of(" \t\n\r\"") != std::string::npos)))
+                return bad(s, path, "must be an absolute device path such as \"/dev/video0\" (\"\" for none)", n);
+            *static_cast<std::string*>(s.field) = *str;
+            return;
         case Type::kIpv4: {
             in_addr a{};
             if (!str || ::inet_pton(AF_INET, str->c_str(), &a) != 1)

@@ -158,6 +158,16 @@ std::vector<Spec> schema(TeleopConfig& c) {
         closed("control.estimator.unload_velocity", &e.unload_velocity, 0, 10),
         integer("control.estimator.min_updates", &e.min_updates, 4, 10000),
         positive("control.estimator.converged_rel_std", &e.converged_rel_std, 1),
+
+        // the camera (teleop-camera; teleopd ignores it). Sizes: what V4L2 drivers offer, from a
+        // 16-pixel thumbnail to 4K; more than 60 frames a second is more than the page shows.
+        Spec{"camera.device", Type::kDevice, &c.camera.device},
+        Spec{"camera.bind", Type::kIpv4, &c.camera.bind},
+        port("camera.port", &c.camera.port),
+        u32("camera.width", &c.camera.width, 16, 4096),
+        u32("camera.height", &c.camera.height, 16, 4096),
+        u32("camera.fps", &c.camera.fps, 1, 60),
+        u32("camera.jpeg_quality", &c.camera.jpeg_quality, 1, 100),
     };
     for (Spec& x : s) {
         const std::string path = x.path;

@@ -22,7 +22,7 @@ inline constexpr double kHandFingerForceMaxN = 19.6;
 
 enum class Type : std::uint8_t {
     kDouble, kInt, kUint32, kPort, kBool, kString, kPath, kIpv4, kChoice, kHand, kFalcon, kObjectList,
-    kConditionList, kNote
+    kConditionList, kNote, kDevice
 };
 
 struct Choice {

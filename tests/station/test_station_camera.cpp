@@ -1,14 +1,18 @@
 // The slave-side camera server (tools/teleop-camera) without a V4L2 device: its MJPEG framing
 // (multipart/x-mixed-replace parts read back by a reader of the test's own), the whole-JPEG check
-// that keeps frames the capture cut short off the stream, and the server's "no camera" answers
-// (no device given; a device path that is not there), unknown pages refused. The capture itself
-// needs a device: the vivid driver of the real-kernel tier (not yet there, docs/station.md).
+// that keeps frames the capture cut short off the stream, the encoder for devices without MJPEG
+// (a synthetic YUYV or RGB24 frame -> JPEG that libjpeg decodes back at its size and colours), the
+// [camera] config table and the stream URL the station takes from it, and the server's "no camera"
+// answers (no device given; a device path that is not there), unknown pages refused. The capture
+// itself needs a device: tests/rt-tier/test_rt_camera runs against vivid in make test-rt.
 #include <cstdio>
 #include <cstring>
 #include <string>
 #include <vector>
 
 #include "tests/station/station_rig.hpp"
+#include "rt/config/config.hpp"
+#include "tools/camera/jpeg.hpp"
 #include "tools/camera/mjpeg.hpp"
 #include "tests/support/cmocka.hpp"  // last: it defines fail()
 
@@ -55,7 +59,147 @@ int start_camera(const Scratch& s, const std::vector<std::string>& args, std::st
     return std::atoi(log.c_str() + at + marker.size());
 }
 
+// Eight vertical bars, as the vivid driver draws them: white, yellow, cyan, green, magenta, red,
+// blue, black (R, G, B at 75 %: 191 or 0).
+constexpr unsigned char kBar[8][3] = {{191, 191, 191}, {191, 191, 0}, {0, 191, 191}, {0, 191, 0},
+                                      {191, 0, 191},   {191, 0, 0},   {0, 0, 191},   {0, 0, 0}};
+
+// The bars as YUYV with `pad` bytes after each row (a driver's bytesperline), JFIF's full-range
+// BT.601 YCbCr, the space the encoder hands libjpeg the samples in.
+std::vector<unsigned char> yuyv_bars(std::uint32_t w, std::uint32_t h, std::uint32_t pad) {
+    std::vector<unsigned char> f((w * 2 + pad) * h, 0xEE);
+    const auto clamp = [](double v) { return static_cast<unsigned char>(v < 0 ? 0 : v > 255 ? 255 : v + 0.5); };
+    for (std::uint32_t y = 0; y < h; ++y)
+        for (std::uint32_t x = 0; x < w; x += 2) {
+            const unsigned char* c = kBar[x * 8 / w];
+            const double r = c[0], g = c[1], b = c[2];
+            unsigned char* p = &f[y * (w * 2 + pad) + x * 2];
+            p[0] = p[2] = clamp(0.299 * r + 0.587 * g + 0.114 * b);
+            p[1] = clamp(128 - 0.168736 * r - 0.331264 * g + 0.5 * b);
+            p[3] = clamp(128 + 0.5 * r - 0.418688 * g - 0.081312 * b);
+        }
+    return f;
+}
+
+// "" when every bar's centre decodes within `tol` of its colour, else the first that does not.
+std::string bars_off(const Decoded& d, int tol) {
+    for (int b = 0; b < 8; ++b) {
+        const std::uint32_t x = static_cast<std::uint32_t>((2 * b + 1) * d.width / 16), y = d.height / 2;
+        const unsigned char* p = &d.rgb[(y * d.width + x) * 3];
+        for (int c = 0; c < 3; ++c)
+            if (std::abs(p[c] - kBar[b][c]) > tol)
+                return "bar " + std::to_string(b) + ": (" + std::to_string(p[0]) + "," + std::to_string(p[1]) + "," + std::to_string(p[2]) + ")";
+    }
+    return "";
+}
+
+std::string write_config(const Scratch& s, const std::string& name, const std::string& text) {
+    const std::string path = s.dir + "/" + name;
+    FILE* f = std::fopen(path.c_str(), "w");
+    std::fputs(text.c_str(), f);
+    std::fclose(f);
+    return path;
+}
+
+const std::string kSlaveHead = "role = \"slave\"\n[devices]\nhand = \"emulated\"\n[link]\npeer = \"10.0.0.1\"\nkey_file = \"link.key\"\n";
+const std::string kMaster = "role = \"master\"\n[devices]\nfalcon = \"emulated\"\n[link]\npeer = \"10.0.0.2\"\nkey_file = \"link.key\"\n";
+
+teleop::config::TeleopConfig parsed(const std::string& text, const char* name) {
+    teleop::config::TeleopConfig c;
+    std::string err;
+    if (!teleop::config::parse_config(text, name, &c, &err)) fail_msg("%s", err.c_str());
+    return c;
+}
+
 }  // namespace
+
+static void yuyv_frame_encodes_to_its_size_and_colours(void**) {
+    const std::uint32_t w = 160, h = 120, pad = 32;
+    const std::vector<unsigned char> f = yuyv_bars(w, h, pad);
+    JpegEncoder enc;
+    std::string jpeg, why;
+    assert_true(enc.encode({f.data(), f.size(), w, h, w * 2 + pad, PixelFormat::kYuyv}, 90, &jpeg, &why));
+    assert_true(whole_jpeg(jpeg));
+    Decoded d;
+    if (!decode_jpeg(jpeg, &d, &why)) fail_msg("%s", why.c_str());
+    assert_int_equal(d.width, w);
+    assert_int_equal(d.height, h);
+    const std::string off = bars_off(d, 20);
+    if (!off.empty()) fail_msg("YUYV: %s", off.c_str());
+    // the same encoder again (its row buffer reused), a lower quality: smaller, still the bars
+    std::string small;
+    assert_true(enc.encode({f.data(), f.size(), w, h, w * 2 + pad, PixelFormat::kYuyv}, 20, &small, &why));
+    assert_true(small.size() < jpeg.size());
+    assert_true(decode_jpeg(small, &d, &why));
+    assert_string_equal(bars_off(d, 40).c_str(), "");
+}
+
+static void rgb24_frame_encodes_to_its_size_and_colours(void**) {
+    const std::uint32_t w = 96, h = 40;
+    std::vector<unsigned char> f(w * 3 * h);
+    for (std::uint32_t y = 0; y < h; ++y)
+        for (std::uint32_t x = 0; x < w; ++x) std::memcpy(&f[(y * w + x) * 3], kBar[x * 8 / w], 3);
+    JpegEncoder enc;
+    std::string jpeg, why;
+    assert_true(enc.encode({f.data(), f.size(), w, h, w * 3, PixelFormat::kRgb24}, 90, &jpeg, &why));
+    Decoded d;
+    assert_true(decode_jpeg(jpeg, &d, &why));
+    assert_int_equal(d.width, w);
+    assert_int_equal(d.height, h);
+    assert_string_equal(bars_off(d, 20).c_str(), "");
+}
+
+static void malformed_frames_are_refused_by_name(void**) {
+    const std::vector<unsigned char> f = yuyv_bars(16, 8, 0);
+    JpegEncoder enc;
+    std::string jpeg, why;
+    assert_false(enc.encode({f.data(), f.size(), 15, 8, 32, PixelFormat::kYuyv}, 80, &jpeg, &why));
+    assert_string_equal(why.c_str(), "YUYV frame of odd width 15");
+    assert_false(enc.encode({f.data(), f.size() - 1, 16, 8, 32, PixelFormat::kYuyv}, 80, &jpeg, &why));
+    assert_string_equal(why.c_str(), "frame of 255 bytes, short of 8 rows of 32");
+    assert_false(enc.encode({f.data(), f.size(), 16, 8, 31, PixelFormat::kYuyv}, 80, &jpeg, &why));
+    assert_string_equal(why.c_str(), "row stride 31 < width * 2");
+    assert_false(enc.encode({f.data(), f.size(), 16, 8, 32, PixelFormat::kYuyv}, 0, &jpeg, &why));
+    assert_string_equal(why.c_str(), "JPEG quality 0 outside 1..100");
+    // a JPEG cut short, or not a JPEG at all, does not decode as a valid frame
+    assert_true(enc.encode({f.data(), f.size(), 16, 8, 32, PixelFormat::kYuyv}, 80, &jpeg, &why));
+    Decoded d;
+    assert_false(decode_jpeg(jpeg.substr(0, jpeg.size() / 2), &d, &why));
+    assert_non_null(std::strstr(why.c_str(), "libjpeg: "));
+    assert_false(decode_jpeg("GIF89a", &d, &why));
+    assert_false(decode_jpeg("", &d, &why));
+}
+
+static void camera_table_and_stream_url(void**) {
+    using teleop::config::camera_stream_url;
+    std::string url = "x", why;
+    // no camera configured: no URL, the page says "no camera"
+    assert_true(camera_stream_url({parsed(kSlaveHead, "slave.toml"), parsed(kMaster, "master.toml")}, &url, &why));
+    assert_string_equal(url.c_str(), "");
+    const auto slave = parsed(kSlaveHead + "[camera]\ndevice = \"/dev/video0\"\nbind = \"10.0.0.2\"\nport = 8090\nwidth = 320\nheight = 240\nfps = 5\n", "slave.toml");
+    assert_string_equal(slave.camera.device.c_str(), "/dev/video0");
+    assert_int_equal(slave.camera.width, 320);
+    assert_int_equal(slave.camera.fps, 5);
+    assert_int_equal(slave.camera.jpeg_quality, 80);
+    assert_true(camera_stream_url({slave}, &url, &why));
+    assert_string_equal(url.c_str(), "http://10.0.0.2:8090/stream");
+    // every interface: the host is the slave's address as the master's config names it
+    const auto any = parsed(kSlaveHead + "[camera]\ndevice = \"/dev/video0\"\nbind = \"0.0.0.0\"\n", "slave.toml");
+    assert_true(camera_stream_url({parsed(kMaster, "master.toml"), any}, &url, &why));
+    assert_string_equal(url.c_str(), "http://10.0.0.2:8081/stream");
+    assert_false(camera_stream_url({any}, &url, &why));
+    assert_non_null(std::strstr(why.c_str(), "slave.toml: camera.bind = \"0.0.0.0\" names no address a browser can reach"));
+    assert_false(camera_stream_url({slave, any}, &url, &why));
+    assert_string_equal(why.c_str(), "slave.toml and slave.toml both set camera.device: say which stream with --camera URL");
+    // bad values: the parser's own messages, on the key's line
+    teleop::config::TeleopConfig c;
+    assert_false(teleop::config::parse_config(kSlaveHead + "[camera]\ndevice = \"video0\"\n", "s.toml", &c, &why));
+    assert_string_equal(why.c_str(), "s.toml:8: key 'camera.device': must be an absolute device path such as \"/dev/video0\" (\"\" for none), got \"video0\" (a string)");
+    assert_false(teleop::config::parse_config(kSlaveHead + "[camera]\nfps = 0\n", "s.toml", &c, &why));
+    assert_string_equal(why.c_str(), "s.toml:8: key 'camera.fps': 0 is outside [1, 60]");
+    assert_false(teleop::config::parse_config(kSlaveHead + "[camera]\ndevise = \"/dev/video0\"\n", "s.toml", &c, &why));
+    assert_non_null(std::strstr(why.c_str(), "unknown key 'camera.devise' (did you mean 'camera.device'?)"));
+}
 
 static void parts_frame_whole_jpegs(void**) {
     const std::string head = stream_head();
@@ -69,6 +213,12 @@ static void parts_frame_whole_jpegs(void**) {
     const std::string p = part(kJpeg1);
     assert_true(p.compare(0, 16, "--teleop-frame\r\n") == 0);
     assert_non_null(std::strstr(p.c_str(), ("Content-Length: " + std::to_string(kJpeg1.size()) + "\r\n\r\n").c_str()));
+    // with the capture and dequeue stamps: still one part each, framed by its length
+    const std::string stamped = part(kJpeg1, kBoundary, 123456789, 123456999);
+    assert_non_null(std::strstr(stamped.c_str(), "\r\nX-Capture-Monotonic-Ns: 123456789\r\nX-Dequeue-Monotonic-Ns: 123456999\r\n\r\n"));
+    const std::vector<std::string> two = read_parts(stamped + part(kJpeg2, kBoundary, 0, 5), std::string(kBoundary));
+    assert_int_equal(two.size(), 2);
+    assert_true(two[0] == kJpeg1 && two[1] == kJpeg2);
 }
 
 static void only_whole_jpegs_are_sent(void**) {
@@ -104,13 +254,43 @@ static void no_camera_is_said(void**) {
         return r.status == 503 && r.body.find("/dev/teleop-no-such-video: open") != std::string::npos;
     }, 20));
     stop_all(nullptr);
+    // from a box config without camera.device: the 503 names the file
+    Scratch s3;
+    const std::string cfg = write_config(s3, "slave.toml", kSlaveHead);
+    const int port3 = start_camera(s3, {"--config", cfg}, &why);
+    if (port3 <= 0) fail_msg("%s", why.c_str());
+    r = http(port3, "GET", "/stream");
+    assert_int_equal(r.status, 503);
+    assert_non_null(std::strstr(r.body.c_str(), ("no camera: no camera.device in " + cfg).c_str()));
+    stop_all(nullptr);
+}
+
+// A config teleop-camera cannot use stops it at once, with the parser's message (exit 64).
+static void bad_config_is_refused(void**) {
+    Scratch s;
+    const std::string cfg = write_config(s, "slave.toml", kSlaveHead + "[camera]\nport = 0\n");
+    std::string err;
+    Child c = start(s, "camera", {sys_test::bin("teleop-camera"), "--config", cfg}, &err);
+    assert_true(c.pid > 0);
+    assert_true(teleop::tools::wait_for(c, 20));
+    assert_int_equal(c.status, 64);
+    assert_non_null(std::strstr(s.read("camera.log").c_str(), (cfg + ":8: key 'camera.port': 0 is outside [1, 65535]").c_str()));
+    c = start(s, "camera", {sys_test::bin("teleop-camera"), "--fps", "61"}, &err);
+    assert_true(teleop::tools::wait_for(c, 20));
+    assert_int_equal(c.status, 64);
+    assert_non_null(std::strstr(s.read("camera.log").c_str(), "--fps wants 1..60, got '61'"));
 }
 
 int main() {
     const CMUnitTest tests[] = {
         cmocka_unit_test(parts_frame_whole_jpegs),
         cmocka_unit_test(only_whole_jpegs_are_sent),
+        cmocka_unit_test(yuyv_frame_encodes_to_its_size_and_colours),
+        cmocka_unit_test(rgb24_frame_encodes_to_its_size_and_colours),
+        cmocka_unit_test(malformed_frames_are_refused_by_name),
+        cmocka_unit_test(camera_table_and_stream_url),
         cmocka_unit_test_teardown(no_camera_is_said, stop_all),
+        cmocka_unit_test_teardown(bad_config_is_refused, stop_all),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -8,9 +8,11 @@ std::string stream_head(std::string_view boundary) {
            std::string(boundary) + "\r\n\r\n";
 }
 
-std::string part(std::string_view jpeg, std::string_view boundary) {
-    std::string p = "--" + std::string(boundary) + "\r\nContent-Type: image/jpeg\r\nContent-Length: " + std::to_string(jpeg.size()) +
-                    "\r\n\r\n";
+std::string part(std::string_view jpeg, std::string_view boundary, std::uint64_t capture_ns, std::uint64_t dequeue_ns) {
+    std::string p = "--" + std::string(boundary) + "\r\nContent-Type: image/jpeg\r\nContent-Length: " + std::to_string(jpeg.size()) + "\r\n";
+    if (capture_ns != 0) p += std::string(kCaptureHeader) + ": " + std::to_string(capture_ns) + "\r\n";
+    if (dequeue_ns != 0) p += std::string(kDequeueHeader) + ": " + std::to_string(dequeue_ns) + "\r\n";
+    p += "\r\n";
     p.append(jpeg);
     p += "\r\n";
     return p;

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 
@@ -14,8 +15,13 @@ inline constexpr std::string_view kBoundary = "teleop-frame";
 // The head of the stream's HTTP answer (status line and headers; the parts follow).
 std::string stream_head(std::string_view boundary = kBoundary);
 
-// One part: the boundary line, its headers (type, length) and the JPEG, then CRLF.
-std::string part(std::string_view jpeg, std::string_view boundary = kBoundary);
+// One part: the boundary line, its headers and the JPEG, then CRLF. The headers: type, length, and
+// two CLOCK_MONOTONIC stamps (each left out when 0) so that a client on the same machine measures
+// the delay: when the driver says it captured the frame (a UVC camera: the start of the frame; the
+// vivid test driver: its nominal schedule, not the instant) and when the server dequeued it.
+std::string part(std::string_view jpeg, std::string_view boundary = kBoundary, std::uint64_t capture_ns = 0, std::uint64_t dequeue_ns = 0);
+inline constexpr std::string_view kCaptureHeader = "X-Capture-Monotonic-Ns";
+inline constexpr std::string_view kDequeueHeader = "X-Dequeue-Monotonic-Ns";
 
 // A whole JPEG: starts with SOI (FF D8) and ends with EOI (FF D9), padding after EOI allowed
 // (drivers round a buffer's bytesused up). A frame the capture cut short is not sent.

@@ -13,9 +13,9 @@ out=$1
 root=${RT_OUT:-build/rt}/root
 kver=${RT_KERNEL_PKG#linux-image-}
 moddir=${RT_OUT:-build/rt}/kernel/lib/modules/$kver
-MODULES=(can can-raw can-dev vcan veth sch_netem virtio_blk virtio_pci)  # virtio: the results disk
+MODULES=(can can-raw can-dev vcan veth sch_netem virtio_blk virtio_pci vivid)  # virtio: the results disk; vivid: the camera suite
 PROJECT_BINS=(build/bin/teleopd build/bin/teleop-hand-emu build/bin/teleop-telemetry build/bin/teleop-keygen
-              build/bin/teleop-latency build/tests/test_rt_vcan)
+              build/bin/teleop-latency build/tests/test_rt_vcan build/bin/teleop-camera build/tests/test_rt_camera)
 # RT_EXTRA_BINS: more of the project's programs, e.g. the benches for the profile suite
 PROJECT_BINS+=(${RT_EXTRA_BINS:-})
 HOST_BINS=(/usr/sbin/ip /usr/sbin/tc /usr/bin/candump /usr/bin/cangen /usr/bin/cyclictest)

@@ -5,7 +5,7 @@
 # one that never reported. A suite sets its detail by writing /tmp/detail.
 IP=/usr/bin/ip TC=/usr/bin/tc  # iproute2's: busybox's ash prefers its own applets by bare name
 exec 3>&1  # the console: a suite's own output goes to its log, its RT-FILE blocks to fd 3
-RT_SUITES="modules realtime vcan hand-emu can-log rig netem rt-enforce latency cyclictest"
+RT_SUITES="modules realtime vcan hand-emu can-log rig netem rt-enforce latency cyclictest camera"
 # rt.only=a,b on the kernel command line (RT_APPEND="rt.only=vcan" tools/rt-tier/run.sh) runs a subset
 only=$(sed -n 's/.*rt\.only=\([^ ]*\).*/\1/p' /proc/cmdline)
 [ -n "$only" ] && RT_SUITES=$(echo "$only" | tr ',' ' ')
@@ -70,5 +70,6 @@ s_hand_emu() {
 . /rt/vm-netem.sh
 . /rt/vm-rt.sh
 . /rt/vm-profile.sh
+. /rt/vm-camera.sh
 
 for s in $RT_SUITES; do suite "$s" "s_$(echo "$s" | tr '-' '_')"; done

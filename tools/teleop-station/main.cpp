@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "rt/config/config.hpp"
 #include "tools/experiment/session_record.hpp"
 #include "tools/teleop-station/http_server.hpp"
 
@@ -35,7 +36,8 @@ void usage(FILE* to) {
                  "  --master SEGMENT    the master box's telemetry name (default master; - for none)\n"
                  "  --slave SEGMENT     the slave box's telemetry name (default slave; - for none)\n"
                  "  --sessions DIR      where session directories are written (default ./sessions)\n"
-                 "  --config FILE       a box config, hashed into each session's sidecar (repeatable)\n"
+                 "  --config FILE       a box config, hashed into each session's sidecar (repeatable); its [camera]\n"
+                 "                      table gives the camera's stream when there is no --camera\n"
                  "  --git-rev REV       the revision the sidecar names (default: git rev-parse HEAD here)\n"
                  "  --camera URL        the slave-side MJPEG stream the operator page shows (default: no camera)\n"
                  "  --rate HZ           frames per second to each page, 30..120 (default 30)\n"
@@ -181,6 +183,14 @@ int main(int argc, char** argv) {
     std::string why;
     so.context.config_hash = hash_configs(configs, &why);
     if (!why.empty()) return std::fprintf(stderr, "teleop-station: %s\n", why.c_str()), 1;
+    if (so.camera_url.empty() && !configs.empty()) {
+        // the stream's address from the box configs' [camera] table (docs/config.md)
+        std::vector<teleop::config::TeleopConfig> boxes(configs.size());
+        for (std::size_t i = 0; i < configs.size(); ++i)
+            if (!teleop::config::load_config(configs[i], &boxes[i], &why)) return std::fprintf(stderr, "teleop-station: %s\n", why.c_str()), 1;
+        if (!teleop::config::camera_stream_url(boxes, &so.camera_url, &why)) return std::fprintf(stderr, "teleop-station: %s\n", why.c_str()), 1;
+        if (!so.camera_url.empty()) std::printf("teleop-station: camera %s (camera.* of the config)\n", so.camera_url.c_str());
+    }
     so.context.git_revision = git_rev.empty() ? git_revision() : git_rev;
     so.context.boxes = {{"master", so.master}, {"slave", so.slave}};
     Assets assets;
