@@ -5,7 +5,7 @@
 // [camera] table; its stream is read for RT_CAMERA_S seconds (default 6) by a reader of the test's
 // own: multipart framing, each part decoded by libjpeg at the configured size with vivid's colour
 // bars where they belong, the frame count and rate (never above camera.fps), and the capture-to-
-// receipt latency from each part's dequeue stamp. Then the 503 for a device that is not there.
+// receipt latency from each part's dequeue stamp; a snapshot. Then the 503 for a device that is not there.
 // Figures are printed as `key: value`; none is asserted but the rate cap.
 #include <arpa/inet.h>
 #include <fcntl.h>
@@ -292,6 +292,14 @@ static void vivid_stream_is_jpeg_at_the_configured_size(void**) {
     assert_int_equal(stamp_ms.size(), n);  // and vivid stamps CLOCK_MONOTONIC: its capture stamp too
     // the cap holds (the server's 10 % slack on the gap between frames, and one frame's rounding)
     if (rate > fps * 1.12 + 0.5) fail_msg("%.2f frames a second, above camera.fps = %d", rate, fps);
+    // one fresh frame on its own: a whole JPEG of the configured size
+    const Stream one = fetch(port, "/snapshot.jpg", 10);
+    assert_non_null(std::strstr(one.head.c_str(), "HTTP/1.1 200 OK"));
+    assert_non_null(std::strstr(one.head.c_str(), "Content-Type: image/jpeg"));
+    Decoded d;
+    const std::size_t body = one.head.find("\r\n\r\n");
+    if (!decode_jpeg(std::string_view(one.head).substr(body + 4), &d, &why)) fail_msg("snapshot: %s", why.c_str());
+    if (d.width != w || d.height != h) fail_msg("snapshot is %ux%u, configured %ux%u", d.width, d.height, w, h);
     stop_children(nullptr);
 }
 

@@ -265,6 +265,35 @@ static void no_camera_is_said(void**) {
     stop_all(nullptr);
 }
 
+// The station shows the stream its box configs name (no --camera), --camera overrides them, and a
+// wildcard bind it cannot turn into an address stops it at start, saying what to give.
+static void station_takes_the_stream_from_the_configs(void**) {
+    Scratch s;
+    const std::string master = write_config(s, "master.toml", kMaster);
+    const std::string slave = write_config(s, "slave.toml", kSlaveHead + "[camera]\ndevice = \"/dev/video0\"\nbind = \"0.0.0.0\"\nport = 8090\n");
+    const std::string none = write_config(s, "plain.toml", kSlaveHead);
+    const auto camera_of = [&](const std::vector<std::string>& args) {
+        Rig rig;
+        std::vector<std::string> a{"--master", "-", "--slave", "-"};
+        a.insert(a.end(), args.begin(), args.end());
+        start_station(s, a, rig);
+        if (rig.http_port <= 0) fail_msg("%s", rig.why.c_str());
+        const HttpReply r = http(rig.http_port, "GET", "/api/config");
+        stop_all(nullptr);
+        const nlohmann::json j = nlohmann::json::parse(r.body, nullptr, false);
+        return j.contains("camera") && j["camera"].is_string() ? j["camera"].get<std::string>() : std::string("(none)");
+    };
+    assert_string_equal(camera_of({"--config", master, "--config", slave}).c_str(), "http://10.0.0.2:8090/stream");
+    assert_string_equal(camera_of({"--config", master, "--config", slave, "--camera", "http://cam:1/x"}).c_str(), "http://cam:1/x");
+    assert_string_equal(camera_of({"--config", master, "--config", none}).c_str(), "(none)");
+    std::string err;
+    Child c = start(s, "station", {sys_test::bin("teleop-station"), "--listen", "127.0.0.1:0", "--master", "-", "--slave", "-", "--config", slave}, &err);
+    assert_true(c.pid > 0);
+    assert_true(teleop::tools::wait_for(c, 20));
+    assert_int_equal(c.status, 1);
+    assert_non_null(std::strstr(s.read("station.log").c_str(), "slave.toml: camera.bind = \"0.0.0.0\" names no address a browser can reach"));
+}
+
 // A config teleop-camera cannot use stops it at once, with the parser's message (exit 64).
 static void bad_config_is_refused(void**) {
     Scratch s;
@@ -291,6 +320,7 @@ int main() {
         cmocka_unit_test(camera_table_and_stream_url),
         cmocka_unit_test_teardown(no_camera_is_said, stop_all),
         cmocka_unit_test_teardown(bad_config_is_refused, stop_all),
+        cmocka_unit_test_teardown(station_takes_the_stream_from_the_configs, stop_all),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
