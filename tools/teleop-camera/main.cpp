@@ -5,7 +5,12 @@
 // second and only while someone watches; each browser gets a thread that sends the newest whole
 // frame it has not sent (a slow browser skips frames, it never queues them). Without a device, or
 // when the device fails, the stream answers 503 "no camera: WHY". Requests are parsed by Beast.
+#include <sched.h>
+#include <sys/resource.h>
 #include <time.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <chrono>
 #include <condition_variable>
@@ -39,7 +44,7 @@ namespace {
 
 struct Options {
     std::string device, address = "127.0.0.1", no_device_why = "no --device given";
-    unsigned port = 8081, width = 640, height = 480, fps = 15, quality = 80;
+    unsigned port = 8081, width = 640, height = 480, fps = 15, quality = 80, nice = 10;
 };
 
 // The newest whole frame and why there is none; the capture thread writes, the clients read.
@@ -192,6 +197,7 @@ const char* const kUsage =
     "  --size WxH        the frame size asked of the device, exactly (default 640x480)\n"
     "  --fps N           at most N frames a second to a browser, 1..60 (default 15)\n"
     "  --quality Q       JPEG quality 1..100 for a device without MJPEG, encoded here (default 80)\n"
+    "  --nice N          run SCHED_BATCH at nice N, 0..19 (default 10): the box's loops' CPU first\n"
     "GET /stream (MJPEG, also /), /snapshot.jpg; 503 {\"error\": \"no camera: WHY\"} without a frame\n";
 
 [[noreturn]] void bad_usage(const std::string& why) {
@@ -250,6 +256,8 @@ int main(int argc, char** argv) {
             o.fps = number("--fps", value(), 1, 60);
         } else if (a == "--quality") {
             o.quality = number("--quality", value(), 1, 100);
+        } else if (a == "--nice") {
+            o.nice = number("--nice", value(), 0, 19);
         } else if (a == "--help") {
             std::printf("%s", kUsage);
             return 0;
@@ -262,6 +270,12 @@ int main(int argc, char** argv) {
     if (ec) bad_usage("--listen: not an address: " + o.address);
     if (!addr.is_loopback() && !allow_remote && !remote_by_config)
         bad_usage("--listen " + o.address + " is not loopback: add --allow-remote (the station's page reads it)");
+    // Out of the loops' way, as teleop-station does: where they cannot run SCHED_FIFO, a JPEG
+    // encoding never preempts them.
+    const sched_param batch{};
+    if (sched_setscheduler(0, SCHED_BATCH, &batch) != 0) std::fprintf(stderr, "teleop-camera: warning: SCHED_BATCH: %s\n", std::strerror(errno));
+    if (setpriority(PRIO_PROCESS, 0, static_cast<int>(o.nice)) != 0)
+        std::fprintf(stderr, "teleop-camera: warning: nice %u: %s\n", o.nice, std::strerror(errno));
     std::signal(SIGPIPE, SIG_IGN);
     net::io_context io;
     tcp::acceptor acc(io);
