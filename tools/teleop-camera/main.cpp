@@ -88,7 +88,7 @@ void capture(Latest& l, const Options& o) {
             CapturedFrame fr;
             while (cam.dequeue(&fr, 2000, &why)) {
                 const std::uint64_t dequeued = monotonic_ns();
-                const std::uint64_t t = fr.t_ns != 0 ? fr.t_ns : monotonic_ns();
+                const std::uint64_t t = fr.t_ns != 0 ? fr.t_ns : dequeued;
                 bool wanted;
                 {
                     std::lock_guard<std::mutex> g(l.m);
