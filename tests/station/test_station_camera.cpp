@@ -1,14 +1,17 @@
 // The slave-side camera server (tools/teleop-camera) without a V4L2 device: its MJPEG framing
 // (multipart/x-mixed-replace parts read back by a reader of the test's own), the whole-JPEG check
-// that keeps frames the capture cut short off the stream, and the server's "no camera" answers
-// (no device given; a device path that is not there), unknown pages refused. The capture itself
-// needs a device: the vivid driver of the real-kernel tier (not yet there, docs/station.md).
+// that keeps frames the capture cut short off the stream, the [camera] config table and the stream
+// URL the station takes from it, and the server's "no camera" answers (no device given; a device
+// path that is not there; a config without one), unknown pages and bad configs refused. The encoder
+// is test_station_camera_jpeg's; the capture needs a device: tests/rt-tier/test_rt_camera runs
+// against vivid in make test-rt.
 #include <cstdio>
 #include <cstring>
 #include <string>
 #include <vector>
 
 #include "tests/station/station_rig.hpp"
+#include "rt/config/config.hpp"
 #include "tools/camera/mjpeg.hpp"
 #include "tests/support/cmocka.hpp"  // last: it defines fail()
 
@@ -55,7 +58,56 @@ int start_camera(const Scratch& s, const std::vector<std::string>& args, std::st
     return std::atoi(log.c_str() + at + marker.size());
 }
 
+std::string write_config(const Scratch& s, const std::string& name, const std::string& text) {
+    const std::string path = s.dir + "/" + name;
+    FILE* f = std::fopen(path.c_str(), "w");
+    std::fputs(text.c_str(), f);
+    std::fclose(f);
+    return path;
+}
+
+const std::string kSlaveHead = "role = \"slave\"\n[devices]\nhand = \"emulated\"\n[link]\npeer = \"10.0.0.1\"\nkey_file = \"link.key\"\n";
+const std::string kMaster = "role = \"master\"\n[devices]\nfalcon = \"emulated\"\n[link]\npeer = \"10.0.0.2\"\nkey_file = \"link.key\"\n";
+
+teleop::config::TeleopConfig parsed(const std::string& text, const char* name) {
+    teleop::config::TeleopConfig c;
+    std::string err;
+    if (!teleop::config::parse_config(text, name, &c, &err)) fail_msg("%s", err.c_str());
+    return c;
+}
+
 }  // namespace
+
+static void camera_table_and_stream_url(void**) {
+    using teleop::config::camera_stream_url;
+    std::string url = "x", why;
+    // no camera configured: no URL, the page says "no camera"
+    assert_true(camera_stream_url({parsed(kSlaveHead, "slave.toml"), parsed(kMaster, "master.toml")}, &url, &why));
+    assert_string_equal(url.c_str(), "");
+    const auto slave = parsed(kSlaveHead + "[camera]\ndevice = \"/dev/video0\"\nbind = \"10.0.0.2\"\nport = 8090\nwidth = 320\nheight = 240\nfps = 5\n", "slave.toml");
+    assert_string_equal(slave.camera.device.c_str(), "/dev/video0");
+    assert_int_equal(slave.camera.width, 320);
+    assert_int_equal(slave.camera.fps, 5);
+    assert_int_equal(slave.camera.jpeg_quality, 80);
+    assert_true(camera_stream_url({slave}, &url, &why));
+    assert_string_equal(url.c_str(), "http://10.0.0.2:8090/stream");
+    // every interface: the host is the slave's address as the master's config names it
+    const auto any = parsed(kSlaveHead + "[camera]\ndevice = \"/dev/video0\"\nbind = \"0.0.0.0\"\n", "slave.toml");
+    assert_true(camera_stream_url({parsed(kMaster, "master.toml"), any}, &url, &why));
+    assert_string_equal(url.c_str(), "http://10.0.0.2:8081/stream");
+    assert_false(camera_stream_url({any}, &url, &why));
+    assert_non_null(std::strstr(why.c_str(), "slave.toml: camera.bind = \"0.0.0.0\" names no address a browser can reach"));
+    assert_false(camera_stream_url({slave, any}, &url, &why));
+    assert_string_equal(why.c_str(), "slave.toml and slave.toml both set camera.device: say which stream with --camera URL");
+    // bad values: the parser's own messages, on the key's line
+    teleop::config::TeleopConfig c;
+    assert_false(teleop::config::parse_config(kSlaveHead + "[camera]\ndevice = \"video0\"\n", "s.toml", &c, &why));
+    assert_string_equal(why.c_str(), "s.toml:8: key 'camera.device': must be an absolute device path such as \"/dev/video0\" (\"\" for none), got \"video0\" (a string)");
+    assert_false(teleop::config::parse_config(kSlaveHead + "[camera]\nfps = 0\n", "s.toml", &c, &why));
+    assert_string_equal(why.c_str(), "s.toml:8: key 'camera.fps': 0 is outside [1, 60]");
+    assert_false(teleop::config::parse_config(kSlaveHead + "[camera]\ndevise = \"/dev/video0\"\n", "s.toml", &c, &why));
+    assert_non_null(std::strstr(why.c_str(), "unknown key 'camera.devise' (did you mean 'camera.device'?)"));
+}
 
 static void parts_frame_whole_jpegs(void**) {
     const std::string head = stream_head();
@@ -69,6 +121,12 @@ static void parts_frame_whole_jpegs(void**) {
     const std::string p = part(kJpeg1);
     assert_true(p.compare(0, 16, "--teleop-frame\r\n") == 0);
     assert_non_null(std::strstr(p.c_str(), ("Content-Length: " + std::to_string(kJpeg1.size()) + "\r\n\r\n").c_str()));
+    // with the capture and dequeue stamps: still one part each, framed by its length
+    const std::string stamped = part(kJpeg1, kBoundary, 123456789, 123456999);
+    assert_non_null(std::strstr(stamped.c_str(), "\r\nX-Capture-Monotonic-Ns: 123456789\r\nX-Dequeue-Monotonic-Ns: 123456999\r\n\r\n"));
+    const std::vector<std::string> two = read_parts(stamped + part(kJpeg2, kBoundary, 0, 5), std::string(kBoundary));
+    assert_int_equal(two.size(), 2);
+    assert_true(two[0] == kJpeg1 && two[1] == kJpeg2);
 }
 
 static void only_whole_jpegs_are_sent(void**) {
@@ -104,13 +162,70 @@ static void no_camera_is_said(void**) {
         return r.status == 503 && r.body.find("/dev/teleop-no-such-video: open") != std::string::npos;
     }, 20));
     stop_all(nullptr);
+    // from a box config without camera.device: the 503 names the file
+    Scratch s3;
+    const std::string cfg = write_config(s3, "slave.toml", kSlaveHead);
+    const int port3 = start_camera(s3, {"--config", cfg}, &why);
+    if (port3 <= 0) fail_msg("%s", why.c_str());
+    r = http(port3, "GET", "/stream");
+    assert_int_equal(r.status, 503);
+    assert_non_null(std::strstr(r.body.c_str(), ("no camera: no camera.device in " + cfg).c_str()));
+    stop_all(nullptr);
+}
+
+// The station shows the stream its box configs name (no --camera), --camera overrides them, and a
+// wildcard bind it cannot turn into an address stops it at start, saying what to give.
+static void station_takes_the_stream_from_the_configs(void**) {
+    Scratch s;
+    const std::string master = write_config(s, "master.toml", kMaster);
+    const std::string slave = write_config(s, "slave.toml", kSlaveHead + "[camera]\ndevice = \"/dev/video0\"\nbind = \"0.0.0.0\"\nport = 8090\n");
+    const std::string none = write_config(s, "plain.toml", kSlaveHead);
+    const auto camera_of = [&](const std::vector<std::string>& args) {
+        Rig rig;
+        std::vector<std::string> a{"--master", "-", "--slave", "-"};
+        a.insert(a.end(), args.begin(), args.end());
+        start_station(s, a, rig);
+        if (rig.http_port <= 0) fail_msg("%s", rig.why.c_str());
+        const HttpReply r = http(rig.http_port, "GET", "/api/config");
+        stop_all(nullptr);
+        const nlohmann::json j = nlohmann::json::parse(r.body, nullptr, false);
+        return j.contains("camera") && j["camera"].is_string() ? j["camera"].get<std::string>() : std::string("(none)");
+    };
+    assert_string_equal(camera_of({"--config", master, "--config", slave}).c_str(), "http://10.0.0.2:8090/stream");
+    assert_string_equal(camera_of({"--config", master, "--config", slave, "--camera", "http://cam:1/x"}).c_str(), "http://cam:1/x");
+    assert_string_equal(camera_of({"--config", master, "--config", none}).c_str(), "(none)");
+    std::string err;
+    Child c = start(s, "station", {sys_test::bin("teleop-station"), "--listen", "127.0.0.1:0", "--master", "-", "--slave", "-", "--config", slave}, &err);
+    assert_true(c.pid > 0);
+    assert_true(teleop::tools::wait_for(c, 20));
+    assert_int_equal(c.status, 1);
+    assert_non_null(std::strstr(s.read("station.log").c_str(), "slave.toml: camera.bind = \"0.0.0.0\" names no address a browser can reach"));
+}
+
+// A config teleop-camera cannot use stops it at once, with the parser's message (exit 64).
+static void bad_config_is_refused(void**) {
+    Scratch s;
+    const std::string cfg = write_config(s, "slave.toml", kSlaveHead + "[camera]\nport = 0\n");
+    std::string err;
+    Child c = start(s, "camera", {sys_test::bin("teleop-camera"), "--config", cfg}, &err);
+    assert_true(c.pid > 0);
+    assert_true(teleop::tools::wait_for(c, 20));
+    assert_int_equal(c.status, 64);
+    assert_non_null(std::strstr(s.read("camera.log").c_str(), (cfg + ":8: key 'camera.port': 0 is outside [1, 65535]").c_str()));
+    c = start(s, "camera", {sys_test::bin("teleop-camera"), "--fps", "61"}, &err);
+    assert_true(teleop::tools::wait_for(c, 20));
+    assert_int_equal(c.status, 64);
+    assert_non_null(std::strstr(s.read("camera.log").c_str(), "--fps wants 1..60, got '61'"));
 }
 
 int main() {
     const CMUnitTest tests[] = {
         cmocka_unit_test(parts_frame_whole_jpegs),
         cmocka_unit_test(only_whole_jpegs_are_sent),
+        cmocka_unit_test(camera_table_and_stream_url),
         cmocka_unit_test_teardown(no_camera_is_said, stop_all),
+        cmocka_unit_test_teardown(bad_config_is_refused, stop_all),
+        cmocka_unit_test_teardown(station_takes_the_stream_from_the_configs, stop_all),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
