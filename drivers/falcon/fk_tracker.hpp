@@ -1,19 +1,28 @@
 // Forward kinematics that follows the grip from tick to tick (the driver's FK).
 //
-// Each leg's constraint is a torus, not a sphere (docs/falcon.md, "Why not closed form"), so the
-// FK stays numerical: damped Newton on the arm angles. What makes it cheap is what it keeps
-// between ticks: the last solution, its legs' cosines and sines, its Jacobian and inverse. A tick
-// starts with a Newton step from there at no cost (no IK, no inversion), takes further steps
-// with the same inverse (a chord step) while each one cuts the residual at least a hundredfold, and
-// computes a fresh Jacobian only at the solution, which the force map then uses as it is.
-// Arm angles are compared through t = tan(θ1/2), the root of the IK's quadratic, so an IK
-// evaluation has no inverse trigonometry, and the measured angles' t follow from the last tick's
-// by the tangent addition formula (a tan afresh every 1024 ticks).
+// With the arm angles measured, each knee is known, and each leg's closure is a torus about the
+// axis through its knee parallel to the motor axis (docs/falcon.md, "FK"): not a sphere, so there
+// is no closed form, but the torus equation itself is cheap (one square root per leg, no IK
+// quadratic, no inverse trigonometry). The tracker solves the three torus equations by Newton,
+// and the quantities one evaluation computes (the knee-to-grip vector, its length, the shin's
+// v component) give at once the residual, the Newton matrix and the Stamper Jacobian that the
+// force map's τ = J⁻ᵀ·F uses: one evaluation, shared. A tick starts from the kept solution moved
+// by its kept J⁻¹·Δθ (a free first step), then takes full Newton steps until the residual,
+// expressed as arm angle, is within tolerance; it is verified at the point reported.
 #pragma once
 
 #include "drivers/falcon/kinematics.hpp"
 
 namespace teleop::falcon {
+
+// The three legs' closure at a point p with the arm angles fixed: what one evaluation yields.
+struct LegClosure {
+    Vec3 g;       // torus residual per leg [m²]: (ρ − (d + e))² + (v + f)² − b², 0 on the leg's reach
+    Mat3 G;       // ∂g/∂p, row per leg [m]
+    Vec3 g_theta; // ∂g/∂θ1 per leg [m²/rad]; J = −diag(1/g_theta)·G (implicit function theorem)
+    Vec3 err;     // g/g_theta: the arm-angle residual θ1_measured − θ1(p) to first order [rad]
+    bool valid = false;  // the Falcon's branch on every leg: sinθ3 > 0 and the IK's root (g_theta < 0)
+};
 
 class FkTracker {
 public:
@@ -34,25 +43,27 @@ public:
     const Geometry& geometry() const noexcept { return g_; }
     const LegFrames& frames() const noexcept { return frames_; }
 
+    // The closure at p for the arm angles of the last update (tests, bench).
+    void closure(const Vec3& p, LegClosure& out) const noexcept;
+
 private:
-    bool settle_at(const Vec3& x, int legs) noexcept;  // x and legs_[legs] kept; J, J⁻¹ there
-    Vec3 residual(const Legs& legs) const noexcept;             // θ1 measured − θ1(legs)
-    void measure(int leg, double theta) noexcept;                // t_meas_ for a new angle
+    void measure(int leg, double theta) noexcept;  // cos/sin of a new arm angle, and its knee
+    bool settle_at(const Vec3& x, const LegClosure& at) noexcept;  // x kept; J, J⁻¹ there
 
     Geometry g_;
     LegFrames frames_;
     FkConfig cfg_;
     Vec3 guess_{0, 0, 0.11};
-    bool have_base_ = false;  // x_, legs_, J_, Jinv_ describe one point
+    bool have_base_ = false;  // x_, J_, Jinv_, theta_base_ describe one solution
     bool solved_ = false;
     bool inverse_ok_ = false;
     Vec3 x_{0, 0, 0.11};
-    Legs legs_[2]{};  // legs_[base_] at x_; the other is the scratch for trials
-    int base_ = 0;
+    Vec3 theta_base_{0, 0, 0};  // the measured angles x_ solves
     Mat3 J_ = Mat3::Identity(), Jinv_ = Mat3::Identity();
     double theta_meas_[3] = {NAN, NAN, NAN};
-    double t_meas_[3] = {0, 0, 0};  // tan(θ1/2) of theta_meas_
-    int incremental_[3] = {0, 0, 0};  // updates of t_meas_ since its last exact tan
+    double cos1_[3] = {1, 1, 1}, sin1_[3] = {0, 0, 0};  // of theta_meas_
+    double knee_u_[3] = {0, 0, 0}, knee_w_[3] = {0, 0, 0};  // a·cosθ1 − c, a·sinθ1 (leg frame)
+    int incremental_[3] = {0, 0, 0};  // updates of cos1_/sin1_ since their last exact sin, cos
 };
 
 }  // namespace teleop::falcon

@@ -154,11 +154,12 @@ static void fk_rejects_angles_a_turn_away(void**) {
 
 static void tracker_follows_a_motion(void**) {
     // A 30 mm circle with a z swing at 1 m/s, 6000 ticks (past the 1024-tick re-anchoring of the
-    // measured angles' tangents): every tick converges within 3 steps, as exactly as one-shot.
+    // measured angles' cosines and sines): after the cold start every tick converges in the free
+    // step plus one Newton step (the IK-residual tracker before needed 3), as exactly as one-shot.
     const Geometry g;
     FkTracker fk(g, FkConfig{});
     fk.reset(Vec3(0, 0, 0.11));
-    double worst = 0;
+    double worst = 0, worst_j = 0;
     int worst_it = 0;
     for (int k = 0; k < 6000; ++k) {
         const double t = k * 5e-3;
@@ -169,15 +170,18 @@ static void tracker_follows_a_motion(void**) {
         assert_true(r.converged);
         if (k > 0) worst_it = std::max(worst_it, r.iterations);
         worst = std::fmax(worst, (fk.position() - p).norm());
-        // J and J⁻¹ kept for the force map belong to the solution.
+        // J and J⁻¹ kept for the force map are Stamper's Jacobian at the true point (the
+        // tracker's J comes from the torus closure, not from the IK: 1.3e-9 here, 5.9e-9 before).
         Mat3 J;
-        assert_true(jacobian(g, fk.position(), J));
-        assert_true((J - fk.jacobian()).norm() <= 1e-9 * J.norm());
+        assert_true(jacobian(g, p, J));
+        worst_j = std::fmax(worst_j, (J - fk.jacobian()).norm() / J.norm());
         assert_true((fk.jacobian() * fk.jacobian_inverse() - Mat3::Identity()).norm() < 1e-9);
     }
-    std::printf("# tracker: worst round trip %.3g m, at most %d steps a tick\n", worst, worst_it);
+    std::printf("# tracker: worst round trip %.3g m, kept J vs J at the truth %.3g (relative), at most %d steps a tick\n",
+                worst, worst_j, worst_it);
     assert_true(worst <= 1e-8);
-    assert_true(worst_it <= 3);
+    assert_true(worst_j <= 1e-8);
+    assert_true(worst_it <= 2);
 }
 
 static void tracker_keeps_last_solution_on_failure(void**) {
