@@ -3,6 +3,15 @@
 #include <cmath>
 
 namespace teleop::falcon {
+namespace {
+
+// M·v written out: Eigen leaves this fixed-size product to an out-of-line loop here.
+[[gnu::always_inline]] inline Vec3 mul(const Mat3& M, const Vec3& v) noexcept {
+    return Vec3(M(0, 0) * v.x() + M(0, 1) * v.y() + M(0, 2) * v.z(), M(1, 0) * v.x() + M(1, 1) * v.y() + M(1, 2) * v.z(),
+                M(2, 0) * v.x() + M(2, 1) * v.y() + M(2, 2) * v.z());
+}
+
+}  // namespace
 
 // cos/sin of a measured arm angle, and its knee. Between ticks an arm turns by a few encoder
 // counts, so the new pair follows from the old by the angle addition formulas with cos Δ and
@@ -91,7 +100,7 @@ FkResult FkTracker::update(const Vec3& theta1) noexcept {
     int iterations = 0;
     if (warm) {
         // The free first step: J⁻¹ at the kept solution times the change of the angles.
-        Vec3 step = Jinv_ * (theta1 - theta_base_);
+        Vec3 step = mul(Jinv_, theta1 - theta_base_);
         const double len2 = step.squaredNorm();
         if (len2 > cfg_.max_step_m * cfg_.max_step_m) step *= cfg_.max_step_m / std::sqrt(len2);
         x = x_ + step;
@@ -126,7 +135,7 @@ FkResult FkTracker::update(const Vec3& theta1) noexcept {
         // Newton on the three tori: G·Δx = −g, G from the evaluation just made.
         Mat3 Ginv;
         if (!invert(buf[at].G, Ginv)) break;
-        Vec3 step = -(Ginv * buf[at].g);
+        Vec3 step = -mul(Ginv, buf[at].g);
         const double len2 = step.squaredNorm();
         if (len2 > cfg_.max_step_m * cfg_.max_step_m) step *= cfg_.max_step_m / std::sqrt(len2);
         LegClosure& trial = buf[1 - at];

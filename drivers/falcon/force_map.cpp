@@ -23,22 +23,36 @@ bool force_to_commands(const Mat3& J, const Vec3& force, const ForceMapConfig& c
     return force_to_commands_from_inverse(Jinv, force, cfg, out);
 }
 
+namespace {
+
+// Round to nearest, ties to even, as std::nearbyint in the default rounding mode, without its
+// libm call (the tick's): adding and subtracting 1.5·2^52 leaves no fraction bits for |v| < 2^51.
+inline double round_even(double v) noexcept {
+    constexpr double k = 6755399441055744.0;  // 1.5·2^52
+    return (v + k) - k;
+}
+
+}  // namespace
+
 bool force_to_commands_from_inverse(const Mat3& Jinv, const Vec3& force, const ForceMapConfig& cfg,
                                     MotorCommands& out) noexcept {
     out = MotorCommands{};
-    if (!force.allFinite() || !Jinv.allFinite()) return false;
-    const Vec3 tau = Jinv.transpose() * force;  // τ = J⁻ᵀ·F
-    Vec3 raw = -cfg.command_scale * tau;
-    const double peak = raw.cwiseAbs().maxCoeff();
+    // τ = J⁻ᵀ·F, written out: each τ_i sums every input it depends on, so a NaN or infinity in
+    // J⁻¹ or F (even times zero) makes the sum of |raw| below non-finite.
+    double raw[3];
+    for (int i = 0; i < 3; ++i)
+        raw[i] = -cfg.command_scale * (Jinv(0, i) * force.x() + Jinv(1, i) * force.y() + Jinv(2, i) * force.z());
+    const double a0 = std::fabs(raw[0]), a1 = std::fabs(raw[1]), a2 = std::fabs(raw[2]);
+    if (!std::isfinite(a0 + a1 + a2)) return false;
+    const double peak = a0 > a1 ? (a0 > a2 ? a0 : a2) : (a1 > a2 ? a1 : a2);
     const double limit = static_cast<double>(cfg.command_limit);
-    if (!std::isfinite(peak)) return false;
     if (peak > limit) {
         out.scale = limit / peak;
         out.saturated = true;
-        raw *= out.scale;
+        for (double& r : raw) r *= out.scale;
     }
     for (int i = 0; i < 3; ++i) {
-        double v = std::nearbyint(raw[i]);
+        double v = round_even(raw[i]);
         if (v > limit) v = limit;
         if (v < -limit) v = -limit;
         out.motor[static_cast<std::size_t>(i)] = static_cast<std::int16_t>(v);

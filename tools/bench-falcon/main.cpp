@@ -170,10 +170,13 @@ double run_peer(bench_falcon::Peer& peer, const std::vector<Frame>& frames, int 
     return (cpu_ns() - t0) / ticks;
 }
 
-// Kinematics alone (no I/O), two ways on the same replies: the tracker (warm start from the
-// kept solution, chord steps, J⁻¹ reused by the force map) and one-shot (Newton from the
-// previous position with its own Jacobian, then the force map inverting J again).
-double run_kinematics(const Trajectory& tr, int ticks, bool tracker) {
+// Kinematics alone (no I/O), on the same replies: the tracker (the free step from the kept
+// solution, Newton on the legs' tori, J⁻¹ reused by the force map), the same without the force
+// map (FK alone), the force map alone (on the tracker's J⁻¹ of each reply, solved beforehand),
+// and one-shot (Newton from the previous position, then the force map inverting J again).
+enum class Kin { tracker, fk_only, force_map_only, oneshot };
+
+double run_kinematics(const Trajectory& tr, int ticks, Kin kind) {
     const Geometry g;
     const FkConfig cfg;
     const ForceMapConfig fm;
@@ -184,12 +187,23 @@ double run_kinematics(const Trajectory& tr, int ticks, bool tracker) {
     Vec3 p(0, 0, 0.11);
     MotorCommands m;
     volatile int sink = 0;
+    std::vector<Mat3> inverses;
+    if (kind == Kin::force_map_only)
+        for (const Vec3& th : theta) {
+            fk.update(th);
+            inverses.push_back(fk.jacobian_inverse());
+        }
     const double t0 = cpu_ns();
     for (int i = 0; i < ticks; ++i) {
-        const Vec3& th = theta[static_cast<std::size_t>(i) % theta.size()];
-        if (tracker) {
+        const std::size_t k = static_cast<std::size_t>(i) % theta.size();
+        const Vec3& th = theta[k];
+        if (kind == Kin::tracker) {
             fk.update(th);
             force_to_commands_from_inverse(fk.jacobian_inverse(), bench_force(i), fm, m);
+        } else if (kind == Kin::fk_only) {
+            sink = sink + fk.update(th).iterations;
+        } else if (kind == Kin::force_map_only) {
+            force_to_commands_from_inverse(inverses[k], bench_force(i), fm, m);
         } else {
             Mat3 J;
             forward_kinematics(g, th, p, p, cfg, &J);
@@ -280,7 +294,7 @@ int main(int argc, char** argv) {
     const Trajectory normal = trajectory(4000, 1.0);
     const Trajectory fast = trajectory(4000, 5.0);  // ≈1 m/s: a flick of the wrist
     bench_falcon::Peer peer;
-    std::vector<double> tick_ns, codec_ns, fast_ns, lock_ns, peer_ns, over_peer, kin_ns, oneshot_ns;
+    std::vector<double> tick_ns, codec_ns, fast_ns, lock_ns, peer_ns, over_peer, kin_ns, oneshot_ns, fk_ns, map_ns;
     std::vector<int> iters, fast_iters;
     for (int r = 0; r < runs; ++r) {
         TickResult a = run_driver(normal.frames, ticks);
@@ -290,8 +304,10 @@ int main(int argc, char** argv) {
             peer_ns.push_back(run_peer(peer, normal.frames, ticks));
             over_peer.push_back(a.ns_per_tick / peer_ns.back());
         }
-        kin_ns.push_back(run_kinematics(normal, ticks, true));
-        oneshot_ns.push_back(run_kinematics(normal, ticks, false));
+        kin_ns.push_back(run_kinematics(normal, ticks, Kin::tracker));
+        fk_ns.push_back(run_kinematics(normal, ticks, Kin::fk_only));
+        map_ns.push_back(run_kinematics(normal, ticks, Kin::force_map_only));
+        oneshot_ns.push_back(run_kinematics(normal, ticks, Kin::oneshot));
         TickResult b = run_driver(fast.frames, ticks);
         fast_ns.push_back(b.ns_per_tick);
         fast_iters.insert(fast_iters.end(), b.iterations.begin(), b.iterations.end());
@@ -304,6 +320,8 @@ int main(int argc, char** argv) {
     std::printf("falcon_fk_iterations_p99: %d\n", percentile(iters, 0.99));
     std::printf("falcon_fk_iterations_max: %d\n", percentile(iters, 1.0));
     std::printf("falcon_kinematics_cpu_ns: %.0f\n", median(kin_ns));
+    std::printf("falcon_fk_cpu_ns: %.0f\n", median(fk_ns));
+    std::printf("falcon_force_map_cpu_ns: %.0f\n", median(map_ns));
     std::printf("falcon_kinematics_oneshot_cpu_ns: %.0f\n", median(oneshot_ns));
     std::printf("falcon_fk_err_vs_truth_m: %.2g\n", encoder_error(normal, nullptr));
     if (peer.available()) {
