@@ -29,7 +29,7 @@ struct Geometry {
 struct LegAngles {
     double theta1 = 0, theta2 = 0, theta3 = 0;
     // cos/sin of the three, as the IK finds them (the Jacobian reuses them: no more trig), and
-    // t = tan(θ1/2), the root of the IK's quadratic (the FK compares arm angles through it).
+    // t = tan(θ1/2), the root of the IK's quadratic.
     double c1 = 1, s1 = 0, c2 = 1, s2 = 0, c3 = 1, s3 = 0, t1 = 0;
     double uc = 0, reach = 0;  // u + c and d + e + b·sinθ3: what leg_t leaves for finish_legs
 };
@@ -59,9 +59,8 @@ bool arm_angles(const Geometry& g, const Vec3& p, Vec3& theta1) noexcept;
 // The same without inverse trigonometry: fills t1 and the cosines and sines only (θ1..θ3 are
 // left NaN); what the FK solver, the Jacobian and the emulator's mechanism need.
 bool leg_trig(const Geometry& g, const LegFrames& fr, const Vec3& p, Legs& legs) noexcept;
-// leg_trig in two halves, for the FK: leg_t finds t1, c3, s3 and checks the reach (one division
-// and two square roots per leg: enough to judge a Newton trial); finish_legs adds c1, s1, c2, s2
-// (the Jacobian's part) once a point is kept.
+// leg_trig in two halves: leg_t finds t1, c3, s3 and checks the reach (one division and two
+// square roots per leg; the FK's check of a cold start); finish_legs adds c1, s1, c2, s2.
 bool leg_t(const Geometry& g, const LegFrames& fr, const Vec3& p, Legs& legs) noexcept;
 void finish_legs(const Geometry& g, Legs& legs) noexcept;
 
@@ -74,7 +73,7 @@ bool jacobian(const Geometry& g, const Vec3& p, Mat3& J) noexcept;
 
 struct FkConfig {
     int max_iterations = 20;
-    double tolerance_rad = 1e-7;  // ‖θ1(p) − θ1_measured‖ at which p counts as found
+    double tolerance_rad = 1e-7;  // ‖θ1(p) − θ1_measured‖ (to first order) at which p counts as found
     int max_halvings = 12;        // step halvings per iteration before giving up
     double max_step_m = 0.02;     // trust region: Newton steps far from the solution overshoot
 };
@@ -85,7 +84,7 @@ struct FkResult {
     double residual_rad = 0;  // final ‖Δθ1‖
 };
 
-// Forward kinematics by damped Newton from `guess`: a one-shot FkTracker (fk_tracker.hpp) reset
+// Forward kinematics by damped Newton on the legs' tori from `guess`: a one-shot FkTracker (fk_tracker.hpp) reset
 // to `guess`. `p` is written only when converged; otherwise the caller learns it (libnifalcon
 // silently keeps the old position). `J_out`, if given, receives the Jacobian at the solution.
 FkResult forward_kinematics(const Geometry& g, const Vec3& theta1, const Vec3& guess, Vec3& p,
