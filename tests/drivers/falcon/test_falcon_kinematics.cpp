@@ -256,6 +256,33 @@ static void bad_force_input(void**) {
     assert_true(validate(ForceMapConfig{}).empty());
 }
 
+static void commands_round_ties_to_even_and_refuse_non_finite(void**) {
+    // The map's rounding is exact arithmetic, not a libm call: it must agree with std::nearbyint.
+    ForceMapConfig cfg;
+    cfg.command_scale = 1.0;
+    const Mat3 minus_identity = -Mat3::Identity();  // raw command = F
+    MotorCommands m;
+    assert_true(force_to_commands_from_inverse(minus_identity, Vec3(2.5, -3.5, 0.5), cfg, m));
+    assert_int_equal(m.motor[0], 2);
+    assert_int_equal(m.motor[1], -4);
+    assert_int_equal(m.motor[2], 0);
+    for (int i = -40950; i <= 40950; i += 7) {
+        const double v = i * 0.1 + 0.049999;
+        assert_true(force_to_commands_from_inverse(minus_identity, Vec3(v, -v, 0.5 * v), cfg, m));
+        assert_int_equal(m.motor[0], static_cast<int>(std::nearbyint(v)));
+        assert_int_equal(m.motor[1], static_cast<int>(std::nearbyint(-v)));
+        assert_int_equal(m.motor[2], static_cast<int>(std::nearbyint(0.5 * v)));
+    }
+    // A NaN or infinity anywhere, even times a zero force component: refused, zero commands.
+    Mat3 bad = minus_identity;
+    bad(2, 1) = NAN;
+    assert_false(force_to_commands_from_inverse(bad, Vec3(1, 1, 0), cfg, m));
+    for (auto v : m.motor) assert_int_equal(v, 0);
+    bad(2, 1) = INFINITY;
+    assert_false(force_to_commands_from_inverse(bad, Vec3(1, 1, 0), cfg, m));
+    assert_false(force_to_commands_from_inverse(minus_identity, Vec3(0, INFINITY, 0), cfg, m));
+}
+
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(ik_matches_fact_sheet_counts),
@@ -271,6 +298,7 @@ int main() {
         cmocka_unit_test(force_commands_match_fact_sheet),
         cmocka_unit_test(saturation_keeps_direction),
         cmocka_unit_test(bad_force_input),
+        cmocka_unit_test(commands_round_ties_to_even_and_refuse_non_finite),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
