@@ -55,7 +55,7 @@ struct FalconSample {
     bool fresh = false;          // a reply arrived this tick
     Fault fault = Fault::not_started;
     std::array<std::int16_t, 3> encoders{};
-    int fk_iterations = 0;       // Newton iterations on the latest reply (diagnostic)
+    int fk_iterations = 0;       // FK steps on the latest reply (the free J⁻¹Δθ step counts; diagnostic)
 };
 
 struct FalconCounters {
