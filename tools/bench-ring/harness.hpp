@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "ipc/spsc_ring.hpp"
+#include "tools/bench-ring/realtime.hpp"
 
 namespace bench_ring {
 
@@ -58,19 +59,6 @@ void warm(Q& q, std::size_t capacity) {
     }
 }
 
-inline bool pin_to(int cpu) {
-    cpu_set_t set;
-    CPU_ZERO(&set);
-    CPU_SET(cpu, &set);
-    return pthread_setaffinity_np(pthread_self(), sizeof set, &set) == 0;
-}
-
-inline std::atomic<int> g_pin_failures{0};
-
-inline void pin_or_count(int cpu) {
-    if (!pin_to(cpu)) g_pin_failures.fetch_add(1, std::memory_order_relaxed);
-}
-
 using Clock = std::chrono::steady_clock;
 
 // One item-by-item throughput run: items per second, and how often each side found its queue
@@ -90,23 +78,19 @@ Throughput throughput(Q* q, std::size_t capacity, std::uint64_t items, int cpu_p
     // Own cache line for the start flag; the producer gets q and items by value, so its loop
     // never reads the consumer's stack (a harness-made false sharing that would skew one queue).
     // Its failure count is a register in its loop, stored once after it (to its own line).
-    alignas(64) std::atomic<int> ready{0};
+    Start start;
     alignas(64) std::uint64_t push_fails = 0;
-    std::thread producer([q, items, cpu_producer, &ready, &push_fails] {
-        pin_or_count(cpu_producer);
-        ready.fetch_add(1);
-        while (ready.load() != 2) {
-        }
+    std::thread producer([q, items, cpu_producer, &start, &push_fails] {
+        RealtimeScope rt(cpu_producer);
+        start.spawned_thread(rt);
         std::uint64_t fails = 0;
         for (Item i = 0; i < items; ++i) {
             while (!push(*q, i)) ++fails;
         }
         push_fails = fails;
     });
-    pin_or_count(cpu_consumer);
-    ready.fetch_add(1);
-    while (ready.load() != 2) {
-    }
+    RealtimeScope rt(cpu_consumer);
+    start.main_thread(rt);
     const auto t0 = Clock::now();
     Item v = 0, expect = 0;
     std::uint64_t pop_fails = 0;
@@ -133,12 +117,10 @@ Throughput throughput(Q* q, std::size_t capacity, std::uint64_t items, int cpu_p
 template <class Q>
 double throughput_batch(Q* q, std::size_t capacity, std::uint64_t items, int cpu_producer, int cpu_consumer) {
     warm(*q, capacity);
-    alignas(64) std::atomic<int> ready{0};
-    std::thread producer([q, items, cpu_producer, &ready] {
-        pin_or_count(cpu_producer);
-        ready.fetch_add(1);
-        while (ready.load() != 2) {
-        }
+    Start start;
+    std::thread producer([q, items, cpu_producer, &start] {
+        RealtimeScope rt(cpu_producer);
+        start.spawned_thread(rt);
         Item buf[kBatch];
         for (Item i = 0; i < items;) {
             const std::size_t n = static_cast<std::size_t>(std::min<std::uint64_t>(kBatch, items - i));
@@ -148,10 +130,8 @@ double throughput_batch(Q* q, std::size_t capacity, std::uint64_t items, int cpu
             i += n;
         }
     });
-    pin_or_count(cpu_consumer);
-    ready.fetch_add(1);
-    while (ready.load() != 2) {
-    }
+    RealtimeScope rt(cpu_consumer);
+    start.main_thread(rt);
     const auto t0 = Clock::now();
     Item buf[kBatch], expect = 0;
     while (expect < items) {
@@ -177,9 +157,10 @@ inline std::uint64_t mono_ns() {
 // push to the pop that returns it, each item carrying its push time. Returns the sorted samples.
 template <class Q>
 std::vector<double> handoff_1khz(Q* q, int items, int cpu_producer, int cpu_consumer) {
-    std::atomic<bool> done{false};
-    std::thread producer([q, items, cpu_producer, &done] {
-        pin_or_count(cpu_producer);
+    Start start;
+    std::thread producer([q, items, cpu_producer, &start] {
+        RealtimeScope rt(cpu_producer);
+        start.spawned_thread(rt);
         timespec next{};
         clock_gettime(CLOCK_MONOTONIC, &next);
         for (int i = 0; i < items; ++i) {
@@ -192,11 +173,11 @@ std::vector<double> handoff_1khz(Q* q, int items, int cpu_producer, int cpu_cons
             while (!push(*q, mono_ns())) {
             }
         }
-        done.store(true);
     });
-    pin_or_count(cpu_consumer);
     std::vector<double> lat;
     lat.reserve(static_cast<std::size_t>(items));
+    RealtimeScope rt(cpu_consumer);
+    start.main_thread(rt);
     Item v = 0;
     while (static_cast<int>(lat.size()) < items) {
         if (pop(*q, v)) lat.push_back(static_cast<double>(mono_ns() - v));
@@ -209,8 +190,10 @@ std::vector<double> handoff_1khz(Q* q, int items, int cpu_producer, int cpu_cons
 // Nanoseconds per round trip over two queues.
 template <class Q>
 double round_trip(Q* ping, Q* pong, std::uint64_t trips, int cpu_a, int cpu_b) {
-    std::thread echo([ping, pong, trips, cpu_b] {
-        pin_or_count(cpu_b);
+    Start start;
+    std::thread echo([ping, pong, trips, cpu_b, &start] {
+        RealtimeScope rt(cpu_b);
+        start.spawned_thread(rt);
         Item v = 0;
         for (std::uint64_t i = 0; i < trips; ++i) {
             while (!pop(*ping, v)) {
@@ -219,7 +202,8 @@ double round_trip(Q* ping, Q* pong, std::uint64_t trips, int cpu_a, int cpu_b) {
             }
         }
     });
-    pin_or_count(cpu_a);
+    RealtimeScope rt(cpu_a);
+    start.main_thread(rt);
     // Warm-up: both threads scheduled and pinned before the clock starts.
     Item v = 0;
     while (!push(*ping, 0)) {

@@ -47,7 +47,6 @@ double median(std::vector<double> v) {
 struct Options {
     int cpu_a = 0, cpu_b = 1;
     std::uint64_t runs = 15, items = 0, trips = 20'000, capacity = 0;  // 0: the default passes
-    bool verbose = false;
 };
 
 // The reference pass is the rigtorp benchmark's setting: as many items as the ring holds, so the
@@ -128,7 +127,7 @@ std::vector<double> ratios(const std::vector<double>& a, const std::vector<doubl
 
 void usage() {
     std::fprintf(stderr,
-                 "usage: bench-ring [--cpus A,B] [--runs R] [--items N] [--trips N] [--capacity C]\n"
+                 "usage: bench-ring [--cpus A,B] [--runs R] [--no-fifo] [--items N] [--trips N] [--capacity C]\n"
                  "  default: a reference pass (capacity 4194304, 4194304 items: the producer never\n"
                  "  waits, as in the rigtorp benchmark; its figures are the ring_*_ratio_vs_boost keys)\n"
                  "  and a small-ring pass (capacity 1024, 1000000 items; keys prefixed small_ring_)\n"
@@ -136,7 +135,8 @@ void usage() {
                  "  --runs R       runs per queue and measurement, median reported (default 15)\n"
                  "  --items N      items per throughput run (with --capacity; default min(C, 1000000))\n"
                  "  --trips N      round trips per latency run (default 20000)\n"
-                 "  --verbose      also print every run's figures\n"
+                 "  --no-fifo      pinned threads only, not SCHED_FIFO (default: FIFO priority 1 when\n"
+                 "                 permitted, so a thread is not descheduled in favour of other processes)\n"
                  "  --capacity C   one pass at 1024, 65536, 1048576 or 4194304 items, same for both queues\n");
 }
 
@@ -184,8 +184,9 @@ void report(const char* prefix, const Options& o, const Samples& s) {
     // Median of the per-run ratios (each run's pair measured back to back): less sensitive to
     // slow phases of a shared machine than the ratio of the medians, printed for comparison.
     std::printf("%spaired_throughput_ratio_median: %.3f\n", prefix, median(ratios(s.ours_tp, s.boost_tp)));
+    std::printf("%spaired_batch_throughput_ratio_median: %.3f\n", prefix, median(ratios(s.ours_btp, s.boost_btp)));
     std::printf("%spaired_rtt_ratio_median: %.3f\n", prefix, median(ratios(s.ours_rtt, s.boost_rtt)));
-    if (o.verbose) {
+    {
         const auto list = [prefix](const char* key, const std::vector<double>& v) {
             std::printf("%s%s:", prefix, key);
             for (double x : v) std::printf(" %.3g", x);
@@ -195,6 +196,8 @@ void report(const char* prefix, const Options& o, const Samples& s) {
         list("runs_boost_throughput", s.boost_tp);
         list("runs_ring_pop_fails_per_item", s.ours_pop_fails);
         list("runs_boost_pop_fails_per_item", s.boost_pop_fails);
+        list("runs_ring_batch_throughput", s.ours_btp);
+        list("runs_boost_batch_throughput", s.boost_btp);
         list("runs_ring_rtt_ns", s.ours_rtt);
         list("runs_boost_rtt_ns", s.boost_rtt);
     }
@@ -224,7 +227,9 @@ int main(int argc, char** argv) {
         } else if (arg == "--trips" && ok) {
             ok = parse_u64(val, o.trips) && o.trips >= 2;
         } else if (arg == "--verbose") {
-            o.verbose = true;
+            continue;  // every run is always printed; kept so older command lines still work
+        } else if (arg == "--no-fifo") {
+            g_use_fifo = false;
             continue;
         } else if (arg == "--capacity" && ok) {
             ok = parse_u64(val, o.capacity) && (o.capacity == 1024 || o.capacity == 65536 ||
@@ -261,6 +266,14 @@ int main(int argc, char** argv) {
         report("", ref, s_ref);  // last: the two ratio keys the issue asks for
     }
     std::printf("pinned: %s\n", g_pin_failures.load() == 0 ? "yes" : "no (pthread_setaffinity_np failed)");
+    if (!g_use_fifo) {
+        std::printf("sched: other (--no-fifo)\n");
+    } else if (g_fifo_refusals.load() == 0 && g_pin_failures.load() == 0) {
+        std::printf("sched: fifo 1\n");
+    } else {
+        std::printf("sched: other (SCHED_FIFO refused %d times: %s)\n", g_fifo_refusals.load(),
+                    std::strerror(g_fifo_errno.load()));
+    }
     std::printf("load_average_before_after: %.2f %.2f\n", load_before, load_average());
     return 0;
 }
