@@ -156,8 +156,52 @@ static void carries_odd_sized_items_intact(void**) {
     }
 }
 
-// The layout promise of the header, checked by the compiler: each index and each cached copy on
-// its own line, then the slots and a trailing pad.
+// The consumer frees slots a run of free_batch() at a time (a line of items, at most N/8), and at
+// once when it takes the last item its view of head_ holds; batch pops free everything taken.
+static void frees_slots_a_run_at_a_time(void**) {
+    static_assert(SpscRing<std::uint64_t, 64>::free_batch() == 8);     // a line of 8-byte items
+    static_assert(SpscRing<std::uint32_t, 1024>::free_batch() == 16);  // a line of 4-byte items
+    static_assert(SpscRing<std::uint64_t, 8>::free_batch() == 1);      // N/8 caps small rings
+    static_assert(SpscRing<Odd, 1024>::free_batch() == 1);             // items over half a line
+    auto ring = std::make_unique<SpscRing<std::uint64_t, 64>>();
+    std::uint64_t in = 0, out = 0, v = 0;
+    for (int i = 0; i < 64; ++i) assert_true(ring->try_push(in++));
+    for (int i = 0; i < 3; ++i) {
+        assert_true(ring->try_pop(v));
+        assert_int_equal(v, out++);
+    }
+    assert_int_equal(ring->size(), 61);   // size counts what is not taken yet
+    assert_false(ring->try_push(in));     // the 3 taken slots are not freed yet
+    for (int i = 0; i < 5; ++i) assert_true(ring->try_pop(v));
+    out += 5;
+    for (int i = 0; i < 8; ++i) assert_true(ring->try_push(in++));  // a run of 8 freed
+    assert_false(ring->try_push(in));
+    // A batch pop frees everything taken so far, the single pops before it included.
+    for (int i = 0; i < 3; ++i) assert_true(ring->try_pop(v));
+    out += 3;
+    std::uint64_t batch[2];
+    assert_int_equal(ring->try_pop_n(batch, 1), 1);
+    assert_int_equal(batch[0], out++);
+    for (int i = 0; i < 4; ++i) assert_true(ring->try_push(in++));
+    assert_false(ring->try_push(in));
+    // Draining until empty frees every slot: the whole ring is usable again.
+    while (ring->try_pop(v)) assert_int_equal(v, out++);
+    assert_int_equal(out, in);
+    assert_true(ring->empty());
+    for (int i = 0; i < 64; ++i) assert_true(ring->try_push(in++));
+    assert_false(ring->try_push(in));
+    // The last item of the consumer's view frees at once, mid-run: 3 taken of 3 seen.
+    while (ring->try_pop(v)) assert_int_equal(v, out++);
+    for (int i = 0; i < 3; ++i) assert_true(ring->try_push(in++));
+    for (int i = 0; i < 3; ++i) assert_true(ring->try_pop(v));
+    out += 3;
+    for (int i = 0; i < 64; ++i) assert_true(ring->try_push(in++));
+    assert_false(ring->try_push(in));
+    assert_int_equal(v, out - 1);
+}
+
+// The layout promise of the header, checked by the compiler: the two shared indices and the two
+// threads' own lines, then the slots and a trailing pad.
 static_assert(alignof(SpscRing<char, 2>) >= teleop::ipc::kCacheLine);
 static_assert(sizeof(SpscRing<char, 2>) >= 6 * teleop::ipc::kCacheLine);
 
@@ -169,6 +213,7 @@ int main() {
         cmocka_unit_test(front_and_pop),
         cmocka_unit_test(batch_calls),
         cmocka_unit_test(carries_odd_sized_items_intact),
+        cmocka_unit_test(frees_slots_a_run_at_a_time),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

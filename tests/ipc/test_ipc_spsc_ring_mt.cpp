@@ -80,8 +80,10 @@ static void stress(std::uint64_t items) {
 }
 
 // The batch calls on both sides: the producer pushes runs of 1..13 items (try_push_n stores what
-// fits), the consumer alternates try_pop_n (up to 7), consume_all and single pops, so every mix of
-// batch and single calls meets at every offset of the wrap.
+// fits), the consumer rotates try_pop_n (up to 7), consume_all, front/pop and try_pop, so every mix
+// of batch and single calls meets at every offset of the wrap, and single pops that leave taken
+// slots unfreed (free_batch() is 4 for these 16-byte items in 64 slots) meet batch pops that free
+// them.
 template <std::size_t N>
 static void stress_batches(std::uint64_t items) {
     auto ring = std::make_unique<SpscRing<Item, N>>();
@@ -112,7 +114,7 @@ static void stress_batches(std::uint64_t items) {
     Backoff wait;
     while (expected < items) {
         std::size_t got = 0;
-        switch (round++ % 3) {
+        switch (round++ % 4) {
             case 0: {
                 Item out[7];
                 got = ring->try_pop_n(out, 7);
@@ -120,6 +122,13 @@ static void stress_batches(std::uint64_t items) {
                 break;
             }
             case 1: got = ring->consume_all(take); break;
+            case 2:
+                if (const Item* f = ring->front()) {
+                    take(*f);
+                    ring->pop();
+                    got = 1;
+                }
+                break;
             default: {
                 Item it{};
                 if (ring->try_pop(it)) {
@@ -137,6 +146,82 @@ static void stress_batches(std::uint64_t items) {
     assert_true(ring->empty());
 }
 
+// The publishing rule, by handshake: once try_push has returned, a consumer that looks finds the
+// item with one try_pop (nothing held back waiting for more items to fill a line). The producer
+// says "pushed k" on a flag of its own after the push; the consumer, having seen the flag, must get
+// item k from its first try_pop, then acknowledges; only then does the producer push k + 1. A ring
+// that deferred publishing would fail the first try_pop (or hang the producer: the flag's
+// acknowledgement never comes, and the suite's time limit reports it).
+static void lone_item_visible_when_push_returns(void**) {
+    constexpr std::uint64_t kRounds = kItems / 100;
+    auto ring = std::make_unique<SpscRing<std::uint64_t, 64>>();
+    alignas(64) std::atomic<std::uint64_t> pushed{0};
+    alignas(64) std::atomic<std::uint64_t> acked{0};
+    std::thread producer([&] {
+        for (std::uint64_t k = 1; k <= kRounds; ++k) {
+            while (!ring->try_push(k)) std::this_thread::yield();  // never full: one item at a time
+            pushed.store(k, std::memory_order_release);
+            while (acked.load(std::memory_order_acquire) != k) std::this_thread::yield();
+        }
+    });
+    std::uint64_t missed = 0, wrong = 0;
+    for (std::uint64_t k = 1; k <= kRounds; ++k) {
+        while (pushed.load(std::memory_order_acquire) != k) std::this_thread::yield();
+        std::uint64_t v = 0;
+        if (!ring->try_pop(v)) {
+            ++missed;
+            while (!ring->try_pop(v)) std::this_thread::yield();
+        }
+        if (v != k) ++wrong;
+        acked.store(k, std::memory_order_release);
+    }
+    producer.join();
+    assert_int_equal(missed, 0);
+    assert_int_equal(wrong, 0);
+    assert_true(ring->empty());
+}
+
+// The freeing rule, by handshake: a consumer that drains the ring (try_pop until it says empty)
+// has freed every slot, so the producer, told so, pushes exactly N; a consumer that takes a run of
+// free_batch() items has freed that run, so the producer pushes exactly free_batch() more.
+static void freed_slots_reach_the_producer(void**) {
+    constexpr std::size_t kN = 64;
+    using Ring = SpscRing<std::uint64_t, kN>;
+    constexpr std::uint64_t kRounds = kItems / 2000;
+    auto ring = std::make_unique<Ring>();
+    alignas(64) std::atomic<std::uint64_t> filled{0};
+    alignas(64) std::atomic<std::uint64_t> drained{0};
+    std::uint64_t short_fills = 0;
+    std::thread producer([&] {
+        std::uint64_t next = 0;
+        for (std::uint64_t r = 1; r <= kRounds; ++r) {
+            std::size_t n = 0;
+            while (ring->try_push(next)) ++next, ++n;
+            // Round 1 starts empty, odd rounds follow a drain, even ones a run of free_batch().
+            if (n != (r % 2 == 1 ? kN : Ring::free_batch())) ++short_fills;
+            filled.store(r, std::memory_order_release);
+            while (drained.load(std::memory_order_acquire) != r) std::this_thread::yield();
+        }
+    });
+    std::uint64_t expect = 0, bad = 0;
+    for (std::uint64_t r = 1; r <= kRounds; ++r) {
+        while (filled.load(std::memory_order_acquire) != r) std::this_thread::yield();
+        std::uint64_t v = 0;
+        if (r % 2 == 1) {
+            for (std::size_t i = 0; i < Ring::free_batch(); ++i) {  // the ring is full: a run
+                if (!ring->try_pop(v) || v != expect) ++bad;
+                ++expect;
+            }
+        } else {
+            while (ring->try_pop(v)) bad += v != expect++;
+        }
+        drained.store(r, std::memory_order_release);
+    }
+    producer.join();
+    assert_int_equal(short_fills, 0);
+    assert_int_equal(bad, 0);
+}
+
 static void small_ring_order_and_no_loss(void**) { stress<64>(kItems); }
 static void batches_order_and_no_loss(void**) { stress_batches<64>(kItems / 5); }
 static void batches_on_a_tiny_ring(void**) { stress_batches<4>(kItems / 50); }
@@ -149,6 +234,8 @@ int main() {
         cmocka_unit_test(tiny_ring_edge_of_full),
         cmocka_unit_test(batches_order_and_no_loss),
         cmocka_unit_test(batches_on_a_tiny_ring),
+        cmocka_unit_test(lone_item_visible_when_push_returns),
+        cmocka_unit_test(freed_slots_reach_the_producer),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
