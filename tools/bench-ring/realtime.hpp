@@ -3,8 +3,10 @@
 // machine an ordinary thread is time-sliced with other people's compilers; one side of a ring then
 // spins through a whole time slice while the other is off its CPU, and the run measures the
 // scheduler, not the queue. FIFO priority 1 is above every SCHED_OTHER task, so both threads keep
-// their CPUs; the kernel's RT throttling (sched_rt_runtime_us) still leaves others 5 %, and no
-// measurement spins anywhere near the 0.95 s it allows in one period.
+// their CPUs. The kernel's RT throttling (sched_rt_runtime_us = 0.95 s per 1 s period) would stop
+// both for the rest of a period once they had spun that long, which back-to-back measurements can
+// add up to: so each FIFO stretch is followed by a sleep of 1/8 of its length as an ordinary
+// thread (RT share <= 8/9 in any period), outside every timed region.
 //
 // The scope restores the thread's previous policy and affinity when it ends, so the main thread,
 // which is the consumer in every measurement, creates the next producer as an ordinary, unpinned
@@ -16,6 +18,8 @@
 #include <sched.h>
 
 #include <atomic>
+#include <chrono>
+#include <thread>
 
 namespace bench_ring {
 
@@ -51,12 +55,14 @@ public:
             g_fifo_errno.store(rc, std::memory_order_relaxed);
         } else {
             fifo_ = true;
+            fifo_since_ = std::chrono::steady_clock::now();
         }
     }
     ~RealtimeScope() {
         pthread_t self = pthread_self();
         if (fifo_) pthread_setschedparam(self, saved_policy_, &saved_param_);
         if (saved_affinity_ok_) pthread_setaffinity_np(self, sizeof saved_affinity_, &saved_affinity_);
+        if (fifo_) std::this_thread::sleep_for((std::chrono::steady_clock::now() - fifo_since_) / 8);
     }
     RealtimeScope(const RealtimeScope&) = delete;
     RealtimeScope& operator=(const RealtimeScope&) = delete;
@@ -68,6 +74,7 @@ private:
     sched_param saved_param_{};
     bool pinned_ = false;
     bool fifo_ = false;
+    std::chrono::steady_clock::time_point fifo_since_{};
 };
 
 // The start of one two-thread measurement. The spawned thread pins itself, goes FIFO and arrives;
