@@ -9,17 +9,17 @@
 //   tail_                  slots below it are free; stored by the consumer once per run of
 //                          free_batch() items (see pop()), read by the producer only when its
 //                          cached view says full
-//   taken_own_, head_cache_, taken_
-//                          the consumer's own line: next index to take, its copy of head_, and
-//                          the same index again as an atomic, for size() from any thread
+//   taken_, head_cache_    the consumer's own line: next index to take (atomic only because
+//                          size() may read it from any thread) and its copy of head_
 //   slots_[N]              inline storage, constructed once; nothing is allocated after that.
 // The indices are free-running 64-bit counters (2^64 items at 10^9/s is 584 years); the slot of
 // index i is i & (N-1), so N must be a power of two, and all N slots are usable.
 // tail_ <= taken_ <= head_ <= head_own_ at all times, and taken_ - tail_ < free_batch().
 //
 // Memory ordering, and why each choice is enough:
-//   * A thread's own index (head_own_, taken_own_) is a plain member of its own line: only that
-//     thread reads or writes it. taken_ mirrors taken_own_ for size() alone.
+//   * A thread's own index (head_own_, taken_) lives on its own line and only that thread stores
+//     it, so it reads its own latest value with a plain or relaxed load (taken_ is atomic because
+//     size() reads it too; the release store is for size()).
 //   * The producer publishes an item by storing head_ with RELEASE after writing the slot, on every
 //     push: a consumer waiting for a lone item sees it as soon as the push returns. The consumer
 //     loads head_ with ACQUIRE, so the slot write happens-before its read of the slot.
@@ -106,7 +106,7 @@ public:
     // items and frees them, with every slot taken before, in one release store of tail_.
     // Returns how many (0 when empty).
     std::size_t try_pop_n(T* out, std::size_t max) noexcept {
-        const std::uint64_t taken = taken_own_;
+        const std::uint64_t taken = taken_.load(std::memory_order_relaxed);
         if (head_cache_ - taken < max) head_cache_ = head_.load(std::memory_order_acquire);
         const std::uint64_t avail = head_cache_ - taken;
         const std::size_t k = max < avail ? max : static_cast<std::size_t>(avail);
@@ -119,7 +119,7 @@ public:
     // then frees them all with one release store; returns how many. f must not touch the ring.
     template <class F>
     std::size_t consume_all(F&& f) noexcept(noexcept(f(std::declval<const T&>()))) {
-        const std::uint64_t taken = taken_own_;
+        const std::uint64_t taken = taken_.load(std::memory_order_relaxed);
         head_cache_ = head_.load(std::memory_order_acquire);
         const std::uint64_t head = head_cache_;
         for (std::uint64_t i = taken; i != head; ++i) f(static_cast<const T&>(slots_[i & kMask]));
@@ -138,7 +138,7 @@ public:
 
     // Consumer side: the oldest item, or nullptr when empty. Valid until pop().
     const T* front() noexcept {
-        const std::uint64_t taken = taken_own_;
+        const std::uint64_t taken = taken_.load(std::memory_order_relaxed);
         if (taken == head_cache_) {
             head_cache_ = head_.load(std::memory_order_acquire);
             if (taken == head_cache_) return nullptr;
@@ -152,8 +152,7 @@ public:
     // find the ring empty: so a consumer that drains the ring has freed every slot by the time
     // try_pop says empty, and one mid-drain holds back fewer than free_batch() slots.
     void pop() noexcept {
-        const std::uint64_t taken = taken_own_ + 1;
-        taken_own_ = taken;
+        const std::uint64_t taken = taken_.load(std::memory_order_relaxed) + 1;
         taken_.store(taken, std::memory_order_release);
         if ((taken & (kFreeBatch - 1)) == 0 || taken == head_cache_) tail_.store(taken, std::memory_order_release);
     }
@@ -182,7 +181,6 @@ private:
     static constexpr std::size_t kFreeBatch = kPerLine < kFreeCap ? kPerLine : kFreeCap;
 
     void take_and_free(std::uint64_t taken) noexcept {
-        taken_own_ = taken;
         taken_.store(taken, std::memory_order_release);
         tail_.store(taken, std::memory_order_release);
     }
@@ -212,12 +210,10 @@ private:
     // Shared: the consumer stores tail_ (slots below it are free), the producer reads it when
     // its cached view says full.
     alignas(kCacheLine) std::atomic<std::uint64_t> tail_{0};
-    // The consumer's own line: its index (next item to take), its view of head_, and a copy of
-    // its index that only size() reads (stored with every pop; measured to cost nothing, see
-    // docs/ipc.md).
-    alignas(kCacheLine) std::uint64_t taken_own_ = 0;
+    // The consumer's own line: its index (next item to take; atomic because size() reads it from
+    // any thread, relaxed loads by the consumer itself) and its view of head_.
+    alignas(kCacheLine) std::atomic<std::uint64_t> taken_{0};
     std::uint64_t head_cache_ = 0;
-    std::atomic<std::uint64_t> taken_{0};
     alignas(kCacheLine) T slots_[N]{};
     // Keeps whatever follows this object off the last slot's cache line.
     alignas(kCacheLine) char tail_pad_[kCacheLine]{};

@@ -147,33 +147,45 @@ static void stress_batches(std::uint64_t items) {
 }
 
 // The publishing rule, by handshake: once try_push has returned, a consumer that looks finds the
-// item with one try_pop (nothing held back waiting for more items to fill a line). The producer
-// says "pushed k" on a flag of its own after the push; the consumer, having seen the flag, must get
-// item k from its first try_pop, then acknowledges; only then does the producer push k + 1. A ring
-// that deferred publishing would fail the first try_pop (or hang the producer: the flag's
-// acknowledgement never comes, and the suite's time limit reports it).
-static void lone_item_visible_when_push_returns(void**) {
+// item (nothing is held back until more items fill a line). The producer pushes a burst of 1..9
+// items and then says "pushed up to k" on a flag of its own; the consumer, having seen the flag,
+// must get every item of the burst from as many try_pops, with no empty answer in between, then
+// acknowledges; only then does the producer push the next burst. A producer that published only
+// while the consumer looked idle fails this (checked against such a variant): the consumer takes
+// the first item while the producer stores the second, which then waits for a later push.
+static void pushed_items_visible_when_push_returns(void**) {
     constexpr std::uint64_t kRounds = kItems / 100;
     auto ring = std::make_unique<SpscRing<std::uint64_t, 64>>();
     alignas(64) std::atomic<std::uint64_t> pushed{0};
     alignas(64) std::atomic<std::uint64_t> acked{0};
+    std::atomic<bool> stop{false};
     std::thread producer([&] {
-        for (std::uint64_t k = 1; k <= kRounds; ++k) {
-            while (!ring->try_push(k)) std::this_thread::yield();  // never full: one item at a time
-            pushed.store(k, std::memory_order_release);
-            while (acked.load(std::memory_order_acquire) != k) std::this_thread::yield();
+        std::uint64_t next = 1;
+        for (std::uint64_t r = 0; r < kRounds; ++r) {
+            const std::uint64_t burst = 1 + r % 9;  // the ring is empty here: a burst always fits
+            for (std::uint64_t i = 0; i < burst; ++i) {
+                while (!ring->try_push(next)) std::this_thread::yield();
+                ++next;
+            }
+            pushed.store(next - 1, std::memory_order_release);
+            while (acked.load(std::memory_order_acquire) != next - 1) std::this_thread::yield();
+            if (stop.load(std::memory_order_acquire)) return;
         }
     });
-    std::uint64_t missed = 0, wrong = 0;
-    for (std::uint64_t k = 1; k <= kRounds; ++k) {
-        while (pushed.load(std::memory_order_acquire) != k) std::this_thread::yield();
-        std::uint64_t v = 0;
-        if (!ring->try_pop(v)) {
-            ++missed;
-            while (!ring->try_pop(v)) std::this_thread::yield();
+    std::uint64_t missed = 0, wrong = 0, expect = 1;
+    for (std::uint64_t r = 0; r < kRounds && missed == 0; ++r) {
+        const std::uint64_t last = expect + r % 9;
+        while (pushed.load(std::memory_order_acquire) != last) std::this_thread::yield();
+        for (; expect <= last; ++expect) {
+            std::uint64_t v = 0;
+            if (!ring->try_pop(v)) {  // the item was pushed (the flag says so) but is not visible
+                ++missed;
+                stop.store(true, std::memory_order_release);
+                break;
+            }
+            if (v != expect) ++wrong;
         }
-        if (v != k) ++wrong;
-        acked.store(k, std::memory_order_release);
+        acked.store(last, std::memory_order_release);
     }
     producer.join();
     assert_int_equal(missed, 0);
@@ -234,7 +246,7 @@ int main() {
         cmocka_unit_test(tiny_ring_edge_of_full),
         cmocka_unit_test(batches_order_and_no_loss),
         cmocka_unit_test(batches_on_a_tiny_ring),
-        cmocka_unit_test(lone_item_visible_when_push_returns),
+        cmocka_unit_test(pushed_items_visible_when_push_returns),
         cmocka_unit_test(freed_slots_reach_the_producer),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
