@@ -80,8 +80,10 @@ static void stress(std::uint64_t items) {
 }
 
 // The batch calls on both sides: the producer pushes runs of 1..13 items (try_push_n stores what
-// fits), the consumer alternates try_pop_n (up to 7), consume_all and single pops, so every mix of
-// batch and single calls meets at every offset of the wrap.
+// fits), the consumer rotates try_pop_n (up to 7), consume_all, front/pop and try_pop, so every mix
+// of batch and single calls meets at every offset of the wrap, and single pops that leave taken
+// slots unfreed (free_batch() is 4 for these 16-byte items in 64 slots) meet batch pops that free
+// them.
 template <std::size_t N>
 static void stress_batches(std::uint64_t items) {
     auto ring = std::make_unique<SpscRing<Item, N>>();
@@ -112,7 +114,7 @@ static void stress_batches(std::uint64_t items) {
     Backoff wait;
     while (expected < items) {
         std::size_t got = 0;
-        switch (round++ % 3) {
+        switch (round++ % 4) {
             case 0: {
                 Item out[7];
                 got = ring->try_pop_n(out, 7);
@@ -120,6 +122,13 @@ static void stress_batches(std::uint64_t items) {
                 break;
             }
             case 1: got = ring->consume_all(take); break;
+            case 2:
+                if (const Item* f = ring->front()) {
+                    take(*f);
+                    ring->pop();
+                    got = 1;
+                }
+                break;
             default: {
                 Item it{};
                 if (ring->try_pop(it)) {
@@ -137,6 +146,94 @@ static void stress_batches(std::uint64_t items) {
     assert_true(ring->empty());
 }
 
+// The publishing rule, by handshake: once try_push has returned, a consumer that looks finds the
+// item (nothing is held back until more items fill a line). The producer pushes a burst of 1..9
+// items and then says "pushed up to k" on a flag of its own; the consumer, having seen the flag,
+// must get every item of the burst from as many try_pops, with no empty answer in between, then
+// acknowledges; only then does the producer push the next burst. A producer that published only
+// while the consumer looked idle fails this (checked against such a variant): the consumer takes
+// the first item while the producer stores the second, which then waits for a later push.
+static void pushed_items_visible_when_push_returns(void**) {
+    constexpr std::uint64_t kRounds = kItems / 100;
+    auto ring = std::make_unique<SpscRing<std::uint64_t, 64>>();
+    alignas(64) std::atomic<std::uint64_t> pushed{0};
+    alignas(64) std::atomic<std::uint64_t> acked{0};
+    std::atomic<bool> stop{false};
+    std::thread producer([&] {
+        std::uint64_t next = 1;
+        for (std::uint64_t r = 0; r < kRounds; ++r) {
+            const std::uint64_t burst = 1 + r % 9;  // the ring is empty here: a burst always fits
+            for (std::uint64_t i = 0; i < burst; ++i) {
+                while (!ring->try_push(next)) std::this_thread::yield();
+                ++next;
+            }
+            pushed.store(next - 1, std::memory_order_release);
+            while (acked.load(std::memory_order_acquire) != next - 1) std::this_thread::yield();
+            if (stop.load(std::memory_order_acquire)) return;
+        }
+    });
+    std::uint64_t missed = 0, wrong = 0, expect = 1;
+    for (std::uint64_t r = 0; r < kRounds && missed == 0; ++r) {
+        const std::uint64_t last = expect + r % 9;
+        while (pushed.load(std::memory_order_acquire) != last) std::this_thread::yield();
+        for (; expect <= last; ++expect) {
+            std::uint64_t v = 0;
+            if (!ring->try_pop(v)) {  // the item was pushed (the flag says so) but is not visible
+                ++missed;
+                stop.store(true, std::memory_order_release);
+                break;
+            }
+            if (v != expect) ++wrong;
+        }
+        acked.store(last, std::memory_order_release);
+    }
+    producer.join();
+    assert_int_equal(missed, 0);
+    assert_int_equal(wrong, 0);
+    assert_true(ring->empty());
+}
+
+// The freeing rule, by handshake: a consumer that drains the ring (try_pop until it says empty)
+// has freed every slot, so the producer, told so, pushes exactly N; a consumer that takes a run of
+// free_batch() items has freed that run, so the producer pushes exactly free_batch() more.
+static void freed_slots_reach_the_producer(void**) {
+    constexpr std::size_t kN = 64;
+    using Ring = SpscRing<std::uint64_t, kN>;
+    constexpr std::uint64_t kRounds = kItems / 2000;
+    auto ring = std::make_unique<Ring>();
+    alignas(64) std::atomic<std::uint64_t> filled{0};
+    alignas(64) std::atomic<std::uint64_t> drained{0};
+    std::uint64_t short_fills = 0;
+    std::thread producer([&] {
+        std::uint64_t next = 0;
+        for (std::uint64_t r = 1; r <= kRounds; ++r) {
+            std::size_t n = 0;
+            while (ring->try_push(next)) ++next, ++n;
+            // Round 1 starts empty, odd rounds follow a drain, even ones a run of free_batch().
+            if (n != (r % 2 == 1 ? kN : Ring::free_batch())) ++short_fills;
+            filled.store(r, std::memory_order_release);
+            while (drained.load(std::memory_order_acquire) != r) std::this_thread::yield();
+        }
+    });
+    std::uint64_t expect = 0, bad = 0;
+    for (std::uint64_t r = 1; r <= kRounds; ++r) {
+        while (filled.load(std::memory_order_acquire) != r) std::this_thread::yield();
+        std::uint64_t v = 0;
+        if (r % 2 == 1) {
+            for (std::size_t i = 0; i < Ring::free_batch(); ++i) {  // the ring is full: a run
+                if (!ring->try_pop(v) || v != expect) ++bad;
+                ++expect;
+            }
+        } else {
+            while (ring->try_pop(v)) bad += v != expect++;
+        }
+        drained.store(r, std::memory_order_release);
+    }
+    producer.join();
+    assert_int_equal(short_fills, 0);
+    assert_int_equal(bad, 0);
+}
+
 static void small_ring_order_and_no_loss(void**) { stress<64>(kItems); }
 static void batches_order_and_no_loss(void**) { stress_batches<64>(kItems / 5); }
 static void batches_on_a_tiny_ring(void**) { stress_batches<4>(kItems / 50); }
@@ -149,6 +246,8 @@ int main() {
         cmocka_unit_test(tiny_ring_edge_of_full),
         cmocka_unit_test(batches_order_and_no_loss),
         cmocka_unit_test(batches_on_a_tiny_ring),
+        cmocka_unit_test(pushed_items_visible_when_push_returns),
+        cmocka_unit_test(freed_slots_reach_the_producer),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
