@@ -58,6 +58,9 @@ public:
     rt::Nanos peer_age() const noexcept { return decision_.peer_age; }
     rt::Nanos loss_window() const noexcept { return window_; }
     std::uint64_t peer_seq() const noexcept { return replay_.highest(); }
+    // The seq of the newest data packet we sent in this session (0: none): the peer's peer_seq()
+    // numbers the same packet.
+    std::uint64_t sent_seq() const noexcept { return tx_seq_; }
 
     bool established() const noexcept { return session_id_ != 0 && confirmed_; }
     std::uint64_t epoch() const noexcept { return epoch_; }

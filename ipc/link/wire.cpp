@@ -61,12 +61,48 @@ constexpr std::size_t kOffMagic = 0, kOffVersion = 2, kOffKind = 3, kOffRole = 4
                       kOffReserved = 6, kOffSession = 8, kOffSeq = 16, kOffSendTime = 24,
                       kOffEchoSeq = 32, kOffEchoTime = 40, kOffEchoHold = 48;
 
+void put_u32(std::uint8_t* p, std::uint32_t v) noexcept {
+    for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
+}
+std::uint32_t get_u32(const std::uint8_t* p) noexcept {
+    return static_cast<std::uint32_t>(p[0]) | static_cast<std::uint32_t>(p[1]) << 8 |
+           static_cast<std::uint32_t>(p[2]) << 16 | static_cast<std::uint32_t>(p[3]) << 24;
+}
+
+// The lineage's stamps at payload offset `off` (docs/protocol.md): grip, command, then (report
+// only) the slave's three durations.
+constexpr std::size_t kOffCommandLineage = 48, kOffReportLineage = 80;
+
+void encode_lineage(const Lineage& l, bool durations, std::uint8_t* p) noexcept {
+    put_i64(p, l.grip);
+    put_i64(p + 8, l.command);
+    if (!durations) return;
+    put_u32(p + 16, l.slave_control_ns);
+    put_u32(p + 20, l.can_ns);
+    put_u32(p + 24, l.slave_report_ns);
+}
+
+// No lineage is all zero; a lineage's command was sent at or after its grip sample.
+bool decode_lineage(const std::uint8_t* p, bool durations, Lineage* l) noexcept {
+    l->grip = get_i64(p);
+    l->command = get_i64(p + 8);
+    if (durations) {
+        l->slave_control_ns = get_u32(p + 16);
+        l->can_ns = get_u32(p + 20);
+        l->slave_report_ns = get_u32(p + 24);
+    }
+    if (l->grip == 0)
+        return l->command == 0 && l->slave_control_ns == 0 && l->can_ns == 0 && l->slave_report_ns == 0;
+    return l->command >= l->grip;
+}
+
 void encode_command(const MasterCommand& c, std::uint8_t* p) noexcept {
     p[0] = static_cast<std::uint8_t>(c.mode);
     p[1] = c.select;
     p[2] = static_cast<std::uint8_t>(c.command);
     for (int i = 0; i < kAxes; ++i) put_f64(p + 8 + 8 * i, c.finger[i]);
     put_f64(p + 40, c.k_p);
+    encode_lineage(c.lineage, false, p + kOffCommandLineage);
 }
 
 void encode_report(const SlaveReport& r, std::uint8_t* p) noexcept {
@@ -76,13 +112,15 @@ void encode_report(const SlaveReport& r, std::uint8_t* p) noexcept {
     for (int i = 0; i < kAxes; ++i) put_f64(p + 32 + 8 * i, r.angle[i]);
     put_f64(p + 64, r.k_s);
     put_f64(p + 72, r.k_s_rel_std);
+    encode_lineage(r.lineage, true, p + kOffReportLineage);
 }
 
 bool decode_command(const std::uint8_t* p, MasterCommand* c) noexcept {
     if (p[0] > static_cast<std::uint8_t>(Mode::kRelease)) return false;
     if ((p[1] & ~kSelectMask) != 0) return false;
     if (p[2] > static_cast<std::uint8_t>(CommandKind::kTargets)) return false;
-    if (!all_zero(p + 3, 5) || !all_zero(p + 48, kPayloadSize - 48)) return false;
+    if (!all_zero(p + 3, 5) || !all_zero(p + kOffCommandLineage + 16, kPayloadSize - kOffCommandLineage - 16)) return false;
+    if (!decode_lineage(p + kOffCommandLineage, false, &c->lineage)) return false;
     c->mode = static_cast<Mode>(p[0]);
     c->select = p[1];
     c->command = static_cast<CommandKind>(p[2]);
@@ -97,7 +135,8 @@ bool decode_command(const std::uint8_t* p, MasterCommand* c) noexcept {
 bool decode_report(const std::uint8_t* p, SlaveReport* r) noexcept {
     if (p[0] > static_cast<std::uint8_t>(SlaveState::kFault)) return false;
     if ((p[1] & ~kContactMask) != 0) return false;
-    if (!all_zero(p + 2, 6)) return false;
+    if (!all_zero(p + 2, 6) || !all_zero(p + kOffReportLineage + 28, kPayloadSize - kOffReportLineage - 28)) return false;
+    if (!decode_lineage(p + kOffReportLineage, true, &r->lineage)) return false;
     r->state = static_cast<SlaveState>(p[0]);
     r->contact = p[1];
     for (int i = 0; i < kFingers; ++i) {

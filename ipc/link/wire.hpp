@@ -1,4 +1,4 @@
-// The link's wire format, version 1: one fixed-size 168-byte datagram for every packet kind, so a
+// The link's wire format, version 3: one fixed-size 200-byte datagram for every packet kind, so a
 // packet's length says nothing about its content and a short or long datagram is malformed at once.
 // Every field is encoded explicitly little-endian, byte by byte (never a memcpy of a struct, whose
 // padding and byte order are the compiler's). docs/protocol.md is the byte-by-byte reference.
@@ -14,12 +14,14 @@
 namespace teleop::link {
 
 inline constexpr std::uint16_t kMagic = 0x4C54;  // bytes 'T' 'L'
-inline constexpr std::uint8_t kVersion = 2;  // 2: the report carries K_s's relative std, not a confidence
+// 2: the report carries K_s's relative std, not a confidence; 3: both carry the haptic lineage
+// (Lineage), the payload grew from 80 to 112 bytes for it
+inline constexpr std::uint8_t kVersion = 3;
 inline constexpr std::size_t kHeaderSize = 56;
-inline constexpr std::size_t kPayloadSize = 80;
+inline constexpr std::size_t kPayloadSize = 112;
 inline constexpr std::size_t kTagSize = 32;  // HMAC-SHA-512-256
 inline constexpr std::size_t kSignedSize = kHeaderSize + kPayloadSize;  // bytes the tag covers
-inline constexpr std::size_t kPacketSize = kSignedSize + kTagSize;      // 168
+inline constexpr std::size_t kPacketSize = kSignedSize + kTagSize;      // 200
 inline constexpr std::size_t kNonceSize = 16;
 
 using Bytes = std::array<std::uint8_t, kPacketSize>;
@@ -57,12 +59,27 @@ struct Header {
     rt::Nanos echo_hold = 0;        // how long the sender held it before this send
 };
 
+// The haptic loop's lineage (issue 16 §1, docs/performance.md): which Falcon sample a force
+// reflects. The master stamps the grip sample the command was computed from; the slave keeps the
+// stamps with the set-points, the strain reading that answers them and the report, and adds the
+// time it held them, per stage, in its own clock (durations only: no cross-box offset needed).
+struct Lineage {
+    rt::Nanos grip = 0;     // master's loop clock: falcon-io's tick of the grip sample; 0: none
+    rt::Nanos command = 0;  // master's loop clock: master-link's tick that sent the command (≥ grip)
+    // report only, the slave's clock, each < 2^32 ns (4.3 s)
+    std::uint32_t slave_control_ns = 0;  // command taken (slave-link) -> its set-points sent (hand-io)
+    std::uint32_t can_ns = 0;            // set-points sent -> the strain reading answering them collected
+    std::uint32_t slave_report_ns = 0;   // that reading collected -> the report carrying it sent
+    friend bool operator==(const Lineage&, const Lineage&) = default;
+};
+
 struct MasterCommand {
     Mode mode = Mode::kIdle;
     std::uint8_t select = 0;
     CommandKind command = CommandKind::kTargets;
     std::array<double, kAxes> finger{};  // rad: increments or targets
     double k_p = 0.0;                    // rad/m (SI; the paper's °/m is converted in rt/config)
+    Lineage lineage;                     // grip and command only (the slave's durations are zero)
 };
 
 struct SlaveReport {
@@ -72,6 +89,7 @@ struct SlaveReport {
     std::array<double, kAxes> angle{};     // rad
     double k_s = 0.0;                      // N·m/radⁿ (Hunt-Crossley stiffness, SI)
     double k_s_rel_std = 0.0;              // 1-sigma relative std of k_s (the Eq. 6 mean); 0 without k_s
+    Lineage lineage;                       // of the strain reading the forces come from
 };
 
 struct HelloBody {
@@ -94,7 +112,7 @@ struct Packet {
 
 enum class DecodeStatus : std::uint8_t { kOk, kMalformed, kWrongVersion };
 
-// Writes the signed part (bytes 0..135); the tag bytes are left to the authenticator.
+// Writes the signed part (bytes 0..167); the tag bytes are left to the authenticator.
 void encode(const Packet& p, Bytes& out) noexcept;
 
 // Structural checks that need no key: length, magic, version, known kind and role, zero reserved

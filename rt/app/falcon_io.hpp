@@ -10,6 +10,9 @@
 
 namespace teleop::app {
 
+// The delay of force f written at `now`, from its lineage, each stage's share (zero: no lineage).
+HapticLineage haptic_lineage(const ForceCommand& f, rt::Nanos now) noexcept;
+
 struct FalconIoCounters {
     std::uint64_t ticks = 0;
     std::uint64_t samples_dropped = 0;
@@ -27,6 +30,8 @@ public:
     // The newest force command from the control loop, the one this tick handed to the driver
     // (unless the timeout zeroed it): where a haptic-delay probe sees the force leave.
     const ForceCommand& force() const noexcept { return force_; }
+    // The lineage of the force this tick wrote (grip 0: none): which grip sample it reflects.
+    const HapticLineage& lineage() const noexcept { return lineage_; }
 
 private:
     falcon::FalconDriver& driver_;
@@ -37,6 +42,7 @@ private:
     rt::Nanos last_force_ = 0;
     bool have_force_ = false;
     ForceCommand force_{};
+    HapticLineage lineage_{};
     FalconIoCounters counters_;
 };
 

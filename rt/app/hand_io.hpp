@@ -32,10 +32,11 @@ public:
 private:
     struct SetpointsStep final : rt::Step {
         explicit SetpointsStep(HandIo& owner) noexcept : io(owner) {}
-        void step(rt::Nanos) noexcept override { io.apply_setpoint(); }
+        void step(rt::Nanos now) noexcept override { io.apply_setpoint(now); }
         HandIo& io;
     };
-    void apply_setpoint() noexcept;
+    void apply_setpoint(rt::Nanos now) noexcept;
+    void trace_strain(rt::Nanos now) noexcept;
     SetpointsStep setpoints_step_{*this};
 
     barrett::Hand& hand_;
@@ -46,6 +47,17 @@ private:
     HandAction applied_ = HandAction::kHold;
     std::array<double, kAxes> held_{};
     bool have_held_ = false;
+    // The lineage (docs/performance.md §1): the set-points of the last few set-point releases with
+    // their send times; a strain reading answers the newest sent before its GET SG was requested
+    // (the CAN schedule: 2 ticks after an even tick's SET P F1, 3 after an odd tick's F2/F3).
+    struct Sent {
+        rt::Nanos at = 0;
+        SlaveLineage lineage;
+    };
+    std::array<Sent, 4> sent_{};
+    std::size_t sent_next_ = 0;
+    std::uint64_t strain_replies_ = 0;  // the driver's count at the last tick: a change is a new reading
+    SlaveLineage strain_lineage_{};
     HandIoCounters counters_;
 };
 

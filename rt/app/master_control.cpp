@@ -57,6 +57,7 @@ link::Mode wire_mode(control::MasterMode m) noexcept {
 void MasterControl::decode(rt::Nanos now, const link::SafetyDecision& d) noexcept {
     view_.t = now;
     if (!latest(grip_in_, grip_)) ++counters_.stale_grip;
+    if (link_.fresh()) report_in_ = now;  // the tick the newest report was taken: its lineage's
     view_.homed = grip_.homed != 0;
     view_.grip_valid = grip_.valid != 0;
     view_.grip = grip_.position;
@@ -105,6 +106,10 @@ void MasterControl::step(rt::Nanos now) noexcept {
     if (view_.f_m > counters_.max_f_m) counters_.max_f_m = view_.f_m;
     ForceCommand fc;
     fc.force = {f.fx * scale, f.fy * scale, f.fz * scale};
+    if (scale > 0.0) {  // a force from the report: it carries the report's lineage
+        fc.lineage = r.lineage;
+        fc.report_in = report_in_;
+    }
     if (!force_out_.try_push(fc)) ++counters_.force_dropped;
     send(now);
 }
@@ -150,6 +155,8 @@ void MasterControl::send(rt::Nanos now) noexcept {
     if (mapper_.targets().spread_selected) c.select |= 0x08;
     c.finger = view_.target;
     c.k_p = view_.k_p;
+    // the grip sample the targets were computed from, and this tick (docs/performance.md §1)
+    if (grip_.t != 0) c.lineage = {grip_.t, now};
     link_.send(now, c);
     publish(now);
     view_out_.try_push(view_);  // nobody reading (the rig without a display): the ring stays full

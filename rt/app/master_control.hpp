@@ -107,6 +107,7 @@ private:
     control::KpScheduler kp_;
     double constant_kp_;  // rad/m: what the constant mapping uses (config, or a command)
     GripSample grip_{};
+    rt::Nanos report_in_ = 0;  // the tick the newest report arrived (the lineage's report_in)
     std::atomic<bool> precontact_request_{false};
     MasterView view_{};
     MasterControlCounters counters_;

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdint>
 
+#include "ipc/link/wire.hpp"
 #include "ipc/spsc_ring.hpp"
 #include "control/hand_shape.hpp"
 #include "rt/time.hpp"
@@ -22,6 +23,15 @@ inline std::uint8_t finger_bits(const std::array<bool, kFingers>& on) noexcept {
     return bits;
 }
 
+// The haptic lineage on the slave (docs/performance.md §1): the master's stamps (link::Lineage)
+// with the slave's own times, its loop clock, while they travel from the command to the report.
+struct SlaveLineage {
+    link::Lineage master;         // grip and command; zero: none
+    rt::Nanos command_in = 0;     // slave-link's tick that took the command
+    rt::Nanos setpoint_out = 0;   // hand-io's set-point release that sent its set-points
+    rt::Nanos strain_in = 0;      // hand-io's tick that collected the strain reading answering them
+};
+
 // Slave: hand I/O loop -> control loop, every tick.
 struct HandSample {
     rt::Nanos t = 0;
@@ -30,6 +40,7 @@ struct HandSample {
     std::uint8_t torque_valid = 0;           // bit i: finger i's torque is a measurement
     std::uint8_t hand_state = 0;             // barrett::HandState
     std::uint8_t fault = 0;                  // non-zero: the driver reported a fault
+    SlaveLineage lineage;                    // of the strain reading (torque): the set-point it answers
 };
 
 enum class HandAction : std::uint8_t { kFollow, kHold, kIdle };
@@ -38,6 +49,7 @@ enum class HandAction : std::uint8_t { kFollow, kHold, kIdle };
 struct HandSetpoint {
     HandAction action = HandAction::kHold;
     std::array<double, kAxes> target{};      // rad, used with kFollow
+    SlaveLineage lineage;                    // master stamps, command_in (kFollow; none otherwise)
 };
 
 // Slave: control loop -> estimator loop, every tick (the estimator needs every 1 kHz sample).
@@ -63,6 +75,21 @@ struct StiffnessReport {
     std::array<double, kFingers> n{};
 };
 
+// The haptic delay of one force written to the Falcon, from its lineage, in the master's clock
+// (docs/performance.md §1): total = the force's write tick - the grip sample's tick, and its
+// stages, which sum to it. The two link hops are one figure: their sum is exact without the
+// boxes' clock offset (the round trip less the slave's hold), the split would need it.
+struct HapticLineage {
+    rt::Nanos grip = 0;            // the grip sample's stamp (falcon-io's tick); 0: no lineage this tick
+    rt::Nanos total = 0;           // falcon-io's tick writing the force - grip
+    rt::Nanos master_control = 0;  // grip sample -> master-link sending the command
+    rt::Nanos link = 0;            // both hops: command sent -> report taken, less the slave's time
+    rt::Nanos slave_control = 0;   // command taken -> set-points sent (slave's clock)
+    rt::Nanos can = 0;             // set-points sent -> the strain answering them collected (CAN schedule)
+    rt::Nanos slave_report = 0;    // strain collected -> report sent (slave's clock)
+    rt::Nanos master_force = 0;    // report taken -> its force written to the Falcon
+};
+
 // Master: Falcon I/O loop -> control loop, every tick.
 struct GripSample {
     rt::Nanos t = 0;
@@ -71,11 +98,14 @@ struct GripSample {
     std::uint8_t homed = 0;
     std::uint8_t valid = 0;                  // FK converged, no fault
     std::uint8_t fault = 0;                  // falcon::Fault, 0: none
+    HapticLineage lineage;                   // of the force this tick wrote (grip 0: none)
 };
 
 // Master: control loop -> Falcon I/O loop, every tick.
 struct ForceCommand {
     std::array<double, 3> force{};           // N, Falcon frame
+    link::Lineage lineage;                   // the report's the force comes from (grip 0: none)
+    rt::Nanos report_in = 0;                 // master-link's tick that took that report
 };
 
 // The rings between the loops: sized to ride out a stalled consumer for the times given.

@@ -34,6 +34,22 @@ control::FingerGuardConfig hand_guard_config(const SlaveControlConfig& cfg) noex
     return g;
 }
 
+link::Lineage report_lineage(const SlaveLineage& l, rt::Nanos now) noexcept {
+    link::Lineage out;
+    if (l.master.grip == 0) return out;
+    // a duration on the wire: 0 .. 4.3 s (a larger one is a stall the loop counters show)
+    auto span = [](rt::Nanos from, rt::Nanos to) {
+        const rt::Nanos d = to - from;
+        return static_cast<std::uint32_t>(d < 0 ? 0 : d > 0xFFFFFFFFLL ? 0xFFFFFFFFLL : d);
+    };
+    out.grip = l.master.grip;
+    out.command = l.master.command;
+    out.slave_control_ns = span(l.command_in, l.setpoint_out);
+    out.can_ns = span(l.setpoint_out, l.strain_in);
+    out.slave_report_ns = span(l.strain_in, now);
+    return out;
+}
+
 SlaveControl::SlaveControl(const SlaveControlConfig& cfg, link::Endpoint& link, HandSampleRing& hand_in,
                            HandSetpointRing& hand_out, EstimatorSampleRing& est_out,
                            StiffnessRing& est_in, SlaveViewRing& view_out) noexcept
@@ -94,6 +110,7 @@ void SlaveControl::follow(const link::MasterCommand& cmd) noexcept {
     view_.applied = guard_.step(g, r);
     setpoint_.action = HandAction::kFollow;
     setpoint_.target = view_.applied;
+    setpoint_.lineage = {cmd.lineage, command_in_, 0, 0};
 
     switch (control::follow_state(g.precontact, co.all_touching)) {
         case control::FollowState::precontact: view_.state = link::SlaveState::kPreContact; break;
@@ -131,6 +148,7 @@ void SlaveControl::observe(const HandSample& h, bool estimating) noexcept {
 void SlaveControl::step(rt::Nanos now) noexcept {
     ++counters_.ticks;
     const link::SafetyDecision& d = link_.poll(now);
+    if (link_.fresh()) command_in_ = now;  // the tick the newest command arrived (its lineage's)
     const link::Mode mode = link_.command().mode;
     const bool live = d.follow && mode != link::Mode::kIdle;
     if (object_.update(live, mode == link::Mode::kPreContact)) ++counters_.precontacts;  // estimators restart
@@ -165,6 +183,7 @@ void SlaveControl::step(rt::Nanos now) noexcept {
             view_.state = link_.epoch() > 0 ? link::SlaveState::kHolding : link::SlaveState::kIdle;
             break;
     }
+    if (setpoint_.action != HandAction::kFollow) setpoint_.lineage = {};  // not the master's set-points
     if (!hand_out_.try_push(setpoint_)) ++counters_.setpoint_dropped;
     send(now, estimating);
 }
@@ -201,6 +220,7 @@ void SlaveControl::send(rt::Nanos now, bool estimating) noexcept {
     const bool current = control::of_object(reported_.valid != 0, reported_.precontact_serial, object_.serial);
     r.k_s = current ? reported_.ks_si : 0.0;
     r.k_s_rel_std = current ? reported_.rel_std : 0.0;
+    r.lineage = report_lineage(sample_.lineage, now);
     link_.send(now, r);
     publish(now, estimating);
     view_.precontacts = object_.serial;

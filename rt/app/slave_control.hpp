@@ -71,6 +71,10 @@ struct SlaveView {
 
 using SlaveViewRing = ipc::SpscRing<SlaveView, 4>;
 
+// The report's lineage: the master's stamps of the strain reading and the slave's three stages
+// (command -> set-points -> strain -> report at `now`), as durations in the slave's clock.
+link::Lineage report_lineage(const SlaveLineage& l, rt::Nanos now) noexcept;
+
 class SlaveControl final : public rt::Step {
 public:
     SlaveControl(const SlaveControlConfig& cfg, link::Endpoint& link, HandSampleRing& hand_in,
@@ -120,6 +124,7 @@ private:
     bool have_applied_ = false;
     control::ObjectSerial object_;  // pre-contacts: the estimators' object
     HandSetpoint setpoint_{};
+    rt::Nanos command_in_ = 0;  // the tick the newest command arrived (the lineage's command_in)
     StiffnessReport reported_{};  // the K_s sent to the master: this object's last converged one
     SlaveView view_{};
     SlaveControlCounters counters_;

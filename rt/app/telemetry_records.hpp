@@ -74,7 +74,15 @@
     F(double, slave_q_spread, view_.slave_angle[3], "rad", "spread angle the slave measured (link report)") \
     F(std::uint8_t, buttons, view_.buttons, "", "grip buttons held, bit b = button b+1 (they toggle F1, F2, F3, spread: docs/mapping.md)") \
     F(std::uint8_t, variable_mapping, view_.variable_mapping, "", "the mapping this tick ran: 1 variable (Eq. 14), 0 constant") \
-    P(pad, 6)
+    P(pad, 6)                                                                                                  \
+    F(std::int64_t, lineage_grip_ns, grip_.lineage.grip, "ns", "haptic lineage (docs/performance.md §1): the tick (falcon-io's, monotonic) of the grip sample the force falcon-io wrote this ms reflects; 0: none") \
+    F(double, lineage_ms, 1e-6 * static_cast<double>(grip_.lineage.total), "ms", "that force's write tick minus lineage_grip_ns: the haptic loop's end-to-end delay") \
+    F(double, lineage_master_ms, 1e-6 * static_cast<double>(grip_.lineage.master_control), "ms", "its share: grip sample -> master-link sending the command") \
+    F(double, lineage_link_ms, 1e-6 * static_cast<double>(grip_.lineage.link), "ms", "... both link hops (round trip less the slave's time)") \
+    F(double, lineage_slave_ms, 1e-6 * static_cast<double>(grip_.lineage.slave_control), "ms", "... command taken -> set-points sent, slave (its clock)") \
+    F(double, lineage_can_ms, 1e-6 * static_cast<double>(grip_.lineage.can), "ms", "... set-points sent -> the strain reading answering them (the CAN schedule)") \
+    F(double, lineage_report_ms, 1e-6 * static_cast<double>(grip_.lineage.slave_report), "ms", "... strain reading -> report sent, slave") \
+    F(double, lineage_force_ms, 1e-6 * static_cast<double>(grip_.lineage.master_force), "ms", "... report taken -> its force written to the Falcon")
 
 // Filled by link_sample(t_ns, e) (telemetry.cpp): e the endpoint, s its supervision, c its counters.
 #define TELEOP_LINK_SAMPLE(F, A, P)                                                                            \

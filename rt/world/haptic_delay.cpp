@@ -112,7 +112,20 @@ HapticDelayResult measure_haptic_delay(const HapticDelaySpec& spec) {
             const auto u = static_cast<std::size_t>(st);
             if (res.first[u] < 0 && !same(sa.v[u], sb.v[u])) res.first[u] = k;
         }
-        if (res.first[static_cast<std::size_t>(HapticStage::kFalconForce)] >= 0) break;
+        // the hand's tick parity where the step's set-points first left: a strain reply was
+        // collected in this tick's request (GET SG went out the tick before, odd) on an even tick
+        const int mc = res.first[static_cast<std::size_t>(HapticStage::kMasterCommand)];
+        const int sp = res.first[static_cast<std::size_t>(HapticStage::kSlaveSetpoint)];
+        if (mc == k) res.step_seq = b->master().link().sent_seq();
+        if (sp == k) {
+            res.setpoint_even = b->slave().hand().digit(0).strain_age <= period;
+            res.named_seq = b->slave().link().peer_seq();
+        }
+        if (sp >= 0 && k == sp + 1 && !res.setpoint_even) res.named_seq = b->slave().link().peer_seq();
+        if (res.first[static_cast<std::size_t>(HapticStage::kFalconForce)] >= 0) {
+            res.lineage = b->master().falcon_io().lineage();
+            break;
+        }
     }
     const int grip = res.first[static_cast<std::size_t>(HapticStage::kGripSample)];
     const int force = res.first[static_cast<std::size_t>(HapticStage::kFalconForce)];
@@ -121,6 +134,16 @@ HapticDelayResult measure_haptic_delay(const HapticDelaySpec& spec) {
         return res;
     }
     res.delay_ticks = force - grip;
+    if (res.lineage.grip == 0) {
+        res.error = "the force that changed carries no lineage";
+        return res;
+    }
+    res.lineage_grip_tick = static_cast<int>((res.lineage.grip - res.step_at) / period);
+    res.lineage_ticks = static_cast<int>(res.lineage.total / period);
+    if (res.lineage.total % period != 0) {
+        res.error = "the lineage delay is not whole ticks in lockstep";
+        return res;
+    }
     res.ok = true;
     return res;
 }

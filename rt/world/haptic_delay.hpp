@@ -51,6 +51,20 @@ struct HapticDelayResult {
     // From the encoders reporting the step (first[kGripSample]: the grip's mechanism and the
     // encoders' resolution set when, the world's share) to the force leaving (first[kFalconForce]).
     int delay_ticks = -1;
+    // The lineage (docs/performance.md §1) of the force the second rig wrote at first[kFalconForce]:
+    // the grip sample it names and its delay, as the running system measures it without a twin.
+    app::HapticLineage lineage{};
+    int lineage_grip_tick = -1;  // the tick of the grip sample it names (falcon-io's, after the step)
+    int lineage_ticks = -1;      // lineage.total in ticks
+    // The same, from the link's sequence numbers instead of the stamps: the strain reading that
+    // first shows the step answers the newest set-points sent before its GET SG: those of the
+    // step's first set-point tick if that was the hand's even tick (F1's slot, GET SG the next
+    // tick), else those of the tick after (its F1 slot; F2/F3's went after that tick's GET SG).
+    // They follow the command the slave held then, named_seq; the master sends one command a
+    // tick, from that tick's grip sample, and step_seq is the first that changed, so the grip
+    // sample named is first[kGripSample] + (named_seq - step_seq).
+    bool setpoint_even = false;
+    std::uint64_t step_seq = 0, named_seq = 0;
     double period_ms = 1.0;
     double delay_ms() const noexcept { return delay_ticks * period_ms; }
 };

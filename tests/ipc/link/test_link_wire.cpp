@@ -1,4 +1,4 @@
-// Wire format v1: round trips, the exact bytes of docs/protocol.md, and every structural reject.
+// Wire format v3: round trips, the exact bytes of docs/protocol.md, and every structural reject.
 #include "tests/support/cmocka.hpp"
 
 #include <cmath>
@@ -27,6 +27,8 @@ Packet sample_command() {
     p.command.command = CommandKind::kIncrements;
     p.command.finger = {0.25, -0.5, 1e-6, 2.0};
     p.command.k_p = 1.0;
+    p.command.lineage.grip = 5'000'000;
+    p.command.lineage.command = 6'000'000;
     return p;
 }
 
@@ -42,6 +44,7 @@ Packet sample_report() {
     p.report.angle = {0.1, 0.2, 0.3, 0.4};
     p.report.k_s = 12.5;
     p.report.k_s_rel_std = 0.75;
+    p.report.lineage = {5'000'000, 6'000'000, 200'000, 1'800'000, 800'000};
     return p;
 }
 
@@ -75,6 +78,7 @@ static void command_round_trip(void**) {
     assert_int_equal(q.command.command, CommandKind::kIncrements);
     for (int i = 0; i < kAxes; ++i) assert_true(q.command.finger[i] == p.command.finger[i]);
     assert_true(q.command.k_p == 1.0);
+    assert_true(q.command.lineage == p.command.lineage);
 }
 
 static void report_round_trip(void**) {
@@ -89,6 +93,7 @@ static void report_round_trip(void**) {
     for (int i = 0; i < kAxes; ++i) assert_true(q.report.angle[i] == p.report.angle[i]);
     assert_true(q.report.k_s == 12.5);
     assert_true(q.report.k_s_rel_std == 0.75);
+    assert_true(q.report.lineage == p.report.lineage);
 }
 
 static void handshake_round_trip(void**) {
@@ -112,8 +117,8 @@ static void handshake_round_trip(void**) {
 static void command_bytes(void**) {
     Bytes b;
     encode(sample_command(), b);
-    assert_int_equal(b.size(), 168);
-    expect_bytes(b, 0, "544c020301000000");                  // magic, version, kind, role, flags
+    assert_int_equal(b.size(), 200);
+    expect_bytes(b, 0, "544c030301000000");                  // magic, version, kind, role, flags
     expect_bytes(b, 8, "8877665544332211");                  // session
     expect_bytes(b, 16, "0807060504030201");                 // seq
     expect_bytes(b, 24, "feffffffffffffff");                 // send_time = -2 ns
@@ -126,18 +131,24 @@ static void command_bytes(void**) {
     expect_bytes(b, 80, "8dedb5a0f7c6b03e");                 // F3 = 1e-6
     expect_bytes(b, 88, "0000000000000040");                 // spread = 2.0
     expect_bytes(b, 96, "000000000000f03f");                 // k_p = 1.0
-    for (std::size_t i = 104; i < 168; ++i) assert_int_equal(b[i], 0);  // zero padding, no tag yet
+    expect_bytes(b, 104, "404b4c0000000000");                // lineage: grip = 5e6 ns
+    expect_bytes(b, 112, "808d5b0000000000");                // lineage: command = 6e6 ns
+    for (std::size_t i = 120; i < 200; ++i) assert_int_equal(b[i], 0);  // zero padding, no tag yet
 }
 
 static void report_bytes(void**) {
     Bytes b;
     encode(sample_report(), b);
-    expect_bytes(b, 0, "544c020302000000");
+    expect_bytes(b, 0, "544c030302000000");
     expect_bytes(b, 56, "0305000000000000");                 // state, contact
     expect_bytes(b, 64, "000000000000f83f");                 // force F1 = 1.5
     expect_bytes(b, 80, "0000000000001c40");                 // force F3 = 7.0
     expect_bytes(b, 120, "0000000000002940");                // K_s = 12.5
-    expect_bytes(b, 128, "000000000000e83f");                // confidence = 0.75
+    expect_bytes(b, 128, "000000000000e83f");                // K_s relative std = 0.75
+    expect_bytes(b, 136, "404b4c0000000000");                // lineage: grip = 5e6 ns
+    expect_bytes(b, 144, "808d5b0000000000");                // lineage: command = 6e6 ns
+    expect_bytes(b, 152, "400d030040771b0000350c00");        // slave control, CAN, slave report (u32 ns)
+    for (std::size_t i = 164; i < 200; ++i) assert_int_equal(b[i], 0);
 }
 
 static void rejects_length_magic_version(void**) {
@@ -146,7 +157,7 @@ static void rejects_length_magic_version(void**) {
     Packet q;
     assert_int_equal(decode(b.data(), b.size() - 1, &q), DecodeStatus::kMalformed);
     assert_int_equal(decode(b.data(), 0, &q), DecodeStatus::kMalformed);
-    std::uint8_t big[200] = {};
+    std::uint8_t big[kPacketSize + 1] = {};
     std::memcpy(big, b.data(), b.size());
     assert_int_equal(decode(big, sizeof big, &q), DecodeStatus::kMalformed);
     Bytes c = b;
@@ -154,6 +165,8 @@ static void rejects_length_magic_version(void**) {
     assert_int_equal(check_header(c.data(), c.size()), DecodeStatus::kMalformed);
     c = b;
     c[2] = 1;  // version 1: its report carried a confidence where 2 carries K_s's relative std
+    assert_int_equal(check_header(c.data(), c.size()), DecodeStatus::kWrongVersion);
+    c[2] = 2;  // version 2: no lineage, 168 bytes
     assert_int_equal(check_header(c.data(), c.size()), DecodeStatus::kWrongVersion);
     c = b;
     c[3] = 4;  // unknown kind
@@ -191,7 +204,7 @@ static void rejects_bad_payload(void**) {
     c[57] = 0x10;  // selection bit beyond spread
     assert_int_equal(decode(c.data(), c.size(), &q), DecodeStatus::kMalformed);
     c = b;
-    c[110] = 1;  // payload padding
+    c[130] = 1;  // payload padding
     assert_int_equal(decode(c.data(), c.size(), &q), DecodeStatus::kMalformed);
     c = b;
     for (int i = 16; i < 24; ++i) c[i] = 0;  // data seq 0 is never sent
@@ -211,6 +224,36 @@ static void rejects_bad_payload(void**) {
     r = sample_report();
     r.report.angle[3] = -std::numeric_limits<double>::infinity();
     encode(r, b);
+    assert_int_equal(decode(b.data(), b.size(), &q), DecodeStatus::kMalformed);
+    encode(sample_report(), b);
+    c = b;
+    c[165] = 1;  // the report's padding after the lineage
+    assert_int_equal(decode(c.data(), c.size(), &q), DecodeStatus::kMalformed);
+}
+
+// The lineage (docs/performance.md §1): none is all zero, a command is sent at or after the grip
+// sample it was computed from; anything else is malformed.
+static void rejects_bad_lineage(void**) {
+    Packet q;
+    Bytes b;
+    Packet p = sample_command();
+    p.command.lineage.command = p.command.lineage.grip - 1;
+    encode(p, b);
+    assert_int_equal(decode(b.data(), b.size(), &q), DecodeStatus::kMalformed);
+    p = sample_command();
+    p.command.lineage.grip = 0;  // no grip sample, yet a command time
+    encode(p, b);
+    assert_int_equal(decode(b.data(), b.size(), &q), DecodeStatus::kMalformed);
+    p.command.lineage = {};
+    encode(p, b);
+    assert_int_equal(decode(b.data(), b.size(), &q), DecodeStatus::kOk);
+    assert_int_equal(q.command.lineage.grip, 0);
+    Packet r = sample_report();
+    r.report.lineage = {0, 0, 0, 1, 0};  // durations without a lineage
+    encode(r, b);
+    assert_int_equal(decode(b.data(), b.size(), &q), DecodeStatus::kMalformed);
+    encode(sample_command(), b);
+    b[152] = 1;  // a command carries no slave durations: padding
     assert_int_equal(decode(b.data(), b.size(), &q), DecodeStatus::kMalformed);
 }
 
@@ -235,7 +278,8 @@ int main() {
         cmocka_unit_test(command_round_trip),   cmocka_unit_test(report_round_trip),
         cmocka_unit_test(handshake_round_trip), cmocka_unit_test(command_bytes),
         cmocka_unit_test(report_bytes),         cmocka_unit_test(rejects_length_magic_version),
-        cmocka_unit_test(rejects_bad_payload),  cmocka_unit_test(bit_flips_are_canonical),
+        cmocka_unit_test(rejects_bad_payload),  cmocka_unit_test(rejects_bad_lineage),
+        cmocka_unit_test(bit_flips_are_canonical),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -127,7 +127,7 @@ static void the_layouts_stay(void**) {
     assert_int_equal(sizeof(app::SlaveSample), 216);  // + cmd_seq, cmd_epoch (issue 14); ground truth is the world channel's
     assert_int_equal(offsetof(app::SlaveSample, q1), 16);
     assert_int_equal(offsetof(app::SlaveSample, guard_rejected), 160);
-    assert_int_equal(sizeof(app::MasterSample), 176);  // + slave_q1..slave_q_spread, buttons, variable_mapping (issue 12)
+    assert_int_equal(sizeof(app::MasterSample), 240);  // + slave_q1..slave_q_spread, buttons, variable_mapping (issue 12); + lineage_* (issue 16)
     assert_int_equal(offsetof(app::MasterSample, grip_x), 16);
     assert_int_equal(sizeof(app::LinkSample), 136);  // + session_id (issue 13), rtt_p50_us, peer_offset_us (issue 16)
     assert_int_equal(offsetof(app::LinkSample, success_rate), 16);
