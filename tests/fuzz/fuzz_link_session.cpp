@@ -69,7 +69,7 @@ bool same_command(const MasterCommand& a, const MasterCommand& b) {
     if (a.mode != b.mode || a.select != b.select || a.command != b.command) return false;
     for (std::size_t i = 0; i < a.finger.size(); ++i)
         if (std::memcmp(&a.finger[i], &b.finger[i], sizeof(double)) != 0) return false;
-    return std::memcmp(&a.k_p, &b.k_p, sizeof(double)) == 0;
+    return std::memcmp(&a.k_p, &b.k_p, sizeof(double)) == 0 && a.lineage == b.lineage;
 }
 
 }  // namespace
@@ -156,6 +156,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                 p.command.command = static_cast<CommandKind>(in.ConsumeIntegralInRange<int>(0, 2));
                 for (double& f : p.command.finger) f = in.ConsumeFloatingPoint<double>();
                 p.command.k_p = in.ConsumeFloatingPoint<double>();
+                if (in.ConsumeBool()) {  // the haptic lineage: mostly well formed (command at or after grip)
+                    p.command.lineage.grip = in.ConsumeIntegralInRange<std::int64_t>(-(1LL << 62), 1LL << 62);
+                    p.command.lineage.command = in.ConsumeBool() ? p.command.lineage.grip + in.ConsumeIntegralInRange<std::int64_t>(0, 2'000'000)
+                                                                 : in.ConsumeIntegral<std::int64_t>();
+                }
                 Bytes b{};
                 encode(p, b);
                 if (in.ConsumeIntegralInRange<int>(0, 7) == 0) {  // fuzzed payload/reserved bytes

@@ -1,4 +1,4 @@
-// bench-link: our link's round trip on loopback against a bare UDP ping-pong of the same 168-byte
+// bench-link: our link's round trip on loopback against a bare UDP ping-pong of the same 200-byte
 // datagram, in the same run. Link = encode + HMAC sign + send, then receive + peer check + header
 // check + verify + replay window + decode, on both sides of every round trip. Both variants use
 // the same sockets and the same poll(2) wait, so the ratio is the protocol's cost, not the I/O's.
@@ -19,6 +19,7 @@
 #include "tools/bench-link/app_ticks.hpp"
 #include "tools/bench-link/flood.hpp"
 #include "tools/bench-link/haptic.hpp"
+#include "tools/bench-link/haptic_realtime.hpp"
 #include "tools/bench-link/in_system_rtt.hpp"
 #include "ipc/link/endpoint.hpp"
 #include "ipc/link/replay.hpp"
@@ -202,10 +203,13 @@ int main(int argc, char** argv) {
     if (teleop::answered_help_or_version(argc, argv, "bench-link",
                                          "usage: bench-link [RUNS [ROUND_TRIPS]]   the link's cost and RTT over loopback\n"
                                          "       bench-link --flood [SECONDS]       a forged-packet flood against one endpoint\n"
-                                         "       bench-link --haptic [SEED]         only the haptic delay in lockstep\n"))
+                                         "       bench-link --haptic [SEED]         only the haptic delay in lockstep\n"
+                                         "       bench-link --haptic-rt [SECONDS]   only the haptic delay in real time (two teleopd)\n"))
         return 0;
     if (argc > 1 && std::string(argv[1]) == "--haptic")  // [SEED]: the lockstep runner's
         return teleop::bench::print_haptic_delay_lockstep(argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 42) ? 0 : 1;
+    if (argc > 1 && std::string(argv[1]) == "--haptic-rt")  // [SECONDS] of the teleopd pair
+        return teleop::bench::print_haptic_delay_realtime(argc > 2 ? std::atof(argv[2]) : 20.0) ? 0 : 1;
     if (argc > 1 && std::string(argv[1]) == "--flood") {
         std::string e;
         if (!crypto_ready(&e)) return 1;
@@ -296,5 +300,6 @@ int main(int argc, char** argv) {
     std::printf("product_tick_p99_max_loop: %s\n", worst_name.c_str());
     std::printf("lockstep_speedup: %.1f\n", at.lockstep_speedup);
     const bool haptic = teleop::bench::print_haptic_delay_lockstep();
-    return bad == 0 && haptic ? 0 : 1;
+    const bool haptic_rt = teleop::bench::print_haptic_delay_realtime(20.0);
+    return bad == 0 && haptic && haptic_rt ? 0 : 1;
 }
