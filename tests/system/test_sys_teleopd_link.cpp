@@ -1,7 +1,9 @@
 // Master and slave as two processes run a pre-contact and a grasp over UDP on loopback, through
 // the fault-injecting relay, and, with two real network stacks, across a veth pair between two
 // network namespaces.
+#include <cmath>
 #include <cstring>
+#include <optional>
 #include <string>
 #include <sys/stat.h>
 #include <vector>
@@ -12,6 +14,42 @@
 
 using namespace teleop;
 using namespace sys_test;
+
+// The haptic lineage across the two processes (docs/performance.md §1): while the master runs, its
+// telemetry shows forces naming the grip sample they reflect, with the fingers touching, and each
+// one's stages add up to its delay: the stamps crossed both links and both boxes' rings. (No
+// figure is asserted: real time sets them, bench-link prints them.) False if none was seen.
+static bool lineage_crosses_the_boxes(const std::string& segment, tools::Child& master) {
+    if (!tools::wait_for_segment(segment, 20, master)) return false;
+    std::optional<ipc::SegmentReader> reader;  // opened once its header is written
+    std::optional<ipc::ChannelCursor> cursor;
+    std::uint64_t seen = 0;
+    auto enough = [&]() {
+        if (!cursor) {
+            auto r = ipc::SegmentReader::open(segment);
+            if (!r) return false;
+            reader.emplace(std::move(r).value());
+            auto c = reader->cursor("master", ipc::ChannelCursor::Start::oldest);
+            if (!c) fail_msg("the master segment has no master channel");
+            cursor.emplace(c.value());
+        }
+        app::MasterSample m{};
+        while (cursor->next(&m) == ipc::ChannelCursor::Poll::sample) {
+            if (m.lineage_grip_ns == 0 || m.contact == 0) continue;
+            const double sum = m.lineage_master_ms + m.lineage_link_ms + m.lineage_slave_ms + m.lineage_can_ms +
+                               m.lineage_report_ms + m.lineage_force_ms;
+            if (std::fabs(sum - m.lineage_ms) > 1e-9 || m.lineage_ms <= 0 || m.lineage_can_ms <= 0 ||
+                m.lineage_grip_ns >= m.t_ns)
+                fail_msg("lineage at t %lld: total %.3f ms, stages sum %.3f (can %.3f), grip %lld",
+                         static_cast<long long>(m.t_ns), m.lineage_ms, sum, m.lineage_can_ms,
+                         static_cast<long long>(m.lineage_grip_ns));
+            ++seen;
+        }
+        return seen >= 100;
+    };
+    // the bound is for a broken run; the master ends its trial well inside it
+    return test::wait_until([&]() { return enough() || tools::wait_for(master, 0); }, 60) && seen >= 100;
+}
 
 // One object, pre-contact and three squeezes, as two processes; `prefix_m`/`prefix_s` run a box in
 // a network namespace ("ip netns exec NS").
@@ -28,6 +66,7 @@ static void two_boxes(const Scratch& s, const std::string& m_addr, const std::st
     tools::Child slave = tools::spawn("slave", prefix_s, s.dir + "/slave.log", &err);
     assert_true(tools::wait_for_segment("sys-s-" + tag, 20, slave));
     tools::Child master = tools::spawn("master", prefix_m, s.dir + "/master.log", &err);
+    const bool lineage = lineage_crosses_the_boxes("sys-m-" + tag, master);
     const bool done = tools::wait_for(master, 60);
     tools::signal(slave, SIGINT);
     const bool stopped = tools::wait_for(slave, 10);
@@ -36,6 +75,7 @@ static void two_boxes(const Scratch& s, const std::string& m_addr, const std::st
                 s.read("trials.csv").c_str());
     assert_true(done && master.status == 0);
     assert_true(stopped && slave.status == 0);
+    assert_true(lineage);
     const std::string trials = s.read("trials.csv");
     assert_non_null(strstr(trials.c_str(), "\n1,1,kp_set,none,"));
 }
