@@ -16,6 +16,11 @@ void HandIo::step(rt::Nanos now) noexcept {
             if (r.torque_valid) s.torque_valid |= static_cast<std::uint8_t>(1u << d);
         }
     }
+    const barrett::HandCounters& c = hand_.counters();
+    for (int d = 0; d < barrett::kDigits; ++d) {
+        if (d < kFingers) s.strain_stuck[static_cast<std::size_t>(d)] = c.strain_stuck[d];
+        s.position_jumps[static_cast<std::size_t>(d)] = c.position_jumps[d];
+    }
     s.hand_state = static_cast<std::uint8_t>(hand_.state());
     s.fault = hand_.state() == barrett::HandState::kFault ? 1 : 0;
     if (!out_.try_push(s)) ++counters_.samples_dropped;

@@ -30,6 +30,9 @@ struct HandSample {
     std::uint8_t torque_valid = 0;           // bit i: finger i's torque is a measurement
     std::uint8_t hand_state = 0;             // barrett::HandState
     std::uint8_t fault = 0;                  // non-zero: the driver reported a fault
+    // the driver's sensor checks so far (barrett::HandCounters): gauge freezes, encoder jumps
+    std::array<std::uint64_t, kFingers> strain_stuck{};
+    std::array<std::uint64_t, kAxes> position_jumps{};
 };
 
 enum class HandAction : std::uint8_t { kFollow, kHold, kIdle };

@@ -227,6 +227,12 @@ void SlaveControl::print_summary(std::FILE* out) const {
                       ", clamped to the joint range %" PRIu64 " axis-ticks, rate limited %" PRIu64
                       " axis-ticks, commands rejected (NaN/inf) %" PRIu64 "\n",
                  g.force_cap, g.coordination, g.range, g.rate, g.rejected);
+    // the driver's sensor checks (docs/barretthand.md), as the hand-io loop last handed them over
+    const HandSample& h = sample_;
+    std::fprintf(out, "hand: sensor faults: strain gauge froze F1 %" PRIu64 " F2 %" PRIu64 " F3 %" PRIu64
+                      ", position jumps F1 %" PRIu64 " F2 %" PRIu64 " F3 %" PRIu64 " spread %" PRIu64 "\n",
+                 h.strain_stuck[0], h.strain_stuck[1], h.strain_stuck[2], h.position_jumps[0], h.position_jumps[1],
+                 h.position_jumps[2], h.position_jumps[3]);
 }
 
 }  // namespace teleop::app

@@ -40,7 +40,14 @@
     F(std::uint64_t, guard_force_cap, guard.force_cap, "", "... held at the force cap")                        \
     F(std::uint64_t, guard_coordination, guard.coordination, "", "... held by the coordination")           \
     F(std::uint64_t, cmd_seq, view_.command_seq, "", "sequence number (within its session) of the master's command applied this tick; 0: none applied") \
-    F(std::uint64_t, cmd_epoch, view_.command_epoch, "", "the link's session epoch of that command (sessions so far on this box); 0: none applied")
+    F(std::uint64_t, cmd_epoch, view_.command_epoch, "", "the link's session epoch of that command (sessions so far on this box); 0: none applied") \
+    F(std::uint64_t, strain_stuck1, sample_.strain_stuck[0], "", "the hand driver's sensor checks so far (docs/barretthand.md): times F1's strain gauge froze (`strain_stuck_limit` identical replies: its torque not valid until it moves)") \
+    F(std::uint64_t, strain_stuck2, sample_.strain_stuck[1], "", "... times F2's strain gauge froze")                \
+    F(std::uint64_t, strain_stuck3, sample_.strain_stuck[2], "", "... times F3's strain gauge froze")                \
+    F(std::uint64_t, position_jumps1, sample_.position_jumps[0], "", "... F1 position replies that jumped more than `position_jump_rad` from the last") \
+    F(std::uint64_t, position_jumps2, sample_.position_jumps[1], "", "... F2 position jumps")                        \
+    F(std::uint64_t, position_jumps3, sample_.position_jumps[2], "", "... F3 position jumps")                        \
+    F(std::uint64_t, position_jumps_spread, sample_.position_jumps[3], "", "... spread position jumps")
 
 // Published by MasterControl::publish(now): view_.
 #define TELEOP_MASTER_SAMPLE(F, A, P)                                                                          \

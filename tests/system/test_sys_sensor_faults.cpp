@@ -5,9 +5,15 @@
 // fits nothing from a frozen reading, and the driver counts each fault.
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <string>
+#include <unistd.h>
+#include <vector>
 
 #include "drivers/barrett/convert.hpp"
+#include "ipc/telemetry_reader.hpp"
+#include "ipc/telemetry_writer.hpp"
+#include "rt/app/telemetry.hpp"
 #include "tests/system/sys_rig.hpp"
 #include "tests/support/cmocka.hpp"
 
@@ -41,6 +47,36 @@ struct StepWatch final : rt::Step {
 
 hand_emu::PuckEmu& victim(sys_test::Rig& rig) { return *rig.boxes.slave_world().hand().hand().puck(kVictim); }
 
+// The slave's control channel in a segment of this test, read back as any telemetry reader would:
+// the driver's sensor-fault counters reach the operator there (and in the exit summary).
+struct SlaveTelemetry {
+    ipc::ChannelWriter control, link;
+    std::unique_ptr<ipc::Segment> seg;
+    std::string name;
+    explicit SlaveTelemetry(sys_test::Rig& rig, const char* what) : name(std::string("sys-sf-") + what + "-" + std::to_string(getpid())) {
+        auto s = ipc::Segment::create(name, app::slave_schema());
+        if (!s) fail_msg("telemetry segment: %s", s.error().c_str());
+        seg = std::move(s.value());
+        control = std::move(seg->writer("slave").value());
+        link = std::move(seg->writer("link").value());
+        rig.slave->control().attach_telemetry(&control, &link);
+    }
+    // The newest sample's value of `field`.
+    double latest(const char* field) const {
+        auto r = ipc::SegmentReader::open(name);
+        if (!r) fail_msg("reader: %s", r.error().c_str());
+        auto c = r.value().cursor("slave", ipc::ChannelCursor::Start::oldest);
+        if (!c) fail_msg("no slave channel");
+        const ipc::FieldSpec* f = nullptr;
+        for (const ipc::FieldSpec& x : c.value().spec().fields)
+            if (x.name == field) f = &x;
+        if (f == nullptr) fail_msg("the slave channel publishes no %s", field);
+        std::vector<unsigned char> buf(c.value().spec().effective_sample_bytes()), last(buf.size());
+        while (c.value().next(buf.data()) == ipc::ChannelCursor::Poll::sample) last = buf;
+        return ipc::field_value(*f, last.data());
+    }
+};
+
 }  // namespace
 
 // F2's gauge freezes as the pre-contact begins, before the finger touches the tennis ball: its
@@ -49,6 +85,7 @@ hand_emu::PuckEmu& victim(sys_test::Rig& rig) { return *rig.boxes.slave_world().
 static void a_frozen_gauge_fits_nothing_and_the_cap_holds(void**) {
     sys_test::Rig rig;
     assert_true(rig.build(R"(["tennis-ball"])", 1));
+    SlaveTelemetry tm(rig, "gauge");
     const world::DemoOperator& op = rig.boxes.demo();
     assert_true(run_until(rig, 30 * rt::kSecond, [&] { return std::string(op.phase_name()) == "approach"; }));
     victim(rig).freeze_strain(true);
@@ -72,6 +109,12 @@ static void a_frozen_gauge_fits_nothing_and_the_cap_holds(void**) {
     assert_int_equal(rig.slave->hand().counters().strain_stuck[kVictim], 1);
     assert_int_equal(e.updates, e0.updates);  // nothing fitted from the frozen reading
     assert_true(e.bad_input > e0.bad_input);  // refused, counted
+    // and the count reaches the operator: the slave's telemetry, that finger only
+    std::printf("telemetry: strain_stuck1..3 %.0f %.0f %.0f\n", tm.latest("strain_stuck1"), tm.latest("strain_stuck2"),
+                tm.latest("strain_stuck3"));
+    assert_true(tm.latest("strain_stuck2") == 1);
+    assert_true(tm.latest("strain_stuck1") == 0 && tm.latest("strain_stuck3") == 0);
+    rig.slave->control().attach_telemetry(nullptr, nullptr);
 }
 
 // Mid-squeeze F2's encoders jump 0.5 rad closed: the driver counts it once, no applied set-point
@@ -80,6 +123,7 @@ static void a_frozen_gauge_fits_nothing_and_the_cap_holds(void**) {
 static void an_encoder_jump_moves_no_setpoint_faster_than_the_guard(void**) {
     sys_test::Rig rig;
     assert_true(rig.build(R"(["tennis-ball"])", 1));
+    SlaveTelemetry tm(rig, "jump");
     StepWatch watch;
     watch.view = &rig.slave->control().view();
     rig.runner.add(watch, rt::kMillisecond, 0, -3, "step-watch");
@@ -98,6 +142,11 @@ static void an_encoder_jump_moves_no_setpoint_faster_than_the_guard(void**) {
     assert_int_equal(rig.slave->hand().counters().position_jumps[kVictim], 1);
     assert_true(watch.max_step <= rate_step + 1e-9);
     assert_true(m.max_true_torque / 0.05 < 7.5);
+    std::printf("telemetry: position_jumps1..3, spread %.0f %.0f %.0f %.0f\n", tm.latest("position_jumps1"),
+                tm.latest("position_jumps2"), tm.latest("position_jumps3"), tm.latest("position_jumps_spread"));
+    assert_true(tm.latest("position_jumps2") == 1);
+    assert_true(tm.latest("position_jumps1") == 0 && tm.latest("position_jumps3") == 0 && tm.latest("position_jumps_spread") == 0);
+    rig.slave->control().attach_telemetry(nullptr, nullptr);
 }
 
 int main() {

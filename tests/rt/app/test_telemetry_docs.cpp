@@ -124,7 +124,7 @@ static void the_schemas_publish_what_the_docs_list(void**) {
 
 // The layouts every telemetry reader that copies a record (tests, tools) was built against.
 static void the_layouts_stay(void**) {
-    assert_int_equal(sizeof(app::SlaveSample), 216);  // + cmd_seq, cmd_epoch (issue 14); ground truth is the world channel's
+    assert_int_equal(sizeof(app::SlaveSample), 272);  // + cmd_seq, cmd_epoch (issue 14), strain_stuck1..3, position_jumps1..3, _spread (issue 15); ground truth is the world channel's
     assert_int_equal(offsetof(app::SlaveSample, q1), 16);
     assert_int_equal(offsetof(app::SlaveSample, guard_rejected), 160);
     assert_int_equal(sizeof(app::MasterSample), 176);  // + slave_q1..slave_q_spread, buttons, variable_mapping (issue 12)
