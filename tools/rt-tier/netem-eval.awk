@@ -1,6 +1,7 @@
 # One fault window of the netem matrix, judged from teleop-telemetry's CSVs (vm-netem.sh runs it):
 #   awk -F, -v before=.. -v on=.. -v off=.. -v end=.. (ns, /proc/uptime) -v la=LOST_AFTER ...
-#       -f netem-eval.awk MASTER-master.csv SLAVE-slave.csv MASTER-link.csv SLAVE-link.csv
+#       -f netem-eval.awk MASTER-master.csv SLAVE-slave.csv MASTER-link.csv SLAVE-link.csv \
+#       [MASTER-loops.csv SLAVE-loops.csv]   (the loops channels: the clock row's overrun figures)
 # Prints one "RT-NETEM" row; exits 1 when an invariant fails (docs/faults.md lists them), 2 when
 # none failed but the window could not be judged (too few samples or applied commands, the link
 # not up when the fault began: a starved VM, not the product), 0 when it passed.
@@ -73,8 +74,28 @@ function link_row(key,   m, sid) {
   lost[key] += d
   fin[key, "d"] = v("dropped"); fin[key, "l"] = v("losses"); fin[key, "s"] = v("sessions")
 }
-FILENAME == ARGV[3] { t = v("t_ns") + 0; link_row("m"); next }
-FILENAME == ARGV[4] { t = v("t_ns") + 0; link_row("s"); next }
+FILENAME == ARGV[3] { t = v("t_ns") + 0; link_row("m"); rtt_row("m"); next }
+FILENAME == ARGV[4] { t = v("t_ns") + 0; link_row("s"); rtt_row("s"); next }
+# the link's largest round trip so far, before the window and at its end (the clock row: the
+# round trip is stamped in CLOCK_REALTIME, the clock of the kernel's receive timestamps)
+function rtt_row(key) { if (t < before) rtt0[key] = v("rtt_max_us") + 0; else if (t <= end) rtt1[key] = v("rtt_max_us") + 0 }
+# The loops channels (10 Hz, the clock row's figures): each loop's overruns over the window, and
+# over as long a stretch just before it, for comparison; "?" where the ring no longer held it.
+FILENAME == ARGV[5] || FILENAME == ARGV[6] {
+  key = FILENAME == ARGV[5] ? "m" : "s"; t = v("t_ns") + 0
+  for (j = 0; j < 4; ++j) {
+    o = v("overruns_" j) + 0
+    if (t < before - (end - before)) { ov0[key, j] = o; have0[key] = 1 }
+    if (t < before) { ov1[key, j] = o; have1[key] = 1 }
+    if (t <= end) ov2[key, j] = o
+  }
+  next
+}
+function overruns(box, earlier,   j, out) {  # "a+b+c+d", one count per loop
+  if (!(earlier ? have0[box] : have1[box])) return "?"
+  for (j = 0; j < 4; ++j) out = out (j ? "+" : "") (earlier ? ov1[box, j] - ov0[box, j] : ov2[box, j] - ov1[box, j])
+  return out
+}
 END {
   # the down/up from the master's view was found while reading the master; the slave is read after
   ok = 1; why = ""; env = ""
@@ -103,10 +124,18 @@ END {
   # a duplicate must reach an endpoint and be refused there (replayed); an overtaken packet is
   # counted as late, which the link channel does not carry: reorder is judged by the order check
   if (name == "duplicate" && dropped < 1) { ok = 0; why = why " no packet dropped: the fault did not reach the link" }
+  # a wall-clock step: nothing of the link may notice it (timeouts and loss windows are
+  # CLOCK_MONOTONIC); figures: the loops' overruns (in the window | as long before), the round trip
+  extra = ""
+  if (name == "clock") {
+    if (was_down || dl > 0 || dsl > 0 || ds > 0 || dss > 0) { ok = 0; why = why " the link was lost across the wall-clock step" }
+    extra = sprintf("; overruns per loop in the window master %s, slave %s (as long before: %s, %s); rtt max us master %.0f -> %.0f, slave %.0f -> %.0f",
+                    overruns("m", 0), overruns("s", 0), overruns("m", 1), overruns("s", 1), rtt0["m"], rtt1["m"], rtt0["s"], rtt1["s"])
+  }
   if (out_of_order > 0) { ok = 0; why = why " " out_of_order " commands applied out of order" }
   if (stale > 0) { ok = 0; why = why " " stale " ticks applied a command older than lost_after + " slack " ticks" }
   printf "RT-NETEM %s|%s|%.2f|%.2f|%s|%d|%d|%d/%d|%d/%d|%d (%d)|%d|%s\n", name, args, maxfm, maxf, safe,
          lost["m"] + lost["s"], dropped, dl, dsl, ds, dss, out_of_order + stale + old_session, checked,
-         (up_at == "" ? 0 : (up_at - down_at) / 1e6), !ok ? "FAIL" why env : env != "" ? "NOT JUDGED" env : "PASS"
+         (up_at == "" ? 0 : (up_at - down_at) / 1e6), (!ok ? "FAIL" why env : env != "" ? "NOT JUDGED" env : "PASS") extra
   exit !ok ? 1 : env != "" ? 2 : 0
 }

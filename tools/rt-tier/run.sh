@@ -51,7 +51,7 @@ tr -d '\r' < "$console" > "$console.tmp" && mv "$console.tmp" "$console"
 netem_host() {
   local dir=$out/netem f rc
   rm -rf "$dir"; mkdir -p "$dir"
-  for f in windows master-master.csv slave-slave.csv master-link.csv slave-link.csv; do
+  for f in windows master-master.csv slave-slave.csv master-link.csv slave-link.csv master-loops.csv slave-loops.csv; do
     tar -xOf "$out/results.img" "netem-$f" > "$dir/$f" 2>/dev/null || { echo "test-rt: netem: $f is not on the results disk"; return 1; }
   done
   (NETEM_DIR=$dir NETEM_AWK=$here/netem-eval.awk; . "$here/vm-netem.sh"; netem_judge) > "$dir/rows.txt"; rc=$?

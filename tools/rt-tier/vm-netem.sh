@@ -16,7 +16,12 @@ delay|delay 5ms 2ms|1.0
 reorder|delay 20ms reorder 25% 50%|1.0
 duplicate|duplicate 20%|1.0
 corrupt|corrupt 10%|1.0
+clock|date -s +1 h, then -1 h|1.0
 "
+# clock is no netem: CLOCK_REALTIME stepped forward an hour and, `hold` s later, back (the VM has
+# its own clock), judged by the same invariants and by no loss at all (docs/faults.md). Last, so
+# that the loops channels' rings (256 rows at 10 Hz) still hold its window when they are read.
+NETEM_COUNT=$(echo "$NETEM_FAULTS" | grep -c '|')
 NETEM_RECOVER=${NETEM_RECOVER:-1.5}   # s of clean link after each fault (a new handshake fits)
 # What the rig's configs say (rig-*.toml) and the product's defaults it relies on: one place here.
 RIG_PERIOD_US=10000                   # rt.period_us in rig-*.toml
@@ -34,8 +39,14 @@ OLD_SESSION_GRACE_MS=50
 
 uptime_ns() { awk '{printf "%.0f\n", $1 * 1e9}' /proc/uptime; }
 
+clock_step() {  # clock_step +S|-S: CLOCK_REALTIME stepped by S seconds (busybox date -s @EPOCH)
+  local was; was=$(date -u '+%F %T')
+  date -s "@$(( $(date +%s) $1 ))" > /dev/null || echo "netem: date -s refused"
+  echo "RT-INFO netem: clock stepped $1 s: $was -> $(date -u '+%F %T') UTC (uptime $(cut -d' ' -f1 /proc/uptime) s)" >&3
+}
+
 netem_matrix() {  # runs inside s_rig; writes /tmp/netem/windows: name|args|t_before|t_on|t_off
-  mkdir -p /tmp/netem; : > /tmp/netem/windows; rm -f /tmp/netem/*.all /tmp/netem/*.csv /tmp/netem/out-of-time
+  mkdir -p /tmp/netem; : > /tmp/netem/windows; rm -f /tmp/netem/*.all /tmp/netem/*.csv /tmp/netem/out-of-time /tmp/netem/clock-stopped
   local took=0 t0
   echo "$NETEM_FAULTS" | while IFS='|' read -r name args hold; do
     [ -n "$name" ] || continue
@@ -48,6 +59,9 @@ netem_matrix() {  # runs inside s_rig; writes /tmp/netem/windows: name|args|t_be
     kill -0 "$SLAVE" 2>/dev/null && kill -0 "$MASTER" 2>/dev/null || { echo "netem: a box stopped, no $name"; break; }
     local before on off
     before=$(uptime_ns)
+    if [ "$name" = clock ]; then
+      clock_step +3600; on=$(uptime_ns); sleep "$hold"; clock_step -3600; off=$(uptime_ns)
+    else
     # the slave's egress first: from here no report reaches the master (what the blackout times)
     $TC qdisc add dev vslave root netem $args || echo "netem: tc refused '$args' on vslave"
     on=$(uptime_ns)
@@ -55,7 +69,11 @@ netem_matrix() {  # runs inside s_rig; writes /tmp/netem/windows: name|args|t_be
     sleep "$hold"
     $TC qdisc del dev vslave root; $TC -n master qdisc del dev vmaster root
     off=$(uptime_ns)
+    fi
     sleep "$NETEM_RECOVER"
+    # a box the step stopped (a loop or timeout on CLOCK_REALTIME: a stall trip) fails the suite,
+    # never SLOW: the emulated CPU cannot explain it
+    [ "$name" = clock ] && { kill -0 "$SLAVE" 2>/dev/null && kill -0 "$MASTER" 2>/dev/null || : > /tmp/netem/clock-stopped; }
     echo "$name|$args|$before|$on|$off" >> /tmp/netem/windows
     took=$(( $(cut -d. -f1 /proc/uptime) - t0 ))
     echo "RT-INFO netem: $name done in $took s (uptime $(cut -d" " -f1 /proc/uptime) s)" >&3
@@ -75,11 +93,12 @@ netem_eval() {
   awk -F, -v before="$before" -v on="$on" -v off="$off" -v end="$end" -v fl="$FALCON_LIMIT_N" -v fc="$FINGER_CLAMP_N" \
       -v la="$LOST_AFTER" -v slack="$SAFE_SLACK_CYCLES" -v ramp="$FORCE_RAMP_S" -v period="$RIG_PERIOD_US" \
       -v min_checked="$NETEM_MIN_CHECKED" -v grace="$OLD_SESSION_GRACE_MS" -v name="$name" -v args="$args" -f "$NETEM_AWK" \
-      "$NETEM_DIR/master-master.csv" "$NETEM_DIR/slave-slave.csv" "$NETEM_DIR/master-link.csv" "$NETEM_DIR/slave-link.csv"
+      "$NETEM_DIR/master-master.csv" "$NETEM_DIR/slave-slave.csv" "$NETEM_DIR/master-link.csv" "$NETEM_DIR/slave-link.csv" \
+      "$NETEM_DIR/master-loops.csv" "$NETEM_DIR/slave-loops.csv"
 }
 
-# netem_judge: every recorded window, one RT-NETEM row each; 0 if all nine passed, 1 if an
-# invariant failed in any, 2 if none failed but some could not be judged (or fewer than nine ran)
+# netem_judge: every recorded window, one RT-NETEM row each; 0 if all NETEM_COUNT passed, 1 if an
+# invariant failed in any, 2 if none failed but some could not be judged (or fewer ran)
 netem_judge() {
   local n=0 bad=0 unjudged=0 name args before on off rc
   echo "RT-NETEM-HEADER fault|netem|max f_m N|max finger N|to safe ms (cycles)|packets lost|dropped|losses m/s|sessions m/s|applied out of order or stale (checked)|down ms|result"
@@ -90,16 +109,17 @@ netem_judge() {
   done < "$NETEM_DIR/windows"
   echo "RT-NETEM-DONE $n faults, $bad failed, $unjudged not judged"
   [ $bad -eq 0 ] || return 1
-  [ $unjudged -eq 0 ] && [ $n -eq 9 ] || return 2
+  [ $unjudged -eq 0 ] && [ $n -eq "$NETEM_COUNT" ] || return 2
 }
 
 # The suite in the VM: the boxes must have lived through the matrix; the data leaves on the results
 # disk and run.sh judges it (RT-RESULT netem DATA, then its own PASS or FAIL line).
-NETEM_FILES="windows master-master.csv slave-slave.csv master-link.csv slave-link.csv"
+NETEM_FILES="windows master-master.csv slave-slave.csv master-link.csv slave-link.csv master-loops.csv slave-loops.csv"
 s_netem() {
   if [ ! -s /tmp/netem/windows ] && [ -e /tmp/netem/out-of-time ]; then
     detail "the rig ran out of time before the fault matrix (rt.budget): the host too loaded"; return 75
   fi
+  [ -e /tmp/netem/clock-stopped ] && { detail "a box stopped across the wall-clock step (clock row)"; return 1; }
   if [ "$(cat $RIG/slave.rc 2>/dev/null)" != 0 ] || [ "$(cat $RIG/master.rc 2>/dev/null)" != 0 ]; then
     detail "the rig's boxes stopped early (slave exit $(cat $RIG/slave.rc 2>/dev/null), master exit $(cat $RIG/master.rc 2>/dev/null)): nothing to evaluate"
     grep -q "deadlines in a row\|stalled for\|device fault\|did not answer" $RIG/slave.txt $RIG/master.txt 2>/dev/null && return 75
@@ -111,6 +131,6 @@ s_netem() {
   [ -e /tmp/netem/out-of-time ] && short=" (out of time, rt.budget: the host too loaded to finish the matrix)"
   for f in $NETEM_FILES; do ship_file /tmp/netem/$f netem-$f || { detail "could not write $f to the results disk"; return 1; }; done
   grep -h "link drops\|^link:" $RIG/master.txt $RIG/slave.txt | sed 's/^/RT-INFO netem: /' >&3
-  detail "$n of 9 faults recorded$short at $((1000000 / RIG_PERIOD_US)) Hz loops (rt.period_us = $RIG_PERIOD_US, software emulation; time-based figures scale with the period); judged on the host"
+  detail "$n of $NETEM_COUNT faults recorded$short at $((1000000 / RIG_PERIOD_US)) Hz loops (rt.period_us = $RIG_PERIOD_US, software emulation; time-based figures scale with the period); judged on the host"
   return 76
 }

@@ -144,6 +144,8 @@ s_rig() {
   # once here: the control channels 8192 samples (82 s at 100 Hz; the matrix takes about 30 s),
   # the link channels 256, written every 100 loop ticks (once a second at 100 Hz: 256 s).
   local t_read; t_read=$(cut -d' ' -f1 /proc/uptime)
+  tel_dump master loops /tmp/netem/master-loops.csv 0.2  # first: its ring holds 25.6 s (the clock row)
+  tel_dump slave loops /tmp/netem/slave-loops.csv 0.2
   tel_dump master master /tmp/netem/master-master.csv 1
   tel_dump slave slave /tmp/netem/slave-slave.csv 1
   tel_dump master link /tmp/netem/master-link.csv 0.2
