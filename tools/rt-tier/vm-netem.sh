@@ -22,6 +22,9 @@ clock|date -s +1 h, then -1 h|1.0
 # its own clock), judged by the same invariants and by no loss at all (docs/faults.md). Last, so
 # that the loops channels' rings (256 rows at 10 Hz) still hold its window when they are read.
 NETEM_COUNT=$(echo "$NETEM_FAULTS" | grep -c '|')
+# rt.netem=a,b on the VM's kernel command line runs only those rows (RT_APPEND="rt.only=rig,netem
+# rt.netem=clock"): the tier then says NOT PROVEN, fewer than NETEM_COUNT rows ran
+NETEM_ONLY=$(sed -n 's/.*rt\.netem=\([^ ]*\).*/\1/p' /proc/cmdline 2>/dev/null)
 NETEM_RECOVER=${NETEM_RECOVER:-1.5}   # s of clean link after each fault (a new handshake fits)
 # What the rig's configs say (rig-*.toml) and the product's defaults it relies on: one place here.
 RIG_PERIOD_US=10000                   # rt.period_us in rig-*.toml
@@ -50,6 +53,7 @@ netem_matrix() {  # runs inside s_rig; writes /tmp/netem/windows: name|args|t_be
   local took=0 t0
   echo "$NETEM_FAULTS" | while IFS='|' read -r name args hold; do
     [ -n "$name" ] || continue
+    [ -z "$NETEM_ONLY" ] || case ",$NETEM_ONLY," in *",$name,"*) ;; *) continue ;; esac
     # the next fault starts only if one more as long as the last still fits the budget: a loaded
     # host once stretched a 2.5 s fault to 53 s (every tc and awk a cold start on a starved vCPU)
     t0=$(cut -d. -f1 /proc/uptime)
