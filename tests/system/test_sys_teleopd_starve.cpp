@@ -112,7 +112,7 @@ void expect_safe(const Run& r) {
     // the Falcon: under its cap always; exactly zero once the link has been down for the ramp
     const Series& m = r.master;
     const std::size_t mt = m.col("t_ns"), up = m.col("link_up"), fm = m.col("f_m"), mode = m.col("mode");
-    assert_true(m.rows.size() > 1000);
+    assert_true(m.rows.size() > (r.m_status == teleopd::kOk ? 1000u : 0u));  // a trip may come at any tick
     double max_fm = 0, down_since = -1;
     std::size_t forced_while_down = 0;
     for (const auto& row : m.rows) {
@@ -127,7 +127,7 @@ void expect_safe(const Run& r) {
     // the hand: every applied command in order, none applied longer than the link may be silent
     const Series& sl = r.slave;
     const std::size_t seq = sl.col("cmd_seq"), ep = sl.col("cmd_epoch"), st = sl.col("state");
-    assert_true(sl.rows.size() > 1000);
+    assert_true(sl.rows.size() > (r.s_status == teleopd::kOk ? 1000u : 0u));
     double last_seq = 0, last_ep = 0, run = 0, longest = 0, max_f = 0;
     std::size_t backwards = 0, older = 0, applied = 0;
     for (const auto& row : sl.rows) {
