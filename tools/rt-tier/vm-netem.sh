@@ -126,7 +126,7 @@ s_netem() {
   [ -e /tmp/netem/clock-stopped ] && { detail "a box stopped across the wall-clock step (clock row)"; return 1; }
   if [ "$(cat $RIG/slave.rc 2>/dev/null)" != 0 ] || [ "$(cat $RIG/master.rc 2>/dev/null)" != 0 ]; then
     detail "the rig's boxes stopped early (slave exit $(cat $RIG/slave.rc 2>/dev/null), master exit $(cat $RIG/master.rc 2>/dev/null)): nothing to evaluate"
-    grep -q "deadlines in a row\|stalled for\|device fault\|did not answer" $RIG/slave.txt $RIG/master.txt 2>/dev/null && return 75
+    grep -q "deadlines in a row\|stalled for\|device fault\|did not answer\|did not take" $RIG/slave.txt $RIG/master.txt 2>/dev/null && return 75
     return 1
   fi
   [ -s /tmp/netem/windows ] || { detail "the rig did not run the fault matrix"; return 1; }

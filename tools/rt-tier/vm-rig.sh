@@ -112,16 +112,17 @@ s_rig() {
     detail "out of time after the warm-up (rt.budget = $RT_BUDGET s of uptime): the host too loaded"; return 75
   fi
   # The hand's start-up waits for answers on the clock (rig-slave.toml's hand_probe_timeout_ms,
-  # 50 ms per puck id; HandConfig's 50 ms per set-up GET): a VM starved by the host misses them now and then. One more try, not more; twice
+  # 50 ms per puck id; HandConfig's 50 ms per set-up GET, whose read-back of a SET says "did not
+  # take" when its answer is late): a VM starved by the host misses them now and then. One more try, not more; twice
   # is SLOW, not FAIL: the can-log suite runs the same start-up against the same emulator.
   local probe; probe=$(cpu_probe)
   if ! rig_start $RIG; then
     cat $RIG/*.txt; rig_stop $RIG
-    grep -q "did not answer" $RIG/slave.txt || { detail "the rig did not start (see its log)"; return 1; }
+    grep -q "did not answer\|did not take" $RIG/slave.txt || { detail "the rig did not start (see its log)"; return 1; }
     echo "the slave's hand start-up timed out (emulation): one more try"
     if ! rig_start $RIG; then
       cat $RIG/*.txt; rig_stop $RIG
-      grep -q "did not answer" $RIG/slave.txt || { detail "the rig did not start, twice (see its log)"; return 1; }
+      grep -q "did not answer\|did not take" $RIG/slave.txt || { detail "the rig did not start, twice (see its log)"; return 1; }
       detail "the slave's hand start-up timed out twice (the emulator's answers came late; vCPU speed probe: $probe): the host too loaded to prove the rig"
       return 75
     fi
