@@ -112,16 +112,17 @@ s_rig() {
     detail "out of time after the warm-up (rt.budget = $RT_BUDGET s of uptime): the host too loaded"; return 75
   fi
   # The hand's start-up waits for answers on the clock (rig-slave.toml's hand_probe_timeout_ms,
-  # 50 ms per puck id; HandConfig's 50 ms per set-up GET): a VM starved by the host misses them now and then. One more try, not more; twice
+  # 50 ms per puck id; HandConfig's 50 ms per set-up GET, whose read-back of a SET says "did not
+  # take" when its answer is late): a VM starved by the host misses them now and then. One more try, not more; twice
   # is SLOW, not FAIL: the can-log suite runs the same start-up against the same emulator.
   local probe; probe=$(cpu_probe)
   if ! rig_start $RIG; then
     cat $RIG/*.txt; rig_stop $RIG
-    grep -q "did not answer" $RIG/slave.txt || { detail "the rig did not start (see its log)"; return 1; }
+    grep -q "did not answer\|did not take" $RIG/slave.txt || { detail "the rig did not start (see its log)"; return 1; }
     echo "the slave's hand start-up timed out (emulation): one more try"
     if ! rig_start $RIG; then
       cat $RIG/*.txt; rig_stop $RIG
-      grep -q "did not answer" $RIG/slave.txt || { detail "the rig did not start, twice (see its log)"; return 1; }
+      grep -q "did not answer\|did not take" $RIG/slave.txt || { detail "the rig did not start, twice (see its log)"; return 1; }
       detail "the slave's hand start-up timed out twice (the emulator's answers came late; vCPU speed probe: $probe): the host too loaded to prove the rig"
       return 75
     fi
@@ -144,6 +145,8 @@ s_rig() {
   # once here: the control channels 8192 samples (82 s at 100 Hz; the matrix takes about 30 s),
   # the link channels 256, written every 100 loop ticks (once a second at 100 Hz: 256 s).
   local t_read; t_read=$(cut -d' ' -f1 /proc/uptime)
+  tel_dump master loops /tmp/netem/master-loops.csv 0.2  # first: its ring holds 25.6 s (the clock row)
+  tel_dump slave loops /tmp/netem/slave-loops.csv 0.2
   tel_dump master master /tmp/netem/master-master.csv 1
   tel_dump slave slave /tmp/netem/slave-slave.csv 1
   tel_dump master link /tmp/netem/master-link.csv 0.2
