@@ -102,6 +102,7 @@ deps.tests/deploy           := tools/common ipc/link
 tools.test_sys_teleopd_config := teleopd
 tools.test_sys_teleopd_link   := teleopd udp-relay
 tools.test_sys_teleopd_faults := teleopd
+tools.test_sys_teleopd_latency := teleopd
 tools.test_link_relay         := udp-relay
 tools.test_rt_latency_format  := teleop-latency
 tools.test_ipc_telemetry_tool := teleop-telemetry

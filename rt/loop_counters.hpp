@@ -7,6 +7,7 @@
 #include <atomic>
 #include <cstdint>
 
+#include "rt/latency_bins.hpp"
 #include "rt/time.hpp"
 
 namespace teleop::rt {
@@ -29,6 +30,9 @@ struct LoopCounters {
     // supervisor, frozen too, never saw a moment without ticks.
     std::atomic<Nanos> last_wake{0};
     std::atomic<Nanos> longest_gap{0};
+    // Every wake-up's latency, binned (rt/latency_bins.hpp): the distribution a reader can diff
+    // between two moments while the loop runs.
+    LatencyBins latency_bins;
 
     // Writer side: one tick's outcome; `wake` is the clock when the tick started.
     void on_tick(Nanos latency, bool overran, std::uint64_t skipped, Nanos wake) noexcept {
@@ -40,6 +44,7 @@ struct LoopCounters {
         if (n == 0 || latency > max_latency.load(r)) max_latency.store(latency, r);
         last_latency.store(latency, r);
         latency_sum.store(latency_sum.load(r) + latency, r);
+        latency_bins.record(latency);
         if (overran) {
             overruns.store(overruns.load(r) + 1, r);
             missed_releases.store(missed_releases.load(r) + skipped, r);

@@ -5,12 +5,15 @@ namespace {
 
 // The channels: name, nominal rate, ring slots. One row each, read by the schemas and the docs.
 constexpr ipc::ChannelRow kSlave{"slave", 1000.0, 8192}, kMaster{"master", 1000.0, 8192},
-    kLink{"link", 10.0, 256}, kLoops{"loops", 10.0, 256};
+    kLink{"link", 10.0, 256}, kLoops{"loops", 10.0, 256},
+    // per chores tick, kLatencyBins / kLatencySlice records per loop (45 on the slave): 4.5 s of them
+    kLatency{"latency", 10.0, 2048};
 
 // The channels every box publishes after its control channel.
 void add_link_and_loops(ipc::Schema& s) {
     TELEOP_TM_ADD_FIELDS(s, kLink, LinkSample, TELEOP_LINK_SAMPLE);
     TELEOP_TM_ADD_FIELDS(s, kLoops, LoopsSample, TELEOP_LOOPS_SAMPLE);
+    TELEOP_TM_ADD_FIELDS(s, kLatency, LatencySample, TELEOP_LATENCY_SAMPLE);
 }
 
 }  // namespace
@@ -35,6 +38,7 @@ std::vector<ipc::FieldDoc> field_docs() {
     TELEOP_TM_ADD_DOCS(out, kMaster, TELEOP_MASTER_SAMPLE);
     TELEOP_TM_ADD_DOCS(out, kLink, TELEOP_LINK_SAMPLE);
     TELEOP_TM_ADD_DOCS(out, kLoops, TELEOP_LOOPS_SAMPLE);
+    TELEOP_TM_ADD_DOCS(out, kLatency, TELEOP_LATENCY_SAMPLE);
     return out;
 }
 

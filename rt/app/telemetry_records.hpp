@@ -105,3 +105,16 @@
     A(double, latency_max_us, 4, "latency_max_us_", 1e-3 * static_cast<double>(loop(i).max_latency.load(std::memory_order_relaxed)), "us", "loop i: largest wake-up latency") \
     A(std::uint64_t, ticks, 4, "ticks_", loop(i).ticks.load(std::memory_order_relaxed), "", "loop i: ticks")   \
     A(std::uint64_t, overruns, 4, "overruns_", loop(i).overruns.load(std::memory_order_relaxed), "", "loop i: overruns")
+
+// ---- the loops' wake-up latency, every wake-up counted (issue 12, bench-station) ----
+// One record per loop and slice of kLatencySlice of its rt::LatencyBins (rt/latency_bins.hpp: 1 us
+// bins below 32 us, then 32 per octave to 8192 us), every loop of the box's runner, each chores
+// tick. Published by teleopd's Chores::publish_latency(now): li the loop's index, first the slice's
+// first bin, b the loop's LatencyBins. Counts are cumulative: a reader diffs two publications.
+#define TELEOP_LATENCY_SAMPLE(F, A, P)                                                                         \
+    F(std::int64_t, t_ns, now, "ns", "monotonic time, the same in every record of one publication")            \
+    F(std::uint16_t, loop, li, "", "the loop's index in the box's runner (as in the `loops` channel; the slave's chores is 4)") \
+    F(std::uint16_t, first_bin, first, "", "the latency bin `n_0` counts; `n_j` counts bin first_bin + j")     \
+    P(pad, 4)                                                                                                  \
+    F(std::uint64_t, late, b.late.load(std::memory_order_relaxed), "", "the loop's wake-ups so far 8192 us or more late") \
+    A(std::uint64_t, n, 32, "n_", b.n[first + i].load(std::memory_order_relaxed), "", "the loop's wake-ups so far in bin first_bin + j")

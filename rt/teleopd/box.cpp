@@ -9,15 +9,17 @@ namespace teleop::teleopd {
 namespace {
 
 bool bind_channels(ipc::Segment& seg, const char* control, ipc::ChannelWriter* c, ipc::ChannelWriter* l,
-                   ipc::ChannelWriter* p, std::string* error) {
+                   ipc::ChannelWriter* p, ipc::ChannelWriter* w, std::string* error) {
     auto rc = seg.writer(control);
     auto rl = seg.writer("link");
     auto rp = seg.writer("loops");
-    for (auto* r : {&rc, &rl, &rp})
+    auto rw = seg.writer("latency");
+    for (auto* r : {&rc, &rl, &rp, &rw})
         if (!*r) { *error = r->error(); return false; }
     *c = std::move(rc).value();
     *l = std::move(rl).value();
     *p = std::move(rp).value();
+    *w = std::move(rw).value();
     return true;
 }
 
@@ -49,7 +51,7 @@ std::unique_ptr<Box> Box::create(const config::TeleopConfig& cfg, std::string* e
         return nullptr;
     }
     b->segment_ = std::move(seg).value();
-    if (!bind_channels(*b->segment_, app.control_channel(), &b->control_tm_, &b->link_tm_, &b->loops_tm_, error))
+    if (!bind_channels(*b->segment_, app.control_channel(), &b->control_tm_, &b->link_tm_, &b->loops_tm_, &b->latency_tm_, error))
         return nullptr;
     app.attach_telemetry(&b->control_tm_, &b->link_tm_);
     auto ring = ipc::CommandRing::create(telemetry_name(cfg));

@@ -35,6 +35,7 @@ public:
     bool stop_requested() const noexcept { return app_->stop_requested(); }
     const link::Endpoint& link() const noexcept { return app_->link(); }
     ipc::ChannelWriter& loops_channel() noexcept { return loops_tm_; }
+    ipc::ChannelWriter& latency_channel() noexcept { return latency_tm_; }
     // Another process truncated the segment under us (the SIGBUS guard caught it): stop safely.
     bool telemetry_truncated() const noexcept { return segment_ && segment_->truncated(); }
     // After the loops stopped.
@@ -47,7 +48,7 @@ public:
 private:
     std::unique_ptr<ipc::Segment> segment_;
     std::unique_ptr<ipc::CommandRing> commands_;  // the experimenter's, beside the segment
-    ipc::ChannelWriter control_tm_, link_tm_, loops_tm_, command_tm_;
+    ipc::ChannelWriter control_tm_, link_tm_, loops_tm_, latency_tm_, command_tm_;
     std::unique_ptr<BoxApp> app_;  // last: it points at the writers and the ring, so it goes first
 };
 

@@ -41,6 +41,18 @@ void Chores::publish_loops(rt::Nanos now) noexcept {
     in_.box->loops_channel().write_as(s);
 }
 
+void Chores::publish_latency(rt::Nanos now) noexcept {
+    const rt::PeriodicRunner& r = *in_.runner;
+    for (std::size_t li = 0; li < r.size(); ++li) {
+        const rt::LatencyBins& b = r.counters(li).latency_bins;
+        for (std::size_t first = 0; first < rt::kLatencyBins; first += app::kLatencySlice) {
+            app::LatencySample s{};
+            TELEOP_TM_FILL(s, TELEOP_LATENCY_SAMPLE);
+            in_.box->latency_channel().write_as(s);
+        }
+    }
+}
+
 // The order of the checks is the order of the reasons' precedence when several hold at once.
 void Chores::step(rt::Nanos now) noexcept {
     if (t0_ < 0) t0_ = now;
@@ -51,6 +63,7 @@ void Chores::step(rt::Nanos now) noexcept {
         for (const std::string& l : in_.journal->poll(now)) std::fprintf(stderr, "teleopd: %s\n", l.c_str());
     if (const std::string l = box.flush_logs(now); !l.empty()) std::fprintf(stderr, "teleopd: %s\n", l.c_str());
     publish_loops(now);
+    publish_latency(now);  // after: its counts are at least the ticks publish_loops read
     if (in_.tripped->load(std::memory_order_acquire)) return stop(Stop::kTrip);
     if (box.telemetry_truncated()) return stop(Stop::kTruncated);
     if (box.device_fault()) return stop(Stop::kFault);

@@ -1,6 +1,6 @@
 // teleopd's non-real-time chores as a step of their own loop (`rt.telemetry`, SCHED_OTHER by
 // default, 10 Hz): the signals, the link's drop and event log lines, the CAN log flush, the "loops"
-// telemetry channel, and watching for every reason to stop. What logs, allocates or is not
+// and "latency" telemetry channels, and watching for every reason to stop. What logs, allocates or is not
 // async-signal-safe lives here, never on a 1 kHz loop. The main thread only waits for the stop
 // this step decides (wait()), then stops the loops and reports why.
 #pragma once
@@ -41,6 +41,7 @@ public:
 private:
     bool take_signals() noexcept;  // true: a stop signal came
     void publish_loops(rt::Nanos now) noexcept;
+    void publish_latency(rt::Nanos now) noexcept;  // the "latency" channel: every loop's LatencyBins
     void stop(Stop why) noexcept;
 
     ChoresInputs in_;

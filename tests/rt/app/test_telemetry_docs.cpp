@@ -119,7 +119,7 @@ static void the_schemas_publish_what_the_docs_list(void**) {
             ++channels;
         }
     }
-    assert_int_equal(channels, 4 + 4 + 1);  // slave, link, loops, command, world; master, link, loops, command
+    assert_int_equal(channels, 5 + 5 + 1);  // slave, link, loops, latency, command, world; master, link, loops, latency, command
 }
 
 // The layouts every telemetry reader that copies a record (tests, tools) was built against.
@@ -133,6 +133,8 @@ static void the_layouts_stay(void**) {
     assert_int_equal(offsetof(app::LinkSample, success_rate), 16);
     assert_int_equal(sizeof(app::LoopsSample), 136);
     assert_int_equal(offsetof(app::LoopsSample, overruns), 104);
+    assert_int_equal(sizeof(app::LatencySample), 280);  // issue 12: every wake-up, binned
+    assert_int_equal(offsetof(app::LatencySample, n), 24);
     assert_int_equal(sizeof(ipc::command::CommandAck), 80);
     assert_int_equal(offsetof(ipc::command::CommandAck, value), 24);
     assert_int_equal(sizeof(world::WorldSample), 64);
