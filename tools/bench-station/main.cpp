@@ -1,167 +1,302 @@
 // bench-station: does the operator station disturb teleopd's loops? One run of a teleopd pair on
-// loopback (the scripted Exp. 2 operator squeezing), in alternating phases: without the station,
-// then with teleop-station (its defaults: SCHED_BATCH, nice 10) and five WebSocket clients reading
-// its frames, then the same with the station at --nice 0 (SCHED_BATCH only), kCycles times. The loops'
-// wake-up latencies come from the boxes' own "loops" telemetry (10 Hz samples of every loop's
-// last wake-up latency), teleopd's CPU from /proc. Prints `key: value` lines;
-// station_loop_p99_ratio = p99 with / p99 without (issue 12 asks for <= 1.05).
+// loopback (the scripted Exp. 2 operator squeezing), as deployed: the [rt] priorities of
+// tools/deploy/{master,slave}.toml (SCHED_FIFO, mlockall; policy best_effort and no CPU pinning,
+// since this machine is no PREEMPT_RT box and has no CPUs 2-3: keys say what the loops got). In
+// alternating phases: without the station, with teleop-station (its defaults: SCHED_BATCH nice 10)
+// and five clients on its operator page, then the same with the station at --nice 0, kCycles
+// times. The clients: five WebSocket clients reading every frame, or (--chromium) five headless
+// Chromium instances showing the page. Every wake-up of every loop comes from the boxes' "latency"
+// channel (counts diffed at the phase's edges), teleopd's CPU from /proc. Prints `key: value`;
+// station_loop_p99_ratio = p99 with / p99 without over the real-time loops (issue 12: <= 1.05).
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <cstdio>
-#include <fstream>
-#include <sstream>
-#include <memory>
+#include <cstring>
 #include <thread>
 
+#include <toml++/toml.h>
+
+#include "rt/app/loop_names.hpp"
 #include "tests/station/station_rig.hpp"
+#include "tests/support/objects_file.hpp"
+#include "tools/bench-station/latency_feed.hpp"
+#include "tools/bench-station/procfs.hpp"
 
 using namespace station_test;
+using namespace bench_station;
 
 namespace {
 
 // Short phases, many cycles: on a shared machine the load of others changes over seconds, and
 // alternating finely spreads it over the three conditions alike.
 constexpr double kPhaseS = 4.0;
-constexpr int kCycles = 8;
+constexpr int kCycles = 8;  // --cycles N for a quick look
 constexpr int kClients = 5;
+const char* const kCondition[] = {"without", "with", "with_nice0"};
 
-double now_s() {
-    timespec t{};
-    clock_gettime(CLOCK_MONOTONIC, &t);
-    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
-}
-
-// utime + stime of a process, in clock ticks.
-long cpu_ticks(pid_t pid) {
-    std::ifstream in("/proc/" + std::to_string(pid) + "/stat");
-    std::ostringstream text;
-    text << in.rdbuf();
-    const std::string s = text.str();
-    const std::size_t close = s.rfind(')');
-    if (close == std::string::npos) return 0;
-    std::istringstream rest(s.substr(close + 2));
-    std::string f;
-    long ut = 0, st = 0;
-    for (int i = 3; i <= 15 && rest >> f; ++i) {
-        if (i == 14) ut = std::atol(f.c_str());
-        if (i == 15) st = std::atol(f.c_str());
+// The deployed box's [rt] table, kept but for what this machine cannot give (see the header).
+std::string deployed_rt(const char* role, std::string* why) {
+    const std::string file = teleop::test::source_tree() + "/tools/deploy/" + role + ".toml";
+    toml::table t;
+    try {
+        t = toml::parse_file(file);
+    } catch (const toml::parse_error& e) {
+        return *why = file + ": " + std::string(e.description()), "";
     }
-    return ut + st;
+    std::string out = "[rt]\npolicy = \"best_effort\"\nlock_memory = " +
+                      std::string(t["rt"]["lock_memory"].value_or(true) ? "true" : "false") + "\n";
+    for (const char* loop : {"io", "link", "estimator", "telemetry"})
+        out += std::string(loop) + " = { priority = " + std::to_string(t["rt"][loop]["priority"].value_or(-1)) + ", cpu = -1 }\n";
+    return out;
 }
 
-struct LoopSamples {
-    teleop::ipc::SegmentReader reader;
-    teleop::ipc::ChannelCursor cursor;
-    std::vector<const teleop::ipc::FieldSpec*> latency;
+std::string box_toml(const char* role, int self, int peer, const std::string& seg, const std::string& emulation, std::string* why) {
+    std::string t = sys_test::box_config(role, "127.0.0.1", self, "127.0.0.1", peer, seg, emulation);
+    const std::size_t a = t.find("[rt]\n"), b = t.find("[telemetry]");
+    const std::string rt = deployed_rt(role, why);
+    if (a == std::string::npos || b == std::string::npos || rt.empty()) return "";
+    return t.replace(a, b - a, rt);
+}
+
+// The clients of one phase: WebSocket clients read by one thread, or Chromium processes.
+struct Clients {
+    std::vector<std::unique_ptr<Ws>> ws;
+    std::vector<Child> browsers;
+    std::atomic<bool> stop{false};
+    std::thread reader;
+
+    std::string open(const Scratch& s, int port, bool chromium, const std::string& tag) {
+        if (!chromium) {
+            for (int i = 0; i < kClients; ++i) {
+                ws.push_back(std::make_unique<Ws>());
+                if (!ws.back()->open(port)) return "client " + std::to_string(i) + ": no handshake";
+            }
+            reader = std::thread([this] {
+                while (!stop.load())
+                    for (auto& c : ws) c->next_text(0.05);
+            });
+            return "";
+        }
+        for (int i = 0; i < kClients; ++i) {
+            const std::string name = tag + "-chromium" + std::to_string(i);
+            std::string err;
+            // setsid: its own process group, so its renderers go with it
+            Child c = teleop::tools::spawn(name, {"/usr/bin/setsid", "/usr/bin/chromium", "--headless=new", "--no-sandbox", "--disable-gpu",
+                                                  "--no-first-run", "--window-size=1280,800", "--user-data-dir=" + s.dir + "/" + name,
+                                                  "http://127.0.0.1:" + std::to_string(port) + "/"},
+                                           s.dir + "/" + name + ".log", &err);
+            if (c.pid < 0) return "cannot start chromium: " + err;
+            browsers.push_back(c);
+        }
+        // ready when the station counts the five pages' WebSockets
+        const bool up = teleop::test::wait_until([&] {
+            const nlohmann::json j = json_of(http(port, "GET", "/api/state"));
+            return j.is_object() && j.contains("station") && j["station"].value("clients", 0) >= kClients;
+        }, 90);
+        return up ? "" : "the five Chromium pages did not connect in 90 s";
+    }
+    void close() {
+        stop = true;
+        if (reader.joinable()) reader.join();
+        ws.clear();
+        for (Child& b : browsers) {
+            kill(-b.pid, SIGTERM);
+            if (!teleop::tools::wait_for(b, 10)) kill(-b.pid, SIGKILL), teleop::tools::wait_for(b, 5);
+        }
+        browsers.clear();
+    }
 };
 
-std::unique_ptr<LoopSamples> open_loops(const std::string& segment) {
-    auto r = teleop::ipc::SegmentReader::open(segment);
-    if (!r) return nullptr;
-    auto ls = std::unique_ptr<LoopSamples>(new LoopSamples{std::move(r.value()), {}, {}});
-    auto c = ls->reader.cursor("loops");
-    if (!c) return nullptr;
-    ls->cursor = c.value();
-    for (const auto& f : ls->cursor.spec().fields)
-        if (f.name.rfind("latency_us_", 0) == 0) ls->latency.push_back(&f);
-    return ls;
+// One teleop-station (its defaults, or --nice 0) and its five clients.
+struct StationRun {
+    Child proc;
+    int port = -1;
+    Clients clients;
+
+    std::string start(const Scratch& s, const std::string& name, bool nice0, const std::string& seg_m, const std::string& seg_s, bool chromium) {
+        std::vector<std::string> args{sys_test::bin("teleop-station"), "--listen", "127.0.0.1:0", "--master", seg_m, "--slave", seg_s};
+        if (nice0) args.insert(args.end(), {"--nice", "0"});
+        std::string err;
+        proc = teleop::tools::spawn(name, args, s.dir + "/" + name + ".log", &err);
+        if (proc.pid < 0) return "station: " + err;
+        const std::string marker = "listening on http://127.0.0.1:";
+        teleop::test::wait_until([&] { return s.read(name + ".log").find(marker) != std::string::npos; }, 30);
+        const std::string text = s.read(name + ".log");
+        if (text.find(marker) == std::string::npos) return "station did not start\n" + text;
+        port = std::atoi(text.c_str() + text.find(marker) + marker.size());
+        return clients.open(s, port, chromium, name);
+    }
+    // Stops (SIGSTOP) or resumes the station and its browsers.
+    void pause(bool stopped) {
+        const int sig = stopped ? SIGSTOP : SIGCONT;
+        if (proc.pid > 0) kill(proc.pid, sig);
+        for (const Child& b : clients.browsers) kill(-b.pid, sig);
+    }
+    bool serving() const { return http(port, "GET", "/api/stats").status == 200; }
+    void stop() {
+        if (proc.pid <= 0) return;
+        pause(false);
+        clients.close();
+        teleop::tools::signal(proc, SIGINT);
+        if (!teleop::tools::wait_for(proc, 10)) teleop::tools::signal(proc, SIGKILL), teleop::tools::wait_for(proc, 5);
+        proc.pid = -1;
+    }
+};
+
+int fail(const std::string& why) { return std::fprintf(stderr, "bench-station: %s\n", why.c_str()), 1; }
+
+struct Box {
+    const char* role = "";
+    const char* const* names = nullptr;
+    std::size_t loops = 0;
+    pid_t pid = -1;
+    std::unique_ptr<LatencyFeed> feed;
+    bool rt_loop(int i) const { return i < static_cast<int>(loops) && std::strcmp(names[i], teleop::app::kChoresLoop) != 0; }
+    bool chores(int i) const { return i < static_cast<int>(loops) && !rt_loop(i); }
+};
+
+// One line per figure, a column per condition.
+void print_condition(const char* key, const Counts* c, int conditions) {
+    auto line = [&](const char* what, int decimals, auto value) {
+        std::printf("%s_%s:", key, what);
+        for (int i = 0; i < conditions; ++i) std::printf(" %.*f", decimals, static_cast<double>(value(i)));
+        std::printf("\n");
+    };
+    line("p50_us", 1, [&](int i) { return quantile_us(c[i], 0.5); });
+    line("p99_us", 1, [&](int i) { return quantile_us(c[i], 0.99); });
+    line("max_us", 0, [&](int i) { return max_us(c[i]); });
+    line("wakeups", 0, [&](int i) { return total(c[i]); });
 }
 
-void drain(LoopSamples& l, std::vector<double>& out) {
-    std::vector<std::byte> buf(l.cursor.spec().effective_sample_bytes());
-    while (l.cursor.next(buf.data()) == teleop::ipc::ChannelCursor::Poll::sample)
-        for (const auto* f : l.latency) out.push_back(teleop::ipc::field_value(*f, buf.data()));
-}
-
-double quantile(std::vector<double> v, double q) {
-    if (v.empty()) return 0;
-    std::sort(v.begin(), v.end());
-    return v[static_cast<std::size_t>(q * static_cast<double>(v.size() - 1))];
-}
-double p99(const std::vector<double>& v) { return quantile(v, 0.99); }
+double ratio(double a, double b) { return b > 0 ? a / b : 0.0; }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-    if (argc > 1) {
-        std::printf("usage: bench-station   (no options; prints key: value lines)\n");
-        return std::string(argv[1]) == "--help" || std::string(argv[1]) == "--version" ? 0 : 64;
+    bool chromium = false;
+    int cycles = kCycles;
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        if (a == "--chromium") { chromium = true; continue; }
+        if (a == "--cycles" && i + 1 < argc && std::atoi(argv[i + 1]) > 0) { cycles = std::atoi(argv[++i]); continue; }
+        std::printf("usage: bench-station [--chromium] [--cycles N]   prints key: value lines\n"
+                    "  --chromium   the five clients are headless Chromium instances on the operator page\n"
+                    "               (Debian's chromium), not WebSocket clients\n"
+                    "  --cycles N   N cycles of the three phases (default %d)\n", kCycles);
+        return a == "--help" || a == "--version" ? 0 : 64;
     }
     Scratch s;
     const std::string tag = "bench" + std::to_string(getpid());
-    // The rig alone first (the station's process is started and stopped per phase below).
-    Rig rig = start_rig(s, tag, "operator = \"exp2\"\ntrials = 16", "objects = [\"plush-doll\", \"ocean-ball\", \"tennis-ball\", \"toy-egg\"]");
-    if (rig.http_port < 0) return std::fprintf(stderr, "bench-station: %s\n", rig.why.c_str()), 1;
-    const pid_t master_pid = children()[1], slave_pid = children()[0];
-    Child first_station;
-    first_station.pid = children()[2];
-    teleop::tools::signal(first_station, SIGINT);
-    teleop::tools::wait_for(first_station, 10);
-    children().pop_back();
-    if (!master_shows(rig.seg_m, [](auto v) { return v("link_up") == 1.0; })) return std::fprintf(stderr, "bench-station: no link\n"), 1;
+    const std::string seg_m = "st-m-" + tag, seg_s = "st-s-" + tag;
+    const int pm = ephemeral_udp_port(), ps = ephemeral_udp_port();
+    std::string why;
+    const std::string objects = "objects = [\"plush-doll\", \"ocean-ball\", \"tennis-ball\", \"toy-egg\"]";
+    const std::string sc = box_toml("slave", ps, pm, seg_s, objects, &why), mc = box_toml("master", pm, ps, seg_m, "operator = \"exp2\"\ntrials = 16", &why);
+    if (sc.empty() || mc.empty()) return fail("no deployed [rt]: " + why);
+    Box boxes[2];
+    boxes[0].role = "master", boxes[0].names = teleop::app::kMasterLoops, boxes[0].loops = std::size(teleop::app::kMasterLoops);
+    boxes[1].role = "slave", boxes[1].names = teleop::app::kSlaveLoops, boxes[1].loops = std::size(teleop::app::kSlaveLoops);
+    for (Box* b : {&boxes[1], &boxes[0]}) {  // the slave first, as the rig starts
+        const std::string role = b->role, seg = role == "master" ? seg_m : seg_s;
+        Child c = start(s, role, {sys_test::bin("teleopd"), "--config", s.write(role + ".toml", role == "master" ? mc : sc), "--duration", "600"}, &why);
+        if (c.pid < 0 || !teleop::tools::wait_for_segment(seg, 30, c)) return fail(role + " did not start: " + why + s.read(role + ".log"));
+        b->pid = c.pid;
+    }
+    if (!master_shows(seg_m, [](auto v) { return v("link_up") == 1.0; })) return fail("no link");
+    for (Box& b : boxes) {
+        b.feed = LatencyFeed::open(b.pid == boxes[0].pid ? seg_m : seg_s);
+        if (!b.feed) return fail(std::string(b.role) + ": no latency channel (a teleopd older than issue 12's?)");
+        if (!teleop::test::wait_until([&] { return b.feed->poll(), b.feed->latest().t_ns >= 0; }, 10))
+            return fail(std::string(b.role) + ": no complete latency publication in 10 s");
+        // how the loops really run, from the kernel
+        std::printf("station_loops_sched_%s: %s\n", b.role, loops_sched(b.pid).c_str());
+        std::printf("station_memory_locked_%s: %s\n", b.role, memory_locked(b.pid).c_str());
+        const std::string log = s.read(std::string(b.role) + ".log"), mark = "  running ";
+        const std::size_t at = log.find(mark);
+        std::printf("station_rt_plan_%s: %s\n", b.role, at == std::string::npos ? "as asked (no warning)"
+                                                       : log.substr(at + mark.size(), log.find('\n', at) - at - mark.size()).c_str());
+    }
+    std::printf("station_other_rt_threads: %d\n", other_rt_threads({boxes[0].pid, boxes[1].pid}));
+    std::printf("station_clients: %d %s\nstation_phases: %d cycles x %d x %.0f s\nstation_load_start: %s\n", kClients,
+                chromium ? "chromium" : "websocket", cycles, chromium ? 2 : 3, kPhaseS, load_average().c_str());
 
-    auto lm = open_loops(rig.seg_m), ls = open_loops(rig.seg_s);
-    if (!lm || !ls) return std::fprintf(stderr, "bench-station: no loops channel\n"), 1;
-    std::vector<double> lat[3];
-    long cpu[3] = {0, 0, 0};
-    for (int phase = 0; phase < 3 * kCycles; ++phase) {
-        const int with = phase % 3;  // 0 without, 1 the station's defaults, 2 --nice 0
-        Child station;
-        std::vector<std::unique_ptr<Ws>> clients;
-        std::atomic<bool> stop{false};
-        std::thread reader;
-        if (with) {
-            std::string err;
-            station = start(s, "station" + std::to_string(phase),
-                            with == 1 ? std::vector<std::string>{sys_test::bin("teleop-station"), "--listen", "127.0.0.1:0", "--master", rig.seg_m, "--slave", rig.seg_s}
-                                      : std::vector<std::string>{sys_test::bin("teleop-station"), "--listen", "127.0.0.1:0", "--master", rig.seg_m, "--slave", rig.seg_s, "--nice", "0"},
-                            &err);
-            const std::string log = "station" + std::to_string(phase) + ".log", marker = "listening on http://127.0.0.1:";
-            teleop::test::wait_until([&] { return s.read(log).find(marker) != std::string::npos; }, 30);
-            const std::string text = s.read(log);
-            if (text.find(marker) == std::string::npos) return std::fprintf(stderr, "bench-station: station did not start\n%s", text.c_str()), 1;
-            const int port = std::atoi(text.c_str() + text.find(marker) + marker.size());
-            for (int i = 0; i < kClients; ++i) {
-                clients.push_back(std::make_unique<Ws>());
-                if (!clients.back()->open(port)) return std::fprintf(stderr, "bench-station: client %d: no handshake\n", i), 1;
-            }
-            reader = std::thread([&] {
-                while (!stop.load())
-                    for (auto& c : clients) c->next_text(0.05);
-            });
+    Counts rt[3], chores[3];
+    std::vector<std::array<Counts, 3>> cycle_rt(static_cast<std::size_t>(cycles));
+    double cpu_s[3] = {0, 0, 0}, wall_s[3] = {0, 0, 0};
+    std::uint64_t lost = 0;
+    // With Chromium, both stations and their pages start once (a Chromium start costs seconds of
+    // both CPUs, more than a phase) and a phase stops (SIGSTOP) the ones it is not about: "without"
+    // is then station and browsers stopped. The WebSocket clients cost nothing to start: those
+    // phases start and end their station, so "without" has none.
+    StationRun resident[3];
+    // with Chromium, the nice-10 station only: ten browsers' start-up alone took 85 s at load 16
+    const int conditions = chromium ? 2 : 3;
+    if (chromium)
+        for (int c = 1; c < conditions; ++c)
+            if (const std::string e = resident[c].start(s, "station-" + std::string(kCondition[c]), c == 2, seg_m, seg_s, true); !e.empty())
+                return resident[1].stop(), resident[2].stop(), stop_all(nullptr), fail(e);
+    for (int phase = 0; phase < conditions * cycles; ++phase) {
+        const int with = phase % conditions;  // 0 without, 1 the station's defaults, 2 --nice 0
+        StationRun fresh;
+        if (chromium) {
+            for (int c = 1; c < conditions; ++c) resident[c].pause(c != with);
+            if (with && !resident[with].serving()) return fail("a resumed station does not answer");
+        } else if (with) {
+            if (const std::string e = fresh.start(s, "station" + std::to_string(phase), with == 2, seg_m, seg_s, false); !e.empty())
+                return fresh.stop(), stop_all(nullptr), fail(e);
         }
-        drain(*lm, lat[with]), drain(*ls, lat[with]);  // what came before the phase is not the phase's
-        lat[with].clear();
-        const long c0 = cpu_ticks(master_pid) + cpu_ticks(slave_pid);
-        const double end = now_s() + kPhaseS;
-        std::vector<double> got;
-        while (now_s() < end) {
-            drain(*lm, got), drain(*ls, got);
+        Snapshot from[2];
+        std::uint64_t lost0 = 0;
+        for (int b = 0; b < 2; ++b) boxes[b].feed->poll(), from[b] = boxes[b].feed->latest(), lost0 += boxes[b].feed->lost();
+        const double t0 = now_s();
+        const double c0 = cpu_seconds(boxes[0].pid) + cpu_seconds(boxes[1].pid);
+        while (now_s() < t0 + kPhaseS) {
+            for (Box& b : boxes) b.feed->poll();
             const timespec pause{0, 50'000'000};
             nanosleep(&pause, nullptr);
         }
-        lat[with].insert(lat[with].end(), got.begin(), got.end());
-        cpu[with] += cpu_ticks(master_pid) + cpu_ticks(slave_pid) - c0;
-        if (with) {
-            stop = true;
-            reader.join();
-            clients.clear();
-            teleop::tools::signal(station, SIGINT);
-            teleop::tools::wait_for(station, 10);
-            children().pop_back();
+        cpu_s[with] += cpu_seconds(boxes[0].pid) + cpu_seconds(boxes[1].pid) - c0;
+        wall_s[with] += now_s() - t0;
+        for (int b = 0; b < 2; ++b) {
+            boxes[b].feed->poll();
+            lost += boxes[b].feed->lost();
+            const Snapshot& to = boxes[b].feed->latest();
+            for (const auto& [i, counts] : to.loops) {
+                if (boxes[b].rt_loop(i)) add_between(from[b], to, i, rt[with]), add_between(from[b], to, i, cycle_rt[static_cast<std::size_t>(phase / conditions)][with]);
+                if (boxes[b].chores(i)) add_between(from[b], to, i, chores[with]);
+            }
         }
+        lost -= lost0;
+        fresh.stop();
     }
+    for (StationRun& r : resident) r.stop();
     stop_all(nullptr);
-    const double without = p99(lat[0]), with = p99(lat[1]), nice0 = p99(lat[2]);
-    std::printf("station_loop_p99_us_without: %.1f\n", without);
-    std::printf("station_loop_p99_us_with: %.1f\n", with);
-    std::printf("station_loop_p99_us_with_nice0: %.1f\n", nice0);
-    std::printf("station_loop_samples: %zu %zu %zu\n", lat[0].size(), lat[1].size(), lat[2].size());
-    std::printf("station_teleopd_cpu_ratio: %.3f\n", cpu[0] > 0 ? static_cast<double>(cpu[1]) / static_cast<double>(cpu[0]) : 0.0);
-    std::printf("station_loop_p99_ratio_nice0: %.3f\n", without > 0 ? nice0 / without : 0.0);
-    // p99 rests on a handful of samples per condition; the median shows what the typical wake-up did
-    const double m0 = quantile(lat[0], 0.5), m1 = quantile(lat[1], 0.5);
-    std::printf("station_loop_p50_ratio: %.3f\n", m0 > 0 ? m1 / m0 : 0.0);
-    std::printf("station_loop_p99_ratio: %.3f\n", without > 0 ? with / without : 0.0);
+    double cpu_pct[3];
+    for (int c = 0; c < 3; ++c) cpu_pct[c] = wall_s[c] > 0 ? 100.0 * cpu_s[c] / wall_s[c] : 0.0;
+    std::printf("station_load_end: %s\n", load_average().c_str());
+    std::printf("station_latency_records_lost_in_phases: %llu\n", static_cast<unsigned long long>(lost));
+    std::printf("# a column per condition (%s): the real-time loops (every loop but chores, both boxes), then the chores loops\n",
+                chromium ? "without, with" : "without, with, with_nice0");
+    print_condition("station_loop", rt, conditions);
+    std::printf("station_teleopd_cpu_pct:");
+    for (int c = 0; c < conditions; ++c) std::printf(" %.2f", cpu_pct[c]);
+    std::printf("\n");
+    print_condition("station_chores", chores, conditions);
+    std::vector<double> per_cycle, per_cycle0;
+    for (auto& c : cycle_rt) {
+        per_cycle.push_back(ratio(quantile_us(c[1], 0.99), quantile_us(c[0], 0.99)));
+        per_cycle0.push_back(ratio(quantile_us(c[2], 0.99), quantile_us(c[0], 0.99)));
+    }
+    std::printf("station_loop_p99_ratio_per_cycle:");
+    for (double r : per_cycle) std::printf(" %.3f", r);
+    std::printf("\nstation_loop_p99_ratio_cycle_median: %.3f\n", median(per_cycle));
+    if (!chromium) {
+        std::printf("station_loop_p99_ratio_nice0: %.3f\n", ratio(quantile_us(rt[2], 0.99), quantile_us(rt[0], 0.99)));
+        std::printf("station_loop_p99_ratio_nice0_cycle_median: %.3f\n", median(per_cycle0));
+    }
+    std::printf("station_loop_p50_ratio: %.3f\n", ratio(quantile_us(rt[1], 0.5), quantile_us(rt[0], 0.5)));
+    std::printf("station_teleopd_cpu_ratio: %.3f\n", ratio(cpu_pct[1], cpu_pct[0]));
+    std::printf("station_loop_p99_ratio: %.3f\n", ratio(quantile_us(rt[1], 0.99), quantile_us(rt[0], 0.99)));
     return 0;
 }

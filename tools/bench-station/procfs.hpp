@@ -1,0 +1,121 @@
+// What bench-station reads of the processes it runs from /proc: CPU time, each thread's scheduling
+// as the kernel applies it, whether memory is locked; and the machine's load, for the report.
+#pragma once
+
+#include <dirent.h>
+#include <sys/types.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <ctime>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace bench_station {
+
+inline double now_s() {
+    timespec t{};
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+inline std::string slurp(const std::string& path) {
+    std::ifstream in(path);
+    std::ostringstream text;
+    text << in.rdbuf();
+    return text.str();
+}
+
+// The fields of a /proc/.../stat line after the command, numbered as proc(5) numbers them (3 on).
+inline std::vector<std::string> stat_fields(const std::string& path) {
+    const std::string s = slurp(path);
+    const std::size_t close = s.rfind(')');
+    std::vector<std::string> f(3);
+    if (close == std::string::npos) return f;
+    std::istringstream rest(s.substr(close + 2));
+    for (std::string x; rest >> x;) f.push_back(x);
+    return f;
+}
+
+// utime + stime of a process (every thread), in seconds.
+inline double cpu_seconds(pid_t pid) {
+    const auto f = stat_fields("/proc/" + std::to_string(pid) + "/stat");
+    if (f.size() <= 15) return 0;
+    return static_cast<double>(std::atol(f[14].c_str()) + std::atol(f[15].c_str())) / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+// "falcon-io FIFO 90, master-link FIFO 80, ..., chores OTHER": every thread but the main one.
+inline std::string loops_sched(pid_t pid) {
+    const std::string dir = "/proc/" + std::to_string(pid) + "/task";
+    std::map<long, std::string> by_tid;
+    if (DIR* d = opendir(dir.c_str())) {
+        while (const dirent* e = readdir(d)) {
+            const long tid = std::atol(e->d_name);
+            if (tid <= 0 || tid == pid) continue;
+            std::string comm = slurp(dir + "/" + e->d_name + "/comm");
+            if (!comm.empty() && comm.back() == '\n') comm.pop_back();
+            const auto f = stat_fields(dir + "/" + e->d_name + "/stat");
+            const int policy = f.size() > 41 ? std::atoi(f[41].c_str()) : -1;
+            const char* names[] = {"OTHER", "FIFO", "RR", "BATCH", "?", "IDLE", "DEADLINE"};
+            std::string p = policy >= 0 && policy <= 6 ? names[policy] : "?";
+            if (policy == 1 || policy == 2) p += " " + f[40];
+            by_tid[tid] = comm + " " + p;
+        }
+        closedir(d);
+    }
+    std::string out;
+    for (const auto& [tid, text] : by_tid) out += (out.empty() ? "" : ", ") + text;
+    return out.empty() ? "unknown" : out;
+}
+
+// "yes (78220 kB)" when the process holds locked memory (mlockall), else "NO".
+inline std::string memory_locked(pid_t pid) {
+    std::istringstream in(slurp("/proc/" + std::to_string(pid) + "/status"));
+    for (std::string line; std::getline(in, line);)
+        if (line.rfind("VmLck:", 0) == 0) {
+            const long kb = std::atol(line.c_str() + 6);
+            return kb > 0 ? "yes (" + std::to_string(kb) + " kB)" : "NO";
+        }
+    return "unknown";
+}
+
+// SCHED_FIFO/RR threads of processes other than `mine`: others' real-time loops compete with ours.
+inline int other_rt_threads(const std::vector<pid_t>& mine) {
+    int n = 0;
+    if (DIR* d = opendir("/proc")) {
+        while (const dirent* e = readdir(d)) {
+            const long pid = std::atol(e->d_name);
+            if (pid <= 0 || std::find(mine.begin(), mine.end(), pid) != mine.end()) continue;
+            const std::string dir = "/proc/" + std::string(e->d_name) + "/task";
+            if (DIR* t = opendir(dir.c_str())) {
+                while (const dirent* te = readdir(t)) {
+                    if (std::atol(te->d_name) <= 0) continue;
+                    const auto f = stat_fields(dir + "/" + te->d_name + "/stat");
+                    const int policy = f.size() > 41 ? std::atoi(f[41].c_str()) : 0;
+                    const int prio = f.size() > 40 ? std::atoi(f[40].c_str()) : 0;
+                    if ((policy == 1 || policy == 2) && prio < 99) ++n;  // not the kernel's own (migration, watchdog: 99)
+                }
+                closedir(t);
+            }
+        }
+        closedir(d);
+    }
+    return n;
+}
+
+inline std::string load_average() {
+    std::string s = slurp("/proc/loadavg");
+    return s.substr(0, s.find(' ', s.find(' ', s.find(' ') + 1) + 1));
+}
+
+inline double median(std::vector<double> v) {
+    if (v.empty()) return 0;
+    std::sort(v.begin(), v.end());
+    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+}  // namespace bench_station
