@@ -221,7 +221,7 @@ int main(int argc, char** argv) {
     std::printf("station_clients: %d %s\nstation_phases: %d cycles x %d x %.0f s\nstation_load_start: %s\n", kClients,
                 chromium ? "chromium" : "websocket", cycles, chromium ? 2 : 3, kPhaseS, load_average().c_str());
 
-    Counts rt[3], chores[3];
+    Counts rt[3], chores[3], alone[2];  // alone: the "without" phases of even and of odd cycles
     std::vector<std::array<Counts, 3>> cycle_rt(static_cast<std::size_t>(cycles));
     double cpu_s[3] = {0, 0, 0}, wall_s[3] = {0, 0, 0};
     std::uint64_t lost = 0;
@@ -264,6 +264,7 @@ int main(int argc, char** argv) {
             const Snapshot& to = boxes[b].feed->latest();
             for (const auto& [i, counts] : to.loops) {
                 if (boxes[b].rt_loop(i)) add_between(from[b], to, i, rt[with]), add_between(from[b], to, i, cycle_rt[static_cast<std::size_t>(phase / conditions)][with]);
+                if (boxes[b].rt_loop(i) && with == 0) add_between(from[b], to, i, alone[(phase / conditions) % 2]);
                 if (boxes[b].chores(i)) add_between(from[b], to, i, chores[with]);
             }
         }
@@ -295,6 +296,8 @@ int main(int argc, char** argv) {
         std::printf("station_loop_p99_ratio_nice0: %.3f\n", ratio(quantile_us(rt[2], 0.99), quantile_us(rt[0], 0.99)));
         std::printf("station_loop_p99_ratio_nice0_cycle_median: %.3f\n", median(per_cycle0));
     }
+    // the same ratio with no station on either side: what the machine's own noise gives
+    std::printf("station_loop_p99_ratio_without_odd_even: %.3f\n", ratio(quantile_us(alone[1], 0.99), quantile_us(alone[0], 0.99)));
     std::printf("station_loop_p50_ratio: %.3f\n", ratio(quantile_us(rt[1], 0.5), quantile_us(rt[0], 0.5)));
     std::printf("station_teleopd_cpu_ratio: %.3f\n", ratio(cpu_pct[1], cpu_pct[0]));
     std::printf("station_loop_p99_ratio: %.3f\n", ratio(quantile_us(rt[1], 0.99), quantile_us(rt[0], 0.99)));
