@@ -13,6 +13,7 @@
 #include <atomic>
 #include <cstdio>
 #include <cstring>
+#include <map>
 #include <thread>
 
 #include <toml++/toml.h>
@@ -221,6 +222,7 @@ int main(int argc, char** argv) {
     std::printf("station_clients: %d %s\nstation_phases: %d cycles x %d x %.0f s\nstation_load_start: %s\n", kClients,
                 chromium ? "chromium" : "websocket", cycles, chromium ? 2 : 3, kPhaseS, load_average().c_str());
 
+    std::map<std::string, std::array<Counts, 3>> by_loop;  // "master_falcon-io" -> per condition
     Counts rt[3], chores[3], alone[2];  // alone: the "without" phases of even and of odd cycles
     std::vector<std::array<Counts, 3>> cycle_rt(static_cast<std::size_t>(cycles));
     double cpu_s[3] = {0, 0, 0}, wall_s[3] = {0, 0, 0};
@@ -266,6 +268,7 @@ int main(int argc, char** argv) {
                 if (boxes[b].rt_loop(i)) add_between(from[b], to, i, rt[with]), add_between(from[b], to, i, cycle_rt[static_cast<std::size_t>(phase / conditions)][with]);
                 if (boxes[b].rt_loop(i) && with == 0) add_between(from[b], to, i, alone[(phase / conditions) % 2]);
                 if (boxes[b].chores(i)) add_between(from[b], to, i, chores[with]);
+                if (i < static_cast<int>(boxes[b].loops)) add_between(from[b], to, i, by_loop[std::string(boxes[b].role) + "_" + boxes[b].names[i]][with]);
             }
         }
         lost -= lost0;
@@ -284,6 +287,11 @@ int main(int argc, char** argv) {
     for (int c = 0; c < conditions; ++c) std::printf(" %.2f", cpu_pct[c]);
     std::printf("\n");
     print_condition("station_chores", chores, conditions);
+    for (const auto& [name, c] : by_loop) {  // which loops make the tail
+        std::printf("station_p99_us_%s:", name.c_str());
+        for (int i = 0; i < conditions; ++i) std::printf(" %.1f", quantile_us(c[static_cast<std::size_t>(i)], 0.99));
+        std::printf("\n");
+    }
     std::vector<double> per_cycle, per_cycle0;
     for (auto& c : cycle_rt) {
         per_cycle.push_back(ratio(quantile_us(c[1], 0.99), quantile_us(c[0], 0.99)));
