@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <filesystem>
 #include <csignal>
 #include <memory>
 #include <string>
@@ -30,6 +31,7 @@ inline constexpr const char* kChromium = "/usr/bin/chromium";  // Debian's, as t
 struct Clients {
     std::vector<std::unique_ptr<Ws>> ws;
     std::vector<Child> browsers;
+    std::vector<std::string> profiles;  // Chromium's --user-data-dir, tens of MB each: removed at close
     std::atomic<bool> stop{false};
     std::thread reader;
 
@@ -56,6 +58,7 @@ struct Clients {
                                            s.dir + "/" + name + ".log", &err);
             if (c.pid < 0) return "cannot start chromium: " + err;
             browsers.push_back(c);
+            profiles.push_back(s.dir + "/" + name);
         }
         // ready when the station counts the five pages' WebSockets
         const bool up = teleop::test::wait_until([&] {
@@ -73,6 +76,9 @@ struct Clients {
             if (!teleop::tools::wait_for(b, 10)) kill(-b.pid, SIGKILL), teleop::tools::wait_for(b, 5);
         }
         browsers.clear();
+        std::error_code ignored;
+        for (const std::string& p : profiles) std::filesystem::remove_all(p, ignored);
+        profiles.clear();
     }
 };
 
