@@ -61,12 +61,13 @@ Child spawn(const std::string& name, const std::vector<std::string>& argv, const
 
 bool wait_for(Child& c, double timeout_s) {
     if (c.pid < 0) return true;
+    // Looks at least once, so a zero timeout asks "has it exited yet?".
     const double end = now_s() + timeout_s;
-    while (now_s() < end) {
+    for (;;) {
         if (reap(c, WNOHANG)) return true;
+        if (now_s() >= end) return false;
         nap();
     }
-    return false;
 }
 
 void signal(Child& c, int sig) {

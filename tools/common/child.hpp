@@ -15,7 +15,7 @@ struct Child {
 
 // Starts argv[0] with its output in `log`; pid -1 and *error on failure.
 Child spawn(const std::string& name, const std::vector<std::string>& argv, const std::string& log, std::string* error);
-// Waits up to timeout_s; false if it is still running then.
+// Waits up to timeout_s (0: only looks); false if it is still running then.
 bool wait_for(Child& c, double timeout_s);
 void signal(Child& c, int sig);
 // Polls until the telemetry segment exists (teleopd has created its telemetry); false on timeout.
