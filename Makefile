@@ -56,6 +56,7 @@ deps.drivers/falcon_emu     := drivers/falcon
 deps.tools/common           := ipc
 deps.tests/support          :=
 deps.tools/experiment       :=
+deps.tools/station          := ipc control tools/experiment
 # programs
 deps.rt/teleopd             := rt/app rt/world
 deps.tools/bench-can        := drivers/hand_emu
@@ -75,7 +76,7 @@ deps.tools/teleop-ctl       := ipc control rt/config
 deps.tools/teleop-hand-emu  := drivers/hand_emu
 deps.tools/teleop-soak      := rt/world tests/support
 deps.tools/teleop-experiment := tools/experiment rt/world
-deps.tools/teleop-station   := ipc control tools/experiment
+deps.tools/teleop-station   := tools/station
 deps.tools/camera           :=
 deps.tools/teleop-camera    := tools/camera
 deps.tools/bench-station     := ipc ipc/link drivers/hand_emu tools/common tests/support
@@ -94,7 +95,7 @@ deps.tests/tools            :=
 deps.tests/rt-tier          := drivers/hand_emu
 deps.tests/world            := rt/world
 deps.tests/experiment       := tools/experiment
-deps.tests/station          := ipc ipc/link drivers/hand_emu tools/common tools/experiment tools/camera
+deps.tests/station          := ipc ipc/link drivers/hand_emu tools/common tools/experiment tools/camera tools/station
 deps.tests/deploy           := tools/common ipc/link
 
 # ---- programs a suite runs ----------------------------------------------------------------------

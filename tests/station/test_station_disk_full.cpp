@@ -4,9 +4,6 @@
 // refused with the errno named (the station tells the browser "the answer was NOT recorded: ..."),
 // the rows before it are intact, and once space is freed the next answer is recorded and a resumed
 // session reads back every row: no torn row is left behind for the next append to run into.
-//
-// The recorder lives in the station program (tools/teleop-station/, not a library module), so
-// this suite compiles its one file in.
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -16,7 +13,7 @@
 #include <cstring>
 #include <string>
 
-#include "tools/teleop-station/session.cpp"
+#include "tools/station/session.hpp"
 #include "tests/support/cmocka.hpp"  // last: it defines fail()
 
 using teleop::experiment::TrialRecord;

@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <string>
 
-#include "tools/teleop-station/station.hpp"
+#include "tools/station/station.hpp"
 
 namespace teleop::station {
 

@@ -13,10 +13,10 @@
 #include <nlohmann/json.hpp>
 
 #include "tools/experiment/procedure.hpp"
-#include "tools/teleop-station/assets.hpp"
-#include "tools/teleop-station/box_view.hpp"
-#include "tools/teleop-station/commands.hpp"
-#include "tools/teleop-station/session.hpp"
+#include "tools/station/assets.hpp"
+#include "tools/station/box_view.hpp"
+#include "tools/station/commands.hpp"
+#include "tools/station/session.hpp"
 
 namespace teleop::station {
 

@@ -1,4 +1,4 @@
-#include "tools/teleop-station/box_view.hpp"
+#include "tools/station/box_view.hpp"
 
 #include <cstring>
 

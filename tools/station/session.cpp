@@ -1,4 +1,4 @@
-#include "tools/teleop-station/session.hpp"
+#include "tools/station/session.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>

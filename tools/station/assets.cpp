@@ -1,4 +1,4 @@
-#include "tools/teleop-station/assets.hpp"
+#include "tools/station/assets.hpp"
 
 #include <dirent.h>
 #include <sys/stat.h>

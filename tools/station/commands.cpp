@@ -1,4 +1,4 @@
-#include "tools/teleop-station/commands.hpp"
+#include "tools/station/commands.hpp"
 
 #include <cmath>
 

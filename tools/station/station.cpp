@@ -1,4 +1,4 @@
-#include "tools/teleop-station/station.hpp"
+#include "tools/station/station.hpp"
 
 #include <ctime>
 
