@@ -20,7 +20,7 @@ std::vector<TrialRecord> to_records(const std::vector<TrialRow>& rows) {
         TrialRecord x;
         x.trial = static_cast<std::uint32_t>(out.size() + 1);
         x.experiment = r.experiment;
-        x.phase = r.phase == "staircase" ? "staircase" : r.phase == "identification" ? "identification" : "training";
+        x.phase = r.phase == "staircase" ? "staircase" : r.phase == "identification" ? "identification" : "training-test";
         if (r.experiment == "exp2" && std::find(mapping_order.begin(), mapping_order.end(), r.mapping) == mapping_order.end())
             mapping_order.push_back(r.mapping);
         x.block = r.experiment == "exp2"
@@ -56,7 +56,7 @@ TrialRow from_record(const TrialRecord& x, int participant) {
     r.participant = participant;
     r.mapping = x.mapping;
     r.object = x.object;
-    r.phase = x.phase == "training" && x.experiment == "exp2" ? "training-test" : x.phase;
+    r.phase = x.phase == "training" && x.experiment == "exp2" ? "training-test" : x.phase;  // files written before the rename
     r.trial = static_cast<int>(x.trial);
     r.correct = x.correct > 0;
     r.time_s = 1e-9 * static_cast<double>(x.t_end_unix_ns - x.t_start_unix_ns);

@@ -32,7 +32,7 @@ inline constexpr const char* kSidecarFile = "session.json";
 #define TELEOP_TRIAL_COLUMNS(C)                                                                         \
     C(u32, trial, "1-based number of the trial in the session, in the order run")                      \
     C(text, experiment, "exp1 (2AFC staircase, one object) or exp2 (training + identification)")        \
-    C(text, phase, "staircase, training or identification")                                             \
+    C(text, phase, "staircase, training-test (exp2: a training round's test trial) or identification")    \
     C(u32, block, "1-based block: the position in the session's mapping order (exp2), 1 for exp1")      \
     C(text, mapping, "constant or variable (the motion mapping of the trial)")                          \
     C(text, object, "the object presented (kebab-case id of the objects file)")                         \
