@@ -331,6 +331,7 @@ fuzzdeps.fuzz_config        := rt/config
 fuzzdeps.fuzz_telemetry     := ipc
 fuzzdeps.fuzz_canlog        := drivers/can
 fuzzdeps.fuzz_command       := ipc
+fuzzdeps.fuzz_station       := tools/station
 define fuzz_rule
 build/fuzz/bin/$(1): build/fuzz/obj/tests/fuzz/$(1).o \
                      $(foreach m,$(filter $(LIB_MODULES),$(call closure,$(fuzzdeps.$(1)))),build/fuzz/lib/$(m).a)

@@ -76,6 +76,19 @@ static void unknown_routes_and_methods(void**) {
     expect_error(ws404, 404, "the station's is /ws");
 }
 
+// A path that is not UTF-8 (Beast's parser passes 0x80..0xFF in a target) echoed in the 404: the
+// station answers it and goes on. Found by fuzz_station (regression_invalid_utf8_path.bin): before,
+// nlohmann's dump() threw on it and the exception ended the station, for a page and for /ws.
+static void a_path_that_is_not_utf8_is_answered(void**) {
+    const HttpReply page = http(port(), "", "", "", "GET /\x80\xffzz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+    expect_error(page, 404, "no such page: /");
+    const HttpReply ws = http(port(), "", "", "",
+                              "GET /\xc3 HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+                              "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n");
+    expect_error(ws, 404, "the station's is /ws");
+    assert_true(serving());
+}
+
 static void malformed_http_and_json(void**) {
     expect_error(http(port(), "", "", "", "GARBAGE\r\n\r\n"), 400, "bad HTTP request");
     expect_error(http(port(), "", "", "", "POST /api/command HTTP/1.1\r\nHost: x\r\nContent-Length: 999999\r\n\r\n{"), 413, "bad HTTP request");
@@ -315,6 +328,7 @@ int main() {
     const CMUnitTest tests[] = {
         cmocka_unit_test(the_test_client_keeps_both_of_two_messages_in_one_read),
         cmocka_unit_test(unknown_routes_and_methods),
+        cmocka_unit_test(a_path_that_is_not_utf8_is_answered),
         cmocka_unit_test(malformed_http_and_json),
         cmocka_unit_test(commands_in_the_wrong_state),
         cmocka_unit_test(malformed_websocket_messages),

@@ -4,6 +4,11 @@
 
 namespace teleop::station {
 
+std::optional<std::uint32_t> as_u32(double v) {
+    if (!(v >= 0.0 && v <= 4294967295.0)) return std::nullopt;
+    return static_cast<std::uint32_t>(v);
+}
+
 const double* Values::get(const std::string& name) const {
     for (const auto& [n, v] : fields)
         if (n == name) return &v;
@@ -55,7 +60,7 @@ std::optional<Values> BoxView::drain(Channel& c, const ipc::FieldSpec* watch, st
     bool got = false;
     while (c.cursor.next(c.buf.data()) == ipc::ChannelCursor::Poll::sample) {
         if (watch) {
-            const auto now = static_cast<std::uint32_t>(ipc::field_value(*watch, c.buf.data()));
+            const std::uint32_t now = as_u32(ipc::field_value(*watch, c.buf.data())).value_or(0u);  // nonsense: nothing held
             *edges |= now & ~*watched;
             *watched = now;
         }

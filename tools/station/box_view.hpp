@@ -16,6 +16,11 @@
 
 namespace teleop::station {
 
+// A field's value as an unsigned integer (bits, an enumeration), if it is one: fields are read by
+// name whatever their type, and a box of another build may publish NaN, -1 or 1e300 in any of
+// them (a cast of those is undefined behaviour).
+std::optional<std::uint32_t> as_u32(double v);
+
 // Values of one sample by field name; missing fields are absent.
 struct Values {
     std::vector<std::pair<std::string, double>> fields;

@@ -1,5 +1,7 @@
 #include "tools/station/session.hpp"
 
+#include "tools/station/request.hpp"
+
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -213,7 +215,7 @@ json Session::summary() const {
 
 bool Session::save_sidecar(std::string* why) {
     const std::string path = dir_ + "/" + experiment::kSidecarFile, tmp = path + ".tmp";
-    if (!write_synced(tmp, O_WRONLY | O_CREAT | O_TRUNC, sidecar_.dump(2) + "\n", why)) return false;
+    if (!write_synced(tmp, O_WRONLY | O_CREAT | O_TRUNC, json_text(sidecar_, 2) + "\n", why)) return false;
     if (::rename(tmp.c_str(), path.c_str()) != 0) return *why = sys_error("cannot rename to", path), false;
     const int d = ::open(dir_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);  // the rename itself, durable
     if (d >= 0) ::fsync(d), ::close(d);

@@ -3,6 +3,7 @@
 #include <ctime>
 
 #include "control/precontact.hpp"
+#include "tools/station/request.hpp"
 
 namespace teleop::station {
 
@@ -26,24 +27,27 @@ namespace {
 // The paper's screen (§3.1): the bar's scale and its two marks.
 constexpr double kFullScaleN = 10.0, kPreContactMaxN = 2.0, kGraspMaxN = 7.0;
 
-Answer json_answer(unsigned status, const json& j) { return {status, "application/json", j.dump()}; }
+Answer json_answer(unsigned status, const json& j) { return {status, "application/json", json_text(j)}; }
 Answer error_answer(unsigned status, const std::string& message) { return json_answer(status, {{"error", message}}); }
 
 json num(const Values& v, const char* name) {
     const double* x = v.get(name);
     return x ? json(*x) : json();
 }
+// Bits and enumerations only from values that are such (as_u32: a box of another build may send
+// anything in a field); otherwise null, as for a field it does not have.
 json bits(const Values& v, const char* name) {
     const double* x = v.get(name);
-    if (!x) return json();
-    const auto b = static_cast<unsigned>(*x);
-    return json::array({(b & 1u) != 0, (b & 2u) != 0, (b & 4u) != 0});
+    const std::optional<std::uint32_t> b = x ? as_u32(*x) : std::nullopt;
+    if (!b) return json();
+    return json::array({(*b & 1u) != 0, (*b & 2u) != 0, (*b & 4u) != 0});
 }
 template <class E>
 json enum_name(const Values& v, const char* name, E last) {
     const double* x = v.get(name);
-    if (!x || *x < 0 || *x > static_cast<double>(last)) return json();
-    return control::to_string(static_cast<E>(static_cast<int>(*x)));
+    const std::optional<std::uint32_t> e = x ? as_u32(*x) : std::nullopt;
+    if (!e || *e > static_cast<std::uint32_t>(last)) return json();
+    return control::to_string(static_cast<E>(*e));
 }
 
 json master_json(const BoxView& b) {
@@ -170,7 +174,7 @@ void Station::tick(double now_s) {
         commands_.submit(status, now_s, [](int, json) {});
     }
     ++stats.frames;
-    std::string text = frame_json().dump();
+    std::string text = json_text(frame_json());
     text.pop_back();  // the closing brace: each client adds its own counters (Client::push_frame)
     last_frame_ = std::make_shared<const std::string>(std::move(text));
     for (Client* c : clients_) c->push_frame(last_frame_);
@@ -360,7 +364,7 @@ void Station::handle(const std::string& method, const std::string& path, const s
             return session_route(path, body, r);
         }
     if (!get) return counted(error_answer(405, method + " " + path + ": only GET here"));
-    if (path == "/api/state") return counted({200, "application/json", last_frame_ ? *last_frame_ + "}" : frame_json().dump()});
+    if (path == "/api/state") return counted({200, "application/json", last_frame_ ? *last_frame_ + "}" : json_text(frame_json())});
     if (path == "/api/config") return counted(json_answer(200, config_json()));
     if (path == "/api/stats") return counted(json_answer(200, stats.to_json()));
     if (path == "/api/session") {
@@ -378,7 +382,7 @@ void Station::on_message(Client& c, const std::string& text) {
     const json j = json::parse(text, nullptr, false);
     const auto bad = [&](const std::string& why) {
         ++stats.ws_bad_messages;
-        c.send_text(json({{"type", "error"}, {"error", why}}).dump());
+        c.send_text(json_text({{"type", "error"}, {"error", why}}));
     };
     if (j.is_discarded()) return bad("malformed JSON: the message is not JSON");
     if (!j.is_object() || !j.contains("type") || !j["type"].is_string())
@@ -392,7 +396,7 @@ void Station::on_message(Client& c, const std::string& text) {
         if (!clients_.count(who)) return;
         a["type"] = "answer";
         a["status"] = status;
-        who->send_text(a.dump());
+        who->send_text(json_text(a));
     });
 }
 

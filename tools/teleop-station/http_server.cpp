@@ -1,5 +1,7 @@
 #include "tools/teleop-station/http_server.hpp"
 
+#include "tools/station/request.hpp"
+
 #include <array>
 #include <chrono>
 #include <cstdio>
@@ -27,25 +29,6 @@ constexpr std::size_t kHeaderLimit = 8 * 1024, kBodyLimit = 64 * 1024, kMessageL
 constexpr std::size_t kRepliesPerClient = 16;
 constexpr int kSocketSendBuffer = 32 * 1024;  // about 20 frames; Linux doubles it  // answers waiting to be written; beyond: oldest dropped
 
-std::string path_of(beast::string_view target) {
-    const std::string t(target);
-    return t.substr(0, t.find('?'));
-}
-
-// The token from "?token=", "Authorization: Bearer", or the cookie the pages set.
-bool token_ok(const http::request<http::string_body>& req, const std::string& token) {
-    if (token.empty()) return true;
-    const std::string t(req.target());
-    const std::size_t q = t.find("token=");
-    if (q != std::string::npos && (q == 0 || t[q - 1] == '?' || t[q - 1] == '&')) {
-        const std::string v = t.substr(q + 6, t.find('&', q) == std::string::npos ? std::string::npos : t.find('&', q) - q - 6);
-        if (v == token) return true;
-    }
-    if (req[http::field::authorization] == "Bearer " + token) return true;
-    const std::string cookie(req[http::field::cookie]);
-    return cookie.find("station_token=" + token) != std::string::npos;
-}
-
 http::response<http::string_body> make_response(const Answer& a, unsigned version, bool keep_alive) {
     http::response<http::string_body> res{static_cast<http::status>(a.status), version};
     res.set(http::field::server, "teleop-station");
@@ -58,7 +41,7 @@ http::response<http::string_body> make_response(const Answer& a, unsigned versio
 }
 
 Answer error(unsigned status, const std::string& message) {
-    return {status, "application/json", "{\"error\":" + nlohmann::json(message).dump() + "}"};
+    return {status, "application/json", json_text({{"error", message}})};
 }
 
 class WsSession : public std::enable_shared_from_this<WsSession>, public Client {
@@ -183,8 +166,9 @@ private:
             return send(make_response(error(status, "bad HTTP request: " + ec.message()), 11, false));
         }
         http::request<http::string_body> req = parser_->release();
-        const std::string path = path_of(req.target());
-        const bool authorised = token_ok(req, options_.token);
+        const auto sv = [](beast::string_view v) { return std::string_view(v.data(), v.size()); };
+        const std::string path = path_of(sv(req.target()));
+        const bool authorised = token_ok(sv(req.target()), sv(req[http::field::authorization]), sv(req[http::field::cookie]), options_.token);
         if (websocket::is_upgrade(req)) {
             ++station_.stats.http_requests;
             Answer refuse;

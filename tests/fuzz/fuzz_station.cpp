@@ -1,0 +1,396 @@
+// The station's input (docs/station.md "HTTP and WebSocket"): HTTP requests through its router
+// (raw bytes through Beast's parser, as the server reads them, then the path and token checks and
+// Station::handle; and requests built with the session API's shapes: participant, experiment,
+// seed, mapping order, answers, trials, commands), WebSocket messages through Station::on_message,
+// and the boxes' telemetry it samples. The rig is fake but real where the station touches it: two
+// telemetry segments (one of teleopd's field types, one of another build's: every field f64, so
+// NaN and 1e300 reach the frame's conversions) and their command rings, drained by a fake box that
+// acknowledges each record (accepted or refused as the input says), plus forged acknowledgements.
+// Properties: every request is answered exactly once (at once, or when its command is acknowledged
+// or times out) with a known status and a JSON body; every WebSocket message and frame is JSON;
+// an answer recorded (200) is on disk: trials.csv holds exactly that many rows.
+#include <unistd.h>
+
+#include <fuzzer/FuzzedDataProvider.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#pragma GCC diagnostic ignored "-Wnull-dereference"
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+
+#include "ipc/command_drain.hpp"
+#include "ipc/command_ring.hpp"
+#include "ipc/telemetry_writer.hpp"
+#include "tests/fuzz/fuzz_check.hpp"
+#include "tools/experiment/session_record.hpp"
+#include "tools/station/request.hpp"
+#include "tools/station/station.hpp"
+
+using namespace teleop;
+using nlohmann::json;
+namespace http = boost::beast::http;
+
+namespace {
+
+const char* const kToken = "fuzz-token-1";
+
+// teleopd's field names (docs/telemetry.md) with its types; the other build's are all f64.
+struct MasterSample {
+    std::int64_t t_ns;
+    double f1, f2, f3, f_m, k_p_deg_per_m, ks_confidence, ks_paper, target1, target2, target3, target_spread;
+    double slave_q1, slave_q2, slave_q3, slave_q_spread;
+    std::uint8_t contact, selected, link_up, homed, precontact, abort, buttons, variable_mapping;
+};
+struct SlaveSample {
+    std::int64_t t_ns;
+    double q1, q2, q3, q_spread, f1, f2, f3;
+    std::uint8_t contact;
+};
+const char* const kMasterFields[] = {"f1", "f2", "f3", "f_m", "k_p_deg_per_m", "ks_confidence", "ks_paper", "target1",
+                                     "target2", "target3", "target_spread", "slave_q1", "slave_q2", "slave_q3",
+                                     "slave_q_spread", "contact", "selected", "link_up", "homed", "precontact", "abort",
+                                     "buttons", "variable_mapping"};
+const char* const kSlaveFields[] = {"q1", "q2", "q3", "q_spread", "f1", "f2", "f3", "contact"};
+constexpr std::size_t kMasterN = sizeof kMasterFields / sizeof *kMasterFields, kSlaveN = sizeof kSlaveFields / sizeof *kSlaveFields;
+
+// One fake box: its telemetry (main channel, "link", "command") and its command ring.
+struct Box : ipc::CommandHandler {
+    std::string name;
+    bool master = true, f64 = false;
+    std::unique_ptr<ipc::Segment> seg;
+    ipc::ChannelWriter main, link, acks;
+    std::unique_ptr<ipc::CommandRing> ring;
+    std::unique_ptr<ipc::CommandDrain> drain;
+    ipc::command::Reason verdict = ipc::command::Reason::accepted;
+    std::uint8_t mapping = 0;
+
+    ipc::command::Reason handle(const ipc::command::CommandRecord& r, ipc::CommandState& st) noexcept override {
+        st.box = master ? ipc::command::kBoxMaster : ipc::command::kBoxSlave;
+        if (verdict == ipc::command::Reason::accepted && r.kind == static_cast<std::uint32_t>(ipc::command::Kind::mapping))
+            mapping = r.value != 0.0;
+        st.variable_mapping = mapping;
+        st.k_p_deg_per_m = 400.0, st.kp_min_deg_per_m = 100.0, st.kp_max_deg_per_m = 2000.0;
+        return verdict;
+    }
+
+    bool create() {
+        ipc::Schema s;
+        auto& ch = s.channel(master ? "master" : "slave", 1000.0, 64);
+        if (f64) {
+            ch.field("t_ns", ipc::FieldType::i64, "ns");
+            const std::size_t n = master ? kMasterN : kSlaveN;
+            for (std::size_t i = 0; i < n; ++i) ch.field(master ? kMasterFields[i] : kSlaveFields[i], ipc::FieldType::f64, "");
+        } else if (master) {
+#define F(m) TELEOP_TELEMETRY_FIELD(ch, MasterSample, m, "")
+            F(t_ns), F(f1), F(f2), F(f3), F(f_m), F(k_p_deg_per_m), F(ks_confidence), F(ks_paper), F(target1), F(target2);
+            F(target3), F(target_spread), F(slave_q1), F(slave_q2), F(slave_q3), F(slave_q_spread), F(contact), F(selected);
+            F(link_up), F(homed), F(precontact), F(abort), F(buttons), F(variable_mapping);
+            ch.sample_size(sizeof(MasterSample));
+#undef F
+        } else {
+#define F(m) TELEOP_TELEMETRY_FIELD(ch, SlaveSample, m, "")
+            F(t_ns), F(q1), F(q2), F(q3), F(q_spread), F(f1), F(f2), F(f3), F(contact);
+            ch.sample_size(sizeof(SlaveSample));
+#undef F
+        }
+        s.channel("link", 100.0, 16).field("state", ipc::FieldType::f64, "").field("rtt_mean_us", ipc::FieldType::f64, "us");
+        ipc::add_command_channel(s);
+        auto g = ipc::Segment::create(name, s);
+        if (!g) return std::fprintf(stderr, "fuzz_station: segment %s: %s\n", name.c_str(), g.error().c_str()), false;
+        seg = std::move(g.value());
+        auto w = seg->writer(master ? "master" : "slave");
+        auto l = seg->writer("link");
+        auto a = seg->writer("command");
+        if (!w || !l || !a) return false;
+        main = std::move(w.value()), link = std::move(l.value()), acks = std::move(a.value());
+        auto r = ipc::CommandRing::create(name);
+        if (!r) return std::fprintf(stderr, "fuzz_station: ring %s: %s\n", name.c_str(), r.error().c_str()), false;
+        ring = std::move(r.value());
+        drain = std::make_unique<ipc::CommandDrain>(*ring, *this, &acks);
+        return true;
+    }
+    void destroy() { drain.reset(), ring.reset(), seg.reset(); }
+
+    // A sample: each field a value the input picks (ordinary, or what no sane box sends).
+    void write(FuzzedDataProvider& in, std::int64_t t) {
+        const auto value = [&]() -> double {
+            switch (in.ConsumeIntegralInRange<int>(0, 5)) {
+                case 0: return NAN;
+                case 1: return in.ConsumeBool() ? INFINITY : -INFINITY;
+                case 2: return in.ConsumeFloatingPoint<double>();
+                default: return in.ConsumeIntegralInRange<int>(-2, 9);
+            }
+        };
+        alignas(8) std::byte sample[256]{};
+        std::memcpy(sample, &t, sizeof t);
+        const std::size_t n = master ? kMasterN : kSlaveN;
+        if (f64) {
+            for (std::size_t i = 0; i < n; ++i) {
+                const double v = value();
+                std::memcpy(sample + 8 + 8 * i, &v, sizeof v);
+            }
+        } else if (master) {
+            MasterSample m{};
+            m.t_ns = t;
+            double* d = &m.f1;
+            for (int i = 0; i < 15; ++i) d[i] = value();
+            std::uint8_t* b = &m.contact;
+            for (int i = 0; i < 8; ++i) b[i] = in.ConsumeIntegral<std::uint8_t>();
+            std::memcpy(sample, &m, sizeof m);
+        } else {
+            SlaveSample s{};
+            s.t_ns = t;
+            double* d = &s.q1;
+            for (int i = 0; i < 7; ++i) d[i] = value();
+            s.contact = in.ConsumeIntegral<std::uint8_t>();
+            std::memcpy(sample, &s, sizeof s);
+        }
+        main.write(sample);
+        const double l[2] = {value(), value()};
+        link.write(l);
+    }
+    // An acknowledgement no drain wrote: any bytes (a box of another build, or a broken one).
+    void forge_ack(FuzzedDataProvider& in) {
+        ipc::command::CommandAck a{};
+        const std::vector<std::uint8_t> b = in.ConsumeBytes<std::uint8_t>(sizeof a);
+        if (!b.empty()) std::memcpy(&a, b.data(), b.size());
+        if (in.ConsumeBool()) a.seq = in.ConsumeIntegralInRange<std::uint64_t>(0, 8);  // one the station may wait for
+        acks.write(&a);
+    }
+};
+
+std::string g_root, g_sessions, g_www;
+Box g_boxes[3];  // master (teleopd's types), master (all f64), slave
+
+// A WebSocket client as the station sees it: every message and frame must be JSON.
+struct FakeClient final : station::Client {
+    void push_frame(std::shared_ptr<const std::string> frame) override {
+        const json j = json::parse(*frame + "}", nullptr, false);
+        FUZZ_REQUIRE(j.is_object() && j.value("type", "") == "frame");
+        ++frames;
+    }
+    void send_text(std::string text) override {
+        const json j = json::parse(text, nullptr, false);
+        FUZZ_REQUIRE(j.is_object() && j.contains("type") && j["type"].is_string());
+        ++texts;
+    }
+    std::uint64_t frames = 0, texts = 0;
+};
+
+const char* const kPaths[] = {"/", "/experimenter", "/station.js", "/api/state", "/api/config", "/api/stats", "/api/session",
+                              "/api/command", "/api/session/start", "/api/session/next", "/api/session/answer",
+                              "/api/session/trial", "/api/session/end", "/ws", "/api/", "/../etc/passwd", "/index.html"};
+const char* const kMethods[] = {"GET", "POST", "PUT", "DELETE", "HEAD", "OPTIONS"};
+const char* const kKeys[] = {"participant", "experiment", "seed", "mapping_order", "object", "manual", "answer", "command",
+                             "value", "box", "type", "trial", "source", "phase", "block", "mapping", "correct", "response_s",
+                             "kp_reference_deg_per_m", "kp_comparison_deg_per_m", "comparison_first", "ks_paper",
+                             "t_start_unix_ns", "t_end_unix_ns"};
+const char* const kWords[] = {"exp1", "exp2", "constant", "variable", "first", "second", "ocean-ball", "tennis-ball",
+                              "plush-doll", "toy-egg", "precontact", "status", "mapping", "kp", "object", "stop", "master",
+                              "slave", "ping", "command", "p1", "P-2.x", "staircase", "training", "training-test",
+                              "identification", "station", "", "a,b", "x\ny"};
+
+template <std::size_t N>
+const char* pick(FuzzedDataProvider& in, const char* const (&from)[N]) {
+    return from[in.ConsumeIntegralInRange<std::size_t>(0, N - 1)];
+}
+
+// A JSON value with the session API's shapes: mostly its keys and words, sometimes anything.
+json value(FuzzedDataProvider& in, int depth) {
+    switch (in.ConsumeIntegralInRange<int>(0, 9)) {
+        case 0: return nullptr;
+        case 1: return in.ConsumeBool();
+        case 2: return in.ConsumeIntegralInRange<std::int64_t>(-3, 20);
+        case 3: return in.ConsumeIntegral<std::int64_t>();
+        case 4: return in.ConsumeFloatingPoint<double>();
+        case 5: return in.ConsumeRandomLengthString(40);  // may be invalid UTF-8: dumped with replacement below
+        case 6: {
+            json a = json::array();
+            const int n = depth > 2 ? 0 : in.ConsumeIntegralInRange<int>(0, 3);
+            for (int i = 0; i < n; ++i) a.push_back(value(in, depth + 1));
+            return a;
+        }
+        case 7: {
+            json o = json::object();
+            const int n = depth > 2 ? 0 : in.ConsumeIntegralInRange<int>(0, 4);
+            for (int i = 0; i < n; ++i) o[pick(in, kKeys)] = value(in, depth + 1);
+            return o;
+        }
+        default: return pick(in, kWords);
+    }
+}
+
+json request_object(FuzzedDataProvider& in) {
+    json o = json::object();
+    const int n = in.ConsumeIntegralInRange<int>(0, 6);
+    for (int i = 0; i < n; ++i) o[in.ConsumeBool() ? pick(in, kKeys) : in.ConsumeRandomLengthString(12)] = value(in, 1);
+    return o;
+}
+
+std::string text_of(const json& j) { return j.dump(-1, ' ', false, json::error_handler_t::replace); }
+
+std::size_t rows_of(const std::string& dir) {
+    std::ifstream f(dir + "/" + experiment::kTrialsFile);
+    std::size_t lines = 0;
+    for (std::string l; std::getline(f, l);) ++lines;
+    return lines ? lines - 1 : 0;
+}
+
+struct Harness {
+    station::Station& st;
+    std::uint64_t asked = 0, answered = 0;
+
+    // One request; its answer is checked whenever it comes (commands wait for the box).
+    void request(const std::string& method, const std::string& path, const std::string& body) {
+        ++asked;
+        const bool records = method == "POST" && (path == "/api/session/answer" || path == "/api/session/trial");
+        st.handle(method, path, body, [this, records, path](station::Answer a) {
+            ++answered;
+            FUZZ_REQUIRE(a.status == 200 || a.status == 400 || a.status == 404 || a.status == 405 || a.status == 409 ||
+                         a.status == 500 || a.status == 503 || a.status == 504);
+            if (a.content_type != "application/json") {
+                FUZZ_REQUIRE(a.status == 200 && path.rfind("/api/", 0) != 0);  // a page's asset
+                return;
+            }
+            const json j = json::parse(a.body, nullptr, false);
+            FUZZ_REQUIRE(!j.is_discarded());
+            if (a.status >= 400 && a.status != 409) FUZZ_REQUIRE(j.is_object() && j.contains("error") && j["error"].is_string());
+            if (records && a.status == 200) {  // recorded: on disk, exactly that many rows
+                const json t = path == "/api/session/answer" ? j["trial"] : j;
+                FUZZ_REQUIRE(t.is_object() && t["trial"].is_number_unsigned());
+                bool got = false;
+                st.handle("GET", "/api/session", "", [&](station::Answer s) {
+                    const json sj = json::parse(s.body, nullptr, false);
+                    FUZZ_REQUIRE(sj.is_object() && sj["dir"].is_string());
+                    FUZZ_REQUIRE(rows_of(sj["dir"].get<std::string>()) == t["trial"].get<std::size_t>());
+                    got = true;
+                });
+                FUZZ_REQUIRE(got);
+            }
+        });
+    }
+
+    // Bytes as a client sent them: Beast's parser with the server's limits, then what the server
+    // does with a request it accepted.
+    void raw(const std::string& bytes) {
+        boost::beast::error_code ec;
+        http::request_parser<http::string_body> p;
+        p.header_limit(8 * 1024);
+        p.body_limit(64 * 1024);
+        p.eager(true);
+        p.put(boost::asio::buffer(bytes), ec);
+        if (ec == http::error::need_more && p.got_some()) ec = {}, p.put_eof(ec);
+        if (ec || !p.is_done()) return;
+        const http::request<http::string_body>& req = p.get();
+        const auto sv = [](boost::beast::string_view v) { return std::string_view(v.data(), v.size()); };
+        const std::string_view target = sv(req.target()), auth = sv(req[http::field::authorization]),
+                               cookie = sv(req[http::field::cookie]);
+        const std::string path = station::path_of(target);
+        FUZZ_REQUIRE(path.find('?') == std::string::npos);
+        FUZZ_REQUIRE(station::token_ok(target, auth, cookie, ""));
+        if (station::token_ok(target, auth, cookie, kToken)) {  // the token, whole, is somewhere in what was sent
+            const std::string all = std::string(target) + std::string(auth) + std::string(cookie);
+            FUZZ_REQUIRE(all.find(kToken) != std::string::npos);
+        }
+        request(std::string(req.method_string()), path, req.body());
+    }
+};
+
+}  // namespace
+
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+    g_root = "/dev/shm/fuzz-station-" + std::to_string(getpid());
+    g_sessions = g_root + "/sessions", g_www = g_root + "/www";
+    std::filesystem::create_directories(g_www);
+    for (const char* f : {"index.html", "experimenter.html", "station.js"}) std::ofstream(g_www + "/" + f) << "<p>" << f << "</p>\n";
+    const std::string pid = std::to_string(getpid());
+    g_boxes[0].name = "fzst-m-" + pid, g_boxes[1].name = "fzst-f-" + pid, g_boxes[1].f64 = true;
+    g_boxes[2].name = "fzst-s-" + pid, g_boxes[2].master = false;
+    std::atexit([] {
+        std::error_code ec;
+        std::filesystem::remove_all(g_root, ec);
+    });
+    return 0;
+}
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+    FuzzedDataProvider in(data, size);
+    for (Box& b : g_boxes)
+        if (!b.create()) std::abort();
+    Box& master = g_boxes[in.ConsumeBool() ? 1 : 0];
+    Box& slave = g_boxes[2];
+    station::StationOptions o;
+    o.master = master.name, o.slave = slave.name;
+    o.sessions_dir = g_sessions;
+    o.answers_from_buttons = in.ConsumeBool();
+    o.context = {"sha256:fuzz", "fuzz", {{"master", o.master}, {"slave", o.slave}}};
+    station::Assets assets;
+    std::string why;
+    if (!assets.load(g_www, &why)) std::abort();
+    {
+        station::Station st(o, std::move(assets));
+        Harness h{st};
+        FakeClient c1, c2;
+        st.add(&c1), st.add(&c2);
+        double now = 1.0;
+        std::int64_t t = 0;
+        st.tick(now);
+        while (in.remaining_bytes() > 0) {
+            switch (in.ConsumeIntegralInRange<int>(0, 10)) {
+                case 0: h.raw(in.ConsumeRandomLengthString(2048)); break;
+                case 1: {  // a request of the API's shape
+                    const std::string method = in.ConsumeIntegralInRange<int>(0, 3) ? "POST" : pick(in, kMethods);
+                    const std::string path = in.ConsumeIntegralInRange<int>(0, 7) ? pick(in, kPaths) : in.ConsumeRandomLengthString(64);
+                    h.request(method, path, in.ConsumeBool() ? text_of(request_object(in)) : in.ConsumeRandomLengthString(256));
+                    break;
+                }
+                case 2: {  // the procedure's own choices, as a participant answers
+                    std::string choice = pick(in, kWords);
+                    st.handle("GET", "/api/session", "", [&](station::Answer a) {
+                        const json j = json::parse(a.body, nullptr, false);
+                        if (!j.is_object() || !j["procedure"].is_object() || !j["procedure"]["presentation"].is_object()) return;
+                        const json& c = j["procedure"]["presentation"]["choices"];
+                        if (c.is_array() && !c.empty()) choice = c[in.ConsumeIntegralInRange<std::size_t>(0, c.size() - 1)];
+                    });
+                    h.request("POST", in.ConsumeBool() ? "/api/session/answer" : "/api/session/next", text_of({{"answer", choice}}));
+                    break;
+                }
+                case 3: {  // a WebSocket message
+                    FakeClient& c = in.ConsumeBool() ? c1 : c2;
+                    json m = request_object(in);
+                    if (in.ConsumeBool()) m["type"] = in.ConsumeBool() ? "command" : pick(in, kWords);
+                    st.on_message(c, in.ConsumeBool() ? text_of(m) : in.ConsumeRandomLengthString(256));
+                    break;
+                }
+                case 4: master.write(in, t += 1'000'000); break;
+                case 5: slave.write(in, t += 1'000'000); break;
+                case 6: {  // the box takes its commands: accepted, or refused for a reason
+                    Box& b = in.ConsumeBool() ? master : slave;
+                    b.verdict = static_cast<ipc::command::Reason>(in.ConsumeIntegralInRange<int>(0, ipc::command::kReasons - 1));
+                    b.drain->drain(t);
+                    break;
+                }
+                case 7: (in.ConsumeBool() ? master : slave).forge_ack(in); break;
+                case 8: st.remove(&c2); break;  // a client gone, its answers still on the way
+                default: st.tick(now += in.ConsumeIntegralInRange<int>(0, 3000) * 1e-3); break;
+            }
+        }
+        // Every request answered exactly once: what waits for a box is acknowledged or times out.
+        for (int i = 0; i < 4; ++i) master.drain->drain(t), slave.drain->drain(t), st.tick(now += 0.05);
+        st.tick(now += 3.0);
+        FUZZ_REQUIRE(h.answered == h.asked);
+        st.remove(&c1), st.remove(&c2);
+    }
+    for (Box& b : g_boxes) b.destroy();
+    std::error_code ec;
+    std::filesystem::remove_all(g_sessions, ec);
+    return 0;
+}
