@@ -15,6 +15,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -247,13 +248,15 @@ std::size_t rows_of(const std::string& dir) {
 struct Harness {
     station::Station& st;
     std::uint64_t asked = 0, answered = 0;
+    const bool trace = std::getenv("FUZZ_STATION_TRACE") != nullptr;  // each request and its answer, to stderr
 
     // One request; its answer is checked whenever it comes (commands wait for the box).
     void request(const std::string& method, const std::string& path, const std::string& body) {
         ++asked;
         const bool records = method == "POST" && (path == "/api/session/answer" || path == "/api/session/trial");
-        st.handle(method, path, body, [this, records, path](station::Answer a) {
+        st.handle(method, path, body, [this, records, path, method, body](station::Answer a) {
             ++answered;
+            if (trace) std::fprintf(stderr, "%s %s %.80s -> %u %.160s\n", method.c_str(), path.c_str(), body.c_str(), a.status, a.body.c_str());
             FUZZ_REQUIRE(a.status == 200 || a.status == 400 || a.status == 404 || a.status == 405 || a.status == 409 ||
                          a.status == 500 || a.status == 503 || a.status == 504);
             if (a.content_type != "application/json") {
