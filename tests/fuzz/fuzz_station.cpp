@@ -173,9 +173,10 @@ Box g_boxes[3];  // master (teleopd's types), master (all f64), slave
 
 // A WebSocket client as the station sees it: every message and frame must be JSON.
 struct FakeClient final : station::Client {
-    void push_frame(std::shared_ptr<const std::string> frame) override {
+    void push_frame(std::shared_ptr<const std::string> frame, std::shared_ptr<const station::foxglove::Sample> sample) override {
         const json j = json::parse(*frame + "}", nullptr, false);
         FUZZ_REQUIRE(j.is_object() && j.value("type", "") == "frame");
+        for (const std::string& p : sample->payload) FUZZ_REQUIRE(json::parse(p, nullptr, false).is_object());
         ++frames;
     }
     void send_text(std::string text) override {
@@ -343,6 +344,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         Harness h{st};
         FakeClient c1, c2;
         st.add(&c1), st.add(&c2);
+        station::foxglove::Subscriptions fox;
         double now = 1.0;
         std::int64_t t = 0;
         st.tick(now);
@@ -383,6 +385,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                 }
                 case 7: (in.ConsumeBool() ? master : slave).forge_ack(in); break;
                 case 8: st.remove(&c2); break;  // a client gone, its answers still on the way
+                case 10: {  // a Foxglove client's message: subscribe, unsubscribe, anything
+                    json m = request_object(in);
+                    m["op"] = in.ConsumeBool() ? "subscribe" : in.ConsumeBool() ? "unsubscribe" : pick(in, kWords);
+                    if (in.ConsumeBool()) m["subscriptions"] = json::array({{{"id", in.ConsumeIntegralInRange<int>(-1, 3)}, {"channelId", in.ConsumeIntegralInRange<int>(-1, 4)}}});
+                    if (in.ConsumeBool()) m["subscriptionIds"] = json::array({in.ConsumeIntegralInRange<int>(-1, 3)});
+                    for (const std::string& r : fox.on_text(in.ConsumeBool() ? text_of(m) : in.ConsumeRandomLengthString(256))) {
+                        const json j = json::parse(r, nullptr, false);
+                        FUZZ_REQUIRE(j.is_object() && j["op"] == "status" && j["message"].is_string());
+                    }
+                    for (const auto& [sub, ch] : fox.active()) FUZZ_REQUIRE(ch >= 1 && ch <= station::foxglove::kChannels);
+                    break;
+                }
                 default: st.tick(now += in.ConsumeIntegralInRange<int>(0, 3000) * 1e-3); break;
             }
         }

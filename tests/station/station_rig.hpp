@@ -211,13 +211,20 @@ struct Ws {
     Ws(const Ws&) = delete;
     Ws& operator=(const Ws&) = delete;
 
-    bool open(int port, int rcvbuf = 0) {
+    std::string handshake;  // the server's answer to the upgrade, headers included
+    bool want_binary = false;  // next_text also returns binary messages (last_op says which)
+    int last_op = 0;
+
+    // `protocol`: offered in Sec-WebSocket-Protocol (e.g. foxglove.websocket.v1).
+    bool open(int port, int rcvbuf = 0, const std::string& protocol = "") {
         fd = connect_tcp(port, rcvbuf);
         if (fd < 0) return false;
         const std::string req = "GET /ws HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
-                                "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n";
+                                "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n" +
+                                (protocol.empty() ? std::string() : "Sec-WebSocket-Protocol: " + protocol + "\r\n") + "\r\n";
         if (!send_all(fd, req) || !read_until(fd, in, [](const std::string& s) { return s.find("\r\n\r\n") != std::string::npos; })) return false;
         const bool ok = in.rfind("HTTP/1.1 101", 0) == 0;
+        handshake = in.substr(0, in.find("\r\n\r\n") + 4);
         in.erase(0, in.find("\r\n\r\n") + 4);
         return ok;
     }
@@ -249,7 +256,7 @@ struct Ws {
                 const int op = b0 & 0x0f;
                 if (op == 0x8) { closed = true; return true; }
                 if (op == 0x9) { send_frame(0x8a, payload); continue; }
-                if (op == 0x1) { msg = payload; return true; }
+                if (op == 0x1 || (op == 0x2 && want_binary)) { msg = payload; last_op = op; return true; }
             }
         }, bound_s);
         if (msg.empty() && !closed) {  // the peer may have closed the TCP connection outright

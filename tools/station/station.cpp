@@ -174,10 +174,12 @@ void Station::tick(double now_s) {
         commands_.submit(status, now_s, [](int, json) {});
     }
     ++stats.frames;
-    std::string text = json_text(frame_json());
+    const json frame = frame_json();
+    std::string text = json_text(frame);
     text.pop_back();  // the closing brace: each client adds its own counters (Client::push_frame)
     last_frame_ = std::make_shared<const std::string>(std::move(text));
-    for (Client* c : clients_) c->push_frame(last_frame_);
+    const auto sample = foxglove::make_sample(frame, static_cast<std::uint64_t>(unix_ns()));
+    for (Client* c : clients_) c->push_frame(last_frame_, sample);
 }
 
 void Station::command(const json& j, std::function<void(int, json)> done) {

@@ -16,6 +16,7 @@
 #include "tools/station/assets.hpp"
 #include "tools/station/box_view.hpp"
 #include "tools/station/commands.hpp"
+#include "tools/station/foxglove.hpp"
 #include "tools/station/session.hpp"
 
 namespace teleop::station {
@@ -31,8 +32,9 @@ using Reply = std::function<void(Answer)>;
 class Client {
 public:
     virtual ~Client() = default;
-    // The newest frame: replaces one not yet sent (counted as dropped), never queues.
-    virtual void push_frame(std::shared_ptr<const std::string> frame) = 0;
+    // The newest frame (the page's JSON, and the same tick for a Foxglove client): replaces one not
+    // yet sent (counted as dropped), never queues.
+    virtual void push_frame(std::shared_ptr<const std::string> frame, std::shared_ptr<const foxglove::Sample> sample) = 0;
     // An answer to this client's message (bounded; the oldest is dropped beyond the bound).
     virtual void send_text(std::string text) = 0;
 };
