@@ -12,6 +12,7 @@
 
 #include "ipc/telemetry_writer.hpp"
 #include "tests/station/station_rig.hpp"
+#include "tests/support/wait.hpp"
 #include "tests/support/cmocka.hpp"  // last: it defines fail()
 
 using namespace station_test;
@@ -205,6 +206,30 @@ static void bad_messages_get_a_status_not_a_close(void**) {
     assert_false(w.closed);
 }
 
+// The page's rule for Foxglove clients too: one that subscribes to everything and stops reading
+// keeps one pending tick, the rest dropped and counted, while a page client sees every tick.
+static void a_foxglove_client_that_stops_reading_blocks_nobody(void**) {
+    Ws stuck, reader;
+    assert_true(stuck.open(g_fix->rig.http_port, 2048, "foxglove.websocket.v1"));  // a small window
+    assert_true(stuck.send_text(R"({"op":"subscribe","subscriptions":[{"id":1,"channelId":1},{"id":2,"channelId":2},{"id":3,"channelId":3}]})"));
+    assert_true(reader.open(g_fix->rig.http_port));
+    std::uint64_t first = 0, last = 0, dropped_before = 0;
+    int got = 0;
+    const bool dropped = teleop::test::wait_until([&] {
+        g_fix->m.write();
+        const json f = reader.next_json(5);
+        if (f.is_discarded() || f["type"] != "frame") return false;
+        const std::uint64_t d = f["station"]["frames_dropped"];
+        if (got++ == 0) first = f["seq"], dropped_before = d;
+        last = f["seq"];
+        return d > dropped_before + 50;
+    }, 120);
+    assert_true(dropped);
+    std::printf("page client got %d frames of %llu ticks while the stuck Foxglove client's were dropped\n", got,
+                static_cast<unsigned long long>(last - first + 1));
+    assert_true(static_cast<double>(got) >= 0.9 * static_cast<double>(last - first + 1));
+}
+
 static void a_client_without_the_subprotocol_gets_the_page_frames(void**) {
     Ws w;
     assert_true(w.open(g_fix->rig.http_port));
@@ -218,6 +243,7 @@ int main() {
         cmocka_unit_test(a_foxglove_client_gets_server_info_and_the_channels),
         cmocka_unit_test(subscribed_channels_arrive_as_message_data_until_unsubscribed),
         cmocka_unit_test(bad_messages_get_a_status_not_a_close),
+        cmocka_unit_test(a_foxglove_client_that_stops_reading_blocks_nobody),
         cmocka_unit_test(a_client_without_the_subprotocol_gets_the_page_frames),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
