@@ -59,6 +59,7 @@ deps.drivers/falcon_emu     := drivers/falcon
 deps.tools/common           := ipc
 deps.tests/support          :=
 deps.tools/experiment       :=
+deps.tools/station          := ipc control tools/experiment
 # programs
 deps.rt/teleopd             := rt/app rt/world
 deps.tools/bench-can        := drivers/hand_emu
@@ -78,7 +79,7 @@ deps.tools/teleop-ctl       := ipc control rt/config
 deps.tools/teleop-hand-emu  := drivers/hand_emu
 deps.tools/teleop-soak      := rt/world tests/support
 deps.tools/teleop-experiment := tools/experiment rt/world
-deps.tools/teleop-station   := ipc control rt/config tools/experiment
+deps.tools/teleop-station   := tools/station rt/config
 deps.tools/camera           :=
 deps.tools/teleop-camera    := tools/camera rt/config
 deps.tools/bench-station     := ipc ipc/link drivers/hand_emu tools/common tests/support
@@ -97,7 +98,7 @@ deps.tests/tools            :=
 deps.tests/rt-tier          := drivers/hand_emu tools/common tools/camera
 deps.tests/world            := rt/world
 deps.tests/experiment       := tools/experiment
-deps.tests/station          := ipc ipc/link drivers/hand_emu tools/common tools/experiment tools/camera rt/config
+deps.tests/station          := ipc ipc/link drivers/hand_emu tools/common tools/experiment tools/camera tools/station rt/config
 deps.tests/deploy           := tools/common ipc/link
 
 # ---- programs a suite runs ----------------------------------------------------------------------
@@ -118,6 +119,7 @@ tools.test_station_input      := teleopd teleop-station
 tools.test_station_rig        := teleopd teleop-station
 tools.test_station_camera     := teleop-camera teleop-station
 tools.test_rt_camera          := teleop-camera
+tools.test_station_foxglove   := teleop-station
 # what `make install` installs (below) is what the staged-install suite installs
 INSTALL_BINS := teleopd teleop-telemetry teleop-keygen teleop-latency teleop-plot teleop-ctl teleop-linktest teleop-station teleop-camera
 tools.test_deploy_staged      := $(INSTALL_BINS)
@@ -337,6 +339,7 @@ fuzzdeps.fuzz_config        := rt/config
 fuzzdeps.fuzz_telemetry     := ipc
 fuzzdeps.fuzz_canlog        := drivers/can
 fuzzdeps.fuzz_command       := ipc
+fuzzdeps.fuzz_station       := tools/station
 define fuzz_rule
 build/fuzz/bin/$(1): build/fuzz/obj/tests/fuzz/$(1).o \
                      $(foreach m,$(filter $(LIB_MODULES),$(call closure,$(fuzzdeps.$(1)))),build/fuzz/lib/$(m).a)

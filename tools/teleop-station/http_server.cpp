@@ -1,18 +1,18 @@
 #include "tools/teleop-station/http_server.hpp"
 
-#include <array>
+#include "tools/teleop-station/ws_session.hpp"
+
+#include "tools/station/request.hpp"
+
 #include <chrono>
 #include <cstdio>
-#include <deque>
 #include <memory>
 
-// GCC 12 flags Asio's own scheduler (scheduler.ipp, inlined here) with -Wnull-dereference; the
-// warning is about Boost's code, not ours, and cannot be silenced around the include alone.
-#pragma GCC diagnostic ignored "-Wnull-dereference"
+#pragma GCC diagnostic ignored "-Wnull-dereference"  // Asio's scheduler, as in ws_session.hpp
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
-#include <boost/beast/websocket.hpp>
+#include <boost/beast/websocket/rfc6455.hpp>  // is_upgrade
 
 namespace teleop::station {
 namespace {
@@ -23,28 +23,7 @@ namespace websocket = beast::websocket;
 namespace net = boost::asio;
 using tcp = net::ip::tcp;
 
-constexpr std::size_t kHeaderLimit = 8 * 1024, kBodyLimit = 64 * 1024, kMessageLimit = 16 * 1024;
-constexpr std::size_t kRepliesPerClient = 16;
-constexpr int kSocketSendBuffer = 32 * 1024;  // about 20 frames; Linux doubles it  // answers waiting to be written; beyond: oldest dropped
-
-std::string path_of(beast::string_view target) {
-    const std::string t(target);
-    return t.substr(0, t.find('?'));
-}
-
-// The token from "?token=", "Authorization: Bearer", or the cookie the pages set.
-bool token_ok(const http::request<http::string_body>& req, const std::string& token) {
-    if (token.empty()) return true;
-    const std::string t(req.target());
-    const std::size_t q = t.find("token=");
-    if (q != std::string::npos && (q == 0 || t[q - 1] == '?' || t[q - 1] == '&')) {
-        const std::string v = t.substr(q + 6, t.find('&', q) == std::string::npos ? std::string::npos : t.find('&', q) - q - 6);
-        if (v == token) return true;
-    }
-    if (req[http::field::authorization] == "Bearer " + token) return true;
-    const std::string cookie(req[http::field::cookie]);
-    return cookie.find("station_token=" + token) != std::string::npos;
-}
+constexpr std::size_t kHeaderLimit = 8 * 1024, kBodyLimit = 64 * 1024;
 
 http::response<http::string_body> make_response(const Answer& a, unsigned version, bool keep_alive) {
     http::response<http::string_body> res{static_cast<http::status>(a.status), version};
@@ -58,109 +37,8 @@ http::response<http::string_body> make_response(const Answer& a, unsigned versio
 }
 
 Answer error(unsigned status, const std::string& message) {
-    return {status, "application/json", "{\"error\":" + nlohmann::json(message).dump() + "}"};
+    return {status, "application/json", json_text({{"error", message}})};
 }
-
-class WsSession : public std::enable_shared_from_this<WsSession>, public Client {
-public:
-    WsSession(tcp::socket&& s, Station& st) : ws_(std::move(s)), station_(st) {}
-    ~WsSession() override { station_.remove(this); }
-
-    void run(http::request<http::string_body> req) {
-        websocket::stream_base::timeout t{};
-        t.handshake_timeout = std::chrono::seconds(10);
-        t.idle_timeout = std::chrono::seconds(20);  // a peer that answers no ping for 20 s is gone
-        t.keep_alive_pings = true;
-        ws_.set_option(t);
-        ws_.read_message_max(kMessageLimit);
-        // A small kernel buffer: what a lagging browser has not taken stays in our one-frame slot
-        // (replaced by newer frames), not in seconds of stale frames queued in the socket.
-        beast::error_code ignored;
-        ws_.next_layer().socket().set_option(net::socket_base::send_buffer_size(kSocketSendBuffer), ignored);
-        ws_.set_option(websocket::stream_base::decorator([](websocket::response_type& r) { r.set(http::field::server, "teleop-station"); }));
-        req_ = std::move(req);
-        ws_.async_accept(req_, beast::bind_front_handler(&WsSession::on_accept, shared_from_this()));
-    }
-
-    void push_frame(std::shared_ptr<const std::string> frame) override {
-        if (!open_) return;
-        if (pending_) ++dropped_, ++station_.stats.frames_dropped;
-        pending_ = std::move(frame);
-        write_next();
-    }
-    void send_text(std::string text) override {
-        if (!open_) return;
-        if (replies_.size() >= kRepliesPerClient) replies_.pop_front(), ++station_.stats.replies_dropped;
-        replies_.push_back(std::move(text));
-        write_next();
-    }
-
-private:
-    void on_accept(beast::error_code ec) {
-        if (ec) return;
-        open_ = true;
-        ++station_.stats.ws_accepted;
-        station_.add(this);
-        read();
-    }
-    void read() { ws_.async_read(in_, beast::bind_front_handler(&WsSession::on_read, shared_from_this())); }
-    void on_read(beast::error_code ec, std::size_t) {
-        if (ec) return close(ec);
-        if (!ws_.got_text()) {
-            ++station_.stats.ws_bad_messages;
-            send_text(R"({"type":"error","error":"binary messages are not understood: send JSON text"})");
-        } else {
-            station_.on_message(*this, beast::buffers_to_string(in_.data()));
-        }
-        in_.consume(in_.size());
-        read();
-    }
-    void close(beast::error_code ec) {
-        if (!open_) return;
-        open_ = false;
-        ++station_.stats.ws_closed;
-        if (ec != websocket::error::closed && ec != net::error::eof && ec != beast::error::timeout &&
-            ec != net::error::connection_reset && ec != net::error::operation_aborted)
-            ++station_.stats.ws_protocol_errors;  // a malformed frame, an oversized message, ...
-        station_.remove(this);
-        pending_.reset(), replies_.clear();
-    }
-    void write_next() {
-        if (writing_ || !open_) return;
-        if (!replies_.empty()) {
-            text_ = std::move(replies_.front());
-            replies_.pop_front();
-            writing_ = true;
-            ws_.text(true);
-            ws_.async_write(net::buffer(text_), beast::bind_front_handler(&WsSession::on_write, shared_from_this()));
-        } else if (pending_) {
-            frame_ = std::move(pending_);
-            pending_.reset();
-            ++sent_;
-            tail_ = ",\"you\":{\"sent\":" + std::to_string(sent_) + ",\"dropped\":" + std::to_string(dropped_) + "}}";
-            writing_ = true;
-            ws_.text(true);
-            const std::array<net::const_buffer, 2> b{net::buffer(*frame_), net::buffer(tail_)};
-            ws_.async_write(b, beast::bind_front_handler(&WsSession::on_write, shared_from_this()));
-        }
-    }
-    void on_write(beast::error_code ec, std::size_t) {
-        writing_ = false;
-        frame_.reset();
-        if (ec) return close(ec);
-        write_next();
-    }
-
-    websocket::stream<beast::tcp_stream> ws_;
-    Station& station_;
-    http::request<http::string_body> req_;
-    beast::flat_buffer in_;
-    std::shared_ptr<const std::string> pending_, frame_;
-    std::deque<std::string> replies_;
-    std::string text_, tail_;
-    bool open_ = false, writing_ = false;
-    std::uint64_t sent_ = 0, dropped_ = 0;
-};
 
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
 public:
@@ -183,8 +61,9 @@ private:
             return send(make_response(error(status, "bad HTTP request: " + ec.message()), 11, false));
         }
         http::request<http::string_body> req = parser_->release();
-        const std::string path = path_of(req.target());
-        const bool authorised = token_ok(req, options_.token);
+        const auto sv = [](beast::string_view v) { return std::string_view(v.data(), v.size()); };
+        const std::string path = path_of(sv(req.target()));
+        const bool authorised = token_ok(sv(req.target()), sv(req[http::field::authorization]), sv(req[http::field::cookie]), options_.token);
         if (websocket::is_upgrade(req)) {
             ++station_.stats.http_requests;
             Answer refuse;
@@ -197,7 +76,7 @@ private:
                 return send(make_response(refuse, req.version(), false));
             }
             stream_.expires_never();
-            return std::make_shared<WsSession>(stream_.release_socket(), station_)->run(std::move(req));
+            return start_ws_session(stream_.release_socket(), station_, std::move(req));
         }
         const bool api = path.rfind("/api/", 0) == 0;
         if (api && !authorised) {
