@@ -15,12 +15,15 @@ inline rt::Nanos tick_period(const config::RtSettings& r) {
     return static_cast<rt::Nanos>(r.period_us) * rt::kMicrosecond;
 }
 
+// `phase`: the loop's first release after the runners' start (0: the device loop; the control
+// loops take control_phase below).
 inline rt::StepLoop box_loop(rt::Step* step, const char* name, const config::RtSettings& rt,
-                             const config::LoopRt& r) {
+                             const config::LoopRt& r, rt::Nanos phase = 0) {
     rt::StepLoop l;
     l.step = step;
     l.config.name = name;
     l.config.period = tick_period(rt);
+    l.config.phase = phase;
     l.config.priority = r.priority;
     l.config.cpu = r.cpu;
     return l;
@@ -32,6 +35,18 @@ inline rt::StepLoop box_loop(rt::Step* step, const char* name, const config::RtS
 // §1); early enough that they are on the wire while the pucks' replies are, as with the whole tick
 // sent at once (the bus budget's 1 ms windows stay as docs/can-schedule.md computes them).
 inline rt::Nanos setpoint_offset(const config::RtSettings& r) { return tick_period(r) / 5; }
+
+// How long after its device loop a box's control loop (master-link, slave-link) and the slave's
+// estimator are released: long enough that the device loop has pushed this tick's sample (grip,
+// strain) before control reads its ring. Released at the same instant, priority orders the two
+// only on one CPU; on two they run at once and control often read the previous ms's sample (one
+// tick more in `master_control` and `slave_report`, docs/performance.md §1). A tenth of the period
+// (100 µs at 1 kHz) covers the device tick (the emulated hand's physics, ~25 µs, runs first in
+// hand-io) and the spread of the two wake-ups. Its bound: slave control must have produced the
+// set-points before hand-io's set-point release, so control_phase + its wake-up and tick (a few µs)
+// < setpoint_offset; at a tenth against a fifth that leaves another tenth. The estimator takes the
+// same phase so that it still follows slave control (lower priority), as in lockstep before.
+inline rt::Nanos control_phase(const config::RtSettings& r) { return tick_period(r) / 10; }
 
 // `c` with the tick rate of the loops that feed the estimator and run the pre-contact.
 inline control::ControlConfig at_tick_rate(control::ControlConfig c, const config::RtSettings& rt) {

@@ -56,7 +56,7 @@ std::vector<rt::StepLoop> MasterApp::loops() {
     const config::RtSettings& r = cfg_.rt;
     return {
         box_loop(falcon_io_.get(), kMasterLoops[0], r, r.io),
-        box_loop(commanded_.get(), kMasterLoops[1], r, r.link),
+        box_loop(commanded_.get(), kMasterLoops[1], r, r.link, control_phase(r)),
     };
 }
 

@@ -57,8 +57,8 @@ std::vector<rt::StepLoop> SlaveApp::loops() {
     io.config.after_offset = setpoint_offset(r);
     return {
         io,
-        box_loop(control_.get(), kSlaveLoops[1], r, r.link),
-        box_loop(estimator_.get(), kSlaveLoops[2], r, r.estimator),
+        box_loop(control_.get(), kSlaveLoops[1], r, r.link, control_phase(r)),
+        box_loop(estimator_.get(), kSlaveLoops[2], r, r.estimator, control_phase(r)),
     };
 }
 

@@ -41,6 +41,31 @@ static void loops_at_200_hz(void**) {
     assert_true(m.max_f_m <= 8.9);
 }
 
+// Each box's control loops are released after their device loop (app::control_phase), so that on
+// two CPUs control reads the sample its device loop pushed that ms, and before hand-io's set-point
+// release, so that slave control's set-points still leave in the same ms; at 1 kHz and at 5 ms.
+// Until December 24 every loop was released at phase 0 (docs/performance.md §1, real time).
+static void control_loops_follow_their_device_loop(void**) {
+    for (const char* period : {"", "period_us = 5000\n"}) {
+        sys_test::Rig rig;
+        assert_true(rig.build(R"(["tennis-ball"])", 1, period, period));
+        const auto m = rig.boxes.master_loops(), s = rig.boxes.slave_loops();
+        assert_int_equal(m.size(), 2);
+        assert_int_equal(s.size(), 3);
+        const rt::Nanos tick = m[0].config.period;
+        assert_string_equal(m[0].config.name.c_str(), "falcon-io");
+        assert_string_equal(s[0].config.name.c_str(), "hand-io");
+        assert_int_equal(m[0].config.phase, 0);
+        assert_int_equal(s[0].config.phase, 0);
+        const rt::Nanos setpoints = s[0].config.after_offset;
+        assert_int_equal(setpoints, tick / 5);
+        for (const rt::StepLoop* l : {&m[1], &s[1], &s[2]}) {  // master-link, slave-link, estimator
+            assert_int_equal(l->config.phase, tick / 10);
+            assert_true(l->config.phase > 0 && l->config.phase < setpoints);
+        }
+    }
+}
+
 // link.lost_after counts loop periods (docs/config.md): at 100 Hz its 20 cycles are 200 ms. Until
 // December 23 the endpoint kept its 1 ms default period whatever rt.period_us said, so the rt
 // tier's 100 Hz link was lost after 20 ms, two of its ticks, and flapped: 773 sessions in one run.
@@ -55,6 +80,7 @@ static void the_loss_window_counts_periods(void**) {
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(loops_at_200_hz),
+        cmocka_unit_test(control_loops_follow_their_device_loop),
         cmocka_unit_test(the_loss_window_counts_periods),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
