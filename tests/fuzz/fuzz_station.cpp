@@ -304,6 +304,10 @@ struct Harness {
             const std::string all = std::string(target) + std::string(auth) + std::string(cookie);
             FUZZ_REQUIRE(all.find(kToken) != std::string::npos);
         }
+        const std::string_view host = sv(req[http::field::host]), origin = sv(req[http::field::origin]);
+        const std::string foreign = station::foreign_page(host, origin, false, {});
+        FUZZ_REQUIRE(foreign.empty() == (station::host_ok(host, false) && station::origin_ok(origin, host, {})));
+        FUZZ_REQUIRE(station::foreign_page(host, "", true, {}).empty());  // with a token, Host alone never refuses
         request(std::string(req.method_string()), path, req.body());
     }
 };

@@ -126,8 +126,13 @@ def run(a, r):
         # read while the scripted operator squeezes: a page of zeros would prove little
         wait('a force above 0.5 N', lambda: any(abs(float(d.find_element(By.ID, 'bar-' + k).get_attribute('data-value') or 0)) > 0.5
                                                  for k in ('f1', 'f2', 'f3')), 90)
+        # At least a.readings, and on until one of them caught a squeeze (the one above may have
+        # been its tail, and on a loaded machine the readings can outlast it): a condition, bounded.
         r['readings'] = []
-        for _ in range(a.readings):
+        squeezed = lambda bars: any(abs(float(bars[k]['value'] or 0)) > 0.5 for k in ('f1', 'f2', 'f3'))
+        end = time.monotonic() + 90
+        while len(r['readings']) < a.readings or (not any(squeezed(x['bars']) for x in r['readings'])
+                                                   and time.monotonic() < end and len(r['readings']) < 1000):
             t0 = time.monotonic_ns()
             bars = d.execute_script(READ_BARS)
             t1 = time.monotonic_ns()

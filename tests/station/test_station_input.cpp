@@ -71,7 +71,7 @@ static void unknown_routes_and_methods(void**) {
     assert_int_equal(page.status, 200);
     assert_non_null(strstr(page.body.c_str(), "force"));
     const HttpReply ws404 = http(port(), "GET", "", "",
-                                 "GET /other HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+                                 "GET /other HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
                                  "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n");
     expect_error(ws404, 404, "the station's is /ws");
 }
@@ -80,10 +80,10 @@ static void unknown_routes_and_methods(void**) {
 // station answers it and goes on. Found by fuzz_station (regression_invalid_utf8_path.bin): before,
 // nlohmann's dump() threw on it and the exception ended the station, for a page and for /ws.
 static void a_path_that_is_not_utf8_is_answered(void**) {
-    const HttpReply page = http(port(), "", "", "", "GET /\x80\xffzz HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n");
+    const HttpReply page = http(port(), "", "", "", "GET /\x80\xffzz HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n");
     expect_error(page, 404, "no such page: /");
     const HttpReply ws = http(port(), "", "", "",
-                              "GET /\xc3 HTTP/1.1\r\nHost: x\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+                              "GET /\xc3 HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
                               "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n");
     expect_error(ws, 404, "the station's is /ws");
     assert_true(serving());
@@ -91,8 +91,8 @@ static void a_path_that_is_not_utf8_is_answered(void**) {
 
 static void malformed_http_and_json(void**) {
     expect_error(http(port(), "", "", "", "GARBAGE\r\n\r\n"), 400, "bad HTTP request");
-    expect_error(http(port(), "", "", "", "POST /api/command HTTP/1.1\r\nHost: x\r\nContent-Length: 999999\r\n\r\n{"), 413, "bad HTTP request");
-    expect_error(http(port(), "", "", "", "GET / HTTP/1.1\r\nHost: x\r\nX: " + std::string(20000, 'a') + "\r\n\r\n"), 431, "bad HTTP request");
+    expect_error(http(port(), "", "", "", "POST /api/command HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Length: 999999\r\n\r\n{"), 413, "bad HTTP request");
+    expect_error(http(port(), "", "", "", "GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nX: " + std::string(20000, 'a') + "\r\n\r\n"), 431, "bad HTTP request");
     expect_error(http(port(), "POST", "/api/command", "{not json"), 400, "malformed JSON");
     expect_error(http(port(), "POST", "/api/command", "[1,2]"), 400, "a command is a JSON object");
     expect_error(http(port(), "POST", "/api/command", R"({"command":"frobnicate"})"), 400, "unknown command 'frobnicate'");

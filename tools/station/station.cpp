@@ -18,7 +18,7 @@ double monotonic_s() {
 json Stats::to_json() const {
     return {{"frames", frames}, {"http_requests", http_requests}, {"http_errors", http_errors}, {"ws_accepted", ws_accepted},
             {"ws_closed", ws_closed}, {"ws_bad_messages", ws_bad_messages}, {"ws_protocol_errors", ws_protocol_errors},
-            {"frames_dropped", frames_dropped}, {"replies_dropped", replies_dropped}, {"refused_clients", refused_clients},
+            {"frames_dropped", frames_dropped}, {"replies_dropped", replies_dropped}, {"refused_clients", refused_clients}, {"foreign_requests", foreign_requests},
             {"button_answers", button_answers}, {"button_presses_ignored", button_presses_ignored}};
 }
 

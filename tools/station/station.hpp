@@ -42,7 +42,8 @@ public:
 struct Stats {
     std::uint64_t button_answers = 0, button_presses_ignored = 0;
     std::uint64_t frames = 0, http_requests = 0, http_errors = 0, ws_accepted = 0, ws_closed = 0, ws_bad_messages = 0,
-                  ws_protocol_errors = 0, frames_dropped = 0, replies_dropped = 0, refused_clients = 0;
+                  ws_protocol_errors = 0, frames_dropped = 0, replies_dropped = 0, refused_clients = 0,
+                  foreign_requests = 0;  // refused by Host or Origin (docs/security.md)
     nlohmann::json to_json() const;
 };
 

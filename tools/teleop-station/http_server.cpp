@@ -64,6 +64,12 @@ private:
         const auto sv = [](beast::string_view v) { return std::string_view(v.data(), v.size()); };
         const std::string path = path_of(sv(req.target()));
         const bool authorised = token_ok(sv(req.target()), sv(req[http::field::authorization]), sv(req[http::field::cookie]), options_.token);
+        // another site's page in the operator's browser (docs/security.md): refused before anything else
+        const std::string foreign = foreign_page(sv(req[http::field::host]), sv(req[http::field::origin]), !options_.token.empty(), options_.allowed_origins);
+        if (!foreign.empty()) {
+            ++station_.stats.http_requests, ++station_.stats.http_errors, ++station_.stats.foreign_requests;
+            return send(make_response(error(403, foreign), req.version(), false));
+        }
         if (websocket::is_upgrade(req)) {
             ++station_.stats.http_requests;
             Answer refuse;

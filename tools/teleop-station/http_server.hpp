@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "tools/station/station.hpp"
 
@@ -14,6 +15,7 @@ struct ServerOptions {
     std::string address = "127.0.0.1";
     std::uint16_t port = 8080;  // 0: the kernel picks one (printed at start)
     std::string token;          // "" : none needed (loopback only)
+    std::vector<std::string> allowed_origins;  // --allow-origin: other sites' pages that may use it
 };
 
 // Runs until SIGINT/SIGTERM; returns the exit code. Prints "teleop-station: listening on

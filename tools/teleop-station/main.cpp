@@ -33,6 +33,7 @@ void usage(FILE* to) {
                  "  --listen ADDR:PORT  where to serve (default 127.0.0.1:8080; port 0: the kernel picks one)\n"
                  "  --allow-remote      permit an address other than loopback (needs --token)\n"
                  "  --token T           required by /api and /ws (?token=T, Authorization: Bearer T)\n"
+                 "  --allow-origin O    another site's page that may use the station (e.g. https://app.foxglove.dev)\n"
                  "  --master SEGMENT    the master box's telemetry name (default master; - for none)\n"
                  "  --slave SEGMENT     the slave box's telemetry name (default slave; - for none)\n"
                  "  --sessions DIR      where session directories are written (default ./sessions)\n"
@@ -124,6 +125,10 @@ int main(int argc, char** argv) {
             sv.port = static_cast<std::uint16_t>(port);
         } else if (a == "--allow-remote") {
             allow_remote = true;
+        } else if (a == "--allow-origin") {
+            const std::string v = value();
+            if (v.rfind("http://", 0) != 0 && v.rfind("https://", 0) != 0) bad_usage("--allow-origin wants an origin, e.g. https://app.foxglove.dev");
+            sv.allowed_origins.push_back(v);
         } else if (a == "--token") {
             sv.token = value();
             if (sv.token.size() < 8) bad_usage("--token wants at least 8 characters");
