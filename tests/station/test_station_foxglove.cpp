@@ -11,6 +11,7 @@
 #include <set>
 
 #include "ipc/telemetry_writer.hpp"
+#include "tests/station/fake_master.hpp"
 #include "tests/station/station_rig.hpp"
 #include "tests/support/wait.hpp"
 #include "tests/support/cmocka.hpp"  // last: it defines fail()
@@ -21,9 +22,7 @@ using nlohmann::json;
 namespace {
 
 // A master's telemetry written by the test: the forces it publishes, known values.
-struct ForceMaster {
-    std::unique_ptr<teleop::ipc::Segment> seg;
-    teleop::ipc::ChannelWriter w;
+struct ForceMaster : station_test::FakeMasterSegment {
     std::int64_t t = 0;
     bool open(const std::string& name) {
         teleop::ipc::Schema schema;
@@ -37,13 +36,7 @@ struct ForceMaster {
             .field("slave_q2", teleop::ipc::FieldType::f64, "rad")
             .field("slave_q3", teleop::ipc::FieldType::f64, "rad")
             .field("slave_q_spread", teleop::ipc::FieldType::f64, "rad");
-        auto s = teleop::ipc::Segment::create(name, schema);
-        if (!s) return std::fprintf(stderr, "segment: %s\n", s.error().c_str()), false;
-        seg = std::move(s.value());
-        auto c = seg->writer("master");
-        if (!c) return false;
-        w = std::move(c.value());
-        return true;
+        return create(name, schema);
     }
     void write() {
         const double v[8] = {1.25, 2.5, 3.75, 4.5, 0.5, 0.75, 1.0, 0.25};

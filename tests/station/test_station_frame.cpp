@@ -9,6 +9,7 @@
 #include <string>
 
 #include "ipc/telemetry_writer.hpp"
+#include "tests/station/fake_master.hpp"
 #include "tests/system/sys_files.hpp"
 #include "tools/station/station.hpp"
 #include "tests/support/cmocka.hpp"  // last: it defines fail()
@@ -19,21 +20,13 @@ using teleop::ipc::FieldType;
 namespace {
 
 // A master whose every field is f64 (fields are read by name, whatever their type).
-struct OtherBuildMaster {
-    std::unique_ptr<teleop::ipc::Segment> seg;
-    teleop::ipc::ChannelWriter w;
+struct OtherBuildMaster : station_test::FakeMasterSegment {
     static constexpr const char* kFields[] = {"contact", "selected", "precontact", "abort", "buttons", "f1"};
     bool open(const std::string& name) {
         teleop::ipc::Schema schema;
         auto& ch = schema.channel("master", 1000.0, 64).field("t_ns", FieldType::i64, "ns");
         for (const char* f : kFields) ch.field(f, FieldType::f64, "");
-        auto s = teleop::ipc::Segment::create(name, schema);
-        if (!s) return std::fprintf(stderr, "segment: %s\n", s.error().c_str()), false;
-        seg = std::move(s.value());
-        auto c = seg->writer("master");
-        if (!c) return false;
-        w = std::move(c.value());
-        return true;
+        return create(name, schema);
     }
     void write(std::int64_t t, double contact, double selected, double precontact, double abort, double buttons) {
         const double v[6] = {contact, selected, precontact, abort, buttons, 1.5};

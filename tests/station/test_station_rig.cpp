@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "ipc/telemetry_writer.hpp"
+#include "tests/station/fake_master.hpp"
 #include "tests/station/station_rig.hpp"
 #include "tests/support/cmocka.hpp"  // last: it defines fail()
 
@@ -44,22 +45,14 @@ std::vector<std::map<std::string, std::string>> read_trials(const std::string& p
 json get(int port, const char* path) { return json_of(http(port, "GET", path)); }
 
 // A master's telemetry written by the test itself: the fields the station reads for the buttons.
-struct FakeMaster {
-    std::unique_ptr<teleop::ipc::Segment> seg;
-    teleop::ipc::ChannelWriter w;
+struct FakeMaster : station_test::FakeMasterSegment {
     std::int64_t t = 0;
     bool open(const std::string& name) {
         teleop::ipc::Schema schema;
         schema.channel("master", 1000.0, 256)
             .field("t_ns", teleop::ipc::FieldType::i64, "ns")
             .field("buttons", teleop::ipc::FieldType::u8, "");
-        auto s = teleop::ipc::Segment::create(name, schema);
-        if (!s) return std::fprintf(stderr, "segment: %s\n", s.error().c_str()), false;
-        seg = std::move(s.value());
-        auto c = seg->writer("master");
-        if (!c) return false;
-        w = std::move(c.value());
-        return true;
+        return create(name, schema);
     }
     void write(std::uint8_t buttons) {
         std::byte sample[64]{};
