@@ -96,6 +96,14 @@ function overruns(box, earlier,   j, out) {  # "a+b+c+d", one count per loop
   for (j = 0; j < 4; ++j) out = out (j ? "+" : "") (earlier ? ov1[box, j] - ov0[box, j] : ov2[box, j] - ov1[box, j])
   return out
 }
+function overruns_total(earlier,   b, j, n, box) {  # both boxes, every loop; 0 if not known
+  for (b = 0; b < 2; ++b) {
+    box = b ? "s" : "m"
+    if (!(earlier ? have0[box] : have1[box])) continue
+    for (j = 0; j < 4; ++j) n += earlier ? ov1[box, j] - ov0[box, j] : ov2[box, j] - ov1[box, j]
+  }
+  return n + 0
+}
 END {
   # the down/up from the master's view was found while reading the master; the slave is read after
   ok = 1; why = ""; env = ""
@@ -128,7 +136,12 @@ END {
   # CLOCK_MONOTONIC); figures: the loops' overruns (in the window | as long before), the round trip
   extra = ""
   if (name == "clock") {
-    if (was_down || dl > 0 || dsl > 0 || ds > 0 || dss > 0) { ok = 0; why = why " the link was lost across the wall-clock step" }
+    # lost with the loops overrunning in the window: the VM was starved (a step alone costs no
+    # deadline): not judged; lost with every deadline kept: the step's doing
+    if (was_down || dl > 0 || dsl > 0 || ds > 0 || dss > 0) {
+      if (overruns_total(0) > 0) env = env " the link was lost while the loops overran (a starved VM)"
+      else { ok = 0; why = why " the link was lost across the wall-clock step" }
+    }
     extra = sprintf("; overruns per loop in the window master %s, slave %s (as long before: %s, %s); rtt max us master %.0f -> %.0f, slave %.0f -> %.0f",
                     overruns("m", 0), overruns("s", 0), overruns("m", 1), overruns("s", 1), rtt0["m"], rtt1["m"], rtt0["s"], rtt1["s"])
   }

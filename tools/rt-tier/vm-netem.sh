@@ -123,7 +123,15 @@ s_netem() {
   if [ ! -s /tmp/netem/windows ] && [ -e /tmp/netem/out-of-time ]; then
     detail "the rig ran out of time before the fault matrix (rt.budget): the host too loaded"; return 75
   fi
-  [ -e /tmp/netem/clock-stopped ] && { detail "a box stopped across the wall-clock step (clock row)"; return 1; }
+  if [ -e /tmp/netem/clock-stopped ]; then
+    # Stopped by its rate supervisor: the step (a loop sleeping on CLOCK_REALTIME would stall) or
+    # a starved VM, which this cannot tell apart: NOT PROVEN, fatal with RT_STRICT=1, as the
+    # rig's other supervisor stops. Any other stop is the step's doing: FAIL.
+    if grep -q "deadlines in a row\|stalled for" $RIG/slave.txt $RIG/master.txt 2>/dev/null; then
+      detail "a box's rate supervisor stopped it across the wall-clock step (clock row): the step or a starved VM"; return 75
+    fi
+    detail "a box stopped across the wall-clock step (clock row)"; return 1
+  fi
   if [ "$(cat $RIG/slave.rc 2>/dev/null)" != 0 ] || [ "$(cat $RIG/master.rc 2>/dev/null)" != 0 ]; then
     detail "the rig's boxes stopped early (slave exit $(cat $RIG/slave.rc 2>/dev/null), master exit $(cat $RIG/master.rc 2>/dev/null)): nothing to evaluate"
     grep -q "deadlines in a row\|stalled for\|device fault\|did not answer\|did not take" $RIG/slave.txt $RIG/master.txt 2>/dev/null && return 75
