@@ -136,10 +136,11 @@ END {
   # CLOCK_MONOTONIC); figures: the loops' overruns (in the window | as long before), the round trip
   extra = ""
   if (name == "clock") {
-    # lost with the loops overrunning in the window: the VM was starved (a step alone costs no
-    # deadline): not judged; lost with every deadline kept: the step's doing
+    # lost while the loops overran more than the step's own cost (under emulation the step's
+    # clock_was_set costs each loop about one deadline: 1+1+1+0 and 1+1+1+1 measured, 0 before
+    # it): the VM was starved, not judged; lost within that cost: the step's doing
     if (was_down || dl > 0 || dsl > 0 || ds > 0 || dss > 0) {
-      if (overruns_total(0) > 0) env = env " the link was lost while the loops overran (a starved VM)"
+      if (overruns_total(0) > 8) env = env " the link was lost while the loops overran (a starved VM)"
       else { ok = 0; why = why " the link was lost across the wall-clock step" }
     }
     extra = sprintf("; overruns per loop in the window master %s, slave %s (as long before: %s, %s); rtt max us master %.0f -> %.0f, slave %.0f -> %.0f",
