@@ -175,7 +175,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                 Packet back;
                 if (!tamper && data_packet && s && p.header.session == s->id &&
                     decode(b.data(), b.size(), &back) == DecodeStatus::kOk && back.header.kind == Kind::kData)
-                    s->signed_commands[p.header.seq] = back.command;  // last write wins, as on the wire
+                    s->signed_commands[back.header.seq] = back.command;  // as decoded: a fuzzed byte may be the seq's; last write wins
                 wire.push(b.data(), b.size(), in.ConsumeIntegralInRange<int>(0, 31) == 0 ? kOther : kMaster);
                 history.emplace_back(b.begin(), b.end());
                 break;
