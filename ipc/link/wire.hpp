@@ -73,6 +73,19 @@ struct Lineage {
     friend bool operator==(const Lineage&, const Lineage&) = default;
 };
 
+// A command's lineage: the grip sample it was computed from, sent at tick `now`. In real time a
+// control tick that runs late may already find the next tick's grip sample (falcon-io on the
+// other CPU is on time): the command left no earlier than that sample, so its stamp is the later
+// of the two (the decoder refuses a command stamped before its grip; the soak of 24 December
+// 2026 lost 3 492 commands that way on the slave, as "malformed").
+inline Lineage command_lineage(rt::Nanos grip, rt::Nanos now) noexcept {
+    Lineage l;
+    if (grip == 0) return l;
+    l.grip = grip;
+    l.command = now > grip ? now : grip;
+    return l;
+}
+
 struct MasterCommand {
     Mode mode = Mode::kIdle;
     std::uint8_t select = 0;

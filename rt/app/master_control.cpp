@@ -156,7 +156,7 @@ void MasterControl::send(rt::Nanos now) noexcept {
     c.finger = view_.target;
     c.k_p = view_.k_p;
     // the grip sample the targets were computed from, and this tick (docs/performance.md §1)
-    if (grip_.t != 0) c.lineage = {grip_.t, now};
+    c.lineage = link::command_lineage(grip_.t, now);
     link_.send(now, c);
     publish(now);
     view_out_.try_push(view_);  // nobody reading (the rig without a display): the ring stays full

@@ -257,6 +257,25 @@ static void rejects_bad_lineage(void**) {
     assert_int_equal(decode(b.data(), b.size(), &q), DecodeStatus::kMalformed);
 }
 
+// A late control tick (scheduled at 4 ms, run after falcon-io's 5 ms sample arrived on the other
+// CPU) computes from the newer grip sample: the lineage it sends must decode. The stamps taken
+// as they were ({grip, now}, before command_lineage) made the slave drop the command as malformed.
+static void a_late_tick_with_a_newer_grip_sample_sends_a_valid_lineage(void**) {
+    Packet q;
+    Bytes b;
+    Packet p = sample_command();
+    const teleop::rt::Nanos tick = 4 * teleop::rt::kMillisecond, grip = 5 * teleop::rt::kMillisecond;
+    p.command.lineage = {grip, tick};  // as stamped before
+    encode(p, b);
+    assert_int_equal(decode(b.data(), b.size(), &q), DecodeStatus::kMalformed);
+    p.command.lineage = command_lineage(grip, tick);
+    encode(p, b);
+    assert_int_equal(decode(b.data(), b.size(), &q), DecodeStatus::kOk);
+    assert_true(q.command.lineage.grip == grip && q.command.lineage.command == grip);
+    assert_true(command_lineage(grip, 6 * teleop::rt::kMillisecond).command == 6 * teleop::rt::kMillisecond);  // on time: its tick
+    assert_true(command_lineage(0, tick) == Lineage{});  // no grip sample yet: none
+}
+
 // Every single-bit flip anywhere in the signed part is either rejected or decodes to a packet
 // whose re-encoding is exactly the flipped bytes: the codec never silently normalises input.
 static void bit_flips_are_canonical(void**) {
@@ -280,6 +299,7 @@ int main() {
         cmocka_unit_test(report_bytes),         cmocka_unit_test(rejects_length_magic_version),
         cmocka_unit_test(rejects_bad_payload),  cmocka_unit_test(rejects_bad_lineage),
         cmocka_unit_test(bit_flips_are_canonical),
+        cmocka_unit_test(a_late_tick_with_a_newer_grip_sample_sends_a_valid_lineage),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
