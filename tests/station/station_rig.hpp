@@ -23,23 +23,12 @@
 #include "tests/support/wait.hpp"
 #include "tests/system/sys_files.hpp"
 #include "tools/common/child.hpp"
+#include "tests/support/ports.hpp"
 
 namespace station_test {
 
 using sys_test::Scratch;
 using teleop::tools::Child;
-
-inline int ephemeral_udp_port() {
-    const int fd = socket(AF_INET, SOCK_DGRAM, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    socklen_t len = sizeof a;
-    const bool ok = fd >= 0 && bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
-                    getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) == 0;
-    if (fd >= 0) close(fd);
-    return ok ? ntohs(a.sin_port) : -1;
-}
 
 // The processes a test started, stopped by the teardown (a failed assertion longjmps past destructors).
 inline std::vector<pid_t>& children() {
@@ -100,7 +89,9 @@ inline Rig start_rig(const Scratch& s, const std::string& tag, const std::string
                      const std::vector<std::string>& station_args = {}, bool master_now = true) {
     Rig rig;
     rig.seg_m = "st-m-" + tag, rig.seg_s = "st-s-" + tag;
-    const int pm = ephemeral_udp_port(), ps = ephemeral_udp_port();
+    const std::vector<std::uint16_t> p = teleop::test::free_udp_ports(2);
+    if (p.empty()) return rig.why = "no free UDP ports", rig;
+    const int pm = p[0], ps = p[1];
     std::string err;
     if (slave_emulation) {
         const std::string sc = s.write("slave.toml", sys_test::box_config("slave", "127.0.0.1", ps, "127.0.0.1", pm, rig.seg_s, slave_emulation));

@@ -24,26 +24,13 @@
 #include "tests/support/objects_file.hpp"
 #include "tests/system/sys_files.hpp"
 #include "tools/common/child.hpp"
+#include "tests/support/ports.hpp"
 #include "tests/support/cmocka.hpp"  // last: it defines fail()
 
 using namespace teleop;
 using sys_test::Scratch;
 
 namespace {
-
-// A UDP port the kernel just handed out (bind 0, read it back); free again when we return.
-int ephemeral_udp_port() {
-    const int fd = socket(AF_INET, SOCK_DGRAM, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    socklen_t len = sizeof a;
-    if (fd < 0 || bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
-        getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) != 0)
-        fail_msg("cannot get an ephemeral UDP port");
-    close(fd);
-    return ntohs(a.sin_port);
-}
 
 // The boxes a test started: a failed assertion leaves the test by longjmp, so the teardown,
 // not a destructor, stops whatever still runs.
@@ -144,7 +131,9 @@ static void teleop_ctl_drives_a_running_pair(void**) {
     Scratch s;
     const std::string tag = std::to_string(getpid());
     const std::string seg_s = "ctl-s-" + tag, seg_m = "ctl-m-" + tag;
-    const int port_m = ephemeral_udp_port(), port_s = ephemeral_udp_port();
+    const std::vector<std::uint16_t> ports = test::free_udp_ports(2);
+    if (ports.empty()) fail_msg("cannot get an ephemeral UDP port");
+    const int port_m = ports[0], port_s = ports[1];
     const std::string sc = s.write("slave.toml", sys_test::box_config("slave", "127.0.0.1", port_s, "127.0.0.1", port_m,
                                                                      seg_s, "objects = [\"ocean-ball\"]"));
     tools::Child slave = box(s, "slave", {sys_test::bin("teleopd"), "--config", sc, "--duration", "120"});

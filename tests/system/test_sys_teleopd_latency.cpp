@@ -12,22 +12,11 @@
 
 #include "tests/support/wait.hpp"
 #include "tests/system/teleopd_run.hpp"
+#include "tests/support/ports.hpp"
 
 using namespace sys_test;
 
 namespace {
-
-int free_udp_port_pair() {  // an ephemeral port p whose p + 1 (lone_slave's peer) is free too, most likely
-    const int fd = socket(AF_INET, SOCK_DGRAM, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    socklen_t len = sizeof a;
-    const bool ok = fd >= 0 && bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
-                    getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len) == 0;
-    if (fd >= 0) close(fd);
-    return ok ? ntohs(a.sin_port) : 47970;
-}
 
 struct Publication {
     std::uint64_t sum[8] = {};
@@ -39,7 +28,9 @@ struct Publication {
 static void every_wake_up_is_counted_once(void**) {
     Scratch s;
     const std::string seg = "lat-" + std::to_string(getpid());
-    const std::string cfg = lone_slave(s, "slave.toml", free_udp_port_pair(), seg);
+    const std::vector<std::uint16_t> port = test::free_udp_ports(1);  // lone_slave's peer is port + 1: most likely free too
+    assert_int_equal(port.size(), 1);
+    const std::string cfg = lone_slave(s, "slave.toml", port[0], seg);
     tools::Child c = start_box(s, "slave", cfg);
     assert_true(wait_for_ticks(seg, 500, c));
     auto r = ipc::SegmentReader::open(seg);

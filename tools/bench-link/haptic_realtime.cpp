@@ -22,24 +22,10 @@
 #include "rt/app/telemetry.hpp"
 #include "tests/support/objects_file.hpp"  // the objects file in the source tree, as the suites find it
 #include "tools/common/child.hpp"
+#include "tests/support/ports.hpp"  // the kernel's pick of two distinct ports, as the suites take them
 
 namespace teleop::bench {
 namespace {
-
-// A UDP port on 127.0.0.1 that is free now (the kernel's pick; released for teleopd to bind).
-int free_udp_port() {
-    const int fd = socket(AF_INET, SOCK_DGRAM, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    socklen_t n = sizeof a;
-    int port = -1;
-    if (fd >= 0 && bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
-        getsockname(fd, reinterpret_cast<sockaddr*>(&a), &n) == 0)
-        port = ntohs(a.sin_port);
-    if (fd >= 0) close(fd);
-    return port;
-}
 
 bool write_file(const std::string& path, const std::string& text) {
     std::ofstream f(path);
@@ -93,7 +79,8 @@ bool print_haptic_delay_realtime(double seconds) {
     if (!write_file(key_path, std::string(reinterpret_cast<const char*>(key.data()), key.size())) ||
         chmod(key_path.c_str(), 0600) != 0)
         return false;
-    const int mp = free_udp_port(), sp = free_udp_port();
+    const std::vector<std::uint16_t> ports = test::free_udp_ports(2);
+    const int mp = ports.empty() ? -1 : ports[0], sp = ports.empty() ? -1 : ports[1];
     const std::string tag = std::to_string(getpid()), ms = "bench-lineage-m" + tag, ss = "bench-lineage-s" + tag;
     if (mp < 0 || sp < 0 || !write_file(dir + "/master.toml", box_config("master", mp, sp, dir, ms)) ||
         !write_file(dir + "/slave.toml", box_config("slave", sp, mp, dir, ss))) {

@@ -106,7 +106,9 @@ int main(int argc, char** argv) {
     Scratch s;
     const std::string tag = "bench" + std::to_string(getpid());
     const std::string seg_m = "st-m-" + tag, seg_s = "st-s-" + tag;
-    const int pm = ephemeral_udp_port(), ps = ephemeral_udp_port();
+    const std::vector<std::uint16_t> ports = teleop::test::free_udp_ports(2);
+    if (ports.empty()) return std::fprintf(stderr, "bench-station: no free UDP ports\n"), 1;
+    const int pm = ports[0], ps = ports[1];
     std::string why;
     const std::string objects = "objects = [\"plush-doll\", \"ocean-ball\", \"tennis-ball\", \"toy-egg\"]";
     const std::string sc = box_toml("slave", ps, pm, seg_s, objects, &why), mc = box_toml("master", pm, ps, seg_m, "operator = \"exp2\"\ntrials = 16", &why);
