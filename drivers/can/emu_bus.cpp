@@ -111,6 +111,7 @@ bool EmuBus::start_transmission() noexcept {
         if (winner < 0) return false;
         Port& p = ports_[winner];
         const Frame f = p.q[p.head].f;
+        const rt::Nanos ready_at = p.q[p.head].ready_at;
         p.head = (p.head + 1) % kTxQueue;
         --p.count;
         bool drop = false;
@@ -132,6 +133,7 @@ bool EmuBus::start_transmission() noexcept {
         wire_from_ = winner;
         wire_start_ = now_;
         wire_end_ = now_ + bits * bit_ns_;
+        if (tap_ != nullptr) tap_->on_wire(WireRecord{f, winner, ready_at, wire_start_, wire_end_});
         return true;
     }
 }

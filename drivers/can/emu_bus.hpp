@@ -34,6 +34,21 @@ struct FaultRule {
     std::uint32_t applied = 0;    // how often it fired (written by the bus)
 };
 
+// One frame as the wire carried it: who sent it, when it was queued (its sender's send time, or a
+// puck's reply latency later), when it won arbitration and when its last bit passed.
+struct WireRecord {
+    Frame f;
+    int port;
+    rt::Nanos ready_at, start, end;
+};
+
+// Sees every frame that goes on the wire, at its start (instrumentation: tests, bench-can).
+class WireTap {
+public:
+    virtual ~WireTap() = default;
+    virtual void on_wire(const WireRecord& r) noexcept = 0;
+};
+
 struct EmuBusStats {
     std::uint64_t frames = 0;         // frames that went on the wire
     std::uint64_t bits = 0;           // bit-times charged (the configured stuffing model)
@@ -86,6 +101,8 @@ public:
     // Wire time used up to t (t >= now), counting the in-flight frame's share.
     rt::Nanos busy_until(rt::Nanos t) const noexcept;
     rt::Nanos bit_time() const noexcept { return bit_ns_; }
+    // Every frame put on the wire from now on goes to `tap` too (nullptr: none).
+    void set_tap(WireTap* tap) noexcept { tap_ = tap; }
 
 private:
     struct Queued {
@@ -128,6 +145,7 @@ private:
     rt::Nanos busy_done_ = 0;  // busy time of completed frames
     std::uint64_t rng_;
     EmuBusStats stats_;
+    WireTap* tap_ = nullptr;
 };
 
 // The emulated bus in a lockstep runner: stepping it to `now` runs every node on it (the emulated

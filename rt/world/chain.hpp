@@ -2,6 +2,9 @@
 // moves the emulated device to the tick's time (the person's hand, the objects), then the
 // product's I/O step talks to it as to the real one. One thread, because the emulated bus and
 // mechanism are not shared between threads; the same order in the real-time and lockstep runners.
+// A device loop with a second release (LoopConfig::after: hand-io's set-points) may have the world
+// run up to that release's time first as well, so the emulated device sees what the second
+// release sends at the time it is sent (the CAN frames' send time is the emulated bus's time).
 #pragma once
 
 #include <vector>
@@ -18,16 +21,31 @@ public:
         second_->step(now);
     }
     // Start-up: `world` goes first in the box's device loop (loops[0], the I/O loop); its name,
-    // period and priority stay the I/O loop's.
-    std::vector<rt::StepLoop> wrap(rt::Step& world, std::vector<rt::StepLoop> loops) {
+    // period and priority stay the I/O loop's. `world_after`, when given, goes first in that
+    // loop's second release, if it has one.
+    std::vector<rt::StepLoop> wrap(rt::Step& world, std::vector<rt::StepLoop> loops, rt::Step* world_after = nullptr) {
         first_ = &world;
         second_ = loops.at(0).step;
         loops.at(0).step = this;
+        if (world_after != nullptr && loops.at(0).config.after != nullptr) {
+            after_.first = world_after;
+            after_.second = loops.at(0).config.after;
+            loops.at(0).config.after = &after_;
+        }
         return loops;
     }
     rt::Step* device_loop() noexcept { return this; }
 
 private:
+    struct After final : rt::Step {
+        void step(rt::Nanos now) noexcept override {
+            first->step(now);
+            second->step(now);
+        }
+        rt::Step* first = nullptr;
+        rt::Step* second = nullptr;
+    };
+    After after_;
     rt::Step* first_ = nullptr;
     rt::Step* second_ = nullptr;
 };

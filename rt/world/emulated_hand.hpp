@@ -48,6 +48,8 @@ public:
     const hand_emu::HandEmu& hand() const noexcept { return hand_; }
     hand_emu::HandEmu& hand() noexcept { return hand_; }  // sensor faults are injected on its pucks
     const can::EmuBus& bus() const noexcept { return bus_; }
+    // Instrumentation: every frame the bus carries from now on also goes to `tap` (nullptr: none).
+    void tap(can::WireTap* tap) noexcept { bus_.set_tap(tap); }
 
 private:
     hand_emu::ObjectTable objects_;  // before hand_: the hand points into it

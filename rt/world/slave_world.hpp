@@ -35,8 +35,11 @@ public:
     // Start-up, after the product is built: the view the world watches.
     void attach(app::SlaveApp& app) noexcept { view_ = &app.published_view(); }
     void attach_telemetry(ipc::ChannelWriter* world) noexcept { tm_ = world; }
-    // The box's loops with the world first in its device loop.
-    std::vector<rt::StepLoop> loops(std::vector<rt::StepLoop> product) { return chain_.wrap(*this, std::move(product)); }
+    // The box's loops with the world first in its device loop, and the emulated bus run up to the
+    // time of hand-io's set-point release before it sends (docs/can-schedule.md).
+    std::vector<rt::StepLoop> loops(std::vector<rt::StepLoop> product) {
+        return chain_.wrap(*this, std::move(product), &bus_to_now_);
+    }
     rt::Step* device_loop() noexcept { return chain_.device_loop(); }
 
     void step(rt::Nanos now) noexcept override;
@@ -62,7 +65,14 @@ private:
     void experimenter() noexcept;
     void publish(rt::Nanos now) noexcept;
 
+    struct BusToNow final : rt::Step {
+        explicit BusToNow(SlaveWorld& w) noexcept : world(w) {}
+        void step(rt::Nanos now) noexcept override { world.hand_.advance(world.device_time(now)); }
+        SlaveWorld& world;
+    };
+
     EmulatedHand hand_;
+    BusToNow bus_to_now_{*this};
     Chain chain_;
     app::SlaveViewRing* view_ = nullptr;
     app::SlaveView seen_{};

@@ -1,6 +1,11 @@
 // bench-can: the hand's 1 kHz CAN schedule on the emulated bus.
 //   can_bus_load_pct       worst 1 ms window of wire time, worst-case bit stuffing (the budget's figure)
 //   can_bus_load_exact_pct mean wire time with each frame's exact stuffing (what a real bus would see)
+//   can_split_tick_offset_us_<O>_*  the tick split as the slave box runs it (Hand::request at the
+//                          tick, Hand::send_setpoints O µs later; O = 200 is app::setpoint_offset),
+//                          measured on what the emulated bus carried (can::WireLog): the worst
+//                          sliding 1 ms window (worst-case and exact stuffing), when the GET P
+//                          (even) and GET SG (odd) tick's last frame ends, the longest a SET P queued
 //   hand_tick_cpu_ns       median CPU time of one Hand::step (decode the replies, encode the requests)
 //   hand_tick_vs_raw_io_ratio  that, over a baseline tick sending the same frames pre-encoded
 //   hand_tick_socketpair_ns  one Hand::step on the SocketCAN backend (read/write syscalls) through
@@ -25,6 +30,8 @@
 #include "drivers/can/fd_bridge.hpp"
 #include "drivers/can/emu_port.hpp"
 #include "drivers/can/socketcan.hpp"
+#include "drivers/can/wire_log.hpp"
+#include "drivers/hand_emu/bus_budget.hpp"
 #include "drivers/hand_emu/hand_emu.hpp"
 #include "tests/support/objects_file.hpp"
 #include "rt/version.hpp"
@@ -113,6 +120,43 @@ RunResult run(bool exact, int ticks, double overhead_ns) {
                      median(tick_ns), median(poll_ns)};
 }
 
+// The split tick (docs/performance.md §1) in virtual time, as the slave box's world and hand-io run
+// it: the bus (and the pucks on it) up to the tick, request(); up to tick + offset, send_setpoints().
+hand_emu::BusBudget split_tick(rt::Nanos offset, bool exact, int ticks) {
+    can::EmuBus::Config bc;
+    bc.worst_case_stuffing = !exact;
+    can::EmuBus bus(bc);
+    can::EmuPort host(bus);
+    host.add_filter(0x000, 0x3E0, true);
+    hand_emu::HandEmuConfig hc;
+    hc.object = &teleop::test::object("tennis-ball");
+    hand_emu::HandEmu hand(bus, hc);
+    barrett::Hand driver(host, barrett::HandConfig{});
+    if (const std::string err = driver.start(); !err.empty()) {
+        std::fprintf(stderr, "bench-can: %s\n", err.c_str());
+        std::exit(1);
+    }
+    can::WireLog log(static_cast<std::size_t>(ticks) * 8 + 64);
+    rt::Nanos t = (bus.now() / rt::kMillisecond + 1) * rt::kMillisecond;
+    bus.advance_to(t);
+    bus.set_tap(&log);
+    for (int i = 0; i <= ticks; ++i) {  // and the next tick's request, which ends the last tick
+        const double s = 1e-3 * i;
+        for (int d = 0; d < 3; ++d) driver.set_target(d, 0.7 + 0.3 * std::sin(2 * barrett::kPi * 0.5 * s));
+        driver.set_target(3, 1.0 + 0.2 * std::sin(2 * barrett::kPi * 0.2 * s));
+        bus.advance_to(t);
+        driver.request(t);
+        bus.advance_to(t + offset);
+        driver.send_setpoints();
+        t += rt::kMillisecond;
+    }
+    bus.advance_to(t);
+    if (log.lost() != 0) {
+        std::fprintf(stderr, "bench-can: the wire log lost %zu frames\n", log.lost());
+        std::exit(1);
+    }
+    return hand_emu::measure_bus_budget(log, rt::kMillisecond);
+}
 
 struct SocketpairResult {
     double tick_ns = -1, raw_io_ns = -1;
@@ -213,6 +257,20 @@ int main(int argc, char** argv) {
     const SocketpairResult sp = socketpair_tick_ns(4000, overhead);
     std::printf("can_bus_load_pct: %.1f\n", median(load));
     std::printf("can_bus_load_exact_pct: %.1f\n", median(exact));
+    for (const int us : {0, 100, 200, 300, 400, 500}) {
+        const rt::Nanos off = us * rt::kMicrosecond;
+        const hand_emu::BusBudget w = split_tick(off, false, 2000), x = split_tick(off, true, 2000);
+        const auto key = [us](const char* what) {
+            static char k[96];
+            std::snprintf(k, sizeof k, "can_split_tick_offset_us_%d_%s", us, what);
+            return k;
+        };
+        std::printf("%s: %.1f\n", key("worst_window_pct"), w.worst_window_pct);
+        std::printf("%s: %.1f\n", key("worst_window_exact_pct"), x.worst_window_pct);
+        std::printf("%s: %.0f\n", key("even_tick_end_us"), 1e-3 * static_cast<double>(w.position_tick_end));
+        std::printf("%s: %.0f\n", key("odd_tick_end_us"), 1e-3 * static_cast<double>(w.strain_tick_end));
+        std::printf("%s: %.0f\n", key("setpoint_wait_max_us"), 1e-3 * static_cast<double>(w.setpoint_wait_max));
+    }
     std::printf("hand_tick_cpu_ns: %.0f\n", tick_med);
     std::printf("hand_raw_io_baseline_ns: %.0f\n", median(poll));
     std::printf("hand_tick_vs_raw_io_ratio: %.2f\n", tick_med / poll_med);
