@@ -5,6 +5,7 @@
 
 #include "drivers/can/emu_bus.hpp"
 #include "drivers/can/emu_port.hpp"
+#include "drivers/can/wire_log.hpp"
 
 using namespace teleop;
 using namespace teleop::can;
@@ -78,6 +79,41 @@ static void arbitration_and_timing(void**) {
     assert_int_equal(f.id, 0x300);
     assert_int_equal(c.receive(f, 0), RxStatus::kFrame);
     assert_int_equal(f.id, 0x001);
+}
+
+// The wire tap sees each frame's send, start and end; the log's window slides (not ms-aligned).
+static void wire_log_times_and_sliding_window(void**) {
+    EmuBus bus;
+    EmuPort a(bus), b(bus);
+    WireLog log(8);
+    bus.set_tap(&log);
+    a.send(mk(0x563, 3));
+    b.send(mk(0x00B, 6));
+    bus.advance_to(2'600'000);
+    a.send(mk(0x00C, 6));  // 2600-2715 us
+    bus.advance_to(3'200'000);
+    b.send(mk(0x00D, 6));  // 3200-3315 us
+    bus.advance_to(5'000'000);
+    assert_int_equal(log.size(), 4);
+    assert_int_equal(log[0].f.id, 0x00B);
+    assert_int_equal(log[0].port, b.port());
+    assert_int_equal(log[0].ready_at, 0);
+    assert_int_equal(log[0].start, 0);
+    assert_int_equal(log[0].end, 115'000);
+    // 0x563 was queued at 0 too and lost arbitration: it waited the 115 us of 0x00B
+    assert_int_equal(log[1].f.id, 0x563);
+    assert_int_equal(log[1].ready_at, 0);
+    assert_int_equal(log[1].start, 115'000);
+    assert_int_equal(log[1].end, 200'000);
+    assert_int_equal(log[3].ready_at, 3'200'000);
+    assert_int_equal(log.busy_in(2'650'000, 3'250'000), 65'000 + 50'000);
+    // every ms-aligned window holds at most 200 us; [2600, 3600) holds 230
+    assert_int_equal(log.worst_window(1'000'000), 230'000);
+    // a full log keeps what it had and counts the rest
+    for (int i = 0; i < 6; ++i) a.send(mk(0x100, 0));
+    bus.advance_to(6'000'000);
+    assert_int_equal(log.size(), 8);
+    assert_int_equal(log.lost(), 2);
 }
 
 static void receive_with_timeout_runs_virtual_time(void**) {
@@ -214,6 +250,7 @@ int main() {
         cmocka_unit_test(receive_with_timeout_runs_virtual_time),
         cmocka_unit_test(exact_stuffing_model), cmocka_unit_test(faults),
         cmocka_unit_test(bus_off_and_restart), cmocka_unit_test(filters),
+        cmocka_unit_test(wire_log_times_and_sliding_window),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
