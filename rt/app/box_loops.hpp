@@ -32,8 +32,9 @@ inline rt::StepLoop box_loop(rt::Step* step, const char* name, const config::RtS
 // When, after its release, the slave's hand-io thread sends the tick's set-points (its second
 // release, LoopConfig::after): late enough that slave control, released with it at a lower
 // priority, has produced this tick's set-points, so they leave in the same ms (docs/performance.md
-// §1); early enough that they are on the wire while the pucks' replies are, as with the whole tick
-// sent at once (the bus budget's 1 ms windows stay as docs/can-schedule.md computes them).
+// §1); early enough that they are on the wire while the pucks' replies are: measured on the
+// emulated bus, the worst 1 ms window is the whole tick's (69.5 %) up to 430 µs and over the 70 %
+// budget past it (docs/can-schedule.md, "The split tick, measured"; test_world_can_budget).
 inline rt::Nanos setpoint_offset(const config::RtSettings& r) { return tick_period(r) / 5; }
 
 // How long after its device loop a box's control loop (master-link, slave-link) and the slave's
