@@ -41,6 +41,9 @@ public:
         return chain_.wrap(*this, std::move(product), &bus_to_now_);
     }
     rt::Step* device_loop() noexcept { return chain_.device_loop(); }
+    // What loops() runs before hand-io's set-point release: the bus up to its time (for a caller
+    // that assembles the device loop itself, bench-link's timed copy).
+    rt::Step* before_setpoints() noexcept { return &bus_to_now_; }
 
     void step(rt::Nanos now) noexcept override;
     rt::Nanos device_time(rt::Nanos loop_now) noexcept override { return hand_.bus_time(loop_now); }

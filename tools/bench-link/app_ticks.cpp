@@ -62,8 +62,11 @@ bool build(world::LockstepRig& rig, std::string* error) {
 }
 
 // One box: its world + product loops, timed, into the runner; accumulators in out->loops.
-void add_box(rt::LockstepRunner& runner, const char* box, rt::Step& world, std::vector<rt::StepLoop> product,
-             AppTicks* out, std::vector<double>& acc, std::vector<std::unique_ptr<rt::Step>>& keep) {
+// `world_after`: what the world runs before the device loop's second release (the slave's bus up
+// to hand-io's set-points, rt/world/chain.hpp), timed into the world; nullptr: nothing.
+void add_box(rt::LockstepRunner& runner, const char* box, rt::Step& world, rt::Step* world_after,
+             std::vector<rt::StepLoop> product, AppTicks* out, std::vector<double>& acc,
+             std::vector<std::unique_ptr<rt::Step>>& keep) {
     const std::size_t first = out->loops.size();
     out->loops.push_back({std::string(box) + "/world", true, {}});
     for (const rt::StepLoop& l : product) out->loops.push_back({std::string(box) + "/" + l.config.name, false, {}});
@@ -78,7 +81,10 @@ void add_box(rt::LockstepRunner& runner, const char* box, rt::Step& world, std::
         rt::Step& step = *keep.back();
         rt::LoopConfig c = product[i].config;
         if (c.after != nullptr) {  // the loop's second release (hand-io's set-points) counts in its time
-            keep.push_back(std::make_unique<Timed>(c.after, a));
+            if (i == 0 && world_after != nullptr)
+                keep.push_back(std::make_unique<TimedDeviceLoop>(world_after, c.after, &acc[first], a));
+            else
+                keep.push_back(std::make_unique<Timed>(c.after, a));
             c.after = keep.back().get();
         }
         runner.add(step, c);
@@ -99,9 +105,10 @@ bool app_ticks(double seconds, AppTicks* out, std::string* error) {
         acc.reserve(64);  // the timers hold pointers into it: it must never reallocate
         std::vector<std::unique_ptr<rt::Step>> keep;
         const std::size_t slave_first = out->loops.size();
-        add_box(runner, "slave", rig.slave_world(), rig.slave().loops(), out, acc, keep);
+        add_box(runner, "slave", rig.slave_world(), rig.slave_world().before_setpoints(), rig.slave().loops(), out, acc,
+                keep);
         const std::size_t master_first = out->loops.size();
-        add_box(runner, "master", rig.master_world(), rig.master().loops(), out, acc, keep);
+        add_box(runner, "master", rig.master_world(), nullptr, rig.master().loops(), out, acc, keep);
         for (int i = 0; i < ticks; ++i) {
             std::fill(acc.begin(), acc.end(), 0.0);
             runner.run_for(rt::kMillisecond);
