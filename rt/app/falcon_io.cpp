@@ -46,6 +46,8 @@ void FalconIo::step(rt::Nanos now) noexcept {
     g.valid = s.position_valid && s.fault == falcon::Fault::none ? 1 : 0;
     // not started is the state before the first tick, not a device fault
     g.fault = s.fault == falcon::Fault::not_started ? 0 : static_cast<std::uint8_t>(s.fault);
+    g.io_samples_dropped = counters_.samples_dropped;
+    g.io_force_timeouts = counters_.force_timeouts;
     if (!out_.try_push(g)) ++counters_.samples_dropped;
 }
 

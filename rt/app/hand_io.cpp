@@ -27,6 +27,8 @@ void HandIo::step(rt::Nanos now) noexcept {
     }
     s.hand_state = static_cast<std::uint8_t>(hand_.state());
     s.fault = hand_.state() == barrett::HandState::kFault ? 1 : 0;
+    s.io_samples_dropped = counters_.samples_dropped;
+    s.io_setpoints_missed = counters_.setpoint_releases - counters_.setpoints;
     if (!out_.try_push(s)) ++counters_.samples_dropped;
 }
 
@@ -47,6 +49,7 @@ void HandIo::trace_strain(rt::Nanos now) noexcept {
 }
 
 void HandIo::apply_setpoint(rt::Nanos now) noexcept {
+    ++counters_.setpoint_releases;
     if (latest(in_, setpoint_)) ++counters_.setpoints;
     switch (setpoint_.action) {
         case HandAction::kFollow:

@@ -14,7 +14,8 @@ namespace teleop::app {
 struct HandIoCounters {
     std::uint64_t ticks = 0;
     std::uint64_t samples_dropped = 0;  // control loop did not keep up: ring full
-    std::uint64_t setpoints = 0;
+    std::uint64_t setpoints = 0;           // set-point releases that found a new set-point
+    std::uint64_t setpoint_releases = 0;   // the tick's second half (set-points sent), all of them
 };
 
 class HandIo final : public rt::Step {

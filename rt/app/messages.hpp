@@ -44,6 +44,10 @@ struct HandSample {
     // the driver's sensor checks so far (barrett::HandCounters): gauge freezes, encoder jumps
     std::array<std::uint64_t, kFingers> strain_stuck{};
     std::array<std::uint64_t, kAxes> position_jumps{};
+    // hand-io's hand-offs so far (HandIoCounters): samples the ring refused (control did not take
+    // them), set-point releases that found no new set-point from control
+    std::uint64_t io_samples_dropped = 0;
+    std::uint64_t io_setpoints_missed = 0;
 };
 
 enum class HandAction : std::uint8_t { kFollow, kHold, kIdle };
@@ -102,6 +106,10 @@ struct GripSample {
     std::uint8_t valid = 0;                  // FK converged, no fault
     std::uint8_t fault = 0;                  // falcon::Fault, 0: none
     HapticLineage lineage;                   // of the force this tick wrote (grip 0: none)
+    // falcon-io's hand-offs so far (FalconIoCounters): samples the ring refused, ticks it zeroed
+    // the force for want of a fresh command
+    std::uint64_t io_samples_dropped = 0;
+    std::uint64_t io_force_timeouts = 0;
 };
 
 // Master: control loop -> Falcon I/O loop, every tick.

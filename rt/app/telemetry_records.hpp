@@ -9,7 +9,7 @@
 #include "ipc/telemetry_record.hpp"
 
 // Published by SlaveControl::publish(now, estimating): view_, sample_ (the hand's), guard (the
-// guard's counters).
+// guard's counters), counters_ (the loop's).
 #define TELEOP_SLAVE_SAMPLE(F, A, P)                                                                           \
     F(std::int64_t, t_ns, now, "ns", "the control tick's monotonic time")                                      \
     F(std::uint8_t, state, view_.state, "", "what the slave does (`app::SlaveState`: 0 idle, 1 following, 2 pre-contact, 3 grasping, 4 holding, 5 fault)") \
@@ -47,9 +47,15 @@
     F(std::uint64_t, position_jumps1, sample_.position_jumps[0], "", "... F1 position replies that jumped more than `position_jump_rad` from the last") \
     F(std::uint64_t, position_jumps2, sample_.position_jumps[1], "", "... F2 position jumps")                        \
     F(std::uint64_t, position_jumps3, sample_.position_jumps[2], "", "... F3 position jumps")                        \
-    F(std::uint64_t, position_jumps_spread, sample_.position_jumps[3], "", "... spread position jumps")
+    F(std::uint64_t, position_jumps_spread, sample_.position_jumps[3], "", "... spread position jumps")        \
+    F(std::uint64_t, stale_hand, counters_.stale_hand, "", "the loops' hand-offs so far (docs/performance.md §1): slave-link ticks that found no new hand sample (the device loop late, or not yet pushed when control read)") \
+    F(std::uint64_t, setpoint_dropped, counters_.setpoint_dropped, "", "... set-points the ring to hand-io refused (hand-io stalled)") \
+    F(std::uint64_t, estimator_dropped, counters_.estimator_dropped, "", "... estimator samples the ring refused (the estimator loop stalled)") \
+    F(std::uint64_t, io_samples_dropped, sample_.io_samples_dropped, "", "... hand samples hand-io's ring refused (slave-link stalled), as of the sample last taken") \
+    F(std::uint64_t, io_setpoints_missed, sample_.io_setpoints_missed, "", "... hand-io set-point releases that found no new set-point (slave control late), as of that sample")
 
-// Published by MasterControl::publish(now): view_.
+// Published by MasterControl::publish(now): view_, grip_ (the Falcon's sample last taken),
+// counters_ (the loop's).
 #define TELEOP_MASTER_SAMPLE(F, A, P)                                                                          \
     F(std::int64_t, t_ns, now, "ns", "the control tick's monotonic time")                                      \
     F(std::uint8_t, mode, view_.mode, "", "the mode asked of the slave (`app::Mode`)")                         \
@@ -89,7 +95,11 @@
     F(double, lineage_slave_ms, 1e-6 * static_cast<double>(grip_.lineage.slave_control), "ms", "... command taken -> set-points sent, slave (its clock)") \
     F(double, lineage_can_ms, 1e-6 * static_cast<double>(grip_.lineage.can), "ms", "... set-points sent -> the strain reading answering them (the CAN schedule)") \
     F(double, lineage_report_ms, 1e-6 * static_cast<double>(grip_.lineage.slave_report), "ms", "... strain reading -> report sent, slave") \
-    F(double, lineage_force_ms, 1e-6 * static_cast<double>(grip_.lineage.master_force), "ms", "... report taken -> its force written to the Falcon")
+    F(double, lineage_force_ms, 1e-6 * static_cast<double>(grip_.lineage.master_force), "ms", "... report taken -> its force written to the Falcon") \
+    F(std::uint64_t, stale_grip, counters_.stale_grip, "", "the loops' hand-offs so far (docs/performance.md §1): master-link ticks that found no new grip sample (falcon-io late, or not yet pushed when control read)") \
+    F(std::uint64_t, force_dropped, counters_.force_dropped, "", "... force commands the ring to falcon-io refused (falcon-io stalled)") \
+    F(std::uint64_t, io_samples_dropped, grip_.io_samples_dropped, "", "... grip samples falcon-io's ring refused (master-link stalled), as of the sample last taken") \
+    F(std::uint64_t, io_force_timeouts, grip_.io_force_timeouts, "", "... falcon-io ticks that zeroed the force for want of a fresh command, as of that sample")
 
 // Filled by link_sample(t_ns, e) (telemetry.cpp): e the endpoint, s its supervision, c its counters.
 #define TELEOP_LINK_SAMPLE(F, A, P)                                                                            \

@@ -7,7 +7,9 @@
 // 2026), which is why the period is for the rt tier's link checks only (docs/config.md).
 #include <cstdio>
 
+#include "rt/app/telemetry.hpp"
 #include "tests/system/sys_rig.hpp"
+#include "tests/system/box_telemetry.hpp"  // after the product headers: cmocka defines fail()
 #include "tests/support/cmocka.hpp"
 
 using namespace teleop;
@@ -66,6 +68,36 @@ static void control_loops_follow_their_device_loop(void**) {
     }
 }
 
+// The loops' hand-offs reach the operator (issue 16): the control loops' counts of ticks that found
+// no new device sample, and the device loops' of samples refused and set-point releases that found
+// nothing new, are in the master and slave channels, equal to the loops' own counters. In lockstep
+// the order is exact (device loop, control, hand-io's set-point release), so every one is 0 over
+// a trial: a control loop reading the previous ms's sample is what made the haptic delay a tick
+// longer in real time (docs/performance.md §1), and these are the fields that show it there.
+static void the_hand_offs_reach_telemetry(void**) {
+    sys_test::Rig rig;
+    assert_true(rig.build(R"(["tennis-ball"])", 1));
+    const sys_test::BoxTelemetry master(rig.master->control(), app::master_schema(), "master", "period-m");
+    const sys_test::BoxTelemetry slave(rig.slave->control(), app::slave_schema(), "slave", "period-s");
+    assert_true(rig.run(60 * rt::kSecond));  // the scripted operator's trial, pre-contact and squeezes
+    assert_int_equal(rig.boxes.demo().trials_done(), 1);
+    std::printf("master: stale_grip %.0f force_dropped %.0f io_samples_dropped %.0f io_force_timeouts %.0f\n",
+                master.latest("stale_grip"), master.latest("force_dropped"), master.latest("io_samples_dropped"),
+                master.latest("io_force_timeouts"));
+    std::printf("slave: stale_hand %.0f setpoint_dropped %.0f estimator_dropped %.0f io_samples_dropped %.0f io_setpoints_missed %.0f\n",
+                slave.latest("stale_hand"), slave.latest("setpoint_dropped"), slave.latest("estimator_dropped"),
+                slave.latest("io_samples_dropped"), slave.latest("io_setpoints_missed"));
+    assert_true(master.latest("stale_grip") == static_cast<double>(rig.master->control().counters().stale_grip));
+    assert_true(slave.latest("stale_hand") == static_cast<double>(rig.slave->control().counters().stale_hand));
+    const app::HandIoCounters& io = rig.slave->hand_io().counters();
+    assert_true(slave.latest("io_setpoints_missed") <= static_cast<double>(io.setpoint_releases - io.setpoints));
+    assert_true(io.setpoint_releases > 5000);
+    for (const char* f : {"stale_grip", "force_dropped", "io_samples_dropped", "io_force_timeouts"})
+        if (master.latest(f) != 0) fail_msg("master %s: %.0f, 0 expected in lockstep", f, master.latest(f));
+    for (const char* f : {"stale_hand", "setpoint_dropped", "estimator_dropped", "io_samples_dropped", "io_setpoints_missed"})
+        if (slave.latest(f) != 0) fail_msg("slave %s: %.0f, 0 expected in lockstep", f, slave.latest(f));
+}
+
 // link.lost_after counts loop periods (docs/config.md): at 100 Hz its 20 cycles are 200 ms. Until
 // December 23 the endpoint kept its 1 ms default period whatever rt.period_us said, so the rt
 // tier's 100 Hz link was lost after 20 ms, two of its ticks, and flapped: 773 sessions in one run.
@@ -82,6 +114,7 @@ int main() {
         cmocka_unit_test(loops_at_200_hz),
         cmocka_unit_test(control_loops_follow_their_device_loop),
         cmocka_unit_test(the_loss_window_counts_periods),
+        cmocka_unit_test(the_hand_offs_reach_telemetry),
     };
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }

@@ -11,10 +11,9 @@
 #include <vector>
 
 #include "drivers/barrett/convert.hpp"
-#include "ipc/telemetry_reader.hpp"
-#include "ipc/telemetry_writer.hpp"
 #include "rt/app/telemetry.hpp"
 #include "tests/system/sys_rig.hpp"
+#include "tests/system/box_telemetry.hpp"  // after the product headers: cmocka defines fail()
 #include "tests/support/cmocka.hpp"
 
 using namespace teleop;
@@ -47,35 +46,11 @@ struct StepWatch final : rt::Step {
 
 hand_emu::PuckEmu& victim(sys_test::Rig& rig) { return *rig.boxes.slave_world().hand().hand().puck(kVictim); }
 
-// The slave's control channel in a segment of this test, read back as any telemetry reader would:
-// the driver's sensor-fault counters reach the operator there (and in the exit summary).
-struct SlaveTelemetry {
-    ipc::ChannelWriter control, link;
-    std::unique_ptr<ipc::Segment> seg;
-    std::string name;
-    explicit SlaveTelemetry(sys_test::Rig& rig, const char* what) : name(std::string("sys-sf-") + what + "-" + std::to_string(getpid())) {
-        auto s = ipc::Segment::create(name, app::slave_schema());
-        if (!s) fail_msg("telemetry segment: %s", s.error().c_str());
-        seg = std::move(s.value());
-        control = std::move(seg->writer("slave").value());
-        link = std::move(seg->writer("link").value());
-        rig.slave->control().attach_telemetry(&control, &link);
-    }
-    // The newest sample's value of `field`.
-    double latest(const char* field) const {
-        auto r = ipc::SegmentReader::open(name);
-        if (!r) fail_msg("reader: %s", r.error().c_str());
-        auto c = r.value().cursor("slave", ipc::ChannelCursor::Start::oldest);
-        if (!c) fail_msg("no slave channel");
-        const ipc::FieldSpec* f = nullptr;
-        for (const ipc::FieldSpec& x : c.value().spec().fields)
-            if (x.name == field) f = &x;
-        if (f == nullptr) fail_msg("the slave channel publishes no %s", field);
-        std::vector<unsigned char> buf(c.value().spec().effective_sample_bytes()), last(buf.size());
-        while (c.value().next(buf.data()) == ipc::ChannelCursor::Poll::sample) last = buf;
-        return ipc::field_value(*f, last.data());
-    }
-};
+// The slave's control channel, read back as any telemetry reader would: the driver's
+// sensor-fault counters reach the operator there (and in the exit summary).
+sys_test::BoxTelemetry slave_telemetry(sys_test::Rig& rig, const char* what) {
+    return sys_test::BoxTelemetry(rig.slave->control(), app::slave_schema(), "slave", std::string("sf-") + what);
+}
 
 }  // namespace
 
@@ -85,7 +60,7 @@ struct SlaveTelemetry {
 static void a_frozen_gauge_fits_nothing_and_the_cap_holds(void**) {
     sys_test::Rig rig;
     assert_true(rig.build(R"(["tennis-ball"])", 1));
-    SlaveTelemetry tm(rig, "gauge");
+    const sys_test::BoxTelemetry tm = slave_telemetry(rig, "gauge");
     const world::DemoOperator& op = rig.boxes.demo();
     assert_true(run_until(rig, 30 * rt::kSecond, [&] { return std::string(op.phase_name()) == "approach"; }));
     victim(rig).freeze_strain(true);
@@ -123,7 +98,7 @@ static void a_frozen_gauge_fits_nothing_and_the_cap_holds(void**) {
 static void an_encoder_jump_moves_no_setpoint_faster_than_the_guard(void**) {
     sys_test::Rig rig;
     assert_true(rig.build(R"(["tennis-ball"])", 1));
-    SlaveTelemetry tm(rig, "jump");
+    const sys_test::BoxTelemetry tm = slave_telemetry(rig, "jump");
     StepWatch watch;
     watch.view = &rig.slave->control().view();
     rig.runner.add(watch, rt::kMillisecond, 0, -3, "step-watch");

@@ -114,6 +114,17 @@ static void both_boxes_threaded(void**) {
         std::printf("  %-12s %llu ticks, %llu overruns\n", runner.config(i).name.c_str(),
                     static_cast<unsigned long long>(runner.counters(i).ticks.load()),
                     static_cast<unsigned long long>(runner.counters(i).overruns.load()));
+    // The loops' hand-offs in real time (printed, not asserted: on a shared machine a late wake-up
+    // is the host's; test_sys_period asserts them in lockstep, where they are exact)
+    const app::HandIoCounters& io = slave->hand_io().counters();
+    std::printf("hand-offs: master-link %llu of %llu ticks without a new grip sample; slave-link %llu of %llu without a "
+                "new hand sample; hand-io %llu of %llu set-point releases without a new set-point\n",
+                static_cast<unsigned long long>(master->control().counters().stale_grip),
+                static_cast<unsigned long long>(master->control().counters().ticks),
+                static_cast<unsigned long long>(slave->control().counters().stale_hand),
+                static_cast<unsigned long long>(slave->control().counters().ticks),
+                static_cast<unsigned long long>(io.setpoint_releases - io.setpoints),
+                static_cast<unsigned long long>(io.setpoint_releases));
     assert_true(master->link().epoch() >= 1 && slave->link().epoch() >= 1);
     assert_true(m.homed);
     assert_true(master->control().counters().precontacts >= 1);

@@ -124,10 +124,10 @@ static void the_schemas_publish_what_the_docs_list(void**) {
 
 // The layouts every telemetry reader that copies a record (tests, tools) was built against.
 static void the_layouts_stay(void**) {
-    assert_int_equal(sizeof(app::SlaveSample), 272);  // + cmd_seq, cmd_epoch (issue 14), strain_stuck1..3, position_jumps1..3, _spread (issue 15); ground truth is the world channel's
+    assert_int_equal(sizeof(app::SlaveSample), 312);  // + cmd_seq, cmd_epoch (issue 14), strain_stuck1..3, position_jumps1..3, _spread (issue 15); + stale_hand .. io_setpoints_missed (issue 16); ground truth is the world channel's
     assert_int_equal(offsetof(app::SlaveSample, q1), 16);
     assert_int_equal(offsetof(app::SlaveSample, guard_rejected), 160);
-    assert_int_equal(sizeof(app::MasterSample), 240);  // + slave_q1..slave_q_spread, buttons, variable_mapping (issue 12); + lineage_* (issue 16)
+    assert_int_equal(sizeof(app::MasterSample), 272);  // + slave_q1..slave_q_spread, buttons, variable_mapping (issue 12); + lineage_*, stale_grip .. io_force_timeouts (issue 16)
     assert_int_equal(offsetof(app::MasterSample, grip_x), 16);
     assert_int_equal(sizeof(app::LinkSample), 136);  // + session_id (issue 13), rtt_p50_us, peer_offset_us (issue 16)
     assert_int_equal(offsetof(app::LinkSample, success_rate), 16);
