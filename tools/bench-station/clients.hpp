@@ -88,8 +88,11 @@ struct StationRun {
     int port = -1;
     Clients clients;
 
-    std::string start(const Scratch& s, const std::string& name, bool nice0, const std::string& seg_m, const std::string& seg_s, bool chromium) {
+    // `extra`: more of the station's options (the layout's --cpu)
+    std::string start(const Scratch& s, const std::string& name, bool nice0, const std::string& seg_m, const std::string& seg_s, bool chromium,
+                      const std::vector<std::string>& extra) {
         std::vector<std::string> args{sys_test::bin("teleop-station"), "--listen", "127.0.0.1:0", "--master", seg_m, "--slave", seg_s};
+        args.insert(args.end(), extra.begin(), extra.end());
         if (nice0) args.insert(args.end(), {"--nice", "0"});
         std::string err;
         proc = teleop::tools::spawn(name, args, s.dir + "/" + name + ".log", &err);

@@ -1,5 +1,6 @@
 // What bench-station reads of the processes it runs from /proc: CPU time, each thread's scheduling
-// as the kernel applies it, whether memory is locked; and the machine's load, for the report.
+// and CPU affinity as the kernel applies them, whether memory is locked; and the machine's load,
+// for the report.
 #pragma once
 
 #include <dirent.h>
@@ -48,7 +49,18 @@ inline double cpu_seconds(pid_t pid) {
     return static_cast<double>(std::atol(f[14].c_str()) + std::atol(f[15].c_str())) / static_cast<double>(sysconf(_SC_CLK_TCK));
 }
 
-// "falcon-io FIFO 90, master-link FIFO 80, ..., chores OTHER": every thread but the main one.
+// The CPUs a thread (or process) may run on, as the kernel lists them: "1", "0-1".
+inline std::string cpus_allowed(const std::string& proc_dir) {
+    std::istringstream in(slurp(proc_dir + "/status"));
+    for (std::string line; std::getline(in, line);)
+        if (line.rfind("Cpus_allowed_list:", 0) == 0) {
+            const std::size_t v = line.find_first_not_of(" \t", 18);
+            return v == std::string::npos ? "?" : line.substr(v);
+        }
+    return "?";
+}
+
+// "falcon-io FIFO 90 cpus 1, ..., chores OTHER cpus 0": every thread but the main one.
 inline std::string loops_sched(pid_t pid) {
     const std::string dir = "/proc/" + std::to_string(pid) + "/task";
     std::map<long, std::string> by_tid;
@@ -63,7 +75,7 @@ inline std::string loops_sched(pid_t pid) {
             const char* names[] = {"OTHER", "FIFO", "RR", "BATCH", "?", "IDLE", "DEADLINE"};
             std::string p = policy >= 0 && policy <= 6 ? names[policy] : "?";
             if (policy == 1 || policy == 2) p += " " + f[40];
-            by_tid[tid] = comm + " " + p;
+            by_tid[tid] = comm + " " + p + " cpus " + cpus_allowed(dir + "/" + e->d_name);
         }
         closedir(d);
     }
@@ -105,6 +117,45 @@ inline int other_rt_threads(const std::vector<pid_t>& mine) {
         closedir(d);
     }
     return n;
+}
+
+// The processes started by any of `roots`, at any depth, and the roots.
+inline std::vector<pid_t> process_trees(const std::vector<pid_t>& roots) {
+    std::map<pid_t, std::vector<pid_t>> children;
+    if (DIR* d = opendir("/proc")) {
+        while (const dirent* e = readdir(d)) {
+            const long pid = std::atol(e->d_name);
+            if (pid <= 0) continue;
+            const auto f = stat_fields("/proc/" + std::string(e->d_name) + "/stat");
+            if (f.size() > 4) children[static_cast<pid_t>(std::atol(f[4].c_str()))].push_back(static_cast<pid_t>(pid));
+        }
+        closedir(d);
+    }
+    std::vector<pid_t> out;
+    for (std::vector<pid_t> todo = roots; !todo.empty();) {
+        const pid_t p = todo.back();
+        todo.pop_back();
+        if (p <= 0 || std::find(out.begin(), out.end(), p) != out.end()) continue;
+        out.push_back(p);
+        for (pid_t c : children[p]) todo.push_back(c);
+    }
+    return out;
+}
+
+// "0: 84 threads in 27 processes": every thread of `pids` by the CPUs it may run on.
+inline std::string affinity_census(const std::vector<pid_t>& pids) {
+    std::map<std::string, int> threads;
+    for (pid_t p : pids) {
+        const std::string dir = "/proc/" + std::to_string(p) + "/task";
+        if (DIR* t = opendir(dir.c_str())) {
+            while (const dirent* te = readdir(t))
+                if (std::atol(te->d_name) > 0) ++threads[cpus_allowed(dir + "/" + te->d_name)];
+            closedir(t);
+        }
+    }
+    std::string out;
+    for (const auto& [cpus, n] : threads) out += (out.empty() ? "" : "; ") + cpus + ": " + std::to_string(n) + " threads";
+    return (out.empty() ? std::string("none") : out) + " in " + std::to_string(pids.size()) + " processes";
 }
 
 inline std::string load_average() {
