@@ -169,6 +169,14 @@ int main(int argc, char** argv) {
     Counts rt[3], chores[3], alone[2], pinned[3];  // alone: the "without" phases of even and of odd cycles
     std::vector<std::array<Counts, 3>> cycle_rt(static_cast<std::size_t>(cycles));
     double cpu_s[3] = {0, 0, 0}, wall_s[3] = {0, 0, 0};
+    // deployed: the loops' CPU per condition, in ticks: busy, of that the pinned loops', steal, all
+    CpuTimes rt_cpu[3];
+    double rt_cpu_loops[3] = {0, 0, 0};
+    std::vector<std::string> pinned_names;
+    for (const Box& b : boxes)
+        for (int i = 0; i < static_cast<int>(b.loops); ++i)
+            if (b.pinned(i)) pinned_names.emplace_back(b.names[i]);
+    const auto loops_ticks = [&] { return threads_cpu_ticks(boxes[0].pid, pinned_names) + threads_cpu_ticks(boxes[1].pid, pinned_names); };
     std::uint64_t lost = 0;
     // With Chromium, both stations and their pages start once (a Chromium start costs seconds of
     // both CPUs, more than a phase) and a phase stops (SIGSTOP) the ones it is not about: "without"
@@ -204,6 +212,8 @@ int main(int argc, char** argv) {
         for (int b = 0; b < 2; ++b) boxes[b].feed->poll(), from[b] = boxes[b].feed->latest(), lost0 += boxes[b].feed->lost();
         const double t0 = now_s();
         const double c0 = cpu_seconds(boxes[0].pid) + cpu_seconds(boxes[1].pid);
+        const CpuTimes r0 = cpu_times(layout.rt_cpu);
+        const double l0 = loops_ticks();
         while (now_s() < t0 + phase_s) {
             for (Box& b : boxes) b.feed->poll();
             const timespec pause{0, 50'000'000};
@@ -211,6 +221,9 @@ int main(int argc, char** argv) {
         }
         cpu_s[with] += cpu_seconds(boxes[0].pid) + cpu_seconds(boxes[1].pid) - c0;
         wall_s[with] += now_s() - t0;
+        const CpuTimes r1 = cpu_times(layout.rt_cpu);
+        rt_cpu[with].busy += r1.busy - r0.busy, rt_cpu[with].steal += r1.steal - r0.steal, rt_cpu[with].all += r1.all - r0.all;
+        rt_cpu_loops[with] += loops_ticks() - l0;
         if (phase == 1) {  // where the station's and its clients' threads may run (Chromium's children by now too)
             const StationRun& r = chromium ? resident[1] : fresh;
             std::vector<pid_t> roots{r.proc.pid};
@@ -246,6 +259,17 @@ int main(int argc, char** argv) {
     for (int c = 0; c < conditions; ++c) std::printf(" %.2f", cpu_pct[c]);
     std::printf("\n");
     print_condition("station_chores", chores, conditions);
+    if (layout.deployed) {  // who else ran on the loops' CPU: without isolcpus the scheduler balances any task onto it
+        const auto pct = [&](const char* key, auto part) {
+            std::printf("station_rt_cpu_%s_pct:", key);
+            for (int c = 0; c < conditions; ++c) std::printf(" %.1f", rt_cpu[c].all > 0 ? 100.0 * part(c) / rt_cpu[c].all : 0.0);
+            std::printf("\n");
+        };
+        pct("busy", [&](int c) { return rt_cpu[c].busy; });
+        pct("pinned_loops", [&](int c) { return rt_cpu_loops[c]; });
+        pct("others", [&](int c) { return std::max(0.0, rt_cpu[c].busy - rt_cpu_loops[c]); });
+        pct("steal", [&](int c) { return rt_cpu[c].steal; });
+    }
     for (const auto& [name, c] : by_loop) {  // which loops make the tail
         std::printf("station_p99_us_%s:", name.c_str());
         for (int i = 0; i < conditions; ++i) std::printf(" %.1f", quantile_us(c[static_cast<std::size_t>(i)], 0.99));

@@ -119,6 +119,49 @@ inline int other_rt_threads(const std::vector<pid_t>& mine) {
     return n;
 }
 
+// One CPU's time from /proc/stat, in clock ticks: busy (user, nice, system, irq, softirq), steal
+// (the hypervisor ran something else on it) and all of it (idle and iowait too).
+struct CpuTimes {
+    double busy = 0, steal = 0, all = 0;
+};
+inline CpuTimes cpu_times(int cpu) {
+    std::istringstream in(slurp("/proc/stat"));
+    const std::string want = "cpu" + std::to_string(cpu);
+    CpuTimes t;
+    for (std::string line; std::getline(in, line);) {
+        std::istringstream f(line);
+        std::string name;
+        f >> name;
+        if (name != want) continue;
+        double v[8] = {};
+        for (double& x : v) f >> x;  // user nice system idle iowait irq softirq steal
+        t.busy = v[0] + v[1] + v[2] + v[5] + v[6];
+        t.steal = v[7];
+        t.all = t.busy + t.steal + v[3] + v[4];
+        break;
+    }
+    return t;
+}
+
+// utime + stime, in clock ticks, of the threads of `pid` whose name is one of `names`.
+template <class Names>
+double threads_cpu_ticks(pid_t pid, const Names& names) {
+    const std::string dir = "/proc/" + std::to_string(pid) + "/task";
+    double ticks = 0;
+    if (DIR* d = opendir(dir.c_str())) {
+        while (const dirent* e = readdir(d)) {
+            if (std::atol(e->d_name) <= 0) continue;
+            std::string comm = slurp(dir + "/" + e->d_name + "/comm");
+            if (!comm.empty() && comm.back() == '\n') comm.pop_back();
+            if (std::find(std::begin(names), std::end(names), comm) == std::end(names)) continue;
+            const auto f = stat_fields(dir + "/" + e->d_name + "/stat");
+            if (f.size() > 15) ticks += std::atof(f[14].c_str()) + std::atof(f[15].c_str());
+        }
+        closedir(d);
+    }
+    return ticks;
+}
+
 // The processes started by any of `roots`, at any depth, and the roots.
 inline std::vector<pid_t> process_trees(const std::vector<pid_t>& roots) {
     std::map<pid_t, std::vector<pid_t>> children;
