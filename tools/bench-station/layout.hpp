@@ -3,15 +3,20 @@
 // On the rig the real-time loops pin themselves to isolated CPUs (rt.<loop>.cpu = 2, 3) and
 // everything else, teleopd's process (so its chores and supervisor loops, which have no CPU of
 // their own), the station (`--cpu`) and the browsers, runs on the housekeeping CPUs (the unit's
-// CPUAffinity=0 1). Here: the loops of both boxes on the highest CPU bench-station may use, the
-// rest on the others. bench-station sets its own affinity to the housekeeping CPUs before it
+// CPUAffinity=0 1). Here: the loops of both boxes on the highest isolated CPU if the kernel
+// isolates any (on the rig, whose default affinity leaves them out), else on the highest CPU
+// bench-station may use; the rest on the others. bench-station sets its own affinity to the housekeeping CPUs before it
 // starts anything, so teleopd, the station, Chromium and its children and the WebSocket reader
 // thread all inherit it; teleopd's runner then moves only the pinned loops (pthread affinity).
 // shared: no pinning at all, everything on every CPU (bench-station before the layouts).
 #pragma once
 
 #include <sched.h>
+#include <unistd.h>
 
+#include <algorithm>
+#include <cstdlib>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -31,15 +36,42 @@ struct Layout {
             if (CPU_ISSET(c, &set)) out.push_back(c);
         return out;
     }
-    // deployed if asked (or by default) and there are two CPUs to split; "" or why not.
-    static Layout choose(const std::string& asked, std::string* why) {
+    // The kernel's isolated CPUs (isolcpus=), from a list like "2-3" or "2,3"; those that exist.
+    static std::vector<int> isolated_cpus(const std::string& path = "/sys/devices/system/cpu/isolated") {
+        std::ifstream in(path);
+        std::string list;
+        std::getline(in, list);
+        std::vector<int> out;
+        const long n = sysconf(_SC_NPROCESSORS_CONF);
+        for (std::size_t at = 0; at < list.size();) {
+            char* end = nullptr;
+            const long a = std::strtol(list.c_str() + at, &end, 10);
+            long b = a;
+            if (end == list.c_str() + at) break;
+            if (*end == '-') b = std::strtol(end + 1, &end, 10);
+            for (long c = a; c <= b; ++c)
+                if (c >= 0 && c < n && c < CPU_SETSIZE) out.push_back(static_cast<int>(c));
+            at = static_cast<std::size_t>(end - list.c_str()) + (*end == ',' ? 1 : 0);
+            if (*end != ',') break;
+        }
+        return out;
+    }
+    // deployed if asked (or by default) and there are two CPUs to split; "" or why not. The
+    // loops' CPU: the highest isolated one, else the highest allowed one; housekeeping: the
+    // allowed ones but that.
+    static Layout choose(const std::string& asked, std::string* why, const std::vector<int>& isolated = isolated_cpus()) {
         Layout l;
         const std::vector<int> cpus = allowed_cpus();
-        if (asked == "shared" || (asked.empty() && cpus.size() < 2)) return l;
-        if (cpus.size() < 2) return *why = "--layout deployed needs two CPUs, this process may use " + std::to_string(cpus.size()), l;
+        const int rt = !isolated.empty() ? isolated.back() : cpus.empty() ? -1 : cpus.back();
+        std::vector<int> rest;
+        for (int c : cpus)
+            if (c != rt && std::find(isolated.begin(), isolated.end(), c) == isolated.end()) rest.push_back(c);
+        if (asked == "shared" || (asked.empty() && (rt < 0 || rest.empty()))) return l;
+        if (rt < 0 || rest.empty())
+            return *why = "--layout deployed needs two CPUs, this process may use " + std::to_string(cpus.size()), l;
         l.deployed = true;
-        l.rt_cpu = cpus.back();
-        l.housekeeping.assign(cpus.begin(), cpus.end() - 1);
+        l.rt_cpu = rt;
+        l.housekeeping = rest;
         return l;
     }
     // deployed: this process (and so every child it starts from now on) to the housekeeping CPUs.
