@@ -2,7 +2,7 @@
 // loopback (the scripted Exp. 2 operator squeezing), as deployed: the [rt] priorities of
 // tools/deploy/{master,slave}.toml (SCHED_FIFO, mlockall; policy best_effort, since this machine
 // is no PREEMPT_RT box: keys say what the loops got), and by default the deployed CPU layout scaled
-// to the host (layout.hpp: the pinned loops on the highest CPU, everything else on the others). In
+// to the host (layout.hpp: the pinned loops on one CPU, everything else on the others). In
 // alternating phases: without the station, with teleop-station (its defaults: SCHED_BATCH nice 10)
 // and five clients on its operator page, then the same with the station at --nice 0, kCycles
 // times. The clients: five WebSocket clients reading every frame, or (--chromium) five headless
@@ -112,8 +112,8 @@ int main(int argc, char** argv) {
             continue;
         }
         std::printf("usage: bench-station [--layout deployed|shared] [--chromium] [--cycles N] [--phase S]   prints key: value lines\n"
-                    "  --layout L   deployed: the loops on the highest CPU, teleopd's process, the station and the clients\n"
-                    "               on the others (default with two CPUs or more); shared: no pinning\n"
+                    "  --layout L   deployed: the loops on the highest (isolated, if any) CPU, teleopd's process, the\n"
+                    "               station and the clients on the others (default with two CPUs or more); shared: no pinning\n"
                     "  --chromium   the five clients are headless Chromium instances on the operator page\n"
                     "               (Debian's chromium), not WebSocket clients\n"
                     "  --cycles N   N cycles of the three phases (default %d)\n"
