@@ -120,6 +120,7 @@ tools.test_station_rig        := teleopd teleop-station
 tools.test_station_camera     := teleop-camera teleop-station
 tools.test_rt_camera          := teleop-camera
 tools.test_station_foxglove   := teleop-station
+tools.test_station_foxglove_interop := teleopd teleop-station
 tools.test_station_origin     := teleopd teleop-station
 # what `make install` installs (below) is what the staged-install suite installs
 INSTALL_BINS := teleopd teleop-telemetry teleop-keygen teleop-latency teleop-plot teleop-ctl teleop-linktest teleop-station teleop-camera

@@ -14,9 +14,11 @@
 #include "tests/station/fake_master.hpp"
 #include "tests/station/station_rig.hpp"
 #include "tests/support/wait.hpp"
+#include "tools/station/foxglove.hpp"
 #include "tests/support/cmocka.hpp"  // last: it defines fail()
 
 using namespace station_test;
+namespace foxglove_channel = teleop::station::foxglove;
 using nlohmann::json;
 
 namespace {
@@ -223,6 +225,81 @@ static void a_foxglove_client_that_stops_reading_blocks_nobody(void**) {
     assert_true(static_cast<double>(got) >= 0.9 * static_cast<double>(last - first + 1));
 }
 
+// Foxglove Studio's JSON Schema reader refuses a channel with a field of a type union (["number",
+// "null"]) or an array without typed items; the payloads must then leave out what the station does
+// not have rather than write null. This master publishes no contact, pre-contact, K_s, k_p or
+// mapping: those fields are absent, and everything present is of its declared type.
+static bool of_type(const json& v, const std::string& type) {
+    if (type == "number") return v.is_number();
+    if (type == "string") return v.is_string();
+    if (type == "boolean") return v.is_boolean();
+    return false;
+}
+static void schemas_have_one_type_per_field_and_payloads_follow_them(void**) {
+    Ws w;
+    assert_true(w.open(g_fix->rig.http_port, 0, "foxglove.websocket.v1"));
+    w.want_binary = true;
+    next_json(w);
+    const json adv = next_json(w);
+    std::map<std::uint32_t, json> schema_of;  // subscription id (= channel id) -> schema
+    json subs = json::array();
+    for (const json& c : adv["channels"]) {
+        const json schema = json::parse(c["schema"].get<std::string>(), nullptr, false);
+        for (const auto& [name, f] : schema["properties"].items()) {
+            if (!f["type"].is_string()) fail_msg("%s.%s: type %s, not one type", c["topic"].get<std::string>().c_str(), name.c_str(), f["type"].dump().c_str());
+            if (f["type"] == "array" && !(f.contains("items") && f["items"]["type"].is_string()))
+                fail_msg("%s.%s: an array without items of one type", c["topic"].get<std::string>().c_str(), name.c_str());
+        }
+        schema_of[c["id"]] = schema;
+        subs.push_back({{"id", c["id"]}, {"channelId", c["id"]}});
+    }
+    assert_true(w.send_text(json({{"op", "subscribe"}, {"subscriptions", subs}}).dump()));
+    std::map<std::uint32_t, json> got;
+    for (int i = 0; i < 300 && got.size() < schema_of.size(); ++i) {
+        const std::string b = next(w);
+        if (b.empty() || w.last_op != 0x2) fail_msg("no message data");
+        got[static_cast<std::uint32_t>(le(b, 1, 4))] = json::parse(b.substr(13), nullptr, false);
+    }
+    assert_int_equal(got.size(), schema_of.size());
+    for (const auto& [id, p] : got) {
+        const json& schema = schema_of[id];
+        for (const json& r : schema["required"]) assert_true(p.contains(r.get<std::string>()));
+        for (const auto& [name, v] : p.items()) {
+            if (!schema["properties"].contains(name)) fail_msg("payload field %s is not in the schema", name.c_str());
+            const json& f = schema["properties"][name];
+            bool ok = f["type"] == "array" ? v.is_array() && v.size() == f["minItems"].get<std::size_t>() : of_type(v, f["type"]);
+            if (ok && v.is_array())
+                for (const json& e : v) ok = ok && of_type(e, f["items"]["type"]);
+            if (!ok) fail_msg("payload field %s = %s is not of its schema %s", name.c_str(), v.dump().c_str(), f.dump().c_str());
+        }
+    }
+    assert_false(got[foxglove_channel::forces].contains("contact"));  // this master has none
+    assert_false(got[foxglove_channel::state].contains("ks_paper"));
+    assert_string_equal(got[foxglove_channel::state]["link"].get<std::string>().c_str(), "unknown");  // no link telemetry
+}
+
+// The spec: "A client may only have one subscription for each channel at a time."
+static void a_second_subscription_to_a_channel_gets_a_status(void**) {
+    Ws w;
+    assert_true(w.open(g_fix->rig.http_port, 0, "foxglove.websocket.v1"));
+    w.want_binary = true;
+    next_json(w), next_json(w);
+    assert_true(w.send_text(R"({"op":"subscribe","subscriptions":[{"id":0,"channelId":1}]})"));
+    assert_true(w.send_text(R"({"op":"subscribe","subscriptions":[{"id":5,"channelId":1}]})"));
+    std::map<std::uint32_t, int> seen;
+    const json st = next_status(w, &seen);
+    if (!st.is_object() || st.value("op", "") != "status") fail_msg("no status for the second subscription of channel 1 (subscription 5 got %d messages)", seen[5]);
+    assert_int_equal(st.value("level", -1), 2);
+    assert_non_null(strstr(st["message"].get<std::string>().c_str(), "channel 1 is subscribed already (subscription 0)"));
+    for (int i = 0; i < 5; ++i) {
+        const std::string b = next(w);
+        assert_int_equal(w.last_op, 0x2);
+        ++seen[static_cast<std::uint32_t>(le(b, 1, 4))];
+    }
+    assert_int_equal(seen.count(5), 0);
+    assert_true(seen[0] >= 5);
+}
+
 static void a_client_without_the_subprotocol_gets_the_page_frames(void**) {
     Ws w;
     assert_true(w.open(g_fix->rig.http_port));
@@ -237,6 +314,8 @@ int main() {
         cmocka_unit_test(subscribed_channels_arrive_as_message_data_until_unsubscribed),
         cmocka_unit_test(bad_messages_get_a_status_not_a_close),
         cmocka_unit_test(a_foxglove_client_that_stops_reading_blocks_nobody),
+        cmocka_unit_test(schemas_have_one_type_per_field_and_payloads_follow_them),
+        cmocka_unit_test(a_second_subscription_to_a_channel_gets_a_status),
         cmocka_unit_test(a_client_without_the_subprotocol_gets_the_page_frames),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

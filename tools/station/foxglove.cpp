@@ -1,5 +1,7 @@
 #include "tools/station/foxglove.hpp"
 
+#include <cmath>
+
 #include "tools/station/request.hpp"
 
 namespace teleop::station::foxglove {
@@ -8,26 +10,33 @@ using nlohmann::json;
 
 namespace {
 
-json number_or_null() { return {{"type", {"number", "null"}}}; }
-json numbers(std::size_t n) { return {{"type", "array"}, {"items", number_or_null()}, {"minItems", n}, {"maxItems", n}}; }
-json nullable_string() { return {{"type", {"string", "null"}}}; }
+// The schemas are of the form Foxglove Studio's JSON Schema reader takes (its mcap-support
+// parseJsonSchema refuses a channel with any field of a type union such as ["number", "null"], or
+// an array without "items" of one type): one type per field; a value the station does not have
+// (no telemetry, not yet known, not finite) is left out of the payload, never null.
+json one(const char* type) { return {{"type", type}}; }
+json array_of(const char* type, std::size_t n) { return {{"type", "array"}, {"items", one(type)}, {"minItems", n}, {"maxItems", n}}; }
 
 struct ChannelInfo {
     const char* topic;
     const char* schema_name;
     json properties;
+    json required;  // the fields every payload has
 };
 
 // The payloads' JSON schemas: what make_sample writes, field for field.
 const std::array<ChannelInfo, kChannels>& channels() {
     static const std::array<ChannelInfo, kChannels> c = {{
         {"/teleop/forces", "teleop.Forces",
-         {{"t_ns", number_or_null()}, {"f", numbers(3)}, {"f_m", number_or_null()}, {"contact", {{"type", {"array", "null"}}}}}},
+         {{"t_ns", one("number")}, {"f", array_of("number", 3)}, {"f_m", one("number")}, {"contact", array_of("boolean", 3)}},
+         json::array()},
         {"/teleop/joints", "teleop.Joints",
-         {{"t_ns", number_or_null()}, {"q", numbers(3)}, {"q_spread", number_or_null()}, {"source", {{"type", "string"}}}}},
+         {{"t_ns", one("number")}, {"q", array_of("number", 3)}, {"q_spread", one("number")}, {"source", one("string")}},
+         json::array({"source"})},
         {"/teleop/state", "teleop.State",
-         {{"link", {{"type", "string"}}}, {"precontact", nullable_string()}, {"abort", nullable_string()},
-          {"ks_paper", number_or_null()}, {"k_p_deg_per_m", number_or_null()}, {"mapping", nullable_string()}}},
+         {{"link", one("string")}, {"precontact", one("string")}, {"abort", one("string")}, {"ks_paper", one("number")},
+          {"k_p_deg_per_m", one("number")}, {"mapping", one("string")}},
+         json::array({"link"})},
     }};
     return c;
 }
@@ -38,31 +47,60 @@ void put_le(std::string& out, std::uint64_t v, int bytes) {
 
 json at(const json& j, const char* key) { return j.is_object() && j.contains(key) ? j[key] : json(); }
 
+bool finite(const json& v) { return v.is_number() && std::isfinite(v.get<double>()); }
+// Sets p[key] to v if v is what the schema says the field is; otherwise the field stays out.
+void put_number(json& p, const char* key, const json& v) {
+    if (finite(v)) p[key] = v;
+}
+void put_string(json& p, const char* key, const json& v) {
+    if (v.is_string()) p[key] = v;
+}
+void put_array(json& p, const char* key, const json& v, std::size_t n, bool (*ok)(const json&)) {
+    if (!v.is_array() || v.size() != n) return;
+    for (const json& e : v)
+        if (!ok(e)) return;
+    p[key] = v;
+}
+bool boolean(const json& v) { return v.is_boolean(); }
+
 }  // namespace
 
 std::shared_ptr<const Sample> make_sample(const json& frame, std::uint64_t t_unix_ns) {
     auto s = std::make_shared<Sample>();
     s->t_ns = t_unix_ns;
     const json m = at(frame, "master"), sl = at(frame, "slave");
-    const json f = at(m, "f");
-    s->payload[forces - 1] = json_text({{"t_ns", at(m, "t_ns")}, {"f", f.is_array() ? f : json({nullptr, nullptr, nullptr})},
-                                        {"f_m", at(m, "f_m")}, {"contact", at(m, "contact")}});
+    json fp = json::object();
+    put_number(fp, "t_ns", at(m, "t_ns"));
+    put_array(fp, "f", at(m, "f"), 3, finite);
+    put_number(fp, "f_m", at(m, "f_m"));
+    put_array(fp, "contact", at(m, "contact"), 3, boolean);
+    s->payload[forces - 1] = json_text(fp);
     // the slave's measured angles; where its telemetry is elsewhere, as the master last received them
-    const json q = at(sl, "q");
-    json jp;
-    if (q.is_array()) {
-        jp = {{"t_ns", at(sl, "t_ns")}, {"q", q}, {"q_spread", at(sl, "q_spread")}, {"source", "slave"}};
+    json jp = json::object();
+    if (at(sl, "q").is_array()) {
+        put_number(jp, "t_ns", at(sl, "t_ns"));
+        put_array(jp, "q", at(sl, "q"), 3, finite);
+        put_number(jp, "q_spread", at(sl, "q_spread"));
+        jp["source"] = "slave";
     } else {
         const json sq = at(m, "slave_q");
-        const bool ok = sq.is_array() && sq.size() == 4;
-        jp = {{"t_ns", at(m, "t_ns")}, {"q", ok ? json({sq[0], sq[1], sq[2]}) : json({nullptr, nullptr, nullptr})},
-                  {"q_spread", ok ? sq[3] : json()}, {"source", "master's link report"}};
+        put_number(jp, "t_ns", at(m, "t_ns"));
+        if (sq.is_array() && sq.size() == 4) {
+            put_array(jp, "q", json({sq[0], sq[1], sq[2]}), 3, finite);
+            put_number(jp, "q_spread", sq[3]);
+        }
+        jp["source"] = "master's link report";
     }
     s->payload[joints - 1] = json_text(jp);
-    s->payload[state - 1] = json_text({{"link", at(at(frame, "link"), "state").is_string() ? at(at(frame, "link"), "state") : json("unknown")},
-                                       {"precontact", at(m, "precontact")}, {"abort", at(m, "abort")},
-                                       {"ks_paper", at(m, "ks_paper")}, {"k_p_deg_per_m", at(m, "k_p_deg_per_m")},
-                                       {"mapping", at(frame, "mapping")}});
+    json sp = json::object();
+    const json link = at(at(frame, "link"), "state");
+    sp["link"] = link.is_string() ? link : json("unknown");
+    put_string(sp, "precontact", at(m, "precontact"));
+    put_string(sp, "abort", at(m, "abort"));
+    put_number(sp, "ks_paper", at(m, "ks_paper"));
+    put_number(sp, "k_p_deg_per_m", at(m, "k_p_deg_per_m"));
+    put_string(sp, "mapping", at(frame, "mapping"));
+    s->payload[state - 1] = json_text(sp);
     return s;
 }
 
@@ -75,7 +113,7 @@ std::string advertise() {
     json list = json::array();
     for (std::size_t i = 0; i < kChannels; ++i) {
         const ChannelInfo& c = channels()[i];
-        const json schema = {{"type", "object"}, {"properties", c.properties}};
+        const json schema = {{"type", "object"}, {"properties", c.properties}, {"required", c.required}};
         list.push_back({{"id", i + 1}, {"topic", c.topic}, {"encoding", "json"}, {"schemaName", c.schema_name},
                         {"schema", json_text(schema)}, {"schemaEncoding", "jsonschema"}});
     }
@@ -92,6 +130,12 @@ std::string message_data(std::uint32_t subscription, std::uint64_t t_ns, const s
 }
 
 std::string status(int level, const std::string& message) { return json_text({{"op", "status"}, {"level", level}, {"message", message}}); }
+
+std::optional<std::uint32_t> Subscriptions::subscription_of(std::uint32_t channel) const {
+    for (const auto& [id, ch] : subs_)
+        if (ch == channel) return id;
+    return std::nullopt;
+}
 
 std::vector<std::string> Subscriptions::on_text(const std::string& text) {
     std::vector<std::string> out;
@@ -123,6 +167,8 @@ std::vector<std::string> Subscriptions::on_text(const std::string& text) {
                 bad("no channel " + std::to_string(ch) + " (advertised: 1.." + std::to_string(kChannels) + ")");
             else if (subs_.count(id))
                 bad("subscription id " + std::to_string(id) + " is in use: unsubscribe it first");
+            else if (const auto other = subscription_of(ch))  // the spec: one subscription per channel
+                bad("channel " + std::to_string(ch) + " is subscribed already (subscription " + std::to_string(*other) + ")");
             else
                 subs_[id] = ch;
         }

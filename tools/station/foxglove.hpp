@@ -2,7 +2,9 @@
 // "foxglove.websocket.v1"), so Foxglove Studio can open the rig beside the pages: on connection the
 // server sends serverInfo and one advertise of its channels (JSON encoding, JSON schema); a client
 // subscribes to channels and gets, per sampling tick, one binary message per subscription (opcode
-// 0x01, subscription id u32 LE, receive time u64 LE ns, the JSON payload). The same sampled-latest
+// 0x01, subscription id u32 LE, receive time u64 LE ns, the JSON payload; one subscription per
+// channel, as the spec has it). The schemas are of the form Studio's JSON Schema reader takes (one
+// type per field): a value the station does not have is left out, never null. The same sampled-latest
 // rule as the page's frames: one pending sample per client, replaced by a newer one, never queued.
 // Bad client messages are answered with a status message (level 2), never by closing.
 #pragma once
@@ -11,6 +13,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -51,6 +54,7 @@ public:
     std::uint64_t bad_messages = 0;
 
 private:
+    std::optional<std::uint32_t> subscription_of(std::uint32_t channel) const;
     std::map<std::uint32_t, std::uint32_t> subs_;
 };
 
