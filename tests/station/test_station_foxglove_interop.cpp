@@ -5,10 +5,12 @@
 // protocol as the library sees it (handshake, serverInfo, advertise, the schemas, Message Data,
 // unsubscribe, status answers) and writes what it decoded; this suite judges the decoded forces
 // against the master's telemetry, recorded here while node runs: every /teleop/forces message
-// names a sample the master published and carries that sample's forces.
+// names a sample the master published and carries that sample's forces. NODE=/path/to/node runs
+// it with another Node.js than /usr/bin/node.
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <unordered_map>
@@ -68,7 +70,9 @@ static void foxglove_client_library_reads_the_station(void**) {
     assert_true(master_shows(rig.seg_m, [](auto v) { return v("link_up") == 1.0; }));
 
     std::string err;
-    Child node = start(s, "node", {"/usr/bin/node", dir + "/interop.mjs", "--url", "ws://127.0.0.1:" + std::to_string(rig.http_port) + "/ws",
+    const char* node_env = std::getenv("NODE");  // another Node.js to try it with (default Debian's path)
+    const std::string node_bin = node_env && *node_env ? node_env : "/usr/bin/node";
+    Child node = start(s, "node", {node_bin, dir + "/interop.mjs", "--url", "ws://127.0.0.1:" + std::to_string(rig.http_port) + "/ws",
                                    "--out", s.dir + "/interop.json"},
                        &err);
     if (node.pid < 0) fail_msg("%s", err.c_str());
