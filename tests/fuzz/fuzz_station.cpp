@@ -20,6 +20,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -176,7 +177,16 @@ struct FakeClient final : station::Client {
     void push_frame(std::shared_ptr<const std::string> frame, std::shared_ptr<const station::foxglove::Sample> sample) override {
         const json j = json::parse(*frame + "}", nullptr, false);
         FUZZ_REQUIRE(j.is_object() && j.value("type", "") == "frame");
-        for (const std::string& p : sample->payload) FUZZ_REQUIRE(json::parse(p, nullptr, false).is_object());
+        for (const std::string& p : sample->payload) {
+            const json pj = json::parse(p, nullptr, false);
+            FUZZ_REQUIRE(pj.is_object());
+            // one type per schema field: a value the station does not have is left out, never null
+            for (const auto& [key, v] : pj.items()) {
+                FUZZ_REQUIRE(!v.is_null());
+                if (v.is_array())
+                    for (const json& e : v) FUZZ_REQUIRE(!e.is_null() && e.type() == v[0].type());
+            }
+        }
         ++frames;
     }
     void send_text(std::string text) override {
@@ -398,7 +408,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                         const json j = json::parse(r, nullptr, false);
                         FUZZ_REQUIRE(j.is_object() && j["op"] == "status" && j["message"].is_string());
                     }
-                    for (const auto& [sub, ch] : fox.active()) FUZZ_REQUIRE(ch >= 1 && ch <= station::foxglove::kChannels);
+                    std::set<std::uint32_t> channels;  // one subscription per channel
+                    for (const auto& [sub, ch] : fox.active()) FUZZ_REQUIRE(ch >= 1 && ch <= station::foxglove::kChannels && channels.insert(ch).second);
                     break;
                 }
                 default: st.tick(now += in.ConsumeIntegralInRange<int>(0, 3000) * 1e-3); break;
