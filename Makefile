@@ -133,10 +133,11 @@ tools.test_deploy_help         = $(PROGS)
 
 # ---- discovery --------------------------------------------------------------------------------
 SRC_ROOTS   := rt drivers control ipc tools tests
-ALL_CPP     := $(shell find $(SRC_ROOTS) -name '*.cpp' 2>/dev/null | sort)
+# (npm's node_modules, tests/station/foxglove-interop/, is another project's files, never ours to build)
+ALL_CPP     := $(shell find $(SRC_ROOTS) -name node_modules -prune -o -name '*.cpp' -print 2>/dev/null | sort)
 MAIN_CPP    := $(filter %/main.cpp,$(ALL_CPP))
 PROG_DIRS   := $(patsubst %/,%,$(dir $(MAIN_CPP)))
-TEST_CPP    := $(shell find tests -name 'test_*.cpp' 2>/dev/null | sort)
+TEST_CPP    := $(shell find tests -name node_modules -prune -o -name 'test_*.cpp' -print 2>/dev/null | sort)
 FUZZ_CPP    := $(filter tests/fuzz/%,$(ALL_CPP))
 LIB_CPP     := $(filter-out $(TEST_CPP) $(FUZZ_CPP) $(addsuffix /%,$(PROG_DIRS)),$(ALL_CPP))
 LIB_MODULES := $(sort $(patsubst %/,%,$(dir $(LIB_CPP))))

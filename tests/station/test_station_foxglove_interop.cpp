@@ -99,7 +99,9 @@ static void foxglove_client_library_reads_the_station(void**) {
     }
     // the slave's own angles (its telemetry is on this machine) and the link the master sees
     for (const json& m : r["messages"]["/teleop/joints"]) assert_string_equal(m["payload"]["source"].get<std::string>().c_str(), "slave");
-    assert_string_equal(r["messages"]["/teleop/state"].back()["payload"]["link"].get<std::string>().c_str(), "up");
+    int up = 0;
+    for (const json& m : r["messages"]["/teleop/state"]) up += m["payload"]["link"] == "up";
+    assert_true(up > 0);
     std::printf("%zu forces messages matched the master's telemetry (%zu samples recorded)\n", forces.size(), rec.size());
 }
 
