@@ -82,6 +82,8 @@ function studioReads(schema, path = "") {
 const ajv = new Ajv({ strict: true, allErrors: true });
 const validators = new Map();  // channel id -> { topic, validate }
 const bySub = new Map();       // subscription id -> channel id
+const cancelled = new Set();   // subscription ids unsubscribed, their answer (the marker's status) not in yet
+let inFlight = 0;              // their messages that came before that answer
 const lastT = new Map();       // topic -> last t_ns seen
 const textDecoder = new TextDecoder();
 let phase = "connect";
@@ -135,8 +137,11 @@ client.on("advertise", (channels) => {
 
 client.on("message", ({ subscriptionId, timestamp, data }) => {
   const ch = bySub.get(subscriptionId);
+  // written before the station read our unsubscribe: still on the way (Studio, too, lets these pass)
+  if (cancelled.has(subscriptionId) && phase === "unsubscribe") return void ++inFlight;
   if (subscriptionId === SECOND) return fail(`the station took subscription ${SECOND}, a second one to a subscribed channel (the spec allows one per channel)`);
-  if (ch === undefined) return fail(`a message for subscription ${subscriptionId}, which is not ours (or unsubscribed)`);
+  if (cancelled.has(subscriptionId)) return fail(`a message for subscription ${subscriptionId} after the station answered a message sent after its unsubscribe`);
+  if (ch === undefined) return fail(`a message for subscription ${subscriptionId}, which is not ours`);
   const { topic, validate } = validators.get(ch);
   let msg;
   try {
@@ -189,6 +194,7 @@ function unsubscribeTwo() {
     if (s === keep[0]) continue;
     client.unsubscribe(s);
     bySub.delete(s);
+    cancelled.add(s);
     lastT.delete(validators.get(c).topic);
   }
   // a marker: its status comes after the unsubscribes were taken (the station answers in order)
@@ -208,6 +214,7 @@ client.on("status", (s) => {
   if (phase === "unsubscribe") {
     phase = "after";
     afterStatus = {};
+    step(`messages of the unsubscribed channels still on the way before the marker's status: ${inFlight}`);
   } else if (pendingBad.length > 0) {
     pendingBad[0].send();
   } else {
