@@ -27,6 +27,9 @@ struct Answer {
     std::string body;
 };
 using Reply = std::function<void(Answer)>;
+// Every API answer's body is JSON; an error's is {"error": message}.
+Answer json_answer(unsigned status, const nlohmann::json& j);
+Answer error_answer(unsigned status, const std::string& message);
 
 // A connected WebSocket, as the station sees it (http_server.cpp implements it).
 class Client {
