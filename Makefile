@@ -63,6 +63,7 @@ deps.tools/station          := ipc control tools/experiment
 # programs
 deps.rt/teleopd             := rt/app rt/world
 deps.tools/bench-can        := drivers/hand_emu
+deps.tools/bench-cap        := rt/world tests/support
 deps.tools/bench-control    := control drivers/hand_emu rt/world tests/support
 deps.tools/bench-falcon     := drivers/falcon_emu
 deps.tools/bench-latency    := rt

@@ -71,6 +71,7 @@ void FingerPhysics::step(double dt, double motor_torque_units) noexcept {
     s_.q_dot = (q - s_.q) / dt;
     s_.q = q;
     s_.torque = p_.drive_stiffness * (q_drive - q);
+    if (s_.torque > s_.peak_torque) s_.peak_torque = s_.torque;
     s_.in_contact = object_ != nullptr && q > contact_;
 }
 

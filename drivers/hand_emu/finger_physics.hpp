@@ -25,6 +25,8 @@ struct FingerState {
     double q = 0.0;        // inner link (or spread) angle [rad] -- ground truth
     double q_dot = 0.0;
     double torque = 0.0;   // joint torque through the drive [N·m] -- ground truth
+    double peak_torque = 0.0;  // the largest `torque` of any sub-step since power-up: what a
+                               // reader sampling once a loop period would miss between samples
     double slip = 0.0;     // motor counts absorbed by the clutch (drive the outer link)
     bool in_contact = false;
     bool broken_away = false;
