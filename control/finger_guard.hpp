@@ -38,6 +38,9 @@ struct FingerGuardConfig {
     // Closing near the cap: at most (cap - F) / approach_n_s_per_rad rad/s, never below creep_rate.
     // approach_n_s_per_rad = K * L: a fingertip stiffness K [N/rad] the finger may meet and the lag
     // L [s] between the true force and the filtered one the guard sees plus the servo's response.
+    // L is a 1 kHz figure: the filter counts ticks, so at a 10 ms period its lag is ~10x. There this
+    // rule only slows closing; the position bound below holds the cap (docs/mapping.md "The cap at
+    // every loop period").
     double approach_n_s_per_rad = 1.5;  // K = 100 N/rad, L = 15 ms
     double creep_rate = 0.05;           // rad/s
     // rad of drive (worm output) ahead of the measured link angle per N at the fingertip: lever /

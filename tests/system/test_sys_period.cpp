@@ -1,12 +1,14 @@
-// rt.period_us: both boxes with every loop at 5 ms (200 Hz, what the rt tier runs under software
+// rt.period_us: both boxes with every loop at 5 ms (200 Hz; the rt tier runs 100 Hz under software
 // emulation, docs/rt-tier.md) in lockstep. The loops take the period, and what is counted in ticks
 // follows it: the scripted operator's clock, the finger guard's rate limit, the control core's
 // tick rate; the caps hold. Not asserted, printed: the Exp. 2 trial's outcome. At 200 Hz the
-// pre-contact does not complete (the contact filter and the estimator count ticks tuned at 1 kHz:
-// the true pre-contact force went to 2.65 N over its 2 N cap and the pre-contact aborted, December
-// 2026), which is why the period is for the rt tier's link checks only (docs/config.md).
+// pre-contact does not complete (the contact filter and the estimator count ticks tuned at 1 kHz).
+// This header once recorded a true pre-contact force of 2.65 N; on 24 December 2026 it held 1.969 N
+// and the pre-contact aborted for its hold, its convergence or its release (bench-cap,
+// docs/mapping.md), which is why the period is for the rt tier's link checks only (docs/config.md).
 #include <cstdio>
 
+#include "control/hand_shape.hpp"
 #include "tests/system/sys_rig.hpp"
 #include "tests/support/cmocka.hpp"
 
@@ -39,6 +41,35 @@ static void loops_at_200_hz(void**) {
     assert_true(r.t_end > now_s - 10.0);
     assert_true(m.max_finger_force < 7.0 + 0.5);  // the grasp cap (§3.3) with the 1 kHz suite's margin
     assert_true(m.max_f_m <= 8.9);
+}
+
+// The grasp cap at the device boundary at the rt tier's 100 Hz and at 1 kHz: an operator who never
+// feels the squeeze's turning force (f_squeeze above what the Falcon renders) presses the stiffest of
+// Exp. 2's objects into the cap for every squeeze. The true force (the physics' drive torque / lever,
+// its largest sub-step) stays under 7 N at both periods; the product's filtered view (a mean of the
+// strain gauge, sigma 0.13 N) is printed: it passes 7 N by noise while the true force holds at
+// 6.90 N (docs/mapping.md "The cap at every loop period"). Fails with the guard's position bound
+// (angle + cap * compliance) removed: 7.35 N here at 1 kHz (bench-cap --f-squeeze 20, toy egg, worst
+// of seeds 1-3: 7.55 N at 1 ms, 8.51 N at 10 ms; 24 December).
+static void the_true_force_holds_the_grasp_cap_at_every_period(void**) {
+    for (const char* period : {"", "period_us = 10000\n"}) {
+        sys_test::Rig rig;
+        rig.spec.demo.f_squeeze = 20.0;  // never felt: every squeeze runs into the cap
+        assert_true(rig.build(R"(["toy-egg"])", 1, period, period));
+        const bool done = rig.run(90 * rt::kSecond);
+        double peak = 0.0;
+        for (int d = 0; d < 3; ++d) {
+            const auto* p = rig.boxes.slave_world().hand().hand().puck(d);
+            assert_non_null(p);
+            const double f = p->physics().state().peak_torque / control::kFingerLeverM;
+            peak = f > peak ? f : peak;
+        }
+        std::printf("%s: true peak %.3f N, filtered view max %.3f N, trial %s\n", *period ? "100 Hz" : "1 kHz", peak,
+                    rig.monitor.max_finger_force, done ? "done" : "not done");
+        assert_true(done);
+        assert_true(peak > 6.5);  // it did press into the cap, or this proves nothing
+        assert_true(peak < 7.0);  // §3.3's grasp cap, at the device boundary, no margin
+    }
 }
 
 // Each box's control loops are released after their device loop (app::control_phase), so that on
@@ -80,6 +111,7 @@ static void the_loss_window_counts_periods(void**) {
 int main() {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(loops_at_200_hz),
+        cmocka_unit_test(the_true_force_holds_the_grasp_cap_at_every_period),
         cmocka_unit_test(control_loops_follow_their_device_loop),
         cmocka_unit_test(the_loss_window_counts_periods),
     };

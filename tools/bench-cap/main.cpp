@@ -40,6 +40,7 @@ struct Worst {
     // at the tick-sampled true peak: what the guard saw and how fast the link closed
     double at_seen = 0, at_qdot = 0, at_t = 0;
     int done = 0;
+    const char* precontact = "-";  // the trial's pre-contact outcome (verbose lines)
     // finger-ticks held near the grasp cap (true force over kHeldN): the views' error against the
     // truth there, where the true force barely moves, is the strain gauges' noise through each mean
     std::uint64_t held = 0;
@@ -124,6 +125,11 @@ Worst run_one(const std::string& object, int period_us, unsigned seed, double f_
         if (p) w.true_max = std::max(w.true_max, p->physics().state().peak_torque / kLever);
     }
     w.done = rig.demo().trials_done() >= 1 && rig.demo().result(0).done ? 1 : 0;
+    if (rig.demo().trials_done() >= 1) {
+        const world::TrialResult& r = rig.demo().result(0);
+        w.precontact = r.abort != control::PreContactAbort::none ? control::to_string(r.abort)
+                                                                 : control::to_string(r.precontact);
+    }
     return w;
 }
 
@@ -179,9 +185,9 @@ int main(int argc, char** argv) {
                 }
                 if (verbose)
                     std::printf("# %s %d ms seed %d: true %.3f N (peak tick %.3f s: seen %.3f N, link %.3f rad/s), "
-                                "seen %.3f N, reported %.3f N, true pre-contact %.3f N, done %d\n",
+                                "seen %.3f N, reported %.3f N, true pre-contact %.3f N (%s), done %d\n",
                                 o.c_str(), p, s, w.true_max, w.at_t, w.at_seen, w.at_qdot, w.seen_max, w.reported_max,
-                                w.true_pc, w.done);
+                                w.true_pc, w.precontact, w.done);
                 worst.add(w);
             }
             std::printf("cap_true_max_n.%s.%dms: %.3f\n", o.c_str(), p, worst.true_max);
