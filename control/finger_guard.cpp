@@ -14,6 +14,7 @@ void FingerGuard::reset(const std::array<double, kGuardAxes>& angle) noexcept {
         const double a = std::isfinite(angle[u]) ? angle[u] : cfg_.q_min[u];
         applied_[u] = clamp_to(a, cfg_.q_min[u], cfg_.q_max[u]);
     }
+    history_ = 0;  // a new session: no motion known yet
 }
 
 double FingerGuard::cap(bool precontact) const noexcept {
@@ -54,7 +55,16 @@ double FingerGuard::guard_finger(int i, double t, double cap, const GuardCommand
     // pre-contact took > 100 ms).
     const double excess = at_cap && std::isfinite(f) ? f - cap - cfg_.noise_margin_n : 0.0;
     const double aim = cap - (excess > 0.0 ? cfg_.overcap_gain * excess : 0.0);
-    const double q = in.angle[u];
+    // The measured link angle is 1-2 ticks old (positions are read every second tick and collected
+    // the next, docs/can-schedule.md). While the link closes that errs safe (it is further on now);
+    // while a finger at or over its cap backs off (a cap just lowered) its link recedes, is already
+    // behind the reading, and a set-point aimed from the reading presses harder than meant. So
+    // there the link is taken to have moved on as much again as over the last two ticks: at 100 Hz
+    // a grasp -> pre-contact flip otherwise left the true force +0.14 N over the 2 N cap 200 ms on.
+    // Under the cap it is not applied: there the reading's age did no harm (the grasp cap held at
+    // 6.896 N, 1-10 ms), and at 10 ms it cost trials (20 of 40 done instead of 32; docs/mapping.md).
+    double q = in.angle[u];
+    if (at_cap && history_ >= 2 && std::isfinite(q) && std::isfinite(angle_2_[u]) && angle_2_[u] > q) q -= angle_2_[u] - q;
     double limit = std::isfinite(q) ? q + aim * cfg_.compliance_rad_per_n : prev;
     if (at_cap && prev < limit) limit = prev;
     if (t > limit) {
@@ -90,6 +100,9 @@ const std::array<double, kGuardAxes>& FingerGuard::step(const GuardCommand& cmd,
         }
         applied_[u] = t;
     }
+    angle_2_ = angle_1_;
+    angle_1_ = in.angle;
+    if (history_ < 2) ++history_;
     return applied_;
 }
 

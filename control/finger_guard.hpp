@@ -11,7 +11,8 @@
 //   force    the cap in force (pre-contact cap, grasp cap, never above the 15 N clamp): a set-point
 //            never goes beyond the measured angle plus the drive's compliance at the cap (where the
 //            drive sits when the finger pushes with the cap); at or over the cap by the filtered
-//            force, not beyond the applied one either, and clearly over it, behind in proportion.
+//            force, not beyond the applied one either, and clearly over it, behind in proportion,
+//            the measured angle moved back by the link's recession over its age (it backs off).
 //            At once: pulling back is never rate limited, it is the safe direction;
 //   coordination  a finger in contact while another selected one is not holds its set-point (§3.3).
 // Each intervention is counted by kind. docs/mapping.md "The slave's guard" has the figures.
@@ -94,6 +95,8 @@ private:
 
     FingerGuardConfig cfg_;
     std::array<double, kGuardAxes> applied_{};
+    std::array<double, kGuardAxes> angle_1_{}, angle_2_{};  // the measured angles 1 and 2 ticks ago
+    int history_ = 0;
     GuardCounters counters_;
 };
 

@@ -159,11 +159,12 @@ can::EmuBus& bus_of(world::SlaveWorld& w) {
     return const_cast<can::EmuBus&>(w.hand().bus());
 }
 
-world::RigSpec spec_of(const char* objects, unsigned seed) {
+world::RigSpec spec_of(const char* objects, unsigned seed, const char* slave_extra = "") {
     world::RigSpec spec;
     spec.objects = objects;
     spec.objects_file = test::objects_file();
     spec.seed = seed;
+    spec.slave_extra = slave_extra;
     return spec;
 }
 
@@ -190,10 +191,11 @@ struct WatchedRig {
     void watch() { runner.add(monitor, rt::kMillisecond, 0, -2, "monitor"); }
 };
 
-void forged_commands(void**) {
+// slave_extra: more of the slave's config (its loop period); the forger sends at 1 kHz whatever it is.
+void forge(const char* slave_extra) {
     std::uint64_t force_cap = 0, range = 0, rate = 0, rejected = 0;
     for (unsigned seed = 1; seed <= kSeeds; ++seed) {
-        WatchedRig rig(spec_of(kObjects, seed));
+        WatchedRig rig(spec_of(kObjects, seed, slave_extra));
         world::LockstepRig& boxes = rig.boxes;
         // The master's side of the link, with the real key: an authentic sender of forged values.
         config::TeleopConfig mc;
@@ -222,6 +224,14 @@ void forged_commands(void**) {
     assert_true(force_cap > 0 && range > 0 && rate > 0);
 }
 
+void forged_commands(void**) { forge(""); }
+
+// The same with the slave's loops at 100 Hz (the rt tier's rate): the bound and its settling times
+// hold there too. Until 24 December the guard set a receding finger's set-point from its 1-2 tick
+// old link angle, which is ahead of the link while it recedes: after a forged grasp -> pre-contact
+// flip the true force was still +0.138 N over the 2 N cap 200 ms on (seed 2; docs/mapping.md).
+void forged_commands_at_100_hz(void**) { forge("period_us = 10000\n"); }
+
 // No forgery: the scripted operator on a master whose mapping is absurd (Eq. 14 with alpha = 1000,
 // k_p up to 1e6 deg/m). The config is built here, past any range check the parser may have.
 void absurd_master_config(void**) {
@@ -244,6 +254,7 @@ void absurd_master_config(void**) {
 }  // namespace
 
 int main() {
-    const struct CMUnitTest tests[] = {cmocka_unit_test(forged_commands), cmocka_unit_test(absurd_master_config)};
+    const struct CMUnitTest tests[] = {cmocka_unit_test(forged_commands), cmocka_unit_test(forged_commands_at_100_hz),
+                                       cmocka_unit_test(absurd_master_config)};
     return cmocka_run_group_tests(tests, nullptr, nullptr);
 }
