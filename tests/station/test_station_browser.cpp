@@ -19,6 +19,7 @@
 #include <sys/stat.h>
 
 #include "tests/station/station_rig.hpp"
+#include "tests/station/client_record.hpp"
 #include "tools/experiment/session_record.hpp"
 #include "tests/support/cmocka.hpp"  // last: it defines fail()
 
@@ -28,41 +29,6 @@ using nlohmann::json;
 namespace {
 
 constexpr double kFramePeriodMs = 1000.0 / 30.0;  // the station's default rate
-
-struct Recorded {
-    std::unordered_map<std::int64_t, std::array<double, 4>> by_t;  // t_ns -> f1 f2 f3 f_m
-};
-
-// Drains the master's channel into `out` until the child exits (bounded): the record the page is judged by.
-bool record_while(const std::string& segment, Child& child, double bound_s, Recorded& out) {
-    auto r = teleop::ipc::SegmentReader::open(segment);  // the file exists before its header is complete
-    teleop::test::wait_until([&] { return static_cast<bool>(r = teleop::ipc::SegmentReader::open(segment)); }, 20);
-    if (!r) fail_msg("%s", r.error().c_str());
-    auto c = r.value().cursor("master", teleop::ipc::ChannelCursor::Start::oldest);
-    if (!c) fail_msg("%s", c.error().c_str());
-    const auto& spec = c.value().spec();
-    const teleop::ipc::FieldSpec* f[4] = {spec.find("f1"), spec.find("f2"), spec.find("f3"), spec.find("f_m")};
-    const teleop::ipc::FieldSpec* t = spec.find("t_ns");
-    std::vector<std::byte> buf(spec.effective_sample_bytes());
-    bool exited = false;
-    teleop::test::wait_until([&] {
-        while (c.value().next(buf.data()) == teleop::ipc::ChannelCursor::Poll::sample)
-            out.by_t[static_cast<std::int64_t>(teleop::ipc::field_value(*t, buf.data()))] = {
-                teleop::ipc::field_value(*f[0], buf.data()), teleop::ipc::field_value(*f[1], buf.data()),
-                teleop::ipc::field_value(*f[2], buf.data()), teleop::ipc::field_value(*f[3], buf.data())};
-        exited = teleop::tools::wait_for(child, 0.005);
-        return exited;
-    }, bound_s);
-    if (c.value().lost() > 0) fail_msg("the test's own telemetry record lost %llu samples", static_cast<unsigned long long>(c.value().lost()));
-    return exited;
-}
-
-std::string read_text(const std::string& path) {
-    std::ifstream in(path);
-    std::ostringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
 
 }  // namespace
 
@@ -92,7 +58,7 @@ static void the_pages_show_the_rig_and_drive_it(void**) {
     if (!teleop::test::wait_until([&] { return stat(ready.c_str(), &st) == 0 || teleop::tools::wait_for(browser, 0); }, 300) || stat(ready.c_str(), &st) != 0)
         fail_msg("the browser did not come up:\n%s", s.read("browser.log").c_str());
     if (!start_master(s, rig)) fail_msg("%s", rig.why.c_str());
-    Recorded rec;
+    ForceRecord rec;
     const bool done = record_while(rig.seg_m, browser, 400, rec);
     std::printf("%s\n", s.read("browser.log").substr(0, 3000).c_str());
     if (!done) fail_msg("browser_check.py did not finish within 400 s");
@@ -109,8 +75,8 @@ static void the_pages_show_the_rig_and_drive_it(void**) {
         for (const char* k : {"f1", "f2", "f3", "fm"}) {
             const json& b = reading["bars"][k];
             const std::int64_t t = std::stoll(b["t_ns"].get<std::string>());
-            const auto it = rec.by_t.find(t);
-            if (it == rec.by_t.end()) fail_msg("bar %s names sample t_ns %lld, which the master never published", k, static_cast<long long>(t));
+            const auto it = rec.find(t);
+            if (it == rec.end()) fail_msg("bar %s names sample t_ns %lld, which the master never published", k, static_cast<long long>(t));
             const double want = it->second[static_cast<std::size_t>(i++)], shown = b["value"];
             if (shown != want) fail_msg("bar %s shows %.9g N, the telemetry's sample %lld has %.9g N", k, shown, static_cast<long long>(t), want);
             const double px = 1.0 / b["height_px"].get<double>();  // one pixel, as a fraction of the bar

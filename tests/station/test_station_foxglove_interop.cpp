@@ -18,43 +18,13 @@
 #include <sys/stat.h>
 
 #include "tests/station/station_rig.hpp"
+#include "tests/station/client_record.hpp"
 #include "tests/support/cmocka.hpp"  // last: it defines fail()
 
 using namespace station_test;
 using nlohmann::json;
 
 namespace {
-
-using Forces = std::array<double, 4>;  // f1 f2 f3 f_m
-
-// Drains the master's channel into `out` (t_ns -> forces) until the child exits (bounded).
-bool record_while(const std::string& segment, Child& child, double bound_s, std::unordered_map<std::int64_t, Forces>& out) {
-    auto r = teleop::ipc::SegmentReader::open(segment);
-    if (!r) fail_msg("%s", r.error().c_str());
-    auto c = r.value().cursor("master", teleop::ipc::ChannelCursor::Start::oldest);
-    if (!c) fail_msg("%s", c.error().c_str());
-    const auto& spec = c.value().spec();
-    const teleop::ipc::FieldSpec* f[4] = {spec.find("f1"), spec.find("f2"), spec.find("f3"), spec.find("f_m")};
-    const teleop::ipc::FieldSpec* t = spec.find("t_ns");
-    std::vector<std::byte> buf(spec.effective_sample_bytes());
-    bool exited = false;
-    teleop::test::wait_until([&] {
-        while (c.value().next(buf.data()) == teleop::ipc::ChannelCursor::Poll::sample)
-            out[static_cast<std::int64_t>(teleop::ipc::field_value(*t, buf.data()))] = {
-                teleop::ipc::field_value(*f[0], buf.data()), teleop::ipc::field_value(*f[1], buf.data()),
-                teleop::ipc::field_value(*f[2], buf.data()), teleop::ipc::field_value(*f[3], buf.data())};
-        return exited = teleop::tools::wait_for(child, 0.005);
-    }, bound_s);
-    if (c.value().lost() > 0) fail_msg("the test's own telemetry record lost %llu samples", static_cast<unsigned long long>(c.value().lost()));
-    return exited;
-}
-
-std::string read_text(const std::string& path) {
-    std::ifstream in(path);
-    std::ostringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
 
 }  // namespace
 
@@ -76,7 +46,7 @@ static void foxglove_client_library_reads_the_station(void**) {
                                    "--out", s.dir + "/interop.json"},
                        &err);
     if (node.pid < 0) fail_msg("%s", err.c_str());
-    std::unordered_map<std::int64_t, Forces> rec;
+    ForceRecord rec;
     const bool done = record_while(rig.seg_m, node, 30, rec);
     std::printf("%s", s.read("node.log").c_str());
     if (!done) fail_msg("interop.mjs did not finish within 30 s");
