@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "rt/lockstep_runner.hpp"
+#include "rt/version.hpp"
 #include "rt/world/lockstep_rig.hpp"
 #include "tests/support/objects_file.hpp"
 
@@ -148,9 +149,24 @@ std::vector<std::string> split(const char* s) {
     return out;
 }
 
+constexpr const char* kUsage =
+    "usage: bench-cap [--seeds N] [--periods-ms 1,2,5,10] [--objects a,b] [--f-squeeze N] [--verbose]\n"
+    "  the largest true, filtered and reported finger force per object and loop period, in lockstep\n"
+    "  --seeds N        runner seeds 1..N per object and period (default 3)\n"
+    "  --periods-ms L   loop periods in ms, 1..10 (default 1,2,5,10)\n"
+    "  --objects L      objects of the objects file (default the four of Exp. 2)\n"
+    "  --f-squeeze N    an operator who presses towards N newtons (default: the scripted operator's)\n"
+    "  --verbose        every run, not only the worst of the seeds\n";
+
+int bad(const char* what, const char* value) {
+    std::fprintf(stderr, "bench-cap: %s '%s'\n%s", what, value, kUsage);
+    return 2;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+    if (teleop::answered_help_or_version(argc, argv, "bench-cap", kUsage)) return 0;
     int seeds = 3;
     double f_squeeze = 0;
     bool verbose = false;
@@ -159,18 +175,22 @@ int main(int argc, char** argv) {
     for (int i = 1; i < argc; ++i) {
         if (!std::strcmp(argv[i], "--seeds") && i + 1 < argc) {
             seeds = std::atoi(argv[++i]);
+            if (seeds < 1) return bad("--seeds wants a count >= 1, not", argv[i]);
         } else if (!std::strcmp(argv[i], "--periods-ms") && i + 1 < argc) {
             periods.clear();
-            for (const std::string& p : split(argv[++i])) periods.push_back(std::atoi(p.c_str()));
+            for (const std::string& p : split(argv[++i])) {
+                periods.push_back(std::atoi(p.c_str()));
+                if (periods.back() < 1 || periods.back() > 10) return bad("--periods-ms wants periods of 1..10 ms, not", argv[i]);
+            }
         } else if (!std::strcmp(argv[i], "--objects") && i + 1 < argc) {
             objects = split(argv[++i]);
         } else if (!std::strcmp(argv[i], "--f-squeeze") && i + 1 < argc) {
             f_squeeze = std::atof(argv[++i]);
+            if (!(f_squeeze >= 0.0 && f_squeeze <= 50.0)) return bad("--f-squeeze wants newtons, 0..50, not", argv[i]);
         } else if (!std::strcmp(argv[i], "--verbose")) {
             verbose = true;
         } else {
-            std::fprintf(stderr, "usage: bench-cap [--seeds N] [--periods-ms 1,2,5,10] [--objects a,b] [--f-squeeze N] [--verbose]\n");
-            return 2;
+            return bad("unknown or incomplete option", argv[i]);
         }
     }
     for (const std::string& o : objects) {
