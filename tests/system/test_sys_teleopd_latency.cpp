@@ -51,7 +51,7 @@ static void every_wake_up_is_counted_once(void**) {
             assert_true(x.loop < 8);
             assert_int_equal(x.first_bin % app::kLatencySlice, 0);
             Publication& p = pubs[x.t_ns];
-            p.sum[x.loop] += x.late;
+            if (x.first_bin == 0) p.sum[x.loop] += x.late;  // every slice repeats the loop's late count: once
             for (std::uint64_t n : x.n) p.sum[x.loop] += n;
             ++p.slices[x.loop];
         }
