@@ -256,7 +256,13 @@ static void vivid_stream_is_jpeg_at_the_configured_size(void**) {
     std::string why;
     const int port = start_camera({"--config", cfg, "--listen", "127.0.0.1:0"}, std::string(dir) + "/camera.log", &why);
     if (port <= 0) fail_msg("%s", why.c_str());
-    Stream st = fetch(port, "/stream", span);
+    // The server listens before its capture thread has opened the device, and answers 503 "not
+    // opened yet" until then (a client retries): asked again until it streams or says anything else.
+    Stream st;
+    teleop::test::wait_until([&] {
+        st = fetch(port, "/stream", span);
+        return st.head.find("not opened yet") == std::string::npos;
+    }, 20);
     std::printf("%s", slurp(std::string(dir) + "/camera.log").c_str());
     if (st.head.find("200 OK") == std::string::npos) fail_msg("no stream: %s", st.head.c_str());
     assert_non_null(std::strstr(st.head.c_str(), "Content-Type: multipart/x-mixed-replace; boundary=teleop-frame"));
