@@ -54,24 +54,41 @@ double median(std::vector<double> v) {
     return v.empty() ? 0.0 : v[v.size() / 2];
 }
 
+// The emulated bus with the hand on it (the tennis ball, from the source tree's objects file) and
+// the driver started: every frame charged worst-case stuffing, or its exact length.
+struct BenchHand {
+    can::EmuBus bus;
+    can::EmuPort host{bus};
+    hand_emu::HandEmuConfig hc = [] {
+        hand_emu::HandEmuConfig c;
+        c.object = &teleop::test::object("tennis-ball");
+        return c;
+    }();
+    hand_emu::HandEmu hand{bus, hc};
+    barrett::Hand driver{host, barrett::HandConfig{}};
+    explicit BenchHand(bool exact) : bus(config(exact)) {
+        host.add_filter(0x000, 0x3E0, true);  // the pucks' replies
+        if (const std::string err = driver.start(); !err.empty()) {
+            std::fprintf(stderr, "bench-can: %s\n", err.c_str());
+            std::exit(1);
+        }
+    }
+    static can::EmuBus::Config config(bool exact) {
+        can::EmuBus::Config bc;
+        bc.worst_case_stuffing = !exact;
+        return bc;
+    }
+};
+
 struct RunResult {
     double worst_load_pct, mean_exact_pct, tick_ns, poll_ns;
 };
 
 RunResult run(bool exact, int ticks, double overhead_ns) {
-    can::EmuBus::Config bc;
-    bc.worst_case_stuffing = !exact;
-    can::EmuBus bus(bc);
-    can::EmuPort host(bus);
-    host.add_filter(0x000, 0x3E0, true);
-    hand_emu::HandEmuConfig hc;
-    hc.object = &teleop::test::object("tennis-ball");  // from the source tree's objects file
-    hand_emu::HandEmu hand(bus, hc);
-    barrett::Hand driver(host, barrett::HandConfig{});
-    if (const std::string err = driver.start(); !err.empty()) {
-        std::fprintf(stderr, "bench-can: %s\n", err.c_str());
-        std::exit(1);
-    }
+    BenchHand h(exact);
+    can::EmuBus& bus = h.bus;
+    barrett::Hand& driver = h.driver;
+    can::EmuPort& host = h.host;
     rt::Nanos t = bus.now();
     rt::Nanos busy_prev = bus.busy_until(t), worst = 0;
     const rt::Nanos busy_start = busy_prev, t_start = t;
@@ -123,19 +140,9 @@ RunResult run(bool exact, int ticks, double overhead_ns) {
 // The split tick (docs/performance.md §1) in virtual time, as the slave box's world and hand-io run
 // it: the bus (and the pucks on it) up to the tick, request(); up to tick + offset, send_setpoints().
 hand_emu::BusBudget split_tick(rt::Nanos offset, bool exact, int ticks) {
-    can::EmuBus::Config bc;
-    bc.worst_case_stuffing = !exact;
-    can::EmuBus bus(bc);
-    can::EmuPort host(bus);
-    host.add_filter(0x000, 0x3E0, true);
-    hand_emu::HandEmuConfig hc;
-    hc.object = &teleop::test::object("tennis-ball");
-    hand_emu::HandEmu hand(bus, hc);
-    barrett::Hand driver(host, barrett::HandConfig{});
-    if (const std::string err = driver.start(); !err.empty()) {
-        std::fprintf(stderr, "bench-can: %s\n", err.c_str());
-        std::exit(1);
-    }
+    BenchHand h(exact);
+    can::EmuBus& bus = h.bus;
+    barrett::Hand& driver = h.driver;
     can::WireLog log(static_cast<std::size_t>(ticks) * 8 + 64);
     rt::Nanos t = (bus.now() / rt::kMillisecond + 1) * rt::kMillisecond;
     bus.advance_to(t);
