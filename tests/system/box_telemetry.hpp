@@ -44,7 +44,9 @@ struct BoxTelemetry {
             if (x.name == field) f = &x;
         if (f == nullptr) fail_msg("the %s channel publishes no %s", channel.c_str(), field);
         std::vector<unsigned char> buf(c.value().spec().effective_sample_bytes()), last(buf.size());
-        while (c.value().next(buf.data()) == teleop::ipc::ChannelCursor::Poll::sample) last = buf;
+        bool any = false;
+        while (c.value().next(buf.data()) == teleop::ipc::ChannelCursor::Poll::sample) last = buf, any = true;
+        if (!any) fail_msg("the %s channel holds no sample: nothing published", channel.c_str());
         return teleop::ipc::field_value(*f, last.data());
     }
 };
