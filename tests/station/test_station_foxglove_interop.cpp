@@ -53,24 +53,39 @@ static void foxglove_client_library_reads_the_station(void**) {
     const json r = json::parse(read_text(s.dir + "/interop.json"), nullptr, false);
     if (r.is_discarded() || r.contains("error") || node.status != 0)
         fail_msg("interop.mjs failed (exit %d): %s", node.status, r.is_discarded() ? "no record" : r.value("error", "?").c_str());
-    assert_true(r["errors"].empty());
+    // every key read through need(): a record without it fails with its name, never reads past it
+    const auto need = [](const json& o, const char* k) -> const json& {
+        if (!o.is_object() || !o.contains(k)) fail_msg("interop record: no \"%s\" in %s", k, o.dump().substr(0, 200).c_str());
+        return o.find(k).value();
+    };
+    const auto number = [](const json& v, const char* what) {
+        if (!v.is_number()) fail_msg("interop record: %s is not a number", what);
+        return v.get<double>();
+    };
+    assert_true(need(r, "errors").empty());
 
     // the forces as decoded by the library: the master's samples, value for value
-    const json& forces = r["messages"]["/teleop/forces"];
-    assert_true(forces.size() >= 10);
+    const json& messages = need(r, "messages");
+    const json& forces = need(messages, "/teleop/forces");
+    assert_true(forces.is_array() && forces.size() >= 10);
     for (const json& m : forces) {
-        const json& p = m["payload"];
-        const auto t = static_cast<std::int64_t>(p["t_ns"].get<double>());
+        const json& p = need(m, "payload");
+        const auto t = static_cast<std::int64_t>(number(need(p, "t_ns"), "t_ns"));
         const auto it = rec.find(t);
         if (it == rec.end()) fail_msg("/teleop/forces names t_ns %lld, which the master never published", static_cast<long long>(t));
+        const json& f = need(p, "f");
+        if (!f.is_array() || f.size() != 3) fail_msg("/teleop/forces f: not 3 forces");
         for (std::size_t i = 0; i < 3; ++i)
-            if (p["f"][i].get<double>() != it->second[i]) fail_msg("f[%zu] %.9g N, the sample has %.9g N", i, p["f"][i].get<double>(), it->second[i]);
-        if (p["f_m"].get<double>() != it->second[3]) fail_msg("f_m %.9g N, the sample has %.9g N", p["f_m"].get<double>(), it->second[3]);
+            if (number(f[i], "f[i]") != it->second[i]) fail_msg("f[%zu] %.9g N, the sample has %.9g N", i, f[i].get<double>(), it->second[i]);
+        if (number(need(p, "f_m"), "f_m") != it->second[3]) fail_msg("f_m %.9g N, the sample has %.9g N", need(p, "f_m").get<double>(), it->second[3]);
     }
     // the slave's own angles (its telemetry is on this machine) and the link the master sees
-    for (const json& m : r["messages"]["/teleop/joints"]) assert_string_equal(m["payload"]["source"].get<std::string>().c_str(), "slave");
+    for (const json& m : need(messages, "/teleop/joints")) {
+        const json& source = need(need(m, "payload"), "source");
+        assert_true(source.is_string() && source.get<std::string>() == "slave");
+    }
     int up = 0;
-    for (const json& m : r["messages"]["/teleop/state"]) up += m["payload"]["link"] == "up";
+    for (const json& m : need(messages, "/teleop/state")) up += need(need(m, "payload"), "link") == "up";
     assert_true(up > 0);
     std::printf("%zu forces messages matched the master's telemetry (%zu samples recorded)\n", forces.size(), rec.size());
 }
