@@ -62,7 +62,9 @@ Key test_key() {
 struct Session {
     std::uint64_t id = 0;
     Mac mac;
-    std::map<std::uint64_t, MasterCommand> signed_commands;  // seq -> what the harness signed
+    // seq -> every command the harness signed under it: one seq can be signed twice (a fuzzed byte
+    // may be the seq's), and the slave applies whichever copy it takes first, refusing the other
+    std::map<std::uint64_t, std::vector<MasterCommand>> signed_commands;
 };
 
 bool same_command(const MasterCommand& a, const MasterCommand& b) {
@@ -122,7 +124,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
             FUZZ_REQUIRE(s != sessions.end());                       // a session the harness proved
             const auto c = s->second.signed_commands.find(slave.peer_seq());
             FUZZ_REQUIRE(c != s->second.signed_commands.end());      // a seq the harness signed
-            FUZZ_REQUIRE(same_command(c->second, slave.command()));  // exactly that command
+            bool signed_it = false;  // exactly one of the commands signed under that seq
+            for (const MasterCommand& m : c->second) signed_it = signed_it || same_command(m, slave.command());
+            FUZZ_REQUIRE(signed_it);
             if (sid == applied_session) FUZZ_REQUIRE(slave.peer_seq() > applied_seq);  // in order
             applied_session = sid;
             applied_seq = slave.peer_seq();
@@ -175,7 +179,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
                 Packet back;
                 if (!tamper && data_packet && s && p.header.session == s->id &&
                     decode(b.data(), b.size(), &back) == DecodeStatus::kOk && back.header.kind == Kind::kData)
-                    s->signed_commands[back.header.seq] = back.command;  // as decoded: a fuzzed byte may be the seq's; last write wins
+                    s->signed_commands[back.header.seq].push_back(back.command);  // as decoded: a fuzzed byte may be the seq's
                 wire.push(b.data(), b.size(), in.ConsumeIntegralInRange<int>(0, 31) == 0 ? kOther : kMaster);
                 history.emplace_back(b.begin(), b.end());
                 break;
