@@ -14,19 +14,15 @@
 
 namespace teleop::world {
 
-class Chain final : public rt::Step {
+class Chain {
 public:
-    void step(rt::Nanos now) noexcept override {
-        first_->step(now);
-        second_->step(now);
-    }
     // Start-up: `world` goes first in the box's device loop (loops[0], the I/O loop); its name,
     // period and priority stay the I/O loop's. `world_after`, when given, goes first in that
     // loop's second release, if it has one.
     std::vector<rt::StepLoop> wrap(rt::Step& world, std::vector<rt::StepLoop> loops, rt::Step* world_after = nullptr) {
-        first_ = &world;
-        second_ = loops.at(0).step;
-        loops.at(0).step = this;
+        release_.first = &world;
+        release_.second = loops.at(0).step;
+        loops.at(0).step = &release_;
         if (world_after != nullptr && loops.at(0).config.after != nullptr) {
             after_.first = world_after;
             after_.second = loops.at(0).config.after;
@@ -34,10 +30,11 @@ public:
         }
         return loops;
     }
-    rt::Step* device_loop() noexcept { return this; }
+    rt::Step* device_loop() noexcept { return &release_; }
 
 private:
-    struct After final : rt::Step {
+    // One release of the device loop: the world, then the product's step.
+    struct Pair final : rt::Step {
         void step(rt::Nanos now) noexcept override {
             first->step(now);
             second->step(now);
@@ -45,9 +42,7 @@ private:
         rt::Step* first = nullptr;
         rt::Step* second = nullptr;
     };
-    After after_;
-    rt::Step* first_ = nullptr;
-    rt::Step* second_ = nullptr;
+    Pair release_, after_;
 };
 
 }  // namespace teleop::world
