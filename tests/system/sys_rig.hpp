@@ -7,6 +7,7 @@
 #include <memory>
 #include <string>
 
+#include "control/hand_shape.hpp"
 #include "rt/world/lockstep_rig.hpp"
 #include "rt/lockstep_runner.hpp"
 #include "tests/support/objects_file.hpp"
@@ -66,7 +67,7 @@ struct Rig {
             for (int d = 0; d < 3; ++d) {
                 const double t = rig->boxes.slave_world().hand().hand().truth(d).torque;
                 max_true_torque = t > max_true_torque ? t : max_true_torque;
-                const double f = t / 0.05;
+                const double f = t / control::kFingerLeverM;
                 if (s.mode == link::Mode::kPreContact && f > max_true_precontact_force) {
                     max_true_precontact_force = f;
                     t_max_true_precontact = rt::to_seconds(now);

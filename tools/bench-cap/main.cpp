@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "control/hand_shape.hpp"
 #include "rt/lockstep_runner.hpp"
 #include "rt/version.hpp"
 #include "rt/world/lockstep_rig.hpp"
@@ -34,7 +35,7 @@ using namespace teleop;
 
 namespace {
 
-constexpr double kLever = 0.05;  // m, the emulated finger's lever (sys_rig.hpp's monitor uses the same)
+constexpr double kLever = control::kFingerLeverM;  // m: fingertip force = joint torque / lever
 
 struct Worst {
     double true_max = 0, seen_max = 0, reported_max = 0, true_pc = 0;
