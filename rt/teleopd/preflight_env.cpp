@@ -3,9 +3,9 @@
 #include <cstdlib>
 #include <fstream>
 #include <set>
-#include <sstream>
 #include <string>
 
+#include "rt/cpu_list.hpp"
 #include "rt/process.hpp"
 #include "rt/teleopd/preflight_report.hpp"
 
@@ -19,28 +19,13 @@ std::string first_line(const char* path) {
     return s;
 }
 
-// A kernel CPU list ("0-1,3") as a set; empty for "" or "(null)".
-std::set<int> cpu_list(const std::string& text) {
-    std::set<int> out;
-    std::istringstream in(text);
-    for (std::string part; std::getline(in, part, ',');) {
-        int a = 0, b = 0;
-        char dash = 0;
-        std::istringstream p(part);
-        if (!(p >> a)) continue;
-        if (p >> dash >> b && dash == '-') for (int c = a; c <= b; ++c) out.insert(c);
-        else out.insert(a);
-    }
-    return out;
-}
-
 std::string limit_text(std::uint64_t v) { return v == rt::kUnlimited ? "unlimited" : std::to_string(v); }
 
 void check_cpus(PreflightReport& r) {
     const config::RtSettings& rt = r.cfg().rt;
-    const std::set<int> online = cpu_list(first_line("/sys/devices/system/cpu/online"));
-    const std::set<int> isolated = cpu_list(first_line("/sys/devices/system/cpu/isolated"));
-    const std::set<int> nohz = cpu_list(first_line("/sys/devices/system/cpu/nohz_full"));
+    const std::set<int> online = rt::cpu_list(first_line("/sys/devices/system/cpu/online"));
+    const std::set<int> isolated = rt::cpu_list(first_line("/sys/devices/system/cpu/isolated"));
+    const std::set<int> nohz = rt::cpu_list(first_line("/sys/devices/system/cpu/nohz_full"));
     for (const auto& [key, l] : {std::pair{"rt.io", rt.io}, std::pair{"rt.link", rt.link}, std::pair{"rt.estimator", rt.estimator}}) {
         const std::string what = std::string(key) + ".cpu";
         if (l.cpu < 0) {

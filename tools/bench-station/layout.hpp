@@ -15,10 +15,11 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cstdlib>
 #include <fstream>
 #include <string>
 #include <vector>
+
+#include "rt/cpu_list.hpp"
 
 namespace bench_station {
 
@@ -43,17 +44,8 @@ struct Layout {
         std::getline(in, list);
         std::vector<int> out;
         const long n = sysconf(_SC_NPROCESSORS_CONF);
-        for (std::size_t at = 0; at < list.size();) {
-            char* end = nullptr;
-            const long a = std::strtol(list.c_str() + at, &end, 10);
-            long b = a;
-            if (end == list.c_str() + at) break;
-            if (*end == '-') b = std::strtol(end + 1, &end, 10);
-            for (long c = a; c <= b; ++c)
-                if (c >= 0 && c < n && c < CPU_SETSIZE) out.push_back(static_cast<int>(c));
-            at = static_cast<std::size_t>(end - list.c_str()) + (*end == ',' ? 1 : 0);
-            if (*end != ',') break;
-        }
+        for (int c : teleop::rt::cpu_list(list))
+            if (c >= 0 && c < n && c < CPU_SETSIZE) out.push_back(c);
         return out;
     }
     // deployed if asked (or by default) and there are two CPUs to split; "" or why not. The
